@@ -1,0 +1,145 @@
+"""The driver: one recording in, one extrapolation file out.
+
+Stages, each timed (wall-clock seconds in the root attribute ``seconds_*``):
+pairing, collision table, replay of the recorded period (a check: it should
+give T(t1)), and K periods of replay.  See ``shared/design/data-contract.md``
+for the output names; this module adds ``/table`` (the collision table) and
+``/periods/k`` (which boundaries are stored) beside them.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+import warnings
+
+import h5py
+import numpy as np
+
+from . import motion
+from .collisions import build_table, max_slots_for
+from .pairing import groups_of, pair
+from .progress import Progress
+from .recording import RecordingError, read_recording
+from .replay import SCHEMES, Replayer
+from .table_store import TableStore, write_table
+
+
+@dataclasses.dataclass
+class Settings:
+    """What an extrapolation is asked to do."""
+    periods: int = 100            # K, periods after t1
+    sample_every: int = 1         # n, keep every n-th recorded contact sample
+    max_duration: int | None = None   # DEM steps; None: collisions kept whole
+    scheme: str = "exact"
+    save_every: int = 1           # store every s-th period boundary (and the last)
+    chunk_rows: int = 1 << 22     # table rows per chunk in the replay
+    cache_bytes: int = 1 << 30    # keep the table in memory if no larger
+
+    def check(self):
+        if self.periods < 0:
+            raise ValueError(f"periods must be >= 0, got {self.periods}")
+        if self.sample_every < 1:
+            raise ValueError(f"sample-every must be >= 1, got {self.sample_every}")
+        if self.scheme not in SCHEMES:
+            raise ValueError(f"unknown scheme {self.scheme!r}; choose one of {', '.join(SCHEMES)}")
+        if self.save_every < 1:
+            raise ValueError(f"save-every must be >= 1, got {self.save_every}")
+        if self.max_duration is not None and self.max_duration <= 0:
+            raise ValueError(f"max-duration must be > 0 DEM steps, got {self.max_duration}")
+
+
+def _dataset(f, name, shape, units, dtype=np.float64):
+    d = f.create_dataset(name, shape=shape, dtype=dtype,
+                         chunks=(1,) + tuple(shape[1:]) if len(shape) > 1 else None)
+    d.attrs["units"] = units
+    return d
+
+
+def run(recording_path, out_path, settings: Settings = Settings(), progress=True):
+    """Extrapolate a recording; writes out_path and returns its root attributes."""
+    settings.check()
+    rec = read_recording(recording_path)
+    if not rec.complete:
+        raise RecordingError(f"{recording_path}: the recording is incomplete "
+                             "(the run stopped before t1); nothing to extrapolate")
+    s, tau = settings, rec.tau
+    saved = sorted(set(range(0, s.periods + 1, s.save_every)) | {s.periods})
+    seconds = {}
+    with h5py.File(out_path, "w") as f:
+        f.attrs.update({"recording": str(recording_path), "periods": s.periods,
+                        "sample_factor": s.sample_every, "scheme": s.scheme,
+                        "max_duration_steps": -1 if s.max_duration is None else s.max_duration,
+                        "pairing_period": tau, "t1": rec.t1, "complete": False})
+        t = time.perf_counter()
+        f_ext = pair(rec.x1, rec.x0, groups_of(rec.radius, rec.material))
+        seconds["pairing"] = time.perf_counter() - t
+        d = f.create_dataset("/pairing/f_ext", data=f_ext)
+        d.attrs["meaning"] = ("f_ext[j] = i: particle i, at t1, takes the place particle j "
+                              "had at t0 and plays j's recorded role in the next period")
+        d.attrs["units"] = "1"
+        f["/pairing/distance"] = np.linalg.norm(rec.x1[f_ext] - rec.x0, axis=1)
+        f["/pairing/distance"].attrs["units"] = "m"
+        f["/periods/k"] = np.array(saved)
+        f["/periods/time"] = rec.t1 + tau * np.array(saved, float)
+        f["/periods/time"].attrs["units"] = "s"
+        pos = _dataset(f, "/periods/position", (len(saved), rec.n, 3), "m")
+        temp = _dataset(f, "/periods/temperature", (len(saved), rec.n), "K") if rec.thermal else None
+        store, replayer = None, None
+        if rec.thermal:
+            t = time.perf_counter()
+            slot_steps = rec.sample_every * s.sample_every
+            max_slots = 1 if s.scheme == "dem" else max_slots_for(s.max_duration, slot_steps)
+            table = build_table(*rec.contacts(), keep_every=s.sample_every, max_slots=max_slots)
+            slot = slot_steps * rec.dt
+            write_table(f.create_group("table"), table, slot,
+                        sample_factor=s.sample_every,
+                        max_slots=-1 if max_slots is None else max_slots)
+            del table
+            store = TableStore(f["table"], s.chunk_rows, whole_slots=s.scheme == "dem",
+                               cache_bytes=s.cache_bytes)
+            seconds["table"] = time.perf_counter() - t
+            f.attrs["table_rows"] = store.rows
+            # the recorded period replayed from T(t0): how far sampling and
+            # splitting alone are from the DEM at t1
+            t = time.perf_counter()
+            replayer = Replayer(rec.heat_capacity, slot, s.scheme)
+            T = rec.T0.copy()
+            for chunk in store:
+                replayer.apply(T, chunk)
+            seconds["recorded_period"] = time.perf_counter() - t
+            f.attrs["recorded_period_max_error"] = float(np.abs(T - rec.T1).max())
+        T = rec.T1.copy() if rec.thermal else None
+        p = np.arange(rec.n)
+        bar = Progress(s.periods, "periods", enabled=progress)
+        t = time.perf_counter()
+        out_row = 0
+        for k in range(s.periods + 1):
+            if k > 0:
+                p = p[f_ext]                  # P_k
+                if rec.thermal:
+                    u = T[p]                  # temperatures of the roles
+                    for chunk in store:
+                        replayer.apply(u, chunk)
+                    T[p] = u
+                bar.update(k)
+            if k == saved[out_row]:
+                pos[out_row] = motion.place(rec.x1, p)
+                if temp is not None:
+                    temp[out_row] = T
+                out_row += 1
+        seconds["replay"] = time.perf_counter() - t
+        bar.close()
+        if replayer is not None and replayer.unhonoured:
+            what = "slots were sub-stepped" if s.scheme == "dem" else \
+                "collisions broke the explicit limit m H (1/Ci + 1/Cj) <= 1 and were applied exactly"
+            warnings.warn(f"scheme {s.scheme}: {replayer.unhonoured} {what}", stacklevel=2)
+            f.attrs["unhonoured"] = replayer.unhonoured
+        for k, v in seconds.items():
+            f.attrs[f"seconds_{k}"] = v
+        f.attrs["seconds_per_period"] = seconds["replay"] / max(1, s.periods)
+        if rec.thermal:
+            C = rec.heat_capacity
+            e0, e1 = float(C @ rec.T1), float(C @ T)
+            f.attrs["energy_relative_drift"] = abs(e1 - e0) / abs(e0) if e0 else abs(e1 - e0)
+        f.attrs["complete"] = True
+        return dict(f.attrs)

@@ -1,0 +1,152 @@
+"""Temperature replay of a collision table (the paper's Algorithm 3).
+
+Every scheme moves heat between the two particles of a row and nothing else,
+and writes each exchange as "the energy q (J) leaves one particle and enters
+the other", so the sum of C_i T_i is conserved to round-off by construction.
+
+Schemes, by name:
+
+``paper``
+    Eqs. 7-8: explicit, one collision at a time in order of appearance, with
+    a single step equal to the collision's duration m.  Where m H (1/C_i +
+    1/C_j) > 1 the explicit step would overshoot (the paper's CFL condition);
+    such rows are applied with the exact two-body solution instead and counted.
+``exact``
+    one collision at a time, each applied as the exact solution of the
+    isolated pair: the difference decays by exp(-m H (1/C_i + 1/C_j)).  It can
+    neither overshoot nor go unstable, whatever the duration.
+``dem``
+    the DEM engine's own scheme (YADE's ThermalEngine): explicit Euler, all
+    contacts of one sample at once.  Needs a table of one-slot rows (built with
+    ``max_slots=1``).  A sample whose explicit step would break the maximum
+    principle (dt sum_j H_ij / C_i > 1 for some i) is sub-stepped, and counted.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+SCHEMES = ("paper", "exact", "dem")
+_CODE = {"paper": 0, "exact": 1}
+
+
+@numba.njit(cache=True, nogil=True)
+def _pairwise(T, C, i, j, h, dur, code):
+    """Sequential pair updates; returns the number of exact fall-backs."""
+    fallback = 0
+    for r in range(len(i)):
+        a = i[r]
+        b = j[r]
+        ca = C[a]
+        cb = C[b]
+        x = h[r] * dur[r] * (1.0 / ca + 1.0 / cb)
+        if code == 0 and x <= 1.0:
+            w = x                    # 1 - (1 - x): explicit Euler
+        else:
+            if code == 0:
+                fallback += 1
+            w = -np.expm1(-x)        # exact: 1 - exp(-x)
+        q = w * (T[a] - T[b]) * (ca * cb / (ca + cb))   # J, leaves a, enters b
+        T[a] -= q / ca
+        T[b] += q / cb
+    return fallback
+
+
+@numba.njit(cache=True, nogil=True)
+def _jacobi(T, C, i, j, h, start, dt, flux, sumh):
+    """All rows of a slot at once (explicit Euler over dt), slot after slot;
+    returns the number of sub-stepped slots."""
+    substepped = 0
+    n_rows = len(i)
+    r = 0
+    while r < n_rows:
+        e = r
+        while e < n_rows and start[e] == start[r]:
+            e += 1
+        worst = 0.0
+        for k in range(r, e):
+            sumh[i[k]] += h[k]
+            sumh[j[k]] += h[k]
+        for k in range(r, e):
+            for p in (i[k], j[k]):
+                if sumh[p] > 0.0:
+                    worst = max(worst, dt * sumh[p] / C[p])
+                    sumh[p] = 0.0
+        n_sub = 1
+        if worst > 1.0:
+            n_sub = int(np.ceil(worst))
+            substepped += 1
+        step = dt / n_sub
+        for _ in range(n_sub):
+            for k in range(r, e):
+                f = h[k] * (T[j[k]] - T[i[k]])     # W, into i
+                flux[i[k]] += f
+                flux[j[k]] -= f
+            for k in range(r, e):
+                for p in (i[k], j[k]):
+                    if flux[p] != 0.0:
+                        T[p] += step * flux[p] / C[p]
+                        flux[p] = 0.0
+        r = e
+    return substepped
+
+
+class Replayer:
+    """Replays table chunks on a temperature array, one scheme.
+
+    Parameters
+    ----------
+    heat_capacity : (N,) float, J/K, of the particle in each recorded place.
+    slot : float, s, duration of one slot.
+    scheme : one of :data:`SCHEMES`.
+    """
+
+    def __init__(self, heat_capacity, slot, scheme="exact"):
+        if scheme not in SCHEMES:
+            raise ValueError(f"unknown scheme {scheme!r}; choose one of {', '.join(SCHEMES)}")
+        C = np.ascontiguousarray(heat_capacity, np.float64)
+        if not np.all(np.isfinite(C)) or np.any(C <= 0):
+            raise ValueError("heat capacities must be finite and > 0 J/K")
+        if not slot > 0:
+            raise ValueError(f"slot duration must be > 0 s, got {slot}")
+        self.C, self.slot, self.scheme = C, float(slot), scheme
+        self.unhonoured = 0      # rows (paper) or slots (dem) not taken as given
+        if scheme == "dem":
+            self._flux = np.zeros(len(C))
+            self._sumh = np.zeros(len(C))
+
+    def apply(self, T, chunk):
+        """Replay one chunk of table rows (dict of COLUMNS arrays) on T in place.
+
+        T : (N,) float64, K, temperatures of the particles in the recorded
+        places.  For ``dem`` a chunk must hold whole slots.
+        """
+        i = np.ascontiguousarray(chunk["i"], np.int64)
+        j = np.ascontiguousarray(chunk["j"], np.int64)
+        h = np.ascontiguousarray(chunk["conductance"], np.float64)
+        if self.scheme == "dem":
+            if len(chunk["slots"]) and chunk["slots"].max() > 1:
+                raise ValueError("the dem scheme replays one-slot rows: build the "
+                                 "table with max_slots=1")
+            start = np.ascontiguousarray(chunk["start"], np.int64)
+            self.unhonoured += _jacobi(T, self.C, i, j, h, start, self.slot,
+                                       self._flux, self._sumh)
+        else:
+            dur = chunk["slots"].astype(np.float64) * self.slot
+            self.unhonoured += _pairwise(T, self.C, i, j, h, dur, _CODE[self.scheme])
+        return T
+
+
+def replay(T, heat_capacity, table, slot, scheme="exact"):
+    """Replay a whole in-memory table once on a copy of T.
+
+    T : (N,) float, K; heat_capacity : (N,) J/K; table : dict of COLUMNS;
+    slot : s.  Returns (T_after (N,) float64 K, number of unhonoured rows or
+    slots, see :class:`Replayer`).
+    """
+    rp = Replayer(heat_capacity, slot, scheme)
+    out = np.array(T, dtype=np.float64)
+    if out.shape != rp.C.shape:
+        raise ValueError(f"T has shape {out.shape}, heat capacities {rp.C.shape}")
+    rp.apply(out, table)
+    return out, rp.unhonoured

@@ -1,0 +1,78 @@
+"""A collision table on disk, read back in chunks.
+
+The table lives in an HDF5 group (``/table`` of an extrapolation file) with
+one dataset per column of :data:`extrapolate.collisions.COLUMNS`.  Replay
+reads it chunk by chunk every period, so memory is bounded by the chunk size,
+not by the length of the table; a table smaller than ``cache_bytes`` is read
+once and kept.
+"""
+from __future__ import annotations
+
+import h5py
+import numpy as np
+
+from .collisions import COLUMNS
+
+UNITS = {"i": "1", "j": "1", "start": "slot", "slots": "slot", "conductance": "W/K"}
+ROW_BYTES = sum(np.dtype(t).itemsize for t in COLUMNS.values())
+
+
+def write_table(group: h5py.Group, table: dict, slot: float, **attrs):
+    """Store a table (dict of COLUMNS arrays) in an HDF5 group; slot in s."""
+    n = len(table["i"])
+    for name, dtype in COLUMNS.items():
+        d = group.create_dataset(name, data=np.asarray(table[name], dtype),
+                                 chunks=(min(max(n, 1), 1 << 18),), maxshape=(None,))
+        d.attrs["units"] = UNITS[name]
+    group.attrs["slot_seconds"] = slot
+    for k, v in attrs.items():
+        group.attrs[k] = v
+
+
+class TableStore:
+    """Chunked reader of a table group.
+
+    Parameters
+    ----------
+    group : h5py.Group holding the columns.
+    chunk_rows : rows per chunk.
+    whole_slots : cut chunks only between slots (needed by the dem scheme).
+    cache_bytes : keep every chunk in memory if the table is no larger.
+    """
+
+    def __init__(self, group, chunk_rows=1 << 22, whole_slots=False, cache_bytes=1 << 30):
+        self.group = group
+        self.rows = len(group["i"])
+        self.slot = float(group.attrs["slot_seconds"])
+        self.bounds = self._bounds(int(chunk_rows), whole_slots)
+        self._cache = [] if self.rows * ROW_BYTES <= cache_bytes else None
+        self.nbytes = self.rows * ROW_BYTES
+
+    def _bounds(self, chunk, whole_slots):
+        out, a = [], 0
+        start = self.group["start"]
+        while a < self.rows:
+            b = min(a + chunk, self.rows)
+            if whole_slots and b < self.rows:
+                s = start[b]
+                col = start[a:b]
+                cut = a + int(np.searchsorted(col, s, side="left"))
+                if cut == a:      # one slot longer than a chunk: take all of it
+                    cut = b + int(np.searchsorted(start[b:], s, side="right"))
+                b = cut
+            out.append((a, b))
+            a = b
+        return out
+
+    def _read(self, a, b):
+        return {name: self.group[name][a:b] for name in COLUMNS}
+
+    def __iter__(self):
+        if self._cache is not None and self._cache:
+            yield from self._cache
+            return
+        for a, b in self.bounds:
+            chunk = self._read(a, b)
+            if self._cache is not None:
+                self._cache.append(chunk)
+            yield chunk
