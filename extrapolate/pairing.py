@@ -22,7 +22,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import min_weight_full_bipartite_matching
+from scipy.sparse.csgraph import maximum_bipartite_matching, min_weight_full_bipartite_matching
 from scipy.spatial import cKDTree
 
 
@@ -71,6 +71,10 @@ def _solve(rows, cols, cost, n):
     # and keeps zero-length edges from vanishing from the sparse matrix
     shift = 1.0 + cost.max()
     g = csr_matrix((cost + shift, (rows, cols)), shape=(n, n))
+    # scipy < 1.11 can loop forever on an infeasible graph (scipy issue
+    # 17269): test feasibility with Hopcroft-Karp first
+    if np.any(maximum_bipartite_matching(g, perm_type="column") < 0):
+        return None
     try:
         r, c = min_weight_full_bipartite_matching(g)
     except ValueError:

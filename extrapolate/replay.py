@@ -19,7 +19,9 @@ Schemes, by name:
     the DEM engine's own scheme (YADE's ThermalEngine): explicit Euler, all
     contacts of one sample at once.  Needs a table of one-slot rows (built with
     ``max_slots=1``).  A sample whose explicit step would break the maximum
-    principle (dt sum_j H_ij / C_i > 1 for some i) is sub-stepped, and counted.
+    principle (dt sum_j H_ij / C_i > 1 for some i) is sub-stepped, and counted;
+    one that would need more than MAX_SUBSTEPS sub-steps is applied contact by
+    contact with the exact two-body solution instead (also counted).
 """
 from __future__ import annotations
 
@@ -27,6 +29,9 @@ import numba
 import numpy as np
 
 SCHEMES = ("paper", "exact", "dem")
+#: the dem scheme sub-steps a slot at most this many times; stiffer slots are
+#: applied contact by contact with the exact two-body solution
+MAX_SUBSTEPS = 64
 _CODE = {"paper": 0, "exact": 1}
 
 
@@ -74,8 +79,20 @@ def _jacobi(T, C, i, j, h, start, dt, flux, sumh):
                     sumh[p] = 0.0
         n_sub = 1
         if worst > 1.0:
-            n_sub = int(np.ceil(worst))
             substepped += 1
+            if worst > MAX_SUBSTEPS:
+                # stiffer than sub-stepping can afford: each contact of the
+                # slot as the exact two-body solution over dt
+                for k in range(r, e):
+                    a = i[k]
+                    b = j[k]
+                    x = h[k] * dt * (1.0 / C[a] + 1.0 / C[b])
+                    q = -np.expm1(-x) * (T[a] - T[b]) * (C[a] * C[b] / (C[a] + C[b]))
+                    T[a] -= q / C[a]
+                    T[b] += q / C[b]
+                r = e
+                continue
+            n_sub = int(np.ceil(worst))
         step = dt / n_sub
         for _ in range(n_sub):
             for k in range(r, e):
