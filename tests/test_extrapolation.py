@@ -1,0 +1,127 @@
+"""The whole extrapolation on synthetic recordings, through the command line."""
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+from extrapolate import motion, synthetic
+from extrapolate.cli import main
+from extrapolate.extrapolation import Settings, run
+from extrapolate.recording import RecordingError
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    path = tmp_path_factory.mktemp("rec") / "rec.h5"
+    return path, synthetic.recording(path, n=300, samples=120, rng=4)
+
+
+def test_recorded_period_dem_scheme_reproduces_t1(recording, tmp_path):
+    path, d = recording
+    attrs = run(path, tmp_path / "x.h5", Settings(periods=0, scheme="dem"), progress=False)
+    assert attrs["recorded_period_max_error"] < 1e-12
+
+
+@pytest.mark.parametrize("scheme", ["paper", "exact", "dem"])
+def test_periods_conserve_energy_and_follow_the_pairing(recording, tmp_path, scheme):
+    path, d = recording
+    out = tmp_path / "x.h5"
+    run(path, out, Settings(periods=6, scheme=scheme, max_duration=10), progress=False)
+    with h5py.File(out) as f:
+        T = f["/periods/temperature"][()]
+        X = f["/periods/position"][()]
+        fext = f["/pairing/f_ext"][()]
+        np.testing.assert_allclose(f["/periods/time"][()], 1.012 + 0.012 * np.arange(7))
+        assert f.attrs["complete"]
+    E = T @ d["C"]
+    np.testing.assert_allclose(E, E[0], rtol=1e-12)
+    np.testing.assert_array_equal(T[0], d["T1"])
+    assert T.min() >= 10.0 - 1e-12 and T.max() <= 30.0 + 1e-12
+    # at the end of period k, particle P_k[j] stands where j stood at t1
+    for k in (1, 3, 6):
+        p = motion.roles(fext, k)
+        np.testing.assert_array_equal(X[k][p], d["x1"])
+    # replay by hand: period 1 is the table on the paired temperatures
+    with h5py.File(out) as f:
+        table = {k: f[f"/table/{k}"][()] for k in ("i", "j", "start", "slots", "conductance")}
+        slot = f["/table"].attrs["slot_seconds"]
+    from extrapolate.replay import replay
+    u, _ = replay(d["T1"][fext], d["C"], table, slot, scheme)
+    expect = np.empty_like(u)
+    expect[fext] = u
+    np.testing.assert_allclose(T[1], expect, rtol=0, atol=1e-12)
+
+
+def test_chunked_replay_equals_whole(recording, tmp_path):
+    path, _ = recording
+    for scheme in ("paper", "dem"):
+        run(path, tmp_path / "a.h5", Settings(periods=3, scheme=scheme), progress=False)
+        run(path, tmp_path / "b.h5", Settings(periods=3, scheme=scheme, chunk_rows=777,
+                                              cache_bytes=0), progress=False)
+        with h5py.File(tmp_path / "a.h5") as a, h5py.File(tmp_path / "b.h5") as b:
+            np.testing.assert_array_equal(a["/periods/temperature"][()],
+                                          b["/periods/temperature"][()])
+
+
+def test_motion_only_recording(tmp_path):
+    path = tmp_path / "m.h5"
+    d = synthetic.recording(path, n=200, samples=10, thermal=False)
+    attrs = run(path, tmp_path / "x.h5", Settings(periods=4), progress=False)
+    with h5py.File(tmp_path / "x.h5") as f:
+        assert "/periods/temperature" not in f and "table" not in f
+        X = f["/periods/position"][()]
+    assert "seconds_table" not in attrs
+    np.testing.assert_allclose(np.sort(X[4], axis=0), np.sort(d["x1"], axis=0))
+
+
+def test_float32_recording(tmp_path):
+    path = tmp_path / "f.h5"
+    synthetic.recording(path, n=100, samples=40, dtype=np.float32)
+    run(path, tmp_path / "x.h5", Settings(periods=5, scheme="paper"), progress=False)
+    with h5py.File(tmp_path / "x.h5") as f:
+        T = f["/periods/temperature"][()]
+        C = f.file["/periods/temperature"].dtype
+    assert C == np.float64 and np.all(np.isfinite(T))
+
+
+def test_save_every_keeps_last(recording, tmp_path):
+    path, _ = recording
+    run(path, tmp_path / "x.h5", Settings(periods=7, save_every=3), progress=False)
+    with h5py.File(tmp_path / "x.h5") as f:
+        np.testing.assert_array_equal(f["/periods/k"][()], [0, 3, 6, 7])
+
+
+def test_incomplete_recording_refused(recording, tmp_path):
+    path, _ = recording
+    bad = tmp_path / "bad.h5"
+    bad.write_bytes(path.read_bytes())
+    with h5py.File(bad, "r+") as f:
+        f.attrs["complete"] = False
+    with pytest.raises(RecordingError, match="incomplete"):
+        run(bad, tmp_path / "x.h5", Settings(periods=1), progress=False)
+
+
+def test_cli_runs_and_reports(recording, tmp_path, capsys):
+    path, _ = recording
+    rc = main(["run", str(path), "--periods", "2", "--sample-every", "2",
+               "--max-duration", "10", "--scheme", "paper", "-o", str(tmp_path / "x.h5"),
+               "--quiet"])
+    assert rc == 0
+    assert '"table_rows"' in capsys.readouterr().out
+
+
+def test_cli_errors_are_clear(tmp_path, capsys):
+    assert main(["run", str(tmp_path / "nope.h5"), "-o", str(tmp_path / "x.h5")]) == 2
+    assert "not a readable HDF5" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["run", "r.h5", "-o", "x.h5", "--sample-every", "0"])
+    assert ">= 1" in capsys.readouterr().err
+
+
+def test_help_explains_units():
+    out = subprocess.run([sys.executable, "-m", "extrapolate", "run", "--help"],
+                         capture_output=True, text=True, check=True).stdout
+    for word in ("DEM steps", "seconds", "--periods", "--scheme", "--sample-every"):
+        assert word in out
