@@ -1,0 +1,256 @@
+"""Scene files (TOML): the rotating drum, its particles and what to simulate.
+
+A scene names the effects it calls for; the YADE script builds exactly the
+engines those effects need.  Everything here is pure Python so that bad input
+is refused, with a message naming the key, before any DEM step, and so that it
+can be tested without YADE.  Units: SI (m, s, kg, K, Pa, W).
+"""
+from __future__ import annotations
+
+import copy
+import json
+import math
+import tomllib
+
+import numpy as np
+
+EFFECTS = ("gravity", "rotation", "rolling_resistance", "conduction")
+CONDUCTANCE_LAWS = ("yade", "kern")
+
+#: every key: section -> key -> (type, unit, check or None)
+SCHEMA = {
+    "scene": {
+        "name": (str, "", None),
+        "effects": (list, "", None),
+        "seed": (int, "", None),
+    },
+    "particles": {
+        "count": (int, "", lambda v: v >= 2),
+        "radius": (float, "m", lambda v: v > 0),
+        "density": (float, "kg/m^3", lambda v: v > 0),
+        "young": (float, "Pa", lambda v: v > 0),
+        "poisson": (float, "", lambda v: -1 < v < 0.5),
+        "friction": (float, "", lambda v: v >= 0),
+        "rolling_friction": (float, "", lambda v: v >= 0),
+        "restitution": (float, "", lambda v: 0 < v <= 1),
+        "conductivity": (float, "W/(m K)", lambda v: v > 0),
+        "specific_heat": (float, "J/(kg K)", lambda v: v > 0),
+    },
+    "wall": {
+        "friction": (float, "", lambda v: v >= 0),
+        "restitution": (float, "", lambda v: 0 < v <= 1),
+        "young": (float, "Pa", lambda v: v > 0),
+        "poisson": (float, "", lambda v: -1 < v < 0.5),
+    },
+    "drum": {
+        "radius": (float, "m", lambda v: v > 0),
+        "length": (float, "m", lambda v: v > 0),
+        "rotation_period": (float, "s", lambda v: v > 0),
+        "segments": (int, "", lambda v: v >= 8),
+    },
+    "thermal": {
+        "hot_temperature": (float, "K", lambda v: v > 0),
+        "cold_temperature": (float, "K", lambda v: v > 0),
+        "conductance_law": (str, "", lambda v: v in CONDUCTANCE_LAWS),
+    },
+    "time": {
+        "dt": (float, "s", lambda v: v > 0),
+        "settle": (float, "s", lambda v: v >= 0),
+        "spin_up": (float, "rotations", lambda v: v >= 0),
+        "tau": (float, "rotations", lambda v: v > 0),
+        "sample_every": (int, "DEM steps", lambda v: v >= 1),
+        "position_every": (int, "DEM steps", lambda v: v >= 1),
+        "reference_periods": (int, "", lambda v: v >= 0),
+    },
+}
+
+#: DEM step as a fraction of the Rayleigh time, above which a scene is refused
+RAYLEIGH_FRACTION = 0.3
+#: the explicit heat step is refused above this fraction of its limit
+THERMAL_FRACTION = 1.0
+#: most contacts a sphere has in a dense packing, and the largest overlap
+#: (relative to the radius) assumed when bounding the conductance
+MAX_COORDINATION = 12
+MAX_RELATIVE_OVERLAP = 0.05
+#: lattice spacing of the initial fill, in diameters
+FILL_SPACING = 1.05
+GRAVITY = 9.81   # m/s^2
+
+
+class SceneError(ValueError):
+    """A scene that cannot be run, with the reason."""
+
+
+def load(path, overrides=None):
+    """Read, override and validate a scene file; returns a plain dict.
+
+    overrides : {"section.key": value} applied before validation (yade-batch
+    table columns and command-line ``section.key=value`` use this).
+    """
+    try:
+        with open(path, "rb") as f:
+            scene = tomllib.load(f)
+    except FileNotFoundError:
+        raise SceneError(f"scene file {path} not found") from None
+    except tomllib.TOMLDecodeError as e:
+        raise SceneError(f"scene file {path}: {e}") from None
+    return validate(apply_overrides(scene, overrides or {}))
+
+
+def apply_overrides(scene, overrides):
+    scene = copy.deepcopy(scene)
+    for name, value in overrides.items():
+        if "." not in name:
+            raise SceneError(f"override {name!r}: expected section.key")
+        section, key = name.split(".", 1)
+        if section not in SCHEMA or key not in SCHEMA[section]:
+            raise SceneError(f"override {name!r}: unknown scene key")
+        scene.setdefault(section, {})[key] = value
+    return scene
+
+
+def parse_value(text):
+    """A command-line override value: TOML syntax (numbers, "strings", [lists])."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def validate(scene):
+    """Check every key, type and limit; returns the scene with derived values
+    under ``derived`` (seconds, step counts, capacities).  Raises SceneError."""
+    for section in scene:
+        if section not in SCHEMA and section != "derived":
+            raise SceneError(f"unknown scene section [{section}]")
+    for section, keys in SCHEMA.items():
+        got = scene.get(section)
+        if got is None:
+            raise SceneError(f"missing scene section [{section}]")
+        for key in got:
+            if key not in keys:
+                raise SceneError(f"unknown scene key {section}.{key}")
+        for key, (typ, unit, ok) in keys.items():
+            if key not in got:
+                raise SceneError(f"missing scene key {section}.{key}"
+                                 + (f" ({unit})" if unit else ""))
+            v = got[key]
+            if typ is float and isinstance(v, int) and not isinstance(v, bool):
+                v = got[key] = float(v)
+            if not isinstance(v, typ) or isinstance(v, bool):
+                raise SceneError(f"scene key {section}.{key} must be {typ.__name__}, got {v!r}")
+            if ok is not None and not ok(v):
+                raise SceneError(f"scene key {section}.{key} = {v!r}"
+                                 + (f" {unit}" if unit else "") + " is out of range")
+    effects = scene["scene"]["effects"]
+    for e in effects:
+        if e not in EFFECTS:
+            raise SceneError(f"unknown effect {e!r} in scene.effects; known: {', '.join(EFFECTS)}")
+    if "rotation" in effects and scene["time"]["spin_up"] < 1:
+        raise SceneError("time.spin_up must be at least 1 rotation before the recorded "
+                         f"period starts, got {scene['time']['spin_up']}")
+    scene["derived"] = derived = _derive(scene)
+    _check_fill(scene, derived)
+    _check_dem_step(scene, derived)
+    if "conduction" in effects:
+        _check_thermal_step(scene, derived)
+    return scene
+
+
+def _steps(seconds, dt):
+    return int(round(seconds / dt))
+
+
+def _derive(scene):
+    p, t, d = scene["particles"], scene["time"], scene["drum"]
+    dt, period = t["dt"], d["rotation_period"]
+    volume = 4 / 3 * math.pi * p["radius"] ** 3
+    mass = p["density"] * volume
+    tau_steps = _steps(t["tau"] * period, dt)
+    return {
+        "particle_mass": mass,                               # kg
+        "heat_capacity": mass * p["specific_heat"],          # J/K
+        "angular_velocity": 2 * math.pi / period,            # rad/s
+        "settle_steps": _steps(t["settle"], dt),
+        "spin_up_steps": _steps(t["spin_up"] * period, dt),
+        "tau_steps": tau_steps,
+        "tau": tau_steps * dt,                               # s
+        "fill_fraction": p["count"] * volume / 0.6 / (math.pi * d["radius"] ** 2 * d["length"]),
+    }
+
+
+def lattice_sites(scene):
+    """(M, 3) float, m: the loose lattice the drum is filled from, lowest first.
+
+    A cubic lattice of spacing FILL_SPACING diameters inside the cylinder
+    (axis z from 0 to length, centred on x = y = 0), keeping one radius plus a
+    gap from the wall and the end caps."""
+    r, R, L = scene["particles"]["radius"], scene["drum"]["radius"], scene["drum"]["length"]
+    s = FILL_SPACING * 2 * r
+    inner = R - r * (1 + 2 * (FILL_SPACING - 1)) - _facet_sag(scene)
+    g = np.arange(-inner, inner + 1e-12, s)
+    z = np.arange(r * FILL_SPACING, L - r * FILL_SPACING + 1e-12, s)
+    X, Y, Z = np.meshgrid(g, g, z, indexing="ij")
+    sites = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    sites = sites[np.hypot(sites[:, 0], sites[:, 1]) <= inner]
+    return sites[np.lexsort((sites[:, 0], sites[:, 2], sites[:, 1]))]
+
+
+def _facet_sag(scene):
+    """How far the polygonal drum wall comes inside the ideal circle, m."""
+    return scene["drum"]["radius"] * (1 - math.cos(math.pi / scene["drum"]["segments"]))
+
+
+def _check_fill(scene, derived):
+    n = scene["particles"]["count"]
+    r, R, L = scene["particles"]["radius"], scene["drum"]["radius"], scene["drum"]["length"]
+    if 2 * r * FILL_SPACING > L - 2 * r:
+        raise SceneError(f"particles of radius {r} m do not fit a drum {L} m long")
+    sites = len(lattice_sites(scene))
+    if sites < n:
+        raise SceneError(f"the fill does not fit the drum: {n} particles of radius {r} m, "
+                         f"room for {sites} in the initial lattice of a drum of radius {R} m "
+                         f"and length {L} m")
+    if derived["fill_fraction"] > 0.9:
+        raise SceneError(f"the settled bed would fill {derived['fill_fraction']:.0%} of the drum "
+                         "(at most 90%)")
+
+
+def rayleigh_time(scene):
+    """Rayleigh time step of the particles, s."""
+    p = scene["particles"]
+    shear = p["young"] / (2 * (1 + p["poisson"]))
+    return math.pi * p["radius"] * math.sqrt(p["density"] / shear) / (0.1631 * p["poisson"] + 0.8766)
+
+
+def _check_dem_step(scene, derived):
+    limit = RAYLEIGH_FRACTION * rayleigh_time(scene)
+    dt = scene["time"]["dt"]
+    if dt > limit:
+        raise SceneError(f"time.dt = {dt} s is above the DEM stability limit {limit:.3g} s "
+                         f"({RAYLEIGH_FRACTION} x the Rayleigh time)")
+
+
+def max_conductance(scene):
+    """Upper bound of one contact's conductance, W/K, for the scene's law."""
+    p = scene["particles"]
+    r, k = p["radius"], p["conductivity"]
+    d = 2 * r * (1 - MAX_RELATIVE_OVERLAP)
+    if scene["thermal"]["conductance_law"] == "yade":
+        return 2 * (2 * k) * r * r / d
+    rc2 = r * r - (d / 2) ** 2                # kern: lens radius squared
+    return 2 * (2 * k) * rc2 / d
+
+
+def _check_thermal_step(scene, derived):
+    dt = scene["time"]["dt"]
+    limit = THERMAL_FRACTION * derived["heat_capacity"] / (MAX_COORDINATION * max_conductance(scene))
+    if dt > limit:
+        raise SceneError(f"time.dt = {dt} s is above the explicit heat-conduction limit "
+                         f"{limit:.3g} s (C / ({MAX_COORDINATION} H_max)); the heat engine "
+                         "would break the maximum principle")
+
+
+def to_json(scene):
+    """The scene as JSON text (stored in every recording)."""
+    return json.dumps(scene, sort_keys=True)

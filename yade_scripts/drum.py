@@ -1,0 +1,344 @@
+# Rotating-drum thermal DEM that records one period of contacts.
+# Units: SI (m, s, kg, K, Pa, W).
+#
+#   yade -n -x yade_scripts/drum.py SCENE.toml OUT.h5 [section.key=value ...]
+#   yade-batch TABLE yade_scripts/drum.py   (columns: scene, out, and any
+#                                            'section.key' overriding the scene)
+#
+# Fills the drum from a loose lattice, settles it, spins it up, sets the hot
+# and cold halves, records [t0, t1] (contacts every sample_every steps with the
+# conductance the heat engine uses, positions every position_every steps,
+# positions and temperatures at t0 and t1), then runs the reference periods.
+# YADE gets exactly the engines the scene's effects call for.  The file is
+# written crash-safely: a run that dies leaves every complete sample and
+# complete = false.
+import json
+import math
+import os
+import signal
+import sys
+import time
+
+import numpy as np
+from yade import (O, FlowEngine, ForceResetter, FrictMat, InsertionSortCollider, InteractionLoop,
+                  Bo1_Facet_Aabb, Bo1_Sphere_Aabb, Ig2_Facet_Sphere_ScGeom, Ig2_Sphere_Sphere_ScGeom,
+                  Ip2_FrictMat_FrictMat_MindlinPhys, Law2_ScGeom_MindlinPhys_Mindlin, MatchMaker,
+                  NewtonIntegrator, PyRunner, RotationEngine, ThermalEngine, ThermalState, geom, utils)
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from extrapolate import scene as scenes  # noqa: E402
+from extrapolate.recording import RecordingWriter  # noqa: E402
+
+FLUSH_SECONDS = 2.0      # wall-clock seconds between two writes of buffered samples
+PROGRESS_SECONDS = 5.0
+
+
+def arguments():
+    """(scene path, output path, overrides) from yade-batch's table or argv."""
+    utils.readParamsFromTable(noTableOk=True, unknownOk=True, scene="", out="")
+    from yade.params import table
+    params = {k: v for k, v in vars(table).items() if not k.startswith("_")}
+    path, out = params.pop("scene", ""), params.pop("out", "")
+    overrides = {k: v for k, v in params.items() if "." in k}
+    argv = sys.argv[1:]
+    if not path:
+        if len(argv) < 2:
+            sys.exit("usage: yade -n -x yade_scripts/drum.py SCENE.toml OUT.h5 [section.key=value ...]")
+        path, out, argv = argv[0], argv[1], argv[2:]
+    for a in argv:
+        if "=" not in a:
+            sys.exit(f"bad override {a!r}: expected section.key=value")
+        k, v = a.split("=", 1)
+        overrides[k] = scenes.parse_value(v)
+    return path, out, overrides
+
+
+# ---------------------------------------------------------------- the scene
+
+def build(sc):
+    """Bodies and engines; returns (facet ids, sphere ids)."""
+    p, w, d, th = sc["particles"], sc["wall"], sc["drum"], sc["thermal"]
+    effects = set(sc["scene"]["effects"])
+    conduction = "conduction" in effects
+    pmat = O.materials.append(FrictMat(young=p["young"], poisson=p["poisson"], density=p["density"],
+                                       frictionAngle=math.atan(p["friction"]), label="particles"))
+    wmat = O.materials.append(FrictMat(young=w["young"], poisson=w["poisson"], density=p["density"],
+                                       frictionAngle=math.atan(w["friction"]), label="wall"))
+    facets = geom.facetCylinder((0, 0, d["length"] / 2), d["radius"], d["length"],
+                                segmentsNumber=d["segments"], wallMask=7, material=wmat)
+    fids = O.bodies.append(facets)
+    rng = np.random.default_rng(sc["scene"]["seed"])
+    sites = scenes.lattice_sites(sc)[:p["count"]]
+    # small random offsets break the lattice's symmetry (the fill is loose)
+    sites = sites + rng.uniform(-0.02, 0.02, sites.shape) * p["radius"]
+    spheres = [utils.sphere(tuple(x), p["radius"], material=pmat) for x in sites]
+    if conduction:
+        for b in spheres:
+            st = b.state
+            b.state = ThermalState()
+            b.state.mass, b.state.inertia, b.state.pos = st.mass, st.inertia, st.pos
+    sids = O.bodies.append(spheres)
+
+    match = lambda a, b: MatchMaker(matches=((pmat, pmat, a), (pmat, wmat, b)))  # noqa: E731
+    rolling = "rolling_resistance" in effects
+    ip2 = Ip2_FrictMat_FrictMat_MindlinPhys(
+        en=match(p["restitution"], w["restitution"]), es=match(p["restitution"], w["restitution"]),
+        frictAngle=match(math.atan(p["friction"]), math.atan(w["friction"])))
+    if rolling:
+        ip2.eta = p["rolling_friction"]
+        ip2.krot = rolling_stiffness(sc)
+    engines = [
+        ForceResetter(),
+        InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()], label="collider"),
+        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom()], [ip2],
+                        [Law2_ScGeom_MindlinPhys_Mindlin(includeMoment=rolling)]),
+    ]
+    if conduction:
+        engines += [
+            # ThermalEngine dereferences a FlowEngine: a dead one, never run
+            FlowEngine(dead=True, label="flow"),
+            ThermalEngine(label="thermal", dead=True, conduction=True, advection=False,
+                          fluidConduction=False, thermoMech=False, solidThermoMech=False,
+                          fluidThermoMech=False, boundarySet=True, flowTempBoundarySet=True,
+                          useKernMethod=th["conductance_law"] == "kern", useHertzMethod=False,
+                          particleT0=th["cold_temperature"], particleK=p["conductivity"],
+                          particleCp=p["specific_heat"], particleDensity=0.0,
+                          tsSafetyFactor=0, ompThreads=1),
+        ]
+    if "rotation" in effects:
+        engines.append(RotationEngine(ids=list(fids), rotationAxis=(0, 0, 1), rotateAroundZero=True,
+                                      zeroPoint=(0, 0, 0), angularVelocity=0.0, label="spin"))
+    gravity = (0, -scenes.GRAVITY, 0) if "gravity" in effects else (0, 0, 0)
+    engines.append(NewtonIntegrator(gravity=gravity, damping=0.0, label="newton"))
+    O.engines = engines
+    O.dt = sc["time"]["dt"]
+    return list(fids), list(sids)
+
+
+def engine_settings():
+    """What YADE was actually given, read back from the live engines: the
+    engines that run, gravity, rolling resistance and the heat engine's
+    effect switches."""
+    out = {"engines": [type(e).__name__ for e in O.engines if not e.dead]}
+    for e in O.engines:
+        name = type(e).__name__
+        if name == "NewtonIntegrator":
+            out["gravity"] = list(e.gravity)
+        elif name == "InteractionLoop":
+            law, ip2 = e.lawDispatcher.functors[0], e.physDispatcher.functors[0]
+            out["rolling_moment"] = bool(law.includeMoment)
+            out["rolling_eta"] = float(ip2.eta)
+        elif name == "ThermalEngine":
+            out["thermal"] = {k: bool(getattr(e, k)) for k in THERMAL_SWITCHES}
+            out["thermal"]["ompThreads"] = int(e.ompThreads)
+        elif name == "RotationEngine":
+            out["angular_velocity"] = float(e.angularVelocity)
+    return out
+
+
+THERMAL_SWITCHES = ("conduction", "advection", "fluidConduction", "thermoMech",
+                    "solidThermoMech", "fluidThermoMech", "useKernMethod", "useHertzMethod")
+
+
+def rolling_stiffness(sc):
+    """Rolling stiffness (N m/rad) of the elastic-plastic rolling model,
+    k_r = 2.25 k_n mu_r^2 R*^2 (Ai et al. 2011), with the Hertz normal
+    stiffness k_n at an overlap of 1e-3 radii."""
+    p = sc["particles"]
+    r_eff = p["radius"] / 2
+    e_eff = p["young"] / (2 * (1 - p["poisson"] ** 2))
+    kn = 2 * e_eff * math.sqrt(r_eff * 1e-3 * p["radius"])
+    return 2.25 * kn * p["rolling_friction"] ** 2 * r_eff ** 2
+
+
+# ---------------------------------------------------------------- recording
+
+class Recorder:
+    """Samples contacts, buffers them and writes whole samples."""
+
+    def __init__(self, writer, first_sphere, n, radius, conductivity, law, every):
+        self.w, self.first, self.n = writer, first_sphere, n
+        self.r, self.k, self.law, self.every = radius, conductivity, law, every
+        self.iter0 = O.iter
+        self.buf, self.times, self.count = [], [], 0
+        self.last_flush = time.monotonic()
+
+    def sample(self):
+        """Called by a PyRunner after the InteractionLoop, before the heat
+        engine: the contacts it sees are the ones the engine uses this step."""
+        if (O.iter - self.iter0) % self.every:
+            return
+        first = self.first
+        rows = [(i.id1, i.id2, i.geom.penetrationDepth) for i in O.interactions
+                if i.isReal and i.id1 >= first and i.id2 >= first]
+        self.buf.append(rows)
+        self.times.append(O.time)
+        if time.monotonic() - self.last_flush > FLUSH_SECONDS:
+            self.flush()
+
+    def flush(self):
+        if not self.times:
+            return
+        counts = [len(b) for b in self.buf]
+        flat = np.array([r for b in self.buf for r in b], dtype=float).reshape(-1, 3)
+        a = flat[:, 0].astype(np.int64) - self.first
+        b = flat[:, 1].astype(np.int64) - self.first
+        i, j = np.minimum(a, b), np.maximum(a, b)
+        overlap = flat[:, 2]
+        sample = np.repeat(np.arange(self.count, self.count + len(counts)), counts)
+        self.w.add_samples(np.array(self.times), sample, i, j,
+                           conductance(self.r[i], self.r[j], self.k[i], self.k[j], overlap, self.law),
+                           overlap)
+        self.count += len(counts)
+        self.buf, self.times = [], []
+        self.last_flush = time.monotonic()
+
+
+def conductance(r1, r2, k1, k2, overlap, law):
+    """The conductance (W/K) YADE's ThermalEngine uses for a sphere-sphere
+    contact, with d = r1 + r2 - overlap the distance between centres (m)."""
+    d = r1 + r2 - overlap
+    if law == "yade":
+        return 2 * (k1 + k2) * r1 * r2 / d
+    # kern: radius of the lens where the spheres intersect
+    x = (d * d - r2 * r2 + r1 * r1) / (2 * d)
+    return 2 * (k1 + k2) * (r1 * r1 - x * x) / d
+
+
+def positions(sids):
+    return np.array([tuple(O.bodies[i].state.pos) for i in sids])
+
+
+def temperatures(sids):
+    return np.array([O.bodies[i].state.temp for i in sids])
+
+
+# ---------------------------------------------------------------- running
+
+class Progress:
+    def __init__(self):
+        self.phase, self.total, self.start, self.t_start = "", 1, 0, time.monotonic()
+
+    def begin(self, phase, steps):
+        self.phase, self.total, self.start = phase, max(1, steps), O.iter
+        self.t_start = time.monotonic()
+        print(f"[drum] {phase}: {steps} steps of {O.dt:g} s", flush=True)
+
+    def show(self):
+        done = O.iter - self.start
+        el = time.monotonic() - self.t_start
+        eta = el / max(done, 1) * (self.total - done)
+        print(f"[drum] {self.phase}: {100 * done / self.total:5.1f} %  t = {O.time:.4f} s  "
+              f"{el:.0f} s elapsed, ETA {eta:.0f} s", flush=True)
+
+
+def run_steps(n):
+    if n > 0:
+        O.run(n, True)
+
+
+def main():
+    path, out, overrides = arguments()
+    try:
+        sc = scenes.load(path, overrides)
+    except scenes.SceneError as e:
+        print(f"[drum] error: {e}", file=sys.stderr, flush=True)
+        sys.exit(2)
+    der, tm, p, th = sc["derived"], sc["time"], sc["particles"], sc["thermal"]
+    effects = set(sc["scene"]["effects"])
+    conduction = "conduction" in effects
+    fids, sids = build(sc)
+    progress = Progress()
+    O.engines = O.engines + [PyRunner(realPeriod=PROGRESS_SECONDS, command="progress.show()",
+                                      label="progress_runner")]
+    import builtins
+    builtins.progress = progress         # PyRunner commands run in __main__/builtins
+
+    progress.begin("settle", der["settle_steps"])
+    run_steps(der["settle_steps"])
+    if "rotation" in effects:
+        O.engines[[e.label for e in O.engines].index("spin")].angularVelocity = der["angular_velocity"]
+    progress.begin("spin-up", der["spin_up_steps"])
+    run_steps(der["spin_up_steps"] - (1 if conduction else 0))
+    n = len(sids)
+    radius = np.full(n, p["radius"])
+    if conduction:
+        # the engine sets particleT0, K and Cp on its first step: take that
+        # step now, then set the hot and cold halves
+        thermal = [e for e in O.engines if e.label == "thermal"][0]
+        thermal.dead = False
+        run_steps(1)
+        # hot: the half of the particles on the left (smaller x), cold: the rest
+        x = positions(sids)[:, 0]
+        hot = x < np.median(x)
+        for i, is_hot in zip(sids, hot):
+            O.bodies[i].state.temp = th["hot_temperature"] if is_hot else th["cold_temperature"]
+    t0 = O.time
+    x0 = positions(sids)
+    particles = {"radius": radius, "mass": np.array([O.bodies[i].state.mass for i in sids]),
+                 "body_id": np.array(sids), "material": np.zeros(n, np.int32)}
+    T0 = None
+    if conduction:
+        particles["heat_capacity"] = particles["mass"] * p["specific_heat"]
+        particles["conductivity"] = np.full(n, p["conductivity"])
+        T0 = temperatures(sids)
+    attrs = {"dt": O.dt, "t0": t0, "t1": t0 + der["tau_steps"] * O.dt,
+             "sample_every": tm["sample_every"] if conduction else 1,
+             "scene": scenes.to_json(sc), "scene_file": os.path.abspath(path),
+             "tau_rotations": tm["tau"],
+             "engines": json.dumps(engine_settings())}
+    writer = RecordingWriter(out, particles, attrs, x0, T0,
+                             reference=tm["reference_periods"] > 0)
+    ok = False
+    timing = {}
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+    signal.signal(signal.SIGTERM, stop)
+    recorder = None
+    try:
+        engines = list(O.engines)
+        at = [type(e).__name__ for e in engines].index("InteractionLoop") + 1
+        if conduction:
+            recorder = Recorder(writer, sids[0], n, radius, particles["conductivity"],
+                                th["conductance_law"], tm["sample_every"])
+            builtins.recorder = recorder
+            engines.insert(at, PyRunner(iterPeriod=1, command="recorder.sample()", label="recorder_runner"))
+        O.engines = engines
+        positions_every = PyRunner(iterPeriod=tm["position_every"], initRun=True,
+                                   command="writer_position()", label="positions_runner")
+        builtins.writer_position = lambda: writer.add_position(O.time, positions(sids))
+        O.engines = O.engines + [positions_every]
+        progress.begin("record [t0, t1]", der["tau_steps"])
+        wall = time.monotonic()
+        run_steps(der["tau_steps"])
+        timing["seconds_record"] = time.monotonic() - wall
+        O.engines = [e for e in O.engines if e.label not in ("recorder_runner", "positions_runner")]
+        if recorder is not None:
+            recorder.flush()
+        writer.set_t1(positions(sids), temperatures(sids) if conduction else None)
+        for k in range(1, tm["reference_periods"] + 1):
+            if k == 1:
+                writer.add_reference(O.time, positions(sids), temperatures(sids) if conduction else None)
+            progress.begin(f"reference period {k}/{tm['reference_periods']}", der["tau_steps"])
+            wall = time.monotonic()
+            run_steps(der["tau_steps"])
+            timing.setdefault("seconds_reference_periods", []).append(time.monotonic() - wall)
+            writer.add_reference(O.time, positions(sids), temperatures(sids) if conduction else None)
+        ok = True
+    except KeyboardInterrupt as e:
+        print(f"[drum] interrupted ({e}): {out} keeps every complete sample, complete = false",
+              file=sys.stderr, flush=True)
+    finally:
+        if recorder is not None and not ok:
+            try:
+                recorder.flush()
+            except Exception:
+                pass
+        writer.close(complete=ok, **{k: np.asarray(v) for k, v in timing.items()})
+    print(f"[drum] wrote {out} ({'complete' if ok else 'INCOMPLETE'})", flush=True)
+    if not ok:
+        sys.exit(1)
+
+
+main()
