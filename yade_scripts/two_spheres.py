@@ -8,7 +8,7 @@ import sys
 
 from yade import (O, FlowEngine, ForceResetter, FrictMat, InsertionSortCollider, InteractionLoop,
                   Bo1_Sphere_Aabb, Ig2_Sphere_Sphere_ScGeom, Ip2_FrictMat_FrictMat_FrictPhys,
-                  Law2_ScGeom_FrictPhys_CundallStrack, NewtonIntegrator, ThermalEngine,
+                  Law2_ScGeom_FrictPhys_CundallStrack, NewtonIntegrator, PyRunner, ThermalEngine,
                   ThermalState, utils)
 
 out = sys.argv[1]
@@ -41,11 +41,17 @@ O.run(1, True)                                     # the engine's first step set
 O.bodies[ids[0]].state.temp, O.bodies[ids[1]].state.temp = T1, T2
 hist = {"time": [], "T1": [], "T2": []}
 t_start = O.time
-for _ in range(int(steps)):
-    O.run(1, True)
-    hist["time"].append(O.time - t_start)
+
+
+def sample():
+    hist["time"].append(O.time + O.dt - t_start)   # after this step's heat update
     hist["T1"].append(O.bodies[ids[0]].state.temp)
     hist["T2"].append(O.bodies[ids[1]].state.temp)
+
+
+# a PyRunner after the heat engine (one O.run per step would cost 40 ms each)
+O.engines = O.engines[:-1] + [PyRunner(iterPeriod=1, command="sample()"), O.engines[-1]]
+O.run(int(steps), True)
 hist.update(r1=r1, r2=r2, overlap=overlap, dt=dt, k=K,
             C1=O.bodies[ids[0]].state.mass * CP, C2=O.bodies[ids[1]].state.mass * CP,
             penetration=O.interactions[ids[0], ids[1]].geom.penetrationDepth)

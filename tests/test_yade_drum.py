@@ -1,0 +1,169 @@
+"""The YADE side, on tiny scenes: physics of the heat engine, exactness of the
+recording, engines per effect, refusal of bad input, crash safety, batch runs."""
+import json
+import os
+import signal
+import subprocess
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from extrapolate.collisions import build_table
+from extrapolate.extrapolation import Settings, run
+from extrapolate.recording import read_recording
+from extrapolate.replay import replay
+from yade_run import DRUM, TINY, TWO_SPHERES, needs_yade, yade
+
+pytestmark = [needs_yade, pytest.mark.yade]
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tiny") / "tiny.h5"
+    yade(DRUM, TINY, out)
+    return out
+
+
+def test_two_spheres_follow_the_analytic_solution(tmp_path):
+    out = tmp_path / "two.json"
+    r1, r2, overlap, steps, dt = 0.005, 0.003, 1e-5, 3000, 1e-4
+    yade(TWO_SPHERES, out, r1, r2, overlap, steps, dt)
+    h = json.load(open(out))
+    t, d = np.array(h["time"]), np.array(h["T1"]) - np.array(h["T2"])
+    H = 2 * (2 * h["k"]) * r1 * r2 / (r1 + r2 - overlap)      # YADE's default law, W/K
+    rate = H * (1 / h["C1"] + 1 / h["C2"])                     # 1/s
+    assert rate * t[-1] > 0.5                                  # a real decay, not a flat line
+    np.testing.assert_allclose(d, 20.0 * np.exp(-rate * t), rtol=1e-3)
+    # and exactly the explicit Euler form of it, step by step
+    np.testing.assert_allclose(d, 20.0 * (1 - rate * dt) ** np.arange(1, steps + 1), rtol=1e-12)
+    E = h["C1"] * np.array(h["T1"]) + h["C2"] * np.array(h["T2"])
+    np.testing.assert_allclose(E, h["C1"] * 30.0 + h["C2"] * 10.0, rtol=1e-13)
+
+
+def test_recorded_conductances_are_the_engines(tiny):
+    """Replaying [t0, t1] with YADE's own scheme from T(t0) gives YADE's T(t1)."""
+    rec = read_recording(tiny)
+    assert rec.complete and rec.n_contact_rows > 100 * len(rec.sample_time)
+    table = build_table(*rec.contacts(), max_slots=1)
+    T, _ = replay(rec.T0, rec.heat_capacity, table, rec.dt, "dem")
+    assert np.ptp(rec.T1 - rec.T0) > 1.0                       # heat really moved
+    np.testing.assert_allclose(T, rec.T1, rtol=0, atol=1e-9)
+
+
+def test_energy_conserved_and_bounded_in_the_drum(tiny):
+    rec = read_recording(tiny)
+    C = rec.heat_capacity
+    ref = rec.read("/reference/temperature")
+    E = np.concatenate([[C @ rec.T0, C @ rec.T1], ref @ C])
+    np.testing.assert_allclose(E, E[0], rtol=1e-13)
+    assert ref.min() >= 10.0 - 1e-12 and ref.max() <= 30.0 + 1e-12
+    assert np.count_nonzero(rec.T0 == 30.0) == rec.n // 2      # hot and cold halves
+
+
+def test_recording_layout(tiny):
+    rec = read_recording(tiny)
+    with h5py.File(tiny) as f:
+        assert f.attrs["complete"]
+        np.testing.assert_allclose(np.diff(f["/record/sample_time"][()]), rec.dt, rtol=1e-6)
+        assert f["/reference/time"].shape == (3,)
+        np.testing.assert_allclose(np.diff(f["/reference/time"][()]), rec.tau, rtol=1e-6)
+        np.testing.assert_allclose(f["/reference/temperature"][0], rec.T1)
+        assert len(f["/record/positions/time"]) == 10          # every 100 of 1000 steps
+        scene = json.loads(f.attrs["scene"])
+        assert scene["scene"]["name"] == "tiny"
+    # particles stay in the drum
+    assert np.hypot(rec.x1[:, 0], rec.x1[:, 1]).max() < 0.06
+
+
+def test_extrapolation_of_a_yade_recording(tiny, tmp_path):
+    attrs = run(tiny, tmp_path / "x.h5", Settings(periods=3, scheme="dem"), progress=False)
+    assert attrs["recorded_period_max_error"] < 1e-9
+    assert attrs["energy_relative_drift"] < 1e-12
+
+
+EFFECT_CASES = {
+    "everything": ["gravity", "rotation", "rolling_resistance", "conduction"],
+    "no conduction": ["gravity", "rotation", "rolling_resistance"],
+    "no rolling resistance": ["gravity", "rotation", "conduction"],
+    "no rotation": ["gravity", "conduction"],
+    "no gravity": ["rotation", "conduction"],
+}
+
+
+@pytest.mark.parametrize("case", list(EFFECT_CASES))
+def test_each_effect_gets_exactly_its_engines(tmp_path, case):
+    effects = EFFECT_CASES[case]
+    out = tmp_path / "e.h5"
+    yade(DRUM, TINY, out, "scene.effects=" + json.dumps(effects), "drum.rotation_period=0.1",
+         "time.settle=0.01", "time.reference_periods=0", "time.position_every=1000")
+    with h5py.File(out) as f:
+        got = json.loads(f.attrs["engines"])
+        has_contacts = "/record/contacts/i" in f
+    engines = set(got["engines"]) - {"PyRunner"}
+    core = {"ForceResetter", "InsertionSortCollider", "InteractionLoop", "NewtonIntegrator"}
+    assert core <= engines
+    assert ("ThermalEngine" in engines) == ("conduction" in effects) == has_contacts
+    assert "FlowEngine" not in engines                          # present only as a dead stub
+    assert ("RotationEngine" in engines) == ("rotation" in effects)
+    assert got["gravity"] == ([0, -9.81, 0] if "gravity" in effects else [0, 0, 0])
+    assert got["rolling_moment"] == ("rolling_resistance" in effects)
+    assert got["rolling_eta"] == (0.002 if "rolling_resistance" in effects else 0.0)
+    if "conduction" in effects:
+        assert got["thermal"] == {"conduction": True, "advection": False, "fluidConduction": False,
+                                  "thermoMech": False, "solidThermoMech": False,
+                                  "fluidThermoMech": False, "useKernMethod": False,
+                                  "useHertzMethod": False, "ompThreads": 1}
+
+
+@pytest.mark.parametrize("override,match", [
+    ("particles.count=100000", "the fill does not fit the drum"),
+    ("time.dt=0.01", "above the DEM stability limit"),
+    ("particles.specific_heat=0.001", "explicit heat-conduction limit"),
+    ("particles.colour=1", "unknown scene key"),
+])
+def test_bad_input_refused_before_any_step(tmp_path, override, match):
+    out = tmp_path / "bad.h5"
+    p = yade(DRUM, TINY, out, override, check=False, timeout=60)
+    assert p.returncode != 0
+    assert match in p.stderr
+    assert "[drum] settle" not in p.stdout and not out.exists()
+
+
+def test_interrupted_run_leaves_readable_file(tmp_path):
+    out = tmp_path / "int.h5"
+    p = subprocess.Popen(["yade", "-n", "-x", DRUM, TINY, str(out), "time.tau=5",
+                          "time.settle=0.01", "drum.rotation_period=0.2"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:                 # wait for samples on disk
+        time.sleep(1)
+        if out.exists():
+            try:
+                if len(read_recording(out).sample_time) > 0:
+                    break
+            except Exception:
+                pass
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode != 0 and "complete = false" in err
+    rec = read_recording(out)
+    assert not rec.complete and len(rec.sample_time) > 0
+    sample, i, j, h = rec.contacts()
+    assert sample.max() == len(rec.sample_time) - 1           # whole samples only
+    assert np.all(np.isfinite(h)) and np.all(i < j)
+
+
+def test_yade_batch_table_overrides_scene(tmp_path):
+    table = tmp_path / "runs.table"
+    table.write_text("description scene out particles.count time.reference_periods\n"
+                     f"a '{TINY}' '{tmp_path / 'a.h5'}' 150 0\n"
+                     f"b '{TINY}' '{tmp_path / 'b.h5'}' 120 0\n")
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    p = subprocess.run(["yade-batch", "--disable-pynotify", "-j", "2", "--job-threads", "1",
+                        str(table), DRUM], capture_output=True, text=True, timeout=300,
+                       cwd=tmp_path, env=env)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    assert read_recording(tmp_path / "a.h5").n == 150
+    assert read_recording(tmp_path / "b.h5").n == 120
