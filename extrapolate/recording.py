@@ -51,6 +51,18 @@ class RecordingError(ValueError):
     """A recording file that lacks what the extrapolation needs."""
 
 
+def _open(path):
+    """Open for reading, as an SWMR reader where possible (a file whose
+    writer is still running, or died); plainly if this process already has
+    the file open without SWMR."""
+    try:
+        return h5py.File(path, "r", swmr=True)
+    except OSError as e:
+        if "SWMR read access flag" not in str(e):
+            raise
+        return h5py.File(path, "r")
+
+
 @dataclasses.dataclass
 class Recording:
     """One recorded period, in memory except for the contact rows.
@@ -95,7 +107,7 @@ class Recording:
     def contacts(self, start: int = 0, stop: int | None = None):
         """Contact rows [start, stop) as (sample, i, j, conductance) arrays."""
         stop = self.n_contact_rows if stop is None else min(stop, self.n_contact_rows)
-        with h5py.File(self.path, "r", swmr=True) as f:
+        with _open(self.path) as f:
             g = f["/record/contacts"]
             return (g["sample"][start:stop].astype(np.int64),
                     g["i"][start:stop].astype(np.int64),
@@ -103,7 +115,7 @@ class Recording:
                     g["conductance"][start:stop].astype(np.float64))
 
     def read(self, name: str) -> np.ndarray:
-        with h5py.File(self.path, "r", swmr=True) as f:
+        with _open(self.path) as f:
             return f[name][()]
 
 
@@ -121,7 +133,7 @@ def read_recording(path: str) -> Recording:
     Works on an incomplete file (a run that died): only complete samples count.
     """
     try:
-        f = h5py.File(path, "r", swmr=True)
+        f = _open(path)
     except OSError as e:
         raise RecordingError(f"{path}: not a readable HDF5 file ({e})") from None
     with f:

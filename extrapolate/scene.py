@@ -64,8 +64,11 @@ SCHEMA = {
     },
 }
 
-#: DEM step as a fraction of the Rayleigh time, above which a scene is refused
-RAYLEIGH_FRACTION = 0.3
+#: DEM step as a fraction of the Rayleigh time, above which a scene is refused.
+#: Measured: the paper's drum (Hertz-Mindlin, restitution 0.2, r = 5 mm)
+#: blew up in YADE within a second of rotation at dt = 1e-4 s (0.23 T_R) and
+#: ran stably at 5e-5 s (0.115 T_R).
+RAYLEIGH_FRACTION = 0.15
 #: the explicit heat step is refused above this fraction of its limit
 THERMAL_FRACTION = 1.0
 #: most contacts a sphere has in a dense packing, and the largest overlap

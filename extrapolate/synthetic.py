@@ -58,19 +58,23 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
     pairs = tree.query_pairs(2.2 * radius, output_type="ndarray")
     want = int(coordination * n / 2)
     pairs = pairs[rng.permutation(len(pairs))[:want]]
-    rows = []                                  # (sample, i, j, H)
-    for i, j in pairs:
-        s = int(rng.integers(0, samples))
-        while s < samples:
-            m = int(rng.geometric(1.0 / mean_duration))
-            e = min(samples, s + m)
-            hs = h0 * (1 + 0.01 * rng.standard_normal(e - s))
-            rows.extend((q, i, j, hq) for q, hq in zip(range(s, e), hs))
-            s = e + int(rng.geometric(1.0 / mean_duration))
-    rows.sort(key=lambda r: r[0])
-    arr = np.array(rows, dtype=float).reshape(-1, 4)
-    sample, ci, cj, ch = arr[:, 0].astype(np.int64), arr[:, 1].astype(np.int64), \
-        arr[:, 2].astype(np.int64), arr[:, 3]
+    # per pair, alternating gaps and collisions with geometric lengths (samples)
+    m = int(samples / mean_duration) + 8
+    gap = rng.geometric(1.0 / mean_duration, (len(pairs), m))
+    gap[:, 0] = rng.integers(0, samples, len(pairs))        # first contact anywhere
+    dur = rng.geometric(1.0 / mean_duration, (len(pairs), m))
+    start = np.cumsum(gap + np.hstack([np.zeros((len(pairs), 1), int), dur[:, :-1]]), axis=1)
+    stop = np.minimum(start + dur, samples)
+    ok = start < samples
+    pid, start, length = np.nonzero(ok)[0], start[ok], (stop - start)[ok]
+    # expand each collision into one row per sample
+    row_pair = np.repeat(pid, length)
+    offset = np.arange(length.sum()) - np.repeat(np.cumsum(length) - length, length)
+    sample = np.repeat(start, length) + offset
+    order = np.argsort(sample, kind="stable")
+    sample, row_pair = sample[order], row_pair[order]
+    ci, cj = pairs[row_pair, 0].astype(np.int64), pairs[row_pair, 1].astype(np.int64)
+    ch = h0 * (1 + 0.01 * rng.standard_normal(len(sample)))
     T0 = np.where(x0[:, 0] < 0, 30.0, 10.0)
     t0 = 1.0
     t1 = t0 + samples * sample_every * dt

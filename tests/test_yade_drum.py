@@ -70,7 +70,7 @@ def test_recording_layout(tiny):
         assert f["/reference/time"].shape == (3,)
         np.testing.assert_allclose(np.diff(f["/reference/time"][()]), rec.tau, rtol=1e-6)
         np.testing.assert_allclose(f["/reference/temperature"][0], rec.T1)
-        assert len(f["/record/positions/time"]) == 10          # every 100 of 1000 steps
+        assert len(f["/record/positions/time"]) == 10          # every 200 of 2000 steps
         scene = json.loads(f.attrs["scene"])
         assert scene["scene"]["name"] == "tiny"
     # particles stay in the drum

@@ -156,18 +156,16 @@ def rolling_stiffness(sc):
 class Recorder:
     """Samples contacts, buffers them and writes whole samples."""
 
-    def __init__(self, writer, first_sphere, n, radius, conductivity, law, every):
-        self.w, self.first, self.n = writer, first_sphere, n
-        self.r, self.k, self.law, self.every = radius, conductivity, law, every
-        self.iter0 = O.iter
+    def __init__(self, writer, first_sphere, radius, conductivity, law):
+        self.w, self.first = writer, first_sphere
+        self.r, self.k, self.law = radius, conductivity, law
         self.buf, self.times, self.count = [], [], 0
         self.last_flush = time.monotonic()
 
     def sample(self):
         """Called by a PyRunner after the InteractionLoop, before the heat
-        engine: the contacts it sees are the ones the engine uses this step."""
-        if (O.iter - self.iter0) % self.every:
-            return
+        engine, every `every` steps from t0: the contacts it sees are the
+        ones the engine uses at this step."""
         first = self.first
         rows = [(i.id1, i.id2, i.geom.penetrationDepth) for i in O.interactions
                 if i.isReal and i.id1 >= first and i.id2 >= first]
@@ -207,6 +205,21 @@ def conductance(r1, r2, k1, k2, overlap, law):
 
 def positions(sids):
     return np.array([tuple(O.bodies[i].state.pos) for i in sids])
+
+
+class BlewUp(RuntimeError):
+    """Particles left the drum: the DEM went unstable."""
+
+
+def inside(x, sc):
+    """x (N, 3), m, unchanged if every particle is inside the drum; raises BlewUp."""
+    r = np.hypot(x[:, 0], x[:, 1])
+    L = sc["drum"]["length"]
+    out = (r > sc["drum"]["radius"]) | (x[:, 2] < 0) | (x[:, 2] > L) | ~np.isfinite(r)
+    if out.any():
+        raise BlewUp(f"{out.sum()} particles left the drum at t = {O.time:.4f} s: the DEM is "
+                     "unstable (reduce time.dt)")
+    return x
 
 
 def temperatures(sids):
@@ -274,7 +287,11 @@ def main():
         for i, is_hot in zip(sids, hot):
             O.bodies[i].state.temp = th["hot_temperature"] if is_hot else th["cold_temperature"]
     t0 = O.time
-    x0 = positions(sids)
+    try:
+        x0 = inside(positions(sids), sc)
+    except BlewUp as e:
+        print(f"[drum] error: {e}", file=sys.stderr, flush=True)
+        sys.exit(1)
     particles = {"radius": radius, "mass": np.array([O.bodies[i].state.mass for i in sids]),
                  "body_id": np.array(sids), "material": np.zeros(n, np.int32)}
     T0 = None
@@ -300,10 +317,11 @@ def main():
         engines = list(O.engines)
         at = [type(e).__name__ for e in engines].index("InteractionLoop") + 1
         if conduction:
-            recorder = Recorder(writer, sids[0], n, radius, particles["conductivity"],
-                                th["conductance_law"], tm["sample_every"])
+            recorder = Recorder(writer, sids[0], radius, particles["conductivity"],
+                                th["conductance_law"])
             builtins.recorder = recorder
-            engines.insert(at, PyRunner(iterPeriod=1, command="recorder.sample()", label="recorder_runner"))
+            engines.insert(at, PyRunner(iterPeriod=tm["sample_every"], initRun=True,
+                                        command="recorder.sample()", label="recorder_runner"))
         O.engines = engines
         positions_every = PyRunner(iterPeriod=tm["position_every"], initRun=True,
                                    command="writer_position()", label="positions_runner")
@@ -316,7 +334,7 @@ def main():
         O.engines = [e for e in O.engines if e.label not in ("recorder_runner", "positions_runner")]
         if recorder is not None:
             recorder.flush()
-        writer.set_t1(positions(sids), temperatures(sids) if conduction else None)
+        writer.set_t1(inside(positions(sids), sc), temperatures(sids) if conduction else None)
         for k in range(1, tm["reference_periods"] + 1):
             if k == 1:
                 writer.add_reference(O.time, positions(sids), temperatures(sids) if conduction else None)
@@ -324,10 +342,11 @@ def main():
             wall = time.monotonic()
             run_steps(der["tau_steps"])
             timing.setdefault("seconds_reference_periods", []).append(time.monotonic() - wall)
-            writer.add_reference(O.time, positions(sids), temperatures(sids) if conduction else None)
+            writer.add_reference(O.time, inside(positions(sids), sc),
+                                 temperatures(sids) if conduction else None)
         ok = True
-    except KeyboardInterrupt as e:
-        print(f"[drum] interrupted ({e}): {out} keeps every complete sample, complete = false",
+    except (KeyboardInterrupt, BlewUp) as e:
+        print(f"[drum] stopped ({e}): {out} keeps every complete sample, complete = false",
               file=sys.stderr, flush=True)
     finally:
         if recorder is not None and not ok:
@@ -341,4 +360,5 @@ def main():
         sys.exit(1)
 
 
-main()
+if __name__ == "__main__":
+    main()
