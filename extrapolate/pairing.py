@@ -7,8 +7,11 @@ recorded role.  Over all bijections, sum_j |x_t1[f[j]] - x_t0[j]| is minimal.
 The optimum is exact, not approximate, and found on a sparse graph:
 
 1. candidate edges: each place's k nearest particles (k-d tree);
-2. ``scipy.sparse.csgraph.min_weight_full_bipartite_matching`` on them; k is
-   doubled until a full matching exists;
+2. a min-cost perfect matching on them by successive shortest augmenting
+   paths (numba; scipy 1.10's ``min_weight_full_bipartite_matching`` was
+   measured 10-100x slower on these graphs and can loop forever on
+   infeasible ones, scipy issue 17269; its Hopcroft-Karp took 37 s where
+   this takes 0.08 s); k is doubled until a perfect matching exists;
 3. a certificate of global optimality from LP duality: potentials u (places)
    and v (particles) with u_j + v_i = c_ji on the matching and
    u_j + v_i <= c_ji on candidate edges come from one shortest-path solve on
@@ -21,8 +24,6 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import maximum_bipartite_matching, min_weight_full_bipartite_matching
 from scipy.spatial import cKDTree
 
 
@@ -65,24 +66,140 @@ def _check(x, name):
     return x
 
 
+@numba.njit(cache=True)
+def _heap_push(hd, hc, size, d, c):
+    k = size
+    hd[k] = d
+    hc[k] = c
+    while k > 0:
+        p = (k - 1) // 2
+        if hd[p] <= hd[k]:
+            break
+        hd[p], hd[k] = hd[k], hd[p]
+        hc[p], hc[k] = hc[k], hc[p]
+        k = p
+    return size + 1
+
+
+@numba.njit(cache=True)
+def _heap_pop(hd, hc, size):
+    d, c = hd[0], hc[0]
+    size -= 1
+    hd[0], hc[0] = hd[size], hc[size]
+    k = 0
+    while True:
+        a, b, m = 2 * k + 1, 2 * k + 2, k
+        if a < size and hd[a] < hd[m]:
+            m = a
+        if b < size and hd[b] < hd[m]:
+            m = b
+        if m == k:
+            break
+        hd[m], hd[k] = hd[k], hd[m]
+        hc[m], hc[k] = hc[k], hc[m]
+        k = m
+    return d, c, size
+
+
+@numba.njit(cache=True)
+def _shortest_augmenting_paths(n, indptr, cols, cost, v):
+    """Min-cost perfect matching on a sparse bipartite graph (rows in CSR),
+    by successive shortest augmenting paths (Dijkstra on reduced costs, as in
+    Jonker & Volgenant), after column and row reductions and a greedy start.
+    v : (n,) column potentials to start from (the column minima).
+    Returns col_of_row, or an array starting with -1 if no perfect matching."""
+    inf = np.inf
+    u = np.zeros(n)
+    col_of = -np.ones(n, np.int64)
+    row_of = -np.ones(n, np.int64)
+    for j in range(n):                   # v: column reduction; u: row reduction on top
+        best, bi = inf, -1
+        for e in range(indptr[j], indptr[j + 1]):
+            if cost[e] - v[cols[e]] < best:
+                best, bi = cost[e] - v[cols[e]], cols[e]
+        u[j] = best
+        if bi >= 0 and row_of[bi] < 0:
+            row_of[bi] = j
+            col_of[j] = bi
+    dist = np.full(n, inf)
+    pred = -np.ones(n, np.int64)
+    done = np.zeros(n, np.bool_)
+    touched = np.empty(n, np.int64)
+    hd = np.empty(len(cost) + n)
+    hc = np.empty(len(cost) + n, np.int64)
+    for s in range(n):
+        if col_of[s] >= 0:
+            continue
+        nt, size = 0, 0
+        for e in range(indptr[s], indptr[s + 1]):
+            i = cols[e]
+            d = cost[e] - u[s] - v[i]
+            if d < dist[i]:
+                if dist[i] == inf:
+                    touched[nt] = i
+                    nt += 1
+                dist[i] = d
+                pred[i] = s
+                size = _heap_push(hd, hc, size, d, i)
+        sink, D = -1, 0.0
+        while size > 0:
+            d, i, size = _heap_pop(hd, hc, size)
+            if done[i] or d > dist[i]:
+                continue
+            done[i] = True
+            if row_of[i] < 0:
+                sink, D = i, d
+                break
+            r = row_of[i]
+            for e in range(indptr[r], indptr[r + 1]):
+                i2 = cols[e]
+                if done[i2]:
+                    continue
+                nd = d + cost[e] - u[r] - v[i2]
+                if nd < dist[i2]:
+                    if dist[i2] == inf:
+                        touched[nt] = i2
+                        nt += 1
+                    dist[i2] = nd
+                    pred[i2] = r
+                    size = _heap_push(hd, hc, size, nd, i2)
+        if sink < 0:
+            col_of[0] = -1
+            return col_of
+        # potentials: Johnson's reweighting by the distances, capped at D
+        for k in range(nt):
+            i = touched[k]
+            if done[i] and i != sink and dist[i] < D:
+                delta = D - dist[i]
+                v[i] -= delta
+                u[row_of[i]] += delta
+        u[s] += D
+        i = sink
+        while True:                      # augment along the path
+            r = pred[i]
+            prev = col_of[r]
+            col_of[r] = i
+            row_of[i] = r
+            if r == s:
+                break
+            i = prev
+        for k in range(nt):
+            i = touched[k]
+            dist[i] = inf
+            done[i] = False
+            pred[i] = -1
+    return col_of
+
+
 def _solve(rows, cols, cost, n):
     """Min-weight full matching on the edge list; returns col_of_row or None."""
-    # every full matching has n edges, so a constant shift keeps the optimum
-    # and keeps zero-length edges from vanishing from the sparse matrix; a
-    # small one: nearly uniform costs make the solver crawl (measured 100x)
-    shift = 1e-3 * cost.mean() if cost.mean() > 0 else 1.0
-    g = csr_matrix((cost + shift, (rows, cols)), shape=(n, n))
-    # scipy < 1.11 can loop forever on an infeasible graph (scipy issue
-    # 17269): test feasibility with Hopcroft-Karp first
-    if np.any(maximum_bipartite_matching(g, perm_type="column") < 0):
-        return None
-    try:
-        r, c = min_weight_full_bipartite_matching(g)
-    except ValueError:
-        return None
-    out = np.empty(n, np.int64)
-    out[r] = c
-    return out
+    order = np.lexsort((cols, rows))
+    indptr = np.searchsorted(rows[order], np.arange(n + 1))
+    v = np.full(n, np.inf)
+    np.minimum.at(v, cols, cost)
+    out = _shortest_augmenting_paths(n, indptr, cols[order].astype(np.int64),
+                                     cost[order].astype(np.float64), v)
+    return None if out[0] < 0 else out
 
 
 def _pair_group(a, b, k=8, tol=1e-12):
