@@ -131,27 +131,10 @@ def _shortest_augmenting_paths(n, indptr, cols, cost, v):
         if col_of[s] >= 0:
             continue
         nt, size = 0, 0
-        for e in range(indptr[s], indptr[s + 1]):
-            i = cols[e]
-            d = cost[e] - u[s] - v[i]
-            if d < dist[i]:
-                if dist[i] == inf:
-                    touched[nt] = i
-                    nt += 1
-                dist[i] = d
-                pred[i] = s
-                size = _heap_push(hd, hc, size, d, i)
+        r, d = s, 0.0                    # grow the tree from row s
         sink, D = -1, 0.0
-        while size > 0:
-            d, i, size = _heap_pop(hd, hc, size)
-            if done[i] or d > dist[i]:
-                continue
-            done[i] = True
-            if row_of[i] < 0:
-                sink, D = i, d
-                break
-            r = row_of[i]
-            for e in range(indptr[r], indptr[r + 1]):
+        while True:
+            for e in range(indptr[r], indptr[r + 1]):     # relax row r's edges
                 i2 = cols[e]
                 if done[i2]:
                     continue
@@ -163,6 +146,19 @@ def _shortest_augmenting_paths(n, indptr, cols, cost, v):
                     dist[i2] = nd
                     pred[i2] = r
                     size = _heap_push(hd, hc, size, nd, i2)
+            i = -1
+            while size > 0:                                # closest column not yet done
+                d, c, size = _heap_pop(hd, hc, size)
+                if not done[c] and d <= dist[c]:
+                    i = c
+                    break
+            if i < 0:
+                break
+            done[i] = True
+            if row_of[i] < 0:
+                sink, D = i, d
+                break
+            r = row_of[i]
         if sink < 0:
             col_of[0] = -1
             return col_of

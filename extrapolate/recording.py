@@ -15,7 +15,6 @@ sees half a sample.  ``complete`` turns true only in :meth:`RecordingWriter.clos
 from __future__ import annotations
 
 import dataclasses
-import json
 
 import h5py
 import numpy as np
@@ -312,8 +311,3 @@ class RecordingWriter:
             for k, v in attrs.items():
                 f.attrs[k] = v
             f.attrs["complete"] = bool(complete)
-
-
-def scene_of(rec: Recording) -> dict:
-    """The scene description stored in a recording (JSON text), or {}."""
-    return json.loads(rec.scene) if rec.scene else {}

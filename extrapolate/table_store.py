@@ -46,7 +46,6 @@ class TableStore:
         self.slot = float(group.attrs["slot_seconds"])
         self.bounds = self._bounds(int(chunk_rows), whole_slots)
         self._cache = [] if self.rows * ROW_BYTES <= cache_bytes else None
-        self.nbytes = self.rows * ROW_BYTES
 
     def _bounds(self, chunk, whole_slots):
         out, a = [], 0
