@@ -125,3 +125,21 @@ def test_help_explains_units():
                          capture_output=True, text=True, check=True).stdout
     for word in ("DEM steps", "seconds", "--periods", "--scheme", "--sample-every"):
         assert word in out
+
+
+def test_positions_inside_a_period_join_the_boundaries(recording, tmp_path):
+    """Where a particle is at the start of period k (playing its role's t0
+    position) is where it was at the end of period k - 1, up to the pairing
+    distance of that role."""
+    path, d = recording
+    run(path, tmp_path / "x.h5", Settings(periods=4), progress=False)
+    with h5py.File(tmp_path / "x.h5") as f:
+        X = f["/periods/position"][()]
+        fext = f["/pairing/f_ext"][()]
+        gap = f["/pairing/distance"][()]
+    for k in (1, 2, 4):
+        p = motion.roles(fext, k)
+        start = motion.place(d["x0"], p)            # at t1 + (k - 1) tau, from the recording
+        jump = np.empty(len(p))
+        jump[p] = gap                                 # by particle: its role's pairing distance
+        np.testing.assert_allclose(np.linalg.norm(start - X[k - 1], axis=1), jump, atol=1e-12)
