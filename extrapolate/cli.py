@@ -39,10 +39,12 @@ def parser():
     r.add_argument("--sample-every", type=_positive_int, default=1, metavar="N",
                    help="sampling factor n: keep every N-th recorded contact sample; a kept "
                         "contact acts for N x (recording's sample_every) x dt seconds (default 1)")
-    r.add_argument("--max-duration", type=_duration, default=None, metavar="STEPS",
+    r.add_argument("--max-duration", type=_duration, default=10, metavar="STEPS",
                    help="maximum collision duration Delta t_c^max, in DEM steps (dt each); "
                         "longer collisions are split into pieces of at most this many steps, "
-                        "rounded down to whole kept samples; 'none' keeps them whole (default)")
+                        "rounded down to whole kept samples (at least one); 'none' keeps them "
+                        "whole, which ignores that a long contact shares its particles with "
+                        "others (default 10, the paper's setting)")
     r.add_argument("--scheme", choices=SCHEMES, default="exact",
                    help="paper: explicit Eqs. 7-8, one collision at a time; exact: each "
                         "collision as the exact two-body solution; dem: the DEM's explicit "

@@ -29,7 +29,7 @@ class Settings:
     """What an extrapolation is asked to do."""
     periods: int = 100            # K, periods after t1
     sample_every: int = 1         # n, keep every n-th recorded contact sample
-    max_duration: int | None = None   # DEM steps; None: collisions kept whole
+    max_duration: int | None = 10     # DEM steps (the paper's setting); None: kept whole
     scheme: str = "exact"
     save_every: int = 1           # store every s-th period boundary (and the last)
     chunk_rows: int = 1 << 22     # table rows per chunk in the replay
