@@ -14,7 +14,6 @@ import statistics
 import tempfile
 import time
 
-import numpy as np
 
 from extrapolate import synthetic
 from extrapolate.collisions import build_table
