@@ -1,7 +1,7 @@
 """Recording files: the HDF5 interface between a DEM run and the extrapolation.
 
 The schema is ``shared/design/data-contract.md`` (names kept) plus what this
-project adds beside it; ``docs/schema.md`` in the README lists every name.
+project adds beside it; the README's "The files" section lists every name.
 All values are SI and every dataset carries a ``units`` attribute.
 
 Writing is crash-safe: :class:`RecordingWriter` creates every dataset up front,

@@ -83,13 +83,7 @@ def _jacobi(T, C, i, j, h, start, dt, flux, sumh):
             if worst > MAX_SUBSTEPS:
                 # stiffer than sub-stepping can afford: each contact of the
                 # slot as the exact two-body solution over dt
-                for k in range(r, e):
-                    a = i[k]
-                    b = j[k]
-                    x = h[k] * dt * (1.0 / C[a] + 1.0 / C[b])
-                    q = -np.expm1(-x) * (T[a] - T[b]) * (C[a] * C[b] / (C[a] + C[b]))
-                    T[a] -= q / C[a]
-                    T[b] += q / C[b]
+                _pairwise(T, C, i[r:e], j[r:e], h[r:e], np.full(e - r, dt), 1)
                 r = e
                 continue
             n_sub = int(np.ceil(worst))

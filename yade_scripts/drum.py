@@ -312,6 +312,10 @@ def main():
     def stop(signum, frame):
         raise KeyboardInterrupt(f"signal {signum}")
     signal.signal(signal.SIGTERM, stop)
+    def snapshot():
+        """Positions (checked inside the drum) and temperatures now."""
+        return inside(positions(sids), sc), temperatures(sids) if conduction else None
+
     recorder = None
     try:
         engines = list(O.engines)
@@ -334,16 +338,16 @@ def main():
         O.engines = [e for e in O.engines if e.label not in ("recorder_runner", "positions_runner")]
         if recorder is not None:
             recorder.flush()
-        writer.set_t1(inside(positions(sids), sc), temperatures(sids) if conduction else None)
+        x1, T1 = snapshot()
+        writer.set_t1(x1, T1)
+        if tm["reference_periods"]:
+            writer.add_reference(O.time, x1, T1)
         for k in range(1, tm["reference_periods"] + 1):
-            if k == 1:
-                writer.add_reference(O.time, positions(sids), temperatures(sids) if conduction else None)
             progress.begin(f"reference period {k}/{tm['reference_periods']}", der["tau_steps"])
             wall = time.monotonic()
             run_steps(der["tau_steps"])
             timing.setdefault("seconds_reference_periods", []).append(time.monotonic() - wall)
-            writer.add_reference(O.time, inside(positions(sids), sc),
-                                 temperatures(sids) if conduction else None)
+            writer.add_reference(O.time, *snapshot())
         ok = True
     except (KeyboardInterrupt, BlewUp) as e:
         print(f"[drum] stopped ({e}): {out} keeps every complete sample, complete = false",
