@@ -31,14 +31,3 @@ def place(recorded, p):
     out = np.empty_like(np.asarray(recorded, dtype=np.float64))
     out[p] = recorded
     return out
-
-
-def positions_at_boundaries(f, x_t1, periods):
-    """(periods + 1, N, 3) float, m: every particle at t1 + k tau, k = 0..K.
-    At the end of period k the particle P_k[j] stands where j stood at t1."""
-    out = np.empty((periods + 1,) + np.shape(x_t1))
-    p = np.arange(len(f))
-    for k in range(periods + 1):
-        out[k] = place(x_t1, p)
-        p = p[f]
-    return out
