@@ -54,8 +54,9 @@ def main():
                 built = time.perf_counter() - t
                 rp = Replayer(rec.heat_capacity, rec.dt, scheme)
                 T = rec.T1[f].copy()
-                rp.apply(T, table)            # compile and warm up
-                s = median_time(lambda: rp.apply(T, table), args.repeat)
+                prepared = rp.prepare(table)   # once, as the driver does
+                rp.apply(T, prepared)          # compile and warm up
+                s = median_time(lambda: rp.apply(T, prepared), args.repeat)
                 rows = len(table["i"])
                 print(f"{n:>8} {'table (' + scheme + ')':<22} {built:>10.3f} {rows:>11}")
                 print(f"{n:>8} {'replay period (' + scheme + ')':<22} {s:>10.4f} {rows:>11} "

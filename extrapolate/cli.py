@@ -1,13 +1,18 @@
-"""Command line: ``python3 -m extrapolate run RECORDING.h5 ... -o OUT.h5``."""
+"""Command line: ``python3 -m extrapolate run|compare|vtk ...``."""
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
+from . import compare, timing, vtk
 from .extrapolation import Settings, run
 from .recording import RecordingError
 from .replay import SCHEMES
+
+#: fewer particles than this per Voronoi cell on average, and a cell mean is noise
+MIN_PER_CELL = 10
 
 
 def _positive_int(text):
@@ -57,11 +62,107 @@ def parser():
                    help="collision-table rows read per chunk during replay (default 4194304, "
                         "about 100 MB)")
     r.add_argument("--quiet", action="store_true", help="no progress line")
+
+    c = sub.add_parser("compare", help="extrapolation (and a twin DEM) against the full DEM",
+                       description="At every period boundary in both files: hot and cold "
+                                   "group means, Voronoi-cell errors (the paper's Eq. 9), "
+                                   "exchanged-energy error (Eq. 10), energy drift; the "
+                                   "recorded period's own error; the timing table.")
+    c.add_argument("recording", help="recording with reference periods (the full DEM)")
+    c.add_argument("extrapolation", help="extrapolation of that recording")
+    c.add_argument("--twin", metavar="TWIN.h5",
+                   help="recording of a twin DEM (same scene, time.perturbation > 0): "
+                        "its errors are the yardstick")
+    c.add_argument("--cells", type=_positive_int, default=200,
+                   help="Voronoi cells, seeds drawn among the DEM's particles (default 200)")
+    c.add_argument("--seed", type=int, default=0, help="seed of the Voronoi seeds (default 0)")
+    c.add_argument("--timing-periods", type=_positive_int, default=100, metavar="P",
+                   help="periods in the timing table's totals (default 100)")
+    c.add_argument("--json", action="store_true", help="print the report as JSON")
+    c.add_argument("--report", metavar="FILE", help="also write the report as JSON to FILE")
+
+    v = sub.add_parser("vtk", help="ParaView files of every period boundary",
+                       description="Write one .vtp per period boundary (positions in m, "
+                                   "temperature in K, radius in m) and a .pvd time series.")
+    v.add_argument("file", help="recording (its full-DEM reference) or extrapolation")
+    v.add_argument("outdir", help="folder to write")
+    v.add_argument("--name", default=None, help="file name prefix (default: the file's stem)")
     return p
+
+
+def report(args):
+    """The compare subcommand's report: errors, recorded period, timing."""
+    others = {"extrapolated": args.extrapolation}
+    if args.twin:
+        others["twin"] = args.twin
+    out = compare.compare(args.recording, others, cells=args.cells, seed=args.seed)
+    out["recorded_period"] = compare.recorded_period(args.recording, args.extrapolation,
+                                                     cells=args.cells, seed=args.seed)
+    try:
+        out["timing"] = timing.table(args.recording, args.extrapolation, args.timing_periods)
+    except ValueError as e:
+        out["timing"] = None
+        print(f"warning: no timing table: {e}", file=sys.stderr)
+    return out
+
+
+def summary(r):
+    """The report in a few lines of text."""
+    lines = [f"{r['particles']} particles, {r['cells']} Voronoi cells "
+             f"({r['particles_per_cell']['mean']:.1f} particles per cell, "
+             f"min {r['particles_per_cell']['min']})",
+             f"hot-cold gap: {r['gap_t0']:.3g} K at t0; last reference boundary "
+             f"{r['gap_last_over_t0']:.1%} of it"]
+    rp = r.get("recorded_period")
+    if rp:
+        lines.append(f"recorded period replayed from t0 (sampling + splitting): eps_rel "
+                     f"{rp['eps_rel']:.2%} at t1, max |dT| {rp['max_error']:.3g} K")
+    labels = [k for k in ("extrapolated", "twin") if k in r["others"]]
+    head = f"{'k':>4} {'time s':>8} {'gap K':>7}" + "".join(
+        f" {lab + ' eps_rel':>20} {'eps_abs K':>10} {'Eq.10':>8}" for lab in labels)
+    lines.append(head)
+    for row in r["boundaries"]:
+        if row["k"] == 0:
+            continue
+        line = f"{row['k']:>4} {row['time']:>8.2f} {row['gap']:>7.3f}"
+        for lab in labels:
+            e = row.get(lab)
+            line += (f" {e['eps_rel']:>20.2%} {e['eps_abs']:>10.4f} "
+                     f"{e.get('exchange_error', float('nan')):>8.2%}") if e else " " * 40
+        lines.append(line)
+    t = r.get("timing")
+    if t:
+        d, e = t["dem"], t["extrapolated"]
+        lines.append(f"{'seconds':<24} {'full DEM':>10} {'extrapolated':>13}")
+        for key, name in (("until_t1", "until t1"), ("pairing", "pairing"),
+                          ("table", "collision table"), ("one_period", "one period"),
+                          ("total", f"total, {t['periods']} periods")):
+            lines.append(f"{name:<24} {d[key]:>10.4g} {e[key]:>13.4g}")
+        lines.append(f"gain: {t['gain_per_period']:.0f}x per period, "
+                     f"{t['gain_total']:.1f}x over {t['periods']} periods")
+    return "\n".join(lines)
 
 
 def main(argv=None):
     args = parser().parse_args(argv)
+    try:
+        if args.command == "compare":
+            out = report(args)
+            if args.report:
+                with open(args.report, "w") as f:
+                    json.dump(out, f, indent=1)
+            print(json.dumps(out, indent=1) if args.json else summary(out))
+            if out["particles_per_cell"]["mean"] < MIN_PER_CELL:
+                print(f"warning: {out['particles_per_cell']['mean']:.1f} particles per cell on "
+                      f"average: cell means are noise; use fewer --cells", file=sys.stderr)
+            return 0
+        if args.command == "vtk":
+            name = args.name or os.path.splitext(os.path.basename(args.file))[0]
+            print(vtk.export(args.file, args.outdir, name))
+            return 0
+    except (compare.CompareError, RecordingError, ValueError, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     settings = Settings(periods=args.periods, sample_every=args.sample_every,
                         max_duration=args.max_duration, scheme=args.scheme,
                         save_every=args.save_every, chunk_rows=args.chunk_rows)
@@ -70,7 +171,7 @@ def main(argv=None):
     except (RecordingError, ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    summary = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
-               if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured"))}
-    print(json.dumps(summary, indent=1))
+    shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
+             if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured"))}
+    print(json.dumps(shown, indent=1))
     return 0

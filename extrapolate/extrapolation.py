@@ -79,6 +79,8 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
         d.attrs["units"] = "1"
         f["/pairing/distance"] = np.linalg.norm(rec.x1[f_ext] - rec.x0, axis=1)
         f["/pairing/distance"].attrs["units"] = "m"
+        f["/particles/radius"] = rec.radius
+        f["/particles/radius"].attrs["units"] = "m"
         f["/periods/k"] = np.array(saved)
         f["/periods/time"] = rec.t1 + tau * np.array(saved, float)
         f["/periods/time"].attrs["units"] = "s"
@@ -95,19 +97,25 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
                         sample_factor=s.sample_every,
                         max_slots=-1 if max_slots is None else max_slots)
             del table
+            replayer = Replayer(rec.heat_capacity, slot, s.scheme)
             store = TableStore(f["table"], s.chunk_rows, whole_slots=s.scheme == "dem",
-                               cache_bytes=s.cache_bytes)
+                               cache_bytes=s.cache_bytes, prepare=replayer.prepare)
             seconds["table"] = time.perf_counter() - t
             f.attrs["table_rows"] = store.rows
             # the recorded period replayed from T(t0): how far sampling and
             # splitting alone are from the DEM at t1
             t = time.perf_counter()
-            replayer = Replayer(rec.heat_capacity, slot, s.scheme)
             T = rec.T0.copy()
             for chunk in store:
                 replayer.apply(T, chunk)
             seconds["recorded_period"] = time.perf_counter() - t
+            unhonoured = replayer.unhonoured      # in one pass over the table
             f.attrs["recorded_period_max_error"] = float(np.abs(T - rec.T1).max())
+            d = f.create_dataset("/recorded_period/temperature", data=T)
+            d.attrs["units"] = "K"
+            d.attrs["meaning"] = ("the recorded period [t0, t1] replayed from the DEM's T(t0): "
+                                  "compared with the DEM's T(t1), what sampling and collision "
+                                  "splitting cost")
         T = rec.T1.copy() if rec.thermal else None
         p = np.arange(rec.n)
         bar = Progress(s.periods, "periods", enabled=progress)
@@ -129,11 +137,12 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
                 out_row += 1
         seconds["replay"] = time.perf_counter() - t
         bar.close()
-        if replayer is not None and replayer.unhonoured:
+        if replayer is not None and unhonoured:
             what = "slots were sub-stepped" if s.scheme == "dem" else \
                 "collisions broke the explicit limit m H (1/Ci + 1/Cj) <= 1 and were applied exactly"
-            warnings.warn(f"scheme {s.scheme}: {replayer.unhonoured} {what}", stacklevel=2)
-            f.attrs["unhonoured"] = replayer.unhonoured
+            warnings.warn(f"scheme {s.scheme}: {unhonoured} {what} (of one pass over the table)",
+                          stacklevel=2)
+            f.attrs["unhonoured"] = unhonoured
         for k, v in seconds.items():
             f.attrs[f"seconds_{k}"] = v
         f.attrs["seconds_per_period"] = seconds["replay"] / max(1, s.periods)

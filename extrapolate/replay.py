@@ -35,26 +35,32 @@ MAX_SUBSTEPS = 64
 _CODE = {"paper": 0, "exact": 1}
 
 
-@numba.njit(cache=True, nogil=True)
-def _pairwise(T, C, i, j, h, dur, code):
-    """Sequential pair updates; returns the number of exact fall-backs."""
+def _pair_weights(C, i, j, h, dur, code):
+    """Per row, the fractions (alpha, beta) of the difference T_i - T_j that
+    leave i and enter j (T_i -= alpha d, T_j += beta d, C_i alpha = C_j beta:
+    energy moves, none is made); and the number of rows the explicit
+    scheme could not honour (taken exactly instead)."""
+    ci, cj = C[i], C[j]
+    x = h * dur * (1.0 / ci + 1.0 / cj)
+    w = -np.expm1(-x)                  # exact: 1 - exp(-x)
     fallback = 0
+    if code == 0:
+        explicit = x <= 1.0            # explicit Euler: 1 - (1 - x)
+        w[explicit] = x[explicit]
+        fallback = int(np.count_nonzero(~explicit))
+    q = w / (ci + cj)
+    return q * cj, q * ci, fallback
+
+
+@numba.njit(cache=True, nogil=True)
+def _pairwise(T, i, j, alpha, beta):
+    """Sequential pair updates, rows in order."""
     for r in range(len(i)):
         a = i[r]
         b = j[r]
-        ca = C[a]
-        cb = C[b]
-        x = h[r] * dur[r] * (1.0 / ca + 1.0 / cb)
-        if code == 0 and x <= 1.0:
-            w = x                    # 1 - (1 - x): explicit Euler
-        else:
-            if code == 0:
-                fallback += 1
-            w = -np.expm1(-x)        # exact: 1 - exp(-x)
-        q = w * (T[a] - T[b]) * (ca * cb / (ca + cb))   # J, leaves a, enters b
-        T[a] -= q / ca
-        T[b] += q / cb
-    return fallback
+        d = T[a] - T[b]
+        T[a] -= alpha[r] * d
+        T[b] += beta[r] * d
 
 
 @numba.njit(cache=True, nogil=True)
@@ -83,7 +89,10 @@ def _jacobi(T, C, i, j, h, start, dt, flux, sumh):
             if worst > MAX_SUBSTEPS:
                 # stiffer than sub-stepping can afford: each contact of the
                 # slot as the exact two-body solution over dt
-                _pairwise(T, C, i[r:e], j[r:e], h[r:e], np.full(e - r, dt), 1)
+                ci = C[i[r:e]]
+                cj = C[j[r:e]]
+                q = -np.expm1(-h[r:e] * dt * (1.0 / ci + 1.0 / cj)) / (ci + cj)
+                _pairwise(T, i[r:e], j[r:e], q * cj, q * ci)
                 r = e
                 continue
             n_sub = int(np.ceil(worst))
@@ -121,17 +130,16 @@ class Replayer:
         if not slot > 0:
             raise ValueError(f"slot duration must be > 0 s, got {slot}")
         self.C, self.slot, self.scheme = C, float(slot), scheme
-        self.unhonoured = 0      # rows (paper) or slots (dem) not taken as given
+        self.unhonoured = 0      # rows prepared (paper) or slots replayed (dem) not
+                                 # taken as given
         if scheme == "dem":
             self._flux = np.zeros(len(C))
             self._sumh = np.zeros(len(C))
 
-    def apply(self, T, chunk):
-        """Replay one chunk of table rows (dict of COLUMNS arrays) on T in place.
-
-        T : (N,) float64, K, temperatures of the particles in the recorded
-        places.  For ``dem`` a chunk must hold whole slots.
-        """
+    def prepare(self, chunk):
+        """What the kernel needs of one chunk of table rows (dict of COLUMNS
+        arrays): computed once, replayed every period.  For ``paper`` the
+        rows that break the explicit limit are counted here, once per table."""
         i = np.ascontiguousarray(chunk["i"], np.int64)
         j = np.ascontiguousarray(chunk["j"], np.int64)
         h = np.ascontiguousarray(chunk["conductance"], np.float64)
@@ -139,12 +147,24 @@ class Replayer:
             if len(chunk["slots"]) and chunk["slots"].max() > 1:
                 raise ValueError("the dem scheme replays one-slot rows: build the "
                                  "table with max_slots=1")
-            start = np.ascontiguousarray(chunk["start"], np.int64)
-            self.unhonoured += _jacobi(T, self.C, i, j, h, start, self.slot,
-                                       self._flux, self._sumh)
+            return ("dem", i, j, h, np.ascontiguousarray(chunk["start"], np.int64))
+        dur = chunk["slots"].astype(np.float64) * self.slot
+        alpha, beta, fallback = _pair_weights(self.C, i, j, h, dur, _CODE[self.scheme])
+        self.unhonoured += fallback
+        return ("pair", i, j, alpha, beta)
+
+    def apply(self, T, chunk):
+        """Replay one chunk on T in place: a dict of COLUMNS arrays or what
+        :meth:`prepare` made of one.
+
+        T : (N,) float64, K, temperatures of the particles in the recorded
+        places.  For ``dem`` a chunk must hold whole slots.
+        """
+        kind, i, j, a, b = chunk if isinstance(chunk, tuple) else self.prepare(chunk)
+        if kind == "dem":
+            self.unhonoured += _jacobi(T, self.C, i, j, a, b, self.slot, self._flux, self._sumh)
         else:
-            dur = chunk["slots"].astype(np.float64) * self.slot
-            self.unhonoured += _pairwise(T, self.C, i, j, h, dur, _CODE[self.scheme])
+            _pairwise(T, i, j, a, b)
         return T
 
 

@@ -61,8 +61,14 @@ SCHEMA = {
         "sample_every": (int, "DEM steps", lambda v: v >= 1),
         "position_every": (int, "DEM steps", lambda v: v >= 1),
         "reference_periods": (int, "", lambda v: v >= 0),
+        "perturbation": (float, "m", lambda v: v >= 0),
     },
 }
+#: keys a scene may leave out, with the value they then take.
+#: time.perturbation: every particle is moved by a random vector of this
+#: length at t0, after the hot and cold halves are set (a twin run, the
+#: yardstick of chaos; 0: none)
+DEFAULTS = {"time.perturbation": 0.0}
 
 #: DEM step as a fraction of the Rayleigh time, above which a scene is refused.
 #: Measured: the paper's drum (Hertz-Mindlin, restitution 0.2, r = 5 mm)
@@ -126,6 +132,10 @@ def validate(scene):
     for section in scene:
         if section not in SCHEMA and section != "derived":
             raise SceneError(f"unknown scene section [{section}]")
+    for name, value in DEFAULTS.items():
+        section, key = name.split(".")
+        if isinstance(scene.get(section), dict):
+            scene[section].setdefault(key, value)
     for section, keys in SCHEMA.items():
         got = scene.get(section)
         if got is None:

@@ -38,10 +38,14 @@ class TableStore:
     chunk_rows : rows per chunk.
     whole_slots : cut chunks only between slots (needed by the dem scheme).
     cache_bytes : keep every chunk in memory if the table is no larger.
+    prepare : applied to each chunk read (for instance
+        :meth:`extrapolate.replay.Replayer.prepare`); cached chunks are kept
+        prepared, so the work is done once, not once per period.
     """
 
-    def __init__(self, group, chunk_rows=1 << 22, whole_slots=False, cache_bytes=1 << 30):
-        self.group = group
+    def __init__(self, group, chunk_rows=1 << 22, whole_slots=False, cache_bytes=1 << 30,
+                 prepare=None):
+        self.group, self.prepare = group, prepare
         self.rows = len(group["i"])
         self.slot = float(group.attrs["slot_seconds"])
         self.bounds = self._bounds(int(chunk_rows), whole_slots)
@@ -64,7 +68,8 @@ class TableStore:
         return out
 
     def _read(self, a, b):
-        return {name: self.group[name][a:b] for name in COLUMNS}
+        chunk = {name: self.group[name][a:b] for name in COLUMNS}
+        return chunk if self.prepare is None else self.prepare(chunk)
 
     def __iter__(self):
         if self._cache is not None and self._cache:

@@ -167,3 +167,17 @@ def test_yade_batch_table_overrides_scene(tmp_path):
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     assert read_recording(tmp_path / "a.h5").n == 150
     assert read_recording(tmp_path / "b.h5").n == 120
+
+
+def test_twin_differs_only_by_the_perturbation(tiny, tmp_path):
+    """A twin run (time.perturbation) starts from the same state, moved by
+    exactly that much per particle, with the same particles hot."""
+    twin = tmp_path / "twin.h5"
+    yade(DRUM, TINY, twin, "time.perturbation=1e-7")
+    a, b = read_recording(tiny), read_recording(twin)
+    moved = np.linalg.norm(b.x0 - a.x0, axis=1)
+    np.testing.assert_allclose(moved, 1e-7, rtol=1e-6)
+    np.testing.assert_array_equal(a.T0, b.T0)
+    assert a.t0 == b.t0
+    with h5py.File(twin) as f:
+        assert f.attrs["perturbation"] == 1e-7 and f.attrs["seconds_until_t0"] > 0

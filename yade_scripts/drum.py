@@ -23,9 +23,12 @@ import numpy as np
 from yade import (O, FlowEngine, ForceResetter, FrictMat, InsertionSortCollider, InteractionLoop,
                   Bo1_Facet_Aabb, Bo1_Sphere_Aabb, Ig2_Facet_Sphere_ScGeom, Ig2_Sphere_Sphere_ScGeom,
                   Ip2_FrictMat_FrictMat_MindlinPhys, Law2_ScGeom_MindlinPhys_Mindlin, MatchMaker,
-                  NewtonIntegrator, PyRunner, RotationEngine, ThermalEngine, ThermalState, geom, utils)
+                  NewtonIntegrator, PyRunner, RotationEngine, ThermalEngine, ThermalState, Vector3, geom,
+                  utils)
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+# under `yade -x` __file__ is YADE's own; sys.argv[0] is this script.  The
+# project is importable without being installed.
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(sys.argv[0])), ".."))
 from extrapolate import scene as scenes  # noqa: E402
 from extrapolate.recording import RecordingWriter  # noqa: E402
 
@@ -222,6 +225,16 @@ def inside(x, sc):
     return x
 
 
+def perturb(sids, size, seed):
+    """Move every sphere by a random vector of length `size` (m): a twin run
+    that differs from the original only by this, the yardstick of chaos."""
+    rng = np.random.default_rng([seed, 1])
+    u = rng.normal(size=(len(sids), 3))
+    u *= size / np.linalg.norm(u, axis=1)[:, None]
+    for i, d in zip(sids, u):
+        O.bodies[i].state.pos = O.bodies[i].state.pos + Vector3(*d)
+
+
 def temperatures(sids):
     return np.array([O.bodies[i].state.temp for i in sids])
 
@@ -267,6 +280,7 @@ def main():
     import builtins
     builtins.progress = progress         # PyRunner commands run in __main__/builtins
 
+    wall_start = time.monotonic()
     progress.begin("settle", der["settle_steps"])
     run_steps(der["settle_steps"])
     if "rotation" in effects:
@@ -286,7 +300,10 @@ def main():
         hot = x < np.median(x)
         for i, is_hot in zip(sids, hot):
             O.bodies[i].state.temp = th["hot_temperature"] if is_hot else th["cold_temperature"]
+    if tm["perturbation"] > 0:
+        perturb(sids, tm["perturbation"], sc["scene"]["seed"])
     t0 = O.time
+    seconds_until_t0 = time.monotonic() - wall_start
     try:
         x0 = inside(positions(sids), sc)
     except BlewUp as e:
@@ -302,7 +319,8 @@ def main():
     attrs = {"dt": O.dt, "t0": t0, "t1": t0 + der["tau_steps"] * O.dt,
              "sample_every": tm["sample_every"] if conduction else 1,
              "scene": scenes.to_json(sc), "scene_file": os.path.abspath(path),
-             "tau_rotations": tm["tau"],
+             "tau_rotations": tm["tau"], "perturbation": tm["perturbation"],
+             "seconds_until_t0": seconds_until_t0,
              "engines": json.dumps(engine_settings())}
     writer = RecordingWriter(out, particles, attrs, x0, T0,
                              reference=tm["reference_periods"] > 0)

@@ -1,0 +1,184 @@
+"""Extrapolation against the full DEM, through fields and statistics.
+
+At every period boundary present in both files: the mean temperature of the
+initially hot and initially cold particles (the paper's Fig. 7), the
+Voronoi-cell errors of its Eq. 9 and the error on the energy exchanged
+between consecutive boundaries (its Eq. 10), and the drift of total energy.
+The same measures applied to a twin DEM (a second full DEM whose particles
+were moved by ~1e-7 m at t0) give the yardstick: how far two DEMs that
+should agree drift apart in the same measures.  Units: K, J, s, m.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import h5py
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .recording import RecordingError, read_recording
+
+
+class CompareError(ValueError):
+    """Two files that cannot be compared, with the reason."""
+
+
+@dataclasses.dataclass
+class Series:
+    """Temperatures and positions at period boundaries."""
+    path: str
+    time: np.ndarray         # (K,) s
+    temperature: np.ndarray  # (K, N) K
+    position: np.ndarray     # (K, N, 3) m
+
+
+def load_series(path):
+    """The boundaries of a recording (its full-DEM ``/reference``) or of an
+    extrapolation (its ``/periods``)."""
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        raise CompareError(f"{path}: cannot open as HDF5 ({e})") from None
+    with f:
+        group = "periods" if "periods" in f else "reference" if "reference" in f else None
+        if group is None:
+            raise CompareError(f"{path}: neither /periods (an extrapolation) nor /reference "
+                               "(a recording with reference periods)")
+        if "temperature" not in f[group]:
+            raise CompareError(f"{path}: /{group} has no temperatures (a scene without "
+                               "conduction): nothing to compare")
+        return Series(str(path), f[group]["time"][:], f[group]["temperature"][:],
+                      f[group]["position"][:])
+
+
+def matched(a, b, tol):
+    """Index pairs (ia, ib) of the times a and b (s) equal within tol (s)."""
+    out = []
+    for ia, t in enumerate(a):
+        ib = int(np.argmin(np.abs(b - t))) if len(b) else -1
+        if ib >= 0 and abs(b[ib] - t) <= tol:
+            out.append((ia, ib))
+    return out
+
+
+def group_means(T, hot):
+    """Mean temperature (K) of the initially hot and cold particles."""
+    return float(T[hot].mean()), float(T[~hot].mean())
+
+
+def seeds(x, cells, rng):
+    """Voronoi seeds drawn in the bed: `cells` distinct particle centres of
+    x (N, 3), m, chosen by rng; a seeded rng makes them repeatable."""
+    if not 1 <= cells <= len(x):
+        raise CompareError(f"cells must be between 1 and the number of particles "
+                           f"({len(x)}), got {cells}")
+    return x[rng.choice(len(x), cells, replace=False)]
+
+
+def cell_means(x, T, tree, cells):
+    """Mean T (K) and particle count in each Voronoi cell (nearest seed)."""
+    cell = tree.query(x)[1]
+    count = np.bincount(cell, minlength=cells)
+    total = np.bincount(cell, weights=T, minlength=cells)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return total / count, count
+
+
+def cell_error(ref_means, x, T, tree):
+    """The paper's Eq. 9, absolute part: the mean over cells of |cell mean
+    of the reference - cell mean of the other| (K), the other's particles
+    (positions x (N, 3) m, temperatures T (N,) K) in the cells of `tree`'s
+    seeds; cells empty in either are left out.  Returns (eps_abs, cells used)."""
+    m, n = cell_means(x, T, tree, len(ref_means))
+    used = np.isfinite(ref_means) & (n > 0)
+    return float(np.abs(ref_means[used] - m[used]).mean()), int(used.sum())
+
+
+def exchanged(T_a, T_b, C):
+    """Sum of C_i |T_b,i - T_a,i| (J): the energy exchanged between two
+    boundaries, the terms of the paper's Eq. 10."""
+    return float(C @ np.abs(T_b - T_a))
+
+
+def compare(recording, others, cells=200, seed=0):
+    """Compare the full DEM of `recording` with each of `others`.
+
+    recording : path of a recording with reference periods.
+    others : {label: path} of extrapolations or twin recordings.
+    cells : Voronoi cells; seed : seeds the draw of their seeds.
+    Returns a plain dict (JSON-ready): one row per reference boundary, with
+    the DEM's group means, gap and energy drift and, per label, its group
+    means, eps_abs (K), eps_rel, the Eq. 10 error and the energy drift;
+    drifts are |sum C T - sum C T(t1) of the DEM| / sum C T(t1) of the DEM.
+    """
+    try:
+        rec = read_recording(recording)
+    except RecordingError as e:
+        raise CompareError(str(e)) from None
+    if not rec.thermal:
+        raise CompareError(f"{recording}: no temperatures (a scene without conduction)")
+    ref = load_series(recording)
+    C = rec.heat_capacity
+    mid = 0.5 * (rec.T0.max() + rec.T0.min())
+    hot = rec.T0 > mid
+    if hot.all() or not hot.any():
+        raise CompareError(f"{recording}: T(t0) is uniform: no hot and cold particles")
+    series = {label: load_series(p) for label, p in others.items()}
+    for label, s in series.items():
+        if s.temperature.shape[1] != rec.n:
+            raise CompareError(f"{s.path}: {s.temperature.shape[1]} particles, the recording "
+                               f"has {rec.n}")
+    tol = 1e-6 * rec.tau
+    pairs = {label: dict(matched(ref.time, s.time, tol)) for label, s in series.items()}
+    energy0 = float(C @ ref.temperature[0])
+    rows, counts = [], []
+    for a, t in enumerate(ref.time):
+        h, c = group_means(ref.temperature[a], hot)
+        drift = abs(float(C @ ref.temperature[a]) - energy0) / abs(energy0)
+        row = {"k": a, "time": float(t), "dem": {"hot": h, "cold": c, "energy_drift": drift},
+               "gap": abs(h - c)}
+        tree = cKDTree(seeds(ref.position[a], cells, np.random.default_rng([seed, a])))
+        ref_means, n_ref = cell_means(ref.position[a], ref.temperature[a], tree, cells)
+        counts.append(n_ref)
+        for label, s in series.items():
+            b = pairs[label].get(a)
+            if b is None:
+                continue
+            T, x = s.temperature[b], s.position[b]
+            e_abs, used = cell_error(ref_means, x, T, tree)
+            hh, cc = group_means(T, hot)
+            out = {"hot": hh, "cold": cc, "eps_abs": e_abs, "eps_rel": e_abs / row["gap"],
+                   "cells_used": used,
+                   "energy_drift": abs(float(C @ T) - energy0) / abs(energy0)}
+            prev = pairs[label].get(a - 1)
+            if a > 0 and prev is not None:
+                e_dem = exchanged(ref.temperature[a - 1], ref.temperature[a], C)
+                e_other = exchanged(s.temperature[prev], T, C)
+                out["exchange_error"] = (e_dem - e_other) / e_dem if e_dem else 0.0
+            row[label] = out
+        rows.append(row)
+    counts = np.concatenate(counts)
+    gap0 = abs(np.subtract(*group_means(rec.T0, hot)))
+    return {"recording": str(recording), "others": {k: str(v) for k, v in others.items()},
+            "particles": rec.n, "cells": cells, "seed": seed, "tau": rec.tau,
+            "particles_per_cell": {"mean": float(counts.mean()), "min": int(counts.min()),
+                                   "max": int(counts.max())},
+            "gap_t0": float(gap0), "gap_last_over_t0": rows[-1]["gap"] / gap0,
+            "boundaries": rows}
+
+
+def recorded_period(recording, extrapolation, cells=200, seed=0):
+    """What sampling and collision splitting alone cost: the recorded period
+    replayed from the DEM's T(t0) (stored by ``extrapolate run``) against the
+    DEM's T(t1), with the Voronoi cells of :func:`compare` at t1.
+    Returns {eps_abs K, eps_rel, max_error K} or None if the file lacks it."""
+    rec = read_recording(recording)
+    with h5py.File(extrapolation, "r") as f:
+        if "recorded_period/temperature" not in f:
+            return None
+        T = f["recorded_period/temperature"][:]
+    hot = rec.T0 > 0.5 * (rec.T0.max() + rec.T0.min())
+    tree = cKDTree(seeds(rec.x1, cells, np.random.default_rng([seed, 0])))
+    e_abs = cell_error(cell_means(rec.x1, rec.T1, tree, cells)[0], rec.x1, T, tree)[0]
+    gap = abs(np.subtract(*group_means(rec.T1, hot)))
+    return {"eps_abs": e_abs, "eps_rel": e_abs / gap, "max_error": float(np.abs(T - rec.T1).max())}

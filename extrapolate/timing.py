@@ -1,0 +1,44 @@
+"""The cost of the full DEM against the extrapolation (the paper's Table 6).
+
+Every figure is a wall-clock time measured in the run that wrote the files:
+the YADE recording (time until t0, the recorded period with its recorder,
+each reference period of plain DEM) and the extrapolation (pairing, table,
+replay seconds per period).  Units: s.
+"""
+from __future__ import annotations
+
+import h5py
+import numpy as np
+
+
+def _attrs(path, names):
+    with h5py.File(path, "r") as f:
+        missing = [n for n in names if n not in f.attrs]
+        if missing:
+            raise ValueError(f"{path}: no timing attribute {', '.join(missing)} "
+                             "(written by this project's YADE script and `extrapolate run`)")
+        return {n: np.asarray(f.attrs[n]) for n in names}
+
+
+def table(recording, extrapolation, periods=100):
+    """Seconds of each stage, both ways, and the totals for `periods` periods.
+
+    Full DEM: until t1 = until t0 + one plain period (the median of the
+    reference periods), then `periods` plain periods.  Extrapolation: until
+    t1 = until t0 + the recorded period (with the recorder's overhead), then
+    pairing, the collision table and `periods` replayed periods.
+    """
+    r = _attrs(recording, ["seconds_until_t0", "seconds_record", "seconds_reference_periods"])
+    e = _attrs(extrapolation, ["seconds_pairing", "seconds_table", "seconds_per_period"])
+    dem_period = float(np.median(r["seconds_reference_periods"]))
+    until = float(r["seconds_until_t0"])
+    dem = {"until_t1": until + dem_period, "pairing": 0.0, "table": 0.0,
+           "one_period": dem_period}
+    ext = {"until_t1": until + float(r["seconds_record"]), "pairing": float(e["seconds_pairing"]),
+           "table": float(e["seconds_table"]), "one_period": float(e["seconds_per_period"])}
+    for d in (dem, ext):
+        d["total"] = d["until_t1"] + d["pairing"] + d["table"] + periods * d["one_period"]
+    return {"periods": periods, "dem": dem, "extrapolated": ext,
+            "dem_periods_measured": len(np.atleast_1d(r["seconds_reference_periods"])),
+            "gain_per_period": dem["one_period"] / ext["one_period"],
+            "gain_total": dem["total"] / ext["total"]}

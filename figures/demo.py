@@ -1,0 +1,179 @@
+"""Figures of the demo (the paper's Figs. 5-8 and Table 6), from its output
+folder alone:
+
+    /usr/bin/python3 figures/demo.py out/demo [--to figures]
+
+reads recording.h5, twin.h5, extrapolation.h5 and report.json (written by
+``make demo``) and writes demo_cross_section.png, demo_group_means.png,
+demo_errors.png and demo_timing.png.
+"""
+import argparse
+import json
+import os
+
+import h5py
+import matplotlib
+import matplotlib.ticker
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from extrapolate.compare import load_series  # noqa: E402
+
+DEM, EXT, TWIN = "#1f3b73", "#d95f02", "#7f7f7f"
+HOT, COLD = "#c0392b", "#2471a3"
+
+
+def cross_section(out, rec, ext, report, to):
+    """Drum cross-section coloured by temperature, DEM above, extrapolated
+    below, at a few period boundaries (and the extrapolation's last)."""
+    ks = sorted({1, len(rec.time) // 2, len(rec.time) - 1})
+    last = len(ext.time) - 1
+    cols = ks + ([last] if last > ks[-1] else [])
+    with h5py.File(os.path.join(out, "recording.h5"), "r") as f:
+        radius = json.loads(f.attrs["scene"])["drum"]["radius"]
+    lo, hi = rec.temperature.min(), rec.temperature.max()
+    fig, axes = plt.subplots(2, len(cols), figsize=(3.1 * len(cols), 6.4), squeeze=False)
+    for c, k in enumerate(cols):
+        for r, (name, s) in enumerate((("full DEM", rec), ("extrapolated", ext))):
+            ax = axes[r, c]
+            ax.add_patch(plt.Circle((0, 0), 100 * radius, fill=False, color="0.6"))
+            if k < len(s.time):
+                x = s.position[k]
+                order = np.argsort(x[:, 2])
+                sc = ax.scatter(100 * x[order, 0], 100 * x[order, 1], c=s.temperature[k][order],
+                                s=9, cmap="coolwarm", vmin=lo, vmax=hi, linewidths=0)
+                ax.set_title(f"{name}, k = {k}\nt = {s.time[k]:.1f} s", fontsize=9)
+            else:
+                ax.text(0, 0, "no full DEM\nthis far", ha="center", va="center", color="0.4")
+            ax.set_xlim(-105 * radius, 105 * radius)
+            ax.set_ylim(-105 * radius, 105 * radius)
+            ax.set_aspect("equal")
+            ax.set_xlabel("x (cm)")
+            if c == 0:
+                ax.set_ylabel("y (cm)")
+    fig.colorbar(sc, ax=axes, shrink=0.8, label="temperature (K)")
+    fig.suptitle("Drum cross-section (all particles projected on the end cap); "
+                 f"k = periods of {report['tau']:.2f} s after t1", fontsize=10)
+    fig.savefig(os.path.join(to, "demo_cross_section.png"), dpi=110)
+    plt.close(fig)
+
+
+def group_means(rec, ext, twin, report, to):
+    """Mean temperature of the initially hot and cold particles against time."""
+    hot = np.array([b["dem"]["hot"] for b in report["boundaries"]])
+    cold = np.array([b["dem"]["cold"] for b in report["boundaries"]])
+    with h5py.File(report["recording"], "r") as f:
+        T0 = f["record/t0/temperature"][:]
+        t0 = float(f.attrs["t0"])
+    is_hot = T0 > 0.5 * (T0.max() + T0.min())
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for ax, upto in zip(axes, (len(rec.time), len(ext.time))):
+        e = ext.temperature[:upto]
+        te = ext.time[:upto]
+        ax.plot(te, e[:, is_hot].mean(1), color=HOT, lw=1.5)
+        ax.plot(te, e[:, ~is_hot].mean(1), color=COLD, lw=1.5)
+        ax.plot(rec.time, hot, "o", color=HOT, mfc="none")
+        ax.plot(rec.time, cold, "o", color=COLD, mfc="none")
+        if twin is not None:
+            ax.plot(twin.time, twin.temperature[:, is_hot].mean(1), "x", color=TWIN)
+            ax.plot(twin.time, twin.temperature[:, ~is_hot].mean(1), "x", color=TWIN)
+        ax.plot([t0], [T0[is_hot].mean()], "s", color=HOT)
+        ax.plot([t0], [T0[~is_hot].mean()], "s", color=COLD)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("mean temperature (K)")
+        ax.grid(alpha=0.3)
+    axes[0].set_title("reference periods: lines extrapolated, circles full DEM,\n"
+                      "crosses twin DEM, squares t0", fontsize=9)
+    axes[1].set_title(f"all {len(ext.time) - 1} extrapolated periods", fontsize=9)
+    for ax in axes:
+        ax.annotate("initially hot", (ext.time[0], hot[0]), xytext=(8, 6),
+                    textcoords="offset points", color=HOT)
+        ax.annotate("initially cold", (ext.time[0], cold[0]), xytext=(8, -14),
+                    textcoords="offset points", color=COLD)
+    fig.tight_layout()
+    fig.savefig(os.path.join(to, "demo_group_means.png"), dpi=110)
+    plt.close(fig)
+
+
+def errors(report, to):
+    """epsilon_rel of the paper's Eq. 9 against period, extrapolated and twin."""
+    rows = [b for b in report["boundaries"] if b["k"] > 0]
+    k = [b["k"] for b in rows]
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for label, color, marker in (("extrapolated", EXT, "o"), ("twin", TWIN, "x")):
+        y = [100 * b[label]["eps_rel"] for b in rows if label in b]
+        if y:
+            ax.plot(k[:len(y)], y, marker=marker, color=color)
+            ax.annotate({"extrapolated": "extrapolation vs DEM",
+                         "twin": "twin DEM vs DEM (chaos)"}[label], (k[len(y) - 1], y[-1]),
+                        xytext=(-6, 8), textcoords="offset points", ha="right", color=color)
+    rp = report.get("recorded_period")
+    if rp:
+        ax.plot([0], [100 * rp["eps_rel"]], "D", color=EXT)
+        ax.annotate("recorded period replayed\n(sampling + splitting)", (0, 100 * rp["eps_rel"]),
+                    xytext=(8, 4), textcoords="offset points", color=EXT, fontsize=8)
+    for level in (1, 3):
+        ax.axhline(level, color="0.7", ls="--", lw=0.8)
+        ax.text(k[-1], level, f" {level} %", va="center", color="0.5", fontsize=8)
+    ax.set_xlabel(f"period boundary k (t1 + k x {report['tau']:.2f} s)")
+    ax.set_ylabel(r"$\varepsilon_{rel}$ (%), Eq. 9")
+    ax.set_title(f"{report['cells']} Voronoi cells, "
+                 f"{report['particles_per_cell']['mean']:.0f} particles per cell", fontsize=9)
+    ax.set_ylim(bottom=0)
+    ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(to, "demo_errors.png"), dpi=110)
+    plt.close(fig)
+
+
+def timing(report, to):
+    """The paper's Table 6 as bars, both ways, log scale."""
+    t = report["timing"]
+    names = [("until_t1", "until t1"), ("pairing", "pairing"), ("table", "collision table"),
+             ("one_period", "one period"), ("total", f"total, {t['periods']} periods")]
+    y = np.arange(len(names))
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    for off, (key, color, label) in zip((-0.2, 0.2), (("dem", DEM, "full DEM"),
+                                                      ("extrapolated", EXT, "extrapolated"))):
+        v = [max(t[key][n], 1e-4) for n, _ in names]
+        ax.barh(y + off, v, height=0.38, color=color)
+        for yi, (n, _), vi in zip(y, names, v):
+            if t[key][n] > 0:
+                ax.text(vi, yi + off, f" {t[key][n]:.3g} s ({label})", va="center", fontsize=8)
+    ax.set_yticks(y, [n for _, n in names])
+    ax.invert_yaxis()
+    ax.set_xscale("log")
+    ax.set_xlim(1e-3, 1e3 * max(t["dem"]["total"], t["extrapolated"]["total"]))
+    ax.set_xlabel("wall-clock seconds (one core each)")
+    ax.set_title(f"gain {t['gain_per_period']:.0f}x per period, "
+                 f"{t['gain_total']:.1f}x over {t['periods']} periods", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(to, "demo_timing.png"), dpi=110)
+    plt.close(fig)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("out", help="the demo's output folder")
+    p.add_argument("--to", default=os.path.dirname(os.path.abspath(__file__)),
+                   help="folder for the figures (default: this one)")
+    a = p.parse_args()
+    with open(os.path.join(a.out, "report.json")) as f:
+        report = json.load(f)
+    rec = load_series(os.path.join(a.out, "recording.h5"))
+    ext = load_series(os.path.join(a.out, "extrapolation.h5"))
+    twin_path = os.path.join(a.out, "twin.h5")
+    twin = load_series(twin_path) if os.path.exists(twin_path) else None
+    cross_section(a.out, rec, ext, report, a.to)
+    group_means(rec, ext, twin, report, a.to)
+    errors(report, a.to)
+    if report.get("timing"):
+        timing(report, a.to)
+    print(f"figures written to {a.to}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,158 @@
+"""Comparison with the full DEM: Eq. 9 cell errors, Eq. 10, group means,
+timing table, ParaView files."""
+import json
+import xml.etree.ElementTree as ET
+
+import h5py
+import numpy as np
+import pytest
+
+from extrapolate import compare, timing, vtk
+from extrapolate.cli import main
+from extrapolate.recording import RecordingWriter
+
+N, P, TAU = 400, 4, 0.5
+
+
+def _reference(path, rng=0):
+    """A recording with P + 1 reference boundaries: particles in a slab,
+    hot on the left, temperatures relaxing towards 20 K at a rate that
+    differs per particle (so cell means and exchanges are not trivial)."""
+    rng = np.random.default_rng(rng)
+    x = rng.uniform(0, 0.1, (P + 1, N, 3))
+    T0 = np.where(x[0, :, 0] < 0.05, 30.0, 10.0)
+    rate = rng.uniform(0.1, 0.5, N)
+    T = 20 + (T0 - 20) * np.exp(-rate * np.arange(P + 1)[:, None])
+    C = np.full(N, 1.1)
+    w = RecordingWriter(path, {"radius": np.full(N, 0.005), "mass": C / 840,
+                               "heat_capacity": C, "conductivity": np.full(N, 2.0)},
+                        {"dt": 1e-4, "t0": 1.0, "t1": 1.0 + TAU, "sample_every": 1},
+                        x[0], T0, reference=True)
+    w.add_samples(np.array([1.0]), np.array([0]), np.array([0]), np.array([1]),
+                  np.array([0.1]), np.array([0.0]))
+    w.set_t1(x[0], T[0])
+    for k in range(P + 1):
+        w.add_reference(1.0 + TAU * (k + 1), x[k], T[k])
+    w.close(seconds_until_t0=100.0, seconds_record=30.0,
+            seconds_reference_periods=np.array([20.0, 24.0, 22.0]))
+    return x, T, T0 > 20, C
+
+
+def _other(path, x, T, times=None):
+    """An extrapolation-like file holding /periods."""
+    with h5py.File(path, "w") as f:
+        f["periods/time"] = 1.0 + TAU * (np.arange(len(T)) + 1) if times is None else times
+        f["periods/temperature"] = T
+        f["periods/position"] = x
+        f["particles/radius"] = np.full(T.shape[1], 0.005)
+        f.attrs.update(seconds_pairing=2.0, seconds_table=3.0, seconds_per_period=0.01)
+
+
+@pytest.fixture
+def ref(tmp_path):
+    path = tmp_path / "rec.h5"
+    return path, _reference(path)
+
+
+def test_identical_fields_have_no_error(ref, tmp_path):
+    path, (x, T, hot, C) = ref
+    _other(tmp_path / "same.h5", x, T)
+    r = compare.compare(path, {"e": tmp_path / "same.h5"}, cells=20)
+    for row in r["boundaries"]:
+        assert row["e"]["eps_abs"] == 0.0
+        assert row["e"]["energy_drift"] == row["dem"]["energy_drift"]
+        assert row["e"].get("exchange_error", 0.0) == 0.0
+        assert row["gap"] == pytest.approx(abs(T[row["k"], hot].mean() - T[row["k"], ~hot].mean()))
+    assert r["particles_per_cell"]["mean"] == pytest.approx(N / 20)
+
+
+def test_uniform_offset_gives_its_size_and_exchange(ref, tmp_path):
+    path, (x, T, hot, C) = ref
+    c = 0.25 * np.arange(P + 1)[:, None]       # K, grows by 0.25 K per period
+    _other(tmp_path / "off.h5", x, T + c)
+    r = compare.compare(path, {"e": tmp_path / "off.h5"}, cells=20)
+    for row in r["boundaries"]:
+        k, e = row["k"], row["e"]
+        assert e["eps_abs"] == pytest.approx(0.25 * k, abs=1e-12)
+        assert e["eps_rel"] == pytest.approx(0.25 * k / row["gap"], rel=1e-12)
+        if k:
+            # hot particles cool, cold ones warm: |dT + 0.25| differs by sign
+            d = T[k] - T[k - 1]
+            dem, other = C @ np.abs(d), C @ np.abs(d + 0.25)
+            assert e["exchange_error"] == pytest.approx((dem - other) / dem, rel=1e-12)
+
+
+def test_relabelled_particles_leave_cell_means_alone(ref, tmp_path):
+    """Fields, not particles: exchanging which particle sits where (with its
+    temperature) changes group means but not one cell mean."""
+    path, (x, T, hot, C) = ref
+    perm = np.random.default_rng(5).permutation(N)
+    _other(tmp_path / "perm.h5", x[:, perm], T[:, perm])
+    r = compare.compare(path, {"e": tmp_path / "perm.h5"}, cells=20)
+    for row in r["boundaries"][1:]:
+        assert row["e"]["eps_abs"] < 1e-12
+        assert abs(row["e"]["hot"] - row["dem"]["hot"]) > 0.1
+
+
+def test_seeded_cells_repeat_and_bad_cells_refused(ref, tmp_path):
+    path, (x, T, hot, C) = ref
+    noisy = T + np.random.default_rng(1).normal(0, 0.3, T.shape)
+    _other(tmp_path / "n.h5", x, noisy)
+    a = compare.compare(path, {"e": tmp_path / "n.h5"}, cells=20, seed=3)
+    b = compare.compare(path, {"e": tmp_path / "n.h5"}, cells=20, seed=3)
+    c = compare.compare(path, {"e": tmp_path / "n.h5"}, cells=20, seed=4)
+    ea = [r["e"]["eps_abs"] for r in a["boundaries"]]
+    assert ea == [r["e"]["eps_abs"] for r in b["boundaries"]]
+    assert ea != [r["e"]["eps_abs"] for r in c["boundaries"]]
+    with pytest.raises(compare.CompareError, match="cells"):
+        compare.compare(path, {"e": tmp_path / "n.h5"}, cells=N + 1)
+
+
+def test_only_common_boundaries_compared(ref, tmp_path):
+    path, (x, T, hot, C) = ref
+    _other(tmp_path / "few.h5", x[::2], T[::2], times=1.0 + TAU * (np.arange(0, P + 1, 2) + 1))
+    r = compare.compare(path, {"e": tmp_path / "few.h5"}, cells=10)
+    have = [row["k"] for row in r["boundaries"] if "e" in row]
+    assert have == list(range(0, P + 1, 2))
+    assert all("exchange_error" not in row["e"] for row in r["boundaries"] if "e" in row)
+
+
+def test_timing_table_adds_up(ref, tmp_path):
+    path, (x, T, hot, C) = ref
+    _other(tmp_path / "e.h5", x, T)
+    t = timing.table(path, tmp_path / "e.h5", periods=100)
+    assert t["dem"]["one_period"] == 22.0                     # median of 20, 24, 22
+    assert t["dem"]["total"] == pytest.approx(100 + 22 + 100 * 22)
+    assert t["extrapolated"]["total"] == pytest.approx(100 + 30 + 2 + 3 + 100 * 0.01)
+    assert t["gain_per_period"] == pytest.approx(2200)
+
+
+def test_cli_report_and_errors(ref, tmp_path, capsys):
+    path, (x, T, hot, C) = ref
+    _other(tmp_path / "e.h5", x, T + 0.1)
+    out = tmp_path / "report.json"
+    assert main(["compare", str(path), str(tmp_path / "e.h5"), "--cells", "20",
+                 "--report", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "eps_rel" in text and "gain" in text
+    r = json.loads(out.read_text())
+    assert r["boundaries"][1]["extrapolated"]["eps_abs"] == pytest.approx(0.1)
+    with h5py.File(tmp_path / "bare.h5", "w") as f:
+        f["x"] = 1
+    assert main(["compare", str(path), str(tmp_path / "bare.h5")]) == 2
+    assert "neither /periods" in capsys.readouterr().err
+
+
+def test_vtk_files_hold_the_boundaries(ref, tmp_path):
+    path, (x, T, hot, C) = ref
+    pvd = vtk.export(path, tmp_path / "vtk", "dem")
+    entries = ET.parse(pvd).getroot().find("Collection").findall("DataSet")
+    assert len(entries) == P + 1
+    times = [float(e.get("timestep")) for e in entries]
+    assert times == pytest.approx(1.0 + TAU * (np.arange(P + 1) + 1))
+    piece = ET.parse(tmp_path / "vtk" / entries[2].get("file")).getroot().find("PolyData/Piece")
+    arrays = {a.get("Name"): np.array(a.text.split(), float) for a in piece.iter("DataArray")}
+    np.testing.assert_allclose(arrays["position"].reshape(-1, 3), x[2], rtol=1e-8)
+    np.testing.assert_allclose(arrays["temperature"], T[2], rtol=1e-8)
+    np.testing.assert_array_equal(arrays["radius"], 0.005)
+    assert int(piece.get("NumberOfPoints")) == N
