@@ -119,8 +119,10 @@ def summary(r):
                      f"{rp['eps_rel']:.2%} at t1, max |dT| {rp['max_error']:.3g} K")
     labels = [k for k in ("extrapolated", "twin") if k in r["others"]]
     head = f"{'k':>4} {'time s':>8} {'gap K':>7}" + "".join(
-        f" {lab + ' eps_rel':>20} {'eps_abs K':>10} {'Eq.10':>8}" for lab in labels)
+        f" {lab + ' eps_rel':>20} {'eps_abs K':>10} {'Eq.10':>8} {'groups':>7}" for lab in labels)
     lines.append(head)
+    lines.append("  (eps: Voronoi cells, Eq. 9; Eq.10: exchanged energy; groups: hot and cold "
+                 "means, larger error over the gap)")
     for row in r["boundaries"]:
         if row["k"] == 0:
             continue
@@ -128,7 +130,8 @@ def summary(r):
         for lab in labels:
             e = row.get(lab)
             line += (f" {e['eps_rel']:>20.2%} {e['eps_abs']:>10.4f} "
-                     f"{e.get('exchange_error', float('nan')):>8.2%}") if e else " " * 40
+                     f"{e.get('exchange_error', float('nan')):>8.2%} "
+                     f"{e['group_error']:>7.2%}") if e else " " * 48
         lines.append(line)
     t = r.get("timing")
     if t:

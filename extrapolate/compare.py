@@ -108,7 +108,8 @@ def compare(recording, others, cells=200, seed=0):
     cells : Voronoi cells; seed : seeds the draw of their seeds.
     Returns a plain dict (JSON-ready): one row per reference boundary, with
     the DEM's group means, gap and energy drift and, per label, its group
-    means, eps_abs (K), eps_rel, the Eq. 10 error and the energy drift;
+    means, eps_abs (K), eps_rel, group_error (the larger error of the two
+    group means over the gap), the Eq. 10 error and the energy drift;
     drifts are |sum C T - sum C T(t1) of the DEM| / sum C T(t1) of the DEM.
     """
     try:
@@ -148,6 +149,7 @@ def compare(recording, others, cells=200, seed=0):
             e_abs, used = cell_error(ref_means, x, T, tree)
             hh, cc = group_means(T, hot)
             out = {"hot": hh, "cold": cc, "eps_abs": e_abs, "eps_rel": e_abs / row["gap"],
+                   "group_error": max(abs(hh - h), abs(cc - c)) / row["gap"],
                    "cells_used": used,
                    "energy_drift": abs(float(C @ T) - energy0) / abs(energy0)}
             prev = pairs[label].get(a - 1)

@@ -19,34 +19,39 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from extrapolate.compare import load_series  # noqa: E402
+from extrapolate.compare import compare, load_series  # noqa: E402
 
 DEM, EXT, TWIN = "#1f3b73", "#d95f02", "#7f7f7f"
 HOT, COLD = "#c0392b", "#2471a3"
 
 
-def cross_section(out, rec, ext, report, to):
-    """Drum cross-section coloured by temperature, DEM above, extrapolated
-    below, at a few period boundaries (and the extrapolation's last)."""
+def cross_section(out, rec, twin, ext, report, to):
+    """Drum cross-section coloured by temperature: full DEM, twin DEM and
+    extrapolated, at a few period boundaries (and the extrapolation's last)."""
     ks = sorted({1, len(rec.time) // 2, len(rec.time) - 1})
     last = len(ext.time) - 1
     cols = ks + ([last] if last > ks[-1] else [])
     with h5py.File(os.path.join(out, "recording.h5"), "r") as f:
         radius = json.loads(f.attrs["scene"])["drum"]["radius"]
+    rows = [("full DEM", rec)] + ([("twin DEM", twin)] if twin is not None else []) \
+        + [("extrapolated", ext)]
     lo, hi = rec.temperature.min(), rec.temperature.max()
-    fig, axes = plt.subplots(2, len(cols), figsize=(3.1 * len(cols), 6.4), squeeze=False)
+    fig, axes = plt.subplots(len(rows), len(cols), figsize=(3.1 * len(cols), 3.1 * len(rows)),
+                             squeeze=False)
     for c, k in enumerate(cols):
-        for r, (name, s) in enumerate((("full DEM", rec), ("extrapolated", ext))):
+        for r, (name, s) in enumerate(rows):
             ax = axes[r, c]
+            if k >= len(s.time):
+                ax.axis("off")
+                ax.text(0.5, 0.5, f"no {name}\nthis far", ha="center", va="center",
+                        color="0.4", transform=ax.transAxes)
+                continue
             ax.add_patch(plt.Circle((0, 0), 100 * radius, fill=False, color="0.6"))
-            if k < len(s.time):
-                x = s.position[k]
-                order = np.argsort(x[:, 2])
-                sc = ax.scatter(100 * x[order, 0], 100 * x[order, 1], c=s.temperature[k][order],
-                                s=9, cmap="coolwarm", vmin=lo, vmax=hi, linewidths=0)
-                ax.set_title(f"{name}, k = {k}\nt = {s.time[k]:.1f} s", fontsize=9)
-            else:
-                ax.text(0, 0, "no full DEM\nthis far", ha="center", va="center", color="0.4")
+            x = s.position[k]
+            order = np.argsort(x[:, 2])
+            sc = ax.scatter(100 * x[order, 0], 100 * x[order, 1], c=s.temperature[k][order],
+                            s=7, cmap="coolwarm", vmin=lo, vmax=hi, linewidths=0)
+            ax.set_title(f"{name}, k = {k}, t = {s.time[k]:.1f} s", fontsize=9)
             ax.set_xlim(-105 * radius, 105 * radius)
             ax.set_ylim(-105 * radius, 105 * radius)
             ax.set_aspect("equal")
@@ -56,7 +61,7 @@ def cross_section(out, rec, ext, report, to):
     fig.colorbar(sc, ax=axes, shrink=0.8, label="temperature (K)")
     fig.suptitle("Drum cross-section (all particles projected on the end cap); "
                  f"k = periods of {report['tau']:.2f} s after t1", fontsize=10)
-    fig.savefig(os.path.join(to, "demo_cross_section.png"), dpi=110)
+    fig.savefig(os.path.join(to, "demo_cross_section.png"), dpi=100)
     plt.close(fig)
 
 
@@ -97,18 +102,19 @@ def group_means(rec, ext, twin, report, to):
     plt.close(fig)
 
 
-def errors(report, to):
-    """epsilon_rel of the paper's Eq. 9 against period, extrapolated and twin."""
+def errors(report, out, to):
+    """epsilon_rel of the paper's Eq. 9 against period, extrapolated and twin;
+    and its mean over the reference periods against particles per cell."""
     rows = [b for b in report["boundaries"] if b["k"] > 0]
     k = [b["k"] for b in rows]
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.4))
+    names = {"extrapolated": "extrapolation vs DEM", "twin": "twin DEM vs DEM (chaos)"}
     for label, color, marker in (("extrapolated", EXT, "o"), ("twin", TWIN, "x")):
         y = [100 * b[label]["eps_rel"] for b in rows if label in b]
         if y:
             ax.plot(k[:len(y)], y, marker=marker, color=color)
-            ax.annotate({"extrapolated": "extrapolation vs DEM",
-                         "twin": "twin DEM vs DEM (chaos)"}[label], (k[len(y) - 1], y[-1]),
-                        xytext=(-6, 8), textcoords="offset points", ha="right", color=color)
+            ax.annotate(names[label], (k[0], y[0]), xytext=(4, 10 if label == "twin" else -16),
+                        textcoords="offset points", color=color)
     rp = report.get("recorded_period")
     if rp:
         ax.plot([0], [100 * rp["eps_rel"]], "D", color=EXT)
@@ -124,9 +130,34 @@ def errors(report, to):
     ax.set_ylim(bottom=0)
     ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     ax.grid(alpha=0.3)
+    # the same error for other cell counts: how much of it is cell size
+    others = {lab: report["others"][lab] for lab in ("extrapolated", "twin")
+              if lab in report["others"]}
+    n = report["particles"]
+    counts = [c for c in (5, 10, 20, 40, 100, 200) if c <= n // 2]
+    sweep = {lab: [] for lab in others}
+    for c in counts:
+        r = compare(report["recording"], others, cells=c, seed=report["seed"])
+        for lab in others:
+            sweep[lab].append(100 * np.mean([b[lab]["eps_rel"] for b in r["boundaries"]
+                                             if b["k"] > 0 and lab in b]))
+    per_cell = n / np.array(counts)
+    for lab, color, marker in (("extrapolated", EXT, "o"), ("twin", TWIN, "x")):
+        if lab in sweep:
+            bx.plot(per_cell, sweep[lab], marker=marker, color=color)
+            bx.annotate(names[lab], (per_cell[0], sweep[lab][0]), xytext=(-4, 6),
+                        textcoords="offset points", ha="right", color=color)
+    bx.axvline(n / report["cells"], color="0.7", ls=":", lw=0.8)
+    bx.set_xscale("log")
+    bx.set_xlabel("particles per Voronoi cell (mean)")
+    bx.set_ylabel(r"mean $\varepsilon_{rel}$ over the reference periods (%)")
+    bx.set_title(f"cell counts {', '.join(map(str, counts))}; dotted: the report's", fontsize=9)
+    bx.set_ylim(bottom=0)
+    bx.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(os.path.join(to, "demo_errors.png"), dpi=110)
     plt.close(fig)
+    return dict(zip(counts, zip(*sweep.values())))
 
 
 def timing(report, to):
@@ -167,9 +198,13 @@ def main():
     ext = load_series(os.path.join(a.out, "extrapolation.h5"))
     twin_path = os.path.join(a.out, "twin.h5")
     twin = load_series(twin_path) if os.path.exists(twin_path) else None
-    cross_section(a.out, rec, ext, report, a.to)
+    cross_section(a.out, rec, twin, ext, report, a.to)
     group_means(rec, ext, twin, report, a.to)
-    errors(report, a.to)
+    sweep = errors(report, a.out, a.to)
+    print("mean eps_rel (%) over the reference periods by cell count "
+          f"({', '.join(report['others'])}):")
+    for c, v in sweep.items():
+        print(f"  {c:>4} cells, {report['particles'] / c:6.1f} per cell: " + "  ".join(f"{x:5.1f}" for x in v))
     if report.get("timing"):
         timing(report, a.to)
     print(f"figures written to {a.to}")

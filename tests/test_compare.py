@@ -75,6 +75,7 @@ def test_uniform_offset_gives_its_size_and_exchange(ref, tmp_path):
         k, e = row["k"], row["e"]
         assert e["eps_abs"] == pytest.approx(0.25 * k, abs=1e-12)
         assert e["eps_rel"] == pytest.approx(0.25 * k / row["gap"], rel=1e-12)
+        assert e["group_error"] == pytest.approx(0.25 * k / row["gap"], rel=1e-9)
         if k:
             # hot particles cool, cold ones warm: |dT + 0.25| differs by sign
             d = T[k] - T[k - 1]

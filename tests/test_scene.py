@@ -29,7 +29,18 @@ def test_paper_parameters_in_demo_scene():
     assert (p["radius"], p["friction"], w["friction"], p["rolling_friction"]) == (0.005, 0.3, 0.5, 0.002)
     assert (p["restitution"], p["poisson"], p["young"], p["density"]) == (0.2, 0.3, 1e7, 2500.0)
     assert (th["hot_temperature"], th["cold_temperature"]) == (30.0, 10.0)
-    assert (p["conductivity"], p["specific_heat"], s["drum"]["rotation_period"]) == (100.0, 840.0, 5.0)
+    assert (p["specific_heat"], s["drum"]["rotation_period"]) == (840.0, 5.0)
+    # the one deviation: 2 W/(m K), not 100, so the hot/cold gap outlives the
+    # reference periods (scenes/drum.toml explains)
+    assert p["conductivity"] == 2.0
+
+
+def test_optional_perturbation():
+    path = os.path.join(ROOT, "scenes", "tiny.toml")
+    assert scene.load(path)["time"]["perturbation"] == 0.0
+    assert scene.load(path, {"time.perturbation": 1e-7})["time"]["perturbation"] == 1e-7
+    with pytest.raises(scene.SceneError, match="time.perturbation = -1.0 m is out of range"):
+        scene.load(path, {"time.perturbation": -1.0})
 
 
 @pytest.mark.parametrize("edit,match", [
