@@ -106,19 +106,26 @@ def main():
     ap.add_argument("--periods", type=int, default=20, help="replayed periods per size")
     ap.add_argument("--csv", default=os.path.join(ROOT, "figures", "scaling.csv"))
     ap.add_argument("--figure", default=os.path.join(ROOT, "figures", "scaling.png"))
+    ap.add_argument("--add", action="store_true",
+                    help="keep the sizes already in --csv and add these (one size per run)")
     args = ap.parse_args()
     rows = []
+    if args.add and os.path.exists(args.csv):
+        with open(args.csv) as f:
+            rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
+        rows = [r for r in rows if r["particles"] not in args.sizes]
     with tempfile.TemporaryDirectory() as tmp:
         for n in args.sizes:
             t = time.monotonic()
             rows.append(measure(n, tmp, args.periods))
+            rows.sort(key=lambda r: r["particles"])
             print(f"{n} particles measured in {time.monotonic() - t:.0f} s: "
-                  f"{json.dumps(rows[-1])}", flush=True)
+                  f"{json.dumps([r for r in rows if r['particles'] == n][0])}", flush=True)
             with open(args.csv, "w", newline="") as f:     # kept after every size
                 w = csv.DictWriter(f, fieldnames=list(rows[0]))
                 w.writeheader()
                 w.writerows(rows)
-    n = [r["particles"] for r in rows]
+    n = [int(r["particles"]) for r in rows]
     print(f"{'stage':<22}" + "".join(f"{x:>10}" for x in n) + f"{'exponent':>10}")
     for key, name in STAGES + [("dem_peak_mib", "DEM peak MiB"),
                                ("extrapolation_peak_mib", "extrap. peak MiB")]:

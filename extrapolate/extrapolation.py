@@ -16,12 +16,12 @@ import h5py
 import numpy as np
 
 from . import motion
-from .collisions import build_table, max_slots_for
+from .collisions import build_table, max_slots_for, stream_table
 from .pairing import groups_of, pair
 from .progress import Progress
 from .recording import RecordingError, read_recording
 from .replay import SCHEMES, Replayer
-from .table_store import TableStore, write_table
+from .table_store import TableStore, TableWriter
 
 
 @dataclasses.dataclass
@@ -91,12 +91,15 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
             t = time.perf_counter()
             slot_steps = rec.sample_every * s.sample_every
             max_slots = 1 if s.scheme == "dem" else max_slots_for(s.max_duration, slot_steps)
-            table = build_table(*rec.contacts(), keep_every=s.sample_every, max_slots=max_slots)
             slot = slot_steps * rec.dt
-            write_table(f.create_group("table"), table, slot,
-                        sample_factor=s.sample_every,
-                        max_slots=-1 if max_slots is None else max_slots)
-            del table
+            writer = TableWriter(f.create_group("table"), slot, sample_factor=s.sample_every,
+                                 max_slots=-1 if max_slots is None else max_slots)
+            if max_slots is None:      # whole collisions: the rows must all be in memory
+                writer.append(build_table(*rec.contacts(), keep_every=s.sample_every))
+            else:                      # window by window, memory bounded
+                for part in stream_table(rec.contacts, rec.sample_offsets(), s.sample_every,
+                                         max_slots, s.chunk_rows):
+                    writer.append(part)
             replayer = Replayer(rec.heat_capacity, slot, s.scheme)
             store = TableStore(f["table"], s.chunk_rows, whole_slots=s.scheme == "dem",
                                cache_bytes=s.cache_bytes, prepare=replayer.prepare)

@@ -19,6 +19,8 @@ import dataclasses
 import h5py
 import numpy as np
 
+from .collisions import sample_offsets
+
 #: required root attributes of a recording
 REQUIRED_ATTRS = ("dt", "t0", "t1", "sample_every")
 #: required datasets of any recording (motion-only ones too)
@@ -112,6 +114,11 @@ class Recording:
                     g["i"][start:stop].astype(np.int64),
                     g["j"][start:stop].astype(np.int64),
                     g["conductance"][start:stop].astype(np.float64))
+
+    def sample_offsets(self) -> np.ndarray:
+        """(S + 1,) int: the contact rows of sample s are [off[s], off[s + 1])."""
+        with _open(self.path) as f:
+            return sample_offsets(f["/record/contacts/sample"], len(self.sample_time))
 
     def read(self, name: str) -> np.ndarray:
         with _open(self.path) as f:

@@ -102,3 +102,118 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
     if thermal:
         out["T1"] = T1
     return out
+
+
+def contact_statistics(path):
+    """What :func:`measured_like` takes from a measured recording: samples
+    per period, contacts per particle per sample (coordination), distinct
+    pairs met per particle in the period, whole-collision durations
+    (samples), and the conductance's mean (W/K) and relative spread."""
+    from .collisions import build_table
+    from .recording import read_recording
+    rec = read_recording(path)
+    sample, i, j, h = rec.contacts()
+    S = len(rec.sample_time)
+    whole = build_table(sample, i, j, h)
+    pairs = len(np.unique(i * rec.n + j))
+    return {"samples": S, "coordination": 2 * len(sample) / S / rec.n,
+            "pairs_per_particle": 2 * pairs / rec.n, "collisions_per_pair": len(whole["i"]) / pairs,
+            "durations": whole["slots"].astype(np.int64),
+            "conductance": float(h.mean()), "conductance_spread": float(h.std() / h.mean()),
+            "radius": float(rec.radius.mean()), "heat_capacity": float(rec.heat_capacity.mean()),
+            "dt": rec.dt, "sample_every": rec.sample_every}
+
+
+def measured_like(path, n, stats, samples=None, rng=0, block_samples=50, progress=None):
+    """Write a recording of n particles whose contacts follow a measured
+    recording's statistics (:func:`contact_statistics`), without a DEM.
+
+    The bed is :func:`drum_bed`'s; each particle is paired with its
+    neighbours out to the distance that gives the measured pairs per
+    particle; each pair gets a Poisson number of collisions (the measured
+    mean) with durations drawn from the measured ones, placed at random in
+    the period without overlapping.  samples: the period's contact samples
+    (default the measured count; fewer samples scale the durations, i.e. a
+    coarser sampling of the same period).  Rows are generated and written
+    `block_samples` samples at a time, so memory holds the collisions, not
+    the rows.  T(t1) is set to T(t0) (no DEM to give it): the file serves
+    timing and memory, not accuracy.  Returns {rows, pairs, collisions}.
+    """
+    rng = np.random.default_rng(rng)
+    S = int(samples or stats["samples"])
+    r = stats["radius"]
+    x0, _ = drum_bed(n, r, rng, length_over_radius=max(10.0, n / 400.0))
+    # neighbours within d: about 0.55 (d/r)^3 of them in a bed of packing
+    # 0.55, fewer near its edges; d tuned on a sample of particles
+    tree = cKDTree(x0)
+    probe = x0[rng.choice(n, min(n, 5000), replace=False)]
+    want = stats["pairs_per_particle"]
+    d = r * (want / 0.55) ** (1 / 3)
+    for _ in range(4):
+        got = tree.query_ball_point(probe, d, return_length=True).mean() - 1
+        d *= (want / got) ** (1 / 3)
+    pairs = tree.query_pairs(d, output_type="ndarray").astype(np.int64)
+    pairs.sort(axis=1)
+    P = len(pairs)
+    # collisions: a Poisson count per pair, measured durations scaled to S
+    k = rng.poisson(stats["collisions_per_pair"], P)
+    pid = np.repeat(np.arange(P), k)
+    scale = S / stats["samples"]
+    dur = np.maximum(1, np.round(rng.choice(stats["durations"], len(pid)) * scale)).astype(np.int64)
+    dur = np.minimum(dur, S)
+    # keep, per pair, the collisions that fit the period one after another
+    first = np.concatenate([[0], np.cumsum(k)[:-1]])
+    used = np.cumsum(dur) - np.repeat(np.cumsum(dur)[first - 1] * (first > 0)
+                                      if len(dur) else np.zeros(0, np.int64), k)
+    fits = used <= S
+    pid, dur = pid[fits], dur[fits]
+    k = np.bincount(pid, minlength=P)
+    free = S - np.bincount(pid, weights=dur, minlength=P).astype(np.int64)
+    # the free time of each pair cut into k + 1 random gaps, the first before
+    # its first collision
+    w = rng.exponential(size=len(pid))
+    wsum = np.bincount(pid, weights=w, minlength=P) + rng.exponential(size=P)
+    gap = np.floor(free[pid] * w / wsum[pid]).astype(np.int64)
+    step = gap + dur
+    c = np.cumsum(step)
+    first = np.concatenate([[0], np.cumsum(k)[:-1]])
+    before = np.repeat(np.where(k > 0, c[np.maximum(first - 1, 0)] * (first > 0), 0), k)
+    start = c - before - dur
+    order = np.argsort(start, kind="stable")
+    start, dur, pid = start[order], dur[order], pid[order]
+    longest = int(dur.max()) if len(dur) else 1
+    C = np.full(n, stats["heat_capacity"])
+    T0 = np.where(x0[:, 0] < np.median(x0[:, 0]), 30.0, 10.0)
+    # the same period, sampled every `every` DEM steps
+    dt, every = stats["dt"], max(1, round(stats["sample_every"] * stats["samples"] / S))
+    t0 = 1.0
+    attrs = {"dt": dt, "t0": t0, "t1": t0 + S * every * dt, "sample_every": every,
+             "scene": '{"synthetic": "measured_like"}'}
+    mass = C / 840.0
+    w = RecordingWriter(path, {"radius": np.full(n, r), "mass": mass, "heat_capacity": C,
+                               "conductivity": np.full(n, 1.0), "body_id": np.arange(n)},
+                        attrs, x0, T0)
+    rows = 0
+    for s0 in range(0, S, block_samples):
+        s1 = min(S, s0 + block_samples)
+        a = np.searchsorted(start, s0 - longest, side="left")
+        b = np.searchsorted(start, s1, side="left")
+        st, du, pp = start[a:b], dur[a:b], pid[a:b]
+        lo, hi = np.maximum(st, s0), np.minimum(st + du, s1)
+        live = hi > lo
+        st, lo, hi, pp = st[live], lo[live], hi[live], pp[live]
+        length = hi - lo
+        rp = np.repeat(pp, length)
+        sample = np.repeat(lo, length) + np.arange(length.sum()) - np.repeat(
+            np.cumsum(length) - length, length)
+        o = np.lexsort((rp, sample))
+        sample, rp = sample[o], rp[o]
+        h = stats["conductance"] * (1 + stats["conductance_spread"] * rng.standard_normal(len(rp)))
+        w.add_samples(t0 + np.arange(s0, s1) * every * dt, sample, pairs[rp, 0], pairs[rp, 1],
+                      h, np.zeros(len(rp)))
+        rows += len(rp)
+        if progress:
+            progress(s1, S)
+    w.set_t1(x0[rng.permutation(n)] + 0.3 * r * rng.standard_normal((n, 3)), T0)
+    w.close()
+    return {"rows": rows, "pairs": P, "collisions": len(pid)}

@@ -17,16 +17,32 @@ UNITS = {"i": "1", "j": "1", "start": "slot", "slots": "slot", "conductance": "W
 ROW_BYTES = sum(np.dtype(t).itemsize for t in COLUMNS.values())
 
 
+class TableWriter:
+    """Appends table parts (dicts of COLUMNS arrays, in order) to an HDF5
+    group; slot in s, attrs stored on the group."""
+
+    def __init__(self, group: h5py.Group, slot: float, **attrs):
+        self.group, self.rows = group, 0
+        for name, dtype in COLUMNS.items():
+            d = group.create_dataset(name, shape=(0,), dtype=dtype, chunks=(1 << 18,),
+                                     maxshape=(None,))
+            d.attrs["units"] = UNITS[name]
+        group.attrs["slot_seconds"] = slot
+        for k, v in attrs.items():
+            group.attrs[k] = v
+
+    def append(self, table: dict):
+        n = len(table["i"])
+        for name, dtype in COLUMNS.items():
+            d = self.group[name]
+            d.resize(self.rows + n, axis=0)
+            d[self.rows:] = np.asarray(table[name], dtype)
+        self.rows += n
+
+
 def write_table(group: h5py.Group, table: dict, slot: float, **attrs):
-    """Store a table (dict of COLUMNS arrays) in an HDF5 group; slot in s."""
-    n = len(table["i"])
-    for name, dtype in COLUMNS.items():
-        d = group.create_dataset(name, data=np.asarray(table[name], dtype),
-                                 chunks=(min(max(n, 1), 1 << 18),), maxshape=(None,))
-        d.attrs["units"] = UNITS[name]
-    group.attrs["slot_seconds"] = slot
-    for k, v in attrs.items():
-        group.attrs[k] = v
+    """Store a whole table (dict of COLUMNS arrays) in an HDF5 group; slot in s."""
+    TableWriter(group, slot, **attrs).append(table)
 
 
 class TableStore:

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from extrapolate.collisions import build_table, duration_cdf, max_slots_for
+from extrapolate.collisions import (build_table, duration_cdf, max_slots_for, sample_offsets,
+                                    stream_table)
 
 
 def one_collision(length, start=3, h=2.0):
@@ -87,3 +88,28 @@ def test_bad_conductance():
     s, i, j, h = one_collision(3)
     with pytest.raises(ValueError, match="finite"):
         build_table(s, i, j, -h)
+
+
+@pytest.mark.parametrize("keep_every,max_slots,window", [
+    (1, 1, 1), (1, 4, 1), (1, 4, 7), (2, 3, 5), (5, 10, 50), (3, 1, 2), (1, 50, 30)])
+def test_streamed_table_equals_whole(keep_every, max_slots, window):
+    """Window by window, with runs carried across windows, the table is the
+    one built in memory, row for row."""
+    rng = np.random.default_rng(keep_every * 100 + max_slots)
+    samples, pairs = 120, 40
+    on = rng.random((samples, pairs)) < 0.6        # pair p in contact at sample s
+    on[:, 0] = True                                # one contact lasting the whole period
+    s, p = np.nonzero(on)
+    order = np.lexsort((rng.random(len(s)), s))   # by sample, DEM order random within
+    s, p = s[order], p[order]
+    i, j = p % 7, 7 + p
+    h = rng.uniform(0.5, 2.0, len(s))
+    whole = build_table(s, i, j, h, keep_every=keep_every, max_slots=max_slots)
+    off = sample_offsets(s, samples, chunk=17)
+    parts = list(stream_table(lambda a, b: (s[a:b], i[a:b], j[a:b], h[a:b]), off,
+                              keep_every=keep_every, max_slots=max_slots, window_rows=window))
+    assert len(parts) > 1
+    for name in whole:
+        got = np.concatenate([t[name] for t in parts])
+        np.testing.assert_array_equal(got, whole[name]) if name != "conductance" else \
+            np.testing.assert_allclose(got, whole[name], rtol=1e-14)

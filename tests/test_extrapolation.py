@@ -9,7 +9,7 @@ import pytest
 from extrapolate import motion, synthetic
 from extrapolate.cli import main
 from extrapolate.extrapolation import Settings, run
-from extrapolate.recording import RecordingError
+from extrapolate.recording import RecordingError, read_recording
 
 
 @pytest.fixture(scope="module")
@@ -143,3 +143,25 @@ def test_positions_inside_a_period_join_the_boundaries(recording, tmp_path):
         jump = np.empty(len(p))
         jump[p] = gap                                 # by particle: its role's pairing distance
         np.testing.assert_allclose(np.linalg.norm(start - X[k - 1], axis=1), jump, atol=1e-12)
+
+
+def test_measured_like_keeps_the_contact_statistics(tmp_path):
+    """A recording generated from another's statistics, at 4x its size, has
+    its coordination, pairs per particle, collisions per pair and collision
+    durations; a coarser sampling keeps the period and scales durations."""
+    synthetic.recording(tmp_path / "m.h5", n=500, samples=400, rng=2, mean_duration=12.0,
+                        coordination=6.0)
+    st = synthetic.contact_statistics(tmp_path / "m.h5")
+    out = synthetic.measured_like(tmp_path / "g.h5", 2000, st, rng=3)
+    got = synthetic.contact_statistics(tmp_path / "g.h5")
+    assert out["rows"] == read_recording(tmp_path / "g.h5").n_contact_rows
+    for key in ("coordination", "pairs_per_particle", "collisions_per_pair"):
+        assert got[key] == pytest.approx(st[key], rel=0.08), key
+    assert np.median(got["durations"]) == pytest.approx(np.median(st["durations"]), abs=1)
+    assert got["durations"].mean() == pytest.approx(st["durations"].mean(), rel=0.1)
+    synthetic.measured_like(tmp_path / "c.h5", 2000, st, samples=100, rng=3)
+    coarse = read_recording(tmp_path / "c.h5")
+    assert coarse.sample_every == 4 * st["sample_every"]
+    assert coarse.tau == pytest.approx(read_recording(tmp_path / "m.h5").tau)
+    assert np.median(synthetic.contact_statistics(tmp_path / "c.h5")["durations"]) == \
+        pytest.approx(np.median(st["durations"]) / 4, abs=1)
