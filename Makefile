@@ -10,7 +10,12 @@ PERIODS ?= 100
 CELLS   ?= 40
 TWIN    ?= 1e-7
 
-.PHONY: deps install test demo report bench-record bench-extrapolate
+STUDY_SCENE ?= scenes/tiny.toml
+STUDY_OUT   ?= out/study
+STUDY_CELLS ?= 10
+STUDY_SET   ?= particles.conductivity=10.0 time.reference_periods=3
+
+.PHONY: deps install test demo report study bench-record bench-extrapolate
 
 # Installs only the Debian packages that are missing: safe to run twice.
 deps:
@@ -49,6 +54,19 @@ report: install
 	$(PY) -m extrapolate compare $(OUT)/recording.h5 $(OUT)/extrapolation.h5 --twin $(OUT)/twin.h5 \
 	  --cells $(CELLS) --report $(OUT)/report.json
 	$(PY) figures/demo.py $(OUT)
+
+# What accuracy costs: one recording per pairing period (a quarter, half and
+# full rotation), every DEM step sampled, then the sweep and its figures.
+study: install
+	mkdir -p $(STUDY_OUT)
+	pids=""; for tau in 0.25 0.5 1.0; do \
+	  $(YADE) yade_scripts/drum.py $(STUDY_SCENE) $(STUDY_OUT)/tau$$tau.h5 time.tau=$$tau \
+	    time.sample_every=1 time.position_every=100000 $(STUDY_SET) \
+	    > $(STUDY_OUT)/tau$$tau.log 2>&1 & pids="$$pids $$!"; \
+	done; for p in $$pids; do wait $$p || { echo "a DEM run failed: see $(STUDY_OUT)/*.log"; exit 1; }; done
+	$(PY) -m extrapolate study $(STUDY_OUT)/tau0.25.h5 $(STUDY_OUT)/tau0.5.h5 $(STUDY_OUT)/tau1.0.h5 \
+	  --csv $(STUDY_OUT)/study.csv --cells $(STUDY_CELLS)
+	$(PY) figures/study.py $(STUDY_OUT)/study.csv
 
 bench-record: install
 	$(PY) benchmarks/bench_recording.py $(SCENE)

@@ -6,7 +6,7 @@ import json
 import os
 import sys
 
-from . import compare, timing, vtk
+from . import compare, study, timing, vtk
 from .extrapolation import Settings, run
 from .recording import RecordingError
 from .replay import SCHEMES
@@ -80,6 +80,22 @@ def parser():
                    help="periods in the timing table's totals (default 100)")
     c.add_argument("--json", action="store_true", help="print the report as JSON")
     c.add_argument("--report", metavar="FILE", help="also write the report as JSON to FILE")
+
+    st = sub.add_parser("study", help="what accuracy costs: sweep n, maximum duration, scheme",
+                        description="For each recording (one per pairing period, with "
+                                    "reference periods; recorded finely, e.g. time.sample_every=1) "
+                                    "and each grid point, extrapolate over the reference periods "
+                                    "and compare with the DEM. Writes a CSV, prints the Pareto "
+                                    "points and a recommendation.")
+    st.add_argument("recordings", nargs="+", help="recordings, one per pairing period")
+    st.add_argument("--csv", required=True, help="CSV file to write (one row per point)")
+    st.add_argument("--grid", choices=("full", "small"), default="full",
+                    help="full: n 1 2 5 10 20, maximum duration 1 5 10 20 50 100 none steps, "
+                         "every scheme; small: n 1 5, maximum 1 10 none (default full)")
+    st.add_argument("--cells", type=_positive_int, default=40, help="Voronoi cells (default 40)")
+    st.add_argument("--seed", type=int, default=0)
+    st.add_argument("--workers", type=_positive_int, default=1,
+                    help="points measured in parallel (default 1: timings alone on a core)")
 
     v = sub.add_parser("vtk", help="ParaView files of every period boundary",
                        description="Write one .vtp per period boundary (positions in m, "
@@ -158,6 +174,21 @@ def main(argv=None):
             if out["particles_per_cell"]["mean"] < MIN_PER_CELL:
                 print(f"warning: {out['particles_per_cell']['mean']:.1f} particles per cell on "
                       f"average: cell means are noise; use fewer --cells", file=sys.stderr)
+            return 0
+        if args.command == "study":
+            grid = study.GRID if args.grid == "full" else {
+                "sample_factor": (1, 5), "max_duration": (1, 10, None), "scheme": SCHEMES}
+            rows = study.study(args.recordings, grid, args.cells, args.seed, args.csv,
+                               args.workers, progress=lambda m: print(m, file=sys.stderr))
+            front = study.pareto([r["seconds_per_period"] for r in rows],
+                                 [r["eps_rel_mean"] for r in rows])
+            print("Pareto points (seconds per period against mean eps_rel):")
+            for r in sorted((r for r, k in zip(rows, front) if k),
+                            key=lambda r: r["seconds_per_period"]):
+                print(f"  tau {r['pairing_period_s']:.3g} s, n {r['sample_factor']}, max "
+                      f"{r['max_duration']}, {r['scheme']}: {r['seconds_per_period']:.3g} s, "
+                      f"eps_rel {r['eps_rel_mean']:.2%} (worst {r['eps_rel_worst']:.2%})")
+            print("\n".join(study.recommend(rows)))
             return 0
         if args.command == "vtk":
             name = args.name or os.path.splitext(os.path.basename(args.file))[0]

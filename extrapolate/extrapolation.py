@@ -92,7 +92,9 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
             slot_steps = rec.sample_every * s.sample_every
             max_slots = 1 if s.scheme == "dem" else max_slots_for(s.max_duration, slot_steps)
             slot = slot_steps * rec.dt
-            writer = TableWriter(f.create_group("table"), slot, sample_factor=s.sample_every,
+            writer = TableWriter(f.create_group("table"), slot,
+                                 expected_rows=rec.n_contact_rows // s.sample_every + 1,
+                                 sample_factor=s.sample_every,
                                  max_slots=-1 if max_slots is None else max_slots)
             if max_slots is None:      # whole collisions: the rows must all be in memory
                 writer.append(build_table(*rec.contacts(), keep_every=s.sample_every))

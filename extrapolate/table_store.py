@@ -19,12 +19,14 @@ ROW_BYTES = sum(np.dtype(t).itemsize for t in COLUMNS.values())
 
 class TableWriter:
     """Appends table parts (dicts of COLUMNS arrays, in order) to an HDF5
-    group; slot in s, attrs stored on the group."""
+    group; slot in s; expected_rows (an upper bound will do) sizes the HDF5
+    chunks; attrs are stored on the group."""
 
-    def __init__(self, group: h5py.Group, slot: float, **attrs):
+    def __init__(self, group: h5py.Group, slot: float, expected_rows=1 << 18, **attrs):
         self.group, self.rows = group, 0
+        chunk = int(min(1 << 18, max(1024, expected_rows)))   # small tables stay small
         for name, dtype in COLUMNS.items():
-            d = group.create_dataset(name, shape=(0,), dtype=dtype, chunks=(1 << 18,),
+            d = group.create_dataset(name, shape=(0,), dtype=dtype, chunks=(chunk,),
                                      maxshape=(None,))
             d.attrs["units"] = UNITS[name]
         group.attrs["slot_seconds"] = slot
@@ -42,7 +44,7 @@ class TableWriter:
 
 def write_table(group: h5py.Group, table: dict, slot: float, **attrs):
     """Store a whole table (dict of COLUMNS arrays) in an HDF5 group; slot in s."""
-    TableWriter(group, slot, **attrs).append(table)
+    TableWriter(group, slot, expected_rows=len(table["i"]), **attrs).append(table)
 
 
 class TableStore:

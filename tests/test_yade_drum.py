@@ -181,3 +181,25 @@ def test_twin_differs_only_by_the_perturbation(tiny, tmp_path):
     assert a.t0 == b.t0
     with h5py.File(twin) as f:
         assert f.attrs["perturbation"] == 1e-7 and f.attrs["seconds_until_t0"] > 0
+
+
+def test_study_on_the_tiny_drum(tiny, tmp_path):
+    """A small sweep on a real recording: every figure of every point is
+    finite and positive where it must be; the DEM's own scheme at n = 1
+    with one-sample rows replays the recorded period to round-off; coarser
+    sampling costs the recorded period accuracy."""
+    from extrapolate import study
+    from extrapolate.replay import SCHEMES
+    grid = {"sample_factor": (1, 5), "max_duration": (1, 10, None), "scheme": SCHEMES}
+    rows = study.study([tiny], grid, cells=10, csv_path=tmp_path / "s.csv", progress=None)
+    assert len(rows) == len(study.points(grid))
+    for r in rows:
+        for k in ("eps_rel_mean", "eps_rel_worst", "exchange_error_mean", "recorded_eps_rel",
+                  "recorded_max_error_K", "seconds_per_period", "seconds_table"):
+            assert np.isfinite(r[k]) and r[k] >= 0, (k, r)
+        assert r["rows"] > 0 and r["table_bytes"] > 0 and r["peak_memory_bytes"] > 0
+        assert r["eps_rel_worst"] >= r["eps_rel_mean"]
+    by = {(r["sample_factor"], r["max_duration"], r["scheme"]): r for r in rows}
+    assert by[(1, "none", "dem")]["recorded_max_error_K"] < 1e-9
+    assert by[(5, 1, "exact")]["recorded_max_error_K"] > 10 * by[(1, 1, "exact")]["recorded_max_error_K"]
+    assert (tmp_path / "s.csv").read_text().count("\n") == len(rows) + 1

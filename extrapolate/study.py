@@ -1,0 +1,153 @@
+"""What accuracy costs in time: a sweep of the extrapolation's settings.
+
+For each recording (one per pairing period, recorded at every DEM step or
+as finely as wanted: keeping every n-th sample serves every coarser n) and
+each point of the grid (sampling factor n, maximum collision duration,
+scheme), one extrapolation over the recording's reference periods, measured
+in the same process: the errors against the full DEM (Eq. 9 cells, mean and
+worst over the reference periods; Eq. 10), the recorded period's own error
+(replayed from T(t0) against the DEM at t1: what sampling and splitting
+cost, free of the pairing and of chaos), the table's rows and bytes on disk,
+the peak Python-heap memory of the run (tracemalloc) and the replay's seconds
+per period.  Rows are plain dicts, written as CSV.
+"""
+from __future__ import annotations
+
+import csv
+import itertools
+import os
+import tempfile
+import tracemalloc
+import warnings
+
+import h5py
+import numpy as np
+
+from .compare import compare, recorded_period
+from .extrapolation import Settings, run
+from .replay import SCHEMES
+
+#: the issue's grid: sampling factors, maximum durations (DEM steps; None:
+#: collisions kept whole) and schemes
+GRID = {"sample_factor": (1, 2, 5, 10, 20), "max_duration": (1, 5, 10, 20, 50, 100, None),
+        "scheme": SCHEMES}
+#: the paper's reference settings
+PAPER = {"sample_factor": 10, "max_duration": 10}
+FIELDS = ("recording", "pairing_period_s", "sample_factor", "max_duration", "scheme",
+          "eps_rel_mean", "eps_rel_worst", "exchange_error_mean", "recorded_eps_rel",
+          "recorded_max_error_K", "rows", "table_bytes", "peak_memory_bytes",
+          "seconds_per_period", "seconds_table")
+
+
+def points(grid=GRID):
+    """(n, max_duration, scheme) of a grid; ``dem`` ignores the maximum
+    duration (one-slot rows), so it gets one point per n."""
+    out = []
+    for n, d, s in itertools.product(grid["sample_factor"], grid["max_duration"], grid["scheme"]):
+        if s == "dem":
+            d = None
+        if (n, d, s) not in out:
+            out.append((n, d, s))
+    return out
+
+
+def measure(recording, n, max_duration, scheme, cells=40, seed=0, workdir=None):
+    """One point: extrapolate `recording` over its reference periods with
+    these settings and compare with its full DEM; returns a row (FIELDS)."""
+    with h5py.File(recording, "r") as f:
+        periods = len(f["reference/time"]) - 1
+    with tempfile.TemporaryDirectory(dir=workdir) as tmp:
+        out = os.path.join(tmp, "ext.h5")
+        settings = Settings(periods=periods, sample_every=n, max_duration=max_duration,
+                            scheme=scheme)
+        tracemalloc.start()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")   # fall-backs are counted in the file
+            attrs = run(recording, out, settings, progress=False)
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        with h5py.File(out, "r") as f:
+            table_bytes = sum(f["table"][k].id.get_storage_size() for k in f["table"])
+        r = compare(recording, {"e": out}, cells=cells, seed=seed)
+        rp = recorded_period(recording, out, cells=cells, seed=seed)
+    later = [b["e"] for b in r["boundaries"] if b["k"] > 0 and "e" in b]
+    return {"recording": str(recording), "pairing_period_s": r["tau"], "sample_factor": n,
+            "max_duration": "none" if max_duration is None else max_duration, "scheme": scheme,
+            "eps_rel_mean": float(np.mean([e["eps_rel"] for e in later])),
+            "eps_rel_worst": float(np.max([e["eps_rel"] for e in later])),
+            "exchange_error_mean": float(np.mean([abs(e["exchange_error"]) for e in later])),
+            "recorded_eps_rel": rp["eps_rel"], "recorded_max_error_K": rp["max_error"],
+            "rows": int(attrs["table_rows"]), "table_bytes": int(table_bytes),
+            "peak_memory_bytes": int(peak), "seconds_per_period": float(attrs["seconds_per_period"]),
+            "seconds_table": float(attrs["seconds_table"])}
+
+
+def _measure(args):
+    return measure(*args)
+
+
+def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, progress=print):
+    """Every point of `grid` for every recording; rows written to csv_path
+    as they come (a run that dies keeps what it measured).  workers > 1
+    measures points in parallel processes (timings then share the cores)."""
+    jobs = [(rec, n, d, s, cells, seed) for rec in recordings for n, d, s in points(grid)]
+    rows = []
+    f = open(csv_path, "w", newline="") if csv_path else None
+    w = csv.DictWriter(f, fieldnames=FIELDS) if f else None
+    if w:
+        w.writeheader()
+    try:
+        if workers > 1:
+            import multiprocessing
+            pool = multiprocessing.get_context("spawn").Pool(workers)
+            results = pool.imap(_measure, jobs)
+        else:
+            pool, results = None, map(_measure, jobs)
+        for k, row in enumerate(results, 1):
+            rows.append(row)
+            if w:
+                w.writerow(row)
+                f.flush()
+            if progress:
+                progress(f"[study] {k}/{len(jobs)}: tau {row['pairing_period_s']:.3g} s, "
+                         f"n {row['sample_factor']}, max {row['max_duration']}, "
+                         f"{row['scheme']}: eps_rel {100 * row['eps_rel_mean']:.2f} %, "
+                         f"{row['seconds_per_period']:.3g} s/period")
+        if pool:
+            pool.close()
+    finally:
+        if f:
+            f.close()
+    return rows
+
+
+def pareto(cost, error):
+    """Mask of the points no other point beats on both cost and error
+    (lower is better for both)."""
+    cost, error = np.asarray(cost, float), np.asarray(error, float)
+    keep = np.ones(len(cost), bool)
+    for k in range(len(cost)):
+        better = (cost <= cost[k]) & (error <= error[k]) & ((cost < cost[k]) | (error < error[k]))
+        keep[k] = not better.any()
+    return keep
+
+
+def recommend(rows, levels=(0.01, 0.03), error="eps_rel_mean", cost="seconds_per_period"):
+    """Plain words: for each error level, the cheapest measured point that
+    reaches it, or the best point if none does."""
+    lines = []
+    for level in levels:
+        ok = [r for r in rows if r[error] <= level]
+        if ok:
+            r = min(ok, key=lambda r: r[cost])
+            lines.append(f"{error} <= {level:.0%}: cheapest is n = {r['sample_factor']}, maximum "
+                         f"duration {r['max_duration']} steps, scheme {r['scheme']}, pairing "
+                         f"period {r['pairing_period_s']:.3g} s ({r[cost]:.3g} s per period, "
+                         f"{r[error]:.2%})")
+        else:
+            r = min(rows, key=lambda r: r[error])
+            lines.append(f"{error} <= {level:.0%}: no measured point reaches it; the lowest, "
+                         f"{r[error]:.2%}, is n = {r['sample_factor']}, maximum duration "
+                         f"{r['max_duration']} steps, scheme {r['scheme']}, pairing period "
+                         f"{r['pairing_period_s']:.3g} s ({r[cost]:.3g} s per period)")
+    return lines
