@@ -13,7 +13,9 @@ TWIN    ?= 1e-7
 STUDY_SCENE ?= scenes/tiny.toml
 STUDY_OUT   ?= out/study
 STUDY_CELLS ?= 10
-STUDY_SET   ?= particles.conductivity=10.0 time.reference_periods=3
+STUDY_SET   ?= particles.conductivity=10.0
+# reference periods per pairing period: 3 rotations of full DEM for each
+STUDY_REFS  := 0.25:12 0.5:6 1.0:3
 
 .PHONY: deps install test demo report study bench-record bench-extrapolate
 
@@ -59,9 +61,9 @@ report: install
 # full rotation), every DEM step sampled, then the sweep and its figures.
 study: install
 	mkdir -p $(STUDY_OUT)
-	pids=""; for tau in 0.25 0.5 1.0; do \
+	pids=""; for tr in $(STUDY_REFS); do tau=$${tr%:*}; \
 	  $(YADE) yade_scripts/drum.py $(STUDY_SCENE) $(STUDY_OUT)/tau$$tau.h5 time.tau=$$tau \
-	    time.sample_every=1 time.position_every=100000 $(STUDY_SET) \
+	    time.reference_periods=$${tr#*:} time.sample_every=1 time.position_every=100000 $(STUDY_SET) \
 	    > $(STUDY_OUT)/tau$$tau.log 2>&1 & pids="$$pids $$!"; \
 	done; for p in $$pids; do wait $$p || { echo "a DEM run failed: see $(STUDY_OUT)/*.log"; exit 1; }; done
 	$(PY) -m extrapolate study $(STUDY_OUT)/tau0.25.h5 $(STUDY_OUT)/tau0.5.h5 $(STUDY_OUT)/tau1.0.h5 \

@@ -6,6 +6,8 @@ import json
 import os
 import sys
 
+import numpy as np
+
 from . import compare, study, timing, vtk
 from .extrapolation import Settings, run
 from .recording import RecordingError
@@ -180,15 +182,16 @@ def main(argv=None):
                 "sample_factor": (1, 5), "max_duration": (1, 10, None), "scheme": SCHEMES}
             rows = study.study(args.recordings, grid, args.cells, args.seed, args.csv,
                                args.workers, progress=lambda m: print(m, file=sys.stderr))
-            front = study.pareto([r["seconds_per_period"] for r in rows],
-                                 [r["eps_rel_mean"] for r in rows])
-            print("Pareto points (seconds per period against mean eps_rel):")
-            for r in sorted((r for r, k in zip(rows, front) if k),
-                            key=lambda r: r["seconds_per_period"]):
+            cost = "seconds_per_rotation" if all(np.isfinite(r["seconds_per_rotation"])
+                                                     for r in rows) else "seconds_per_period"
+            front = study.pareto([r[cost] for r in rows], [r["eps_rel_mean"] for r in rows])
+            print(f"Pareto points ({cost} against mean eps_rel):")
+            for r in sorted((r for r, k in zip(rows, front) if k), key=lambda r: r[cost]):
                 print(f"  tau {r['pairing_period_s']:.3g} s, n {r['sample_factor']}, max "
-                      f"{r['max_duration']}, {r['scheme']}: {r['seconds_per_period']:.3g} s, "
-                      f"eps_rel {r['eps_rel_mean']:.2%} (worst {r['eps_rel_worst']:.2%})")
-            print("\n".join(study.recommend(rows)))
+                      f"{r['max_duration']}, {r['scheme']}: {r[cost]:.3g} s, "
+                      f"eps_rel {r['eps_rel_mean']:.2%} (worst {r['eps_rel_worst']:.2%}), "
+                      f"recorded period {r['recorded_max_error_K']:.3g} K")
+            print("\n".join(study.recommend(rows, cost=cost)))
             return 0
         if args.command == "vtk":
             name = args.name or os.path.splitext(os.path.basename(args.file))[0]

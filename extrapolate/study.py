@@ -9,7 +9,9 @@ worst over the reference periods; Eq. 10), the recorded period's own error
 (replayed from T(t0) against the DEM at t1: what sampling and splitting
 cost, free of the pairing and of chaos), the table's rows and bytes on disk,
 the peak Python-heap memory of the run (tracemalloc) and the replay's seconds
-per period.  Rows are plain dicts, written as CSV.
+per period and per drum rotation (the fair cost across pairing periods; give
+each recording reference periods covering the same drum time, so that the
+errors are over the same horizon too).  Rows are plain dicts, written as CSV.
 """
 from __future__ import annotations
 
@@ -33,10 +35,11 @@ GRID = {"sample_factor": (1, 2, 5, 10, 20), "max_duration": (1, 5, 10, 20, 50, 1
         "scheme": SCHEMES}
 #: the paper's reference settings
 PAPER = {"sample_factor": 10, "max_duration": 10}
-FIELDS = ("recording", "pairing_period_s", "sample_factor", "max_duration", "scheme",
+FIELDS = ("recording", "pairing_period_s", "tau_rotations", "sample_factor", "max_duration",
+          "scheme",
           "eps_rel_mean", "eps_rel_worst", "exchange_error_mean", "recorded_eps_rel",
           "recorded_max_error_K", "rows", "table_bytes", "peak_memory_bytes",
-          "seconds_per_period", "seconds_table")
+          "seconds_per_period", "seconds_per_rotation", "seconds_table")
 
 
 def points(grid=GRID):
@@ -56,6 +59,7 @@ def measure(recording, n, max_duration, scheme, cells=40, seed=0, workdir=None):
     these settings and compare with its full DEM; returns a row (FIELDS)."""
     with h5py.File(recording, "r") as f:
         periods = len(f["reference/time"]) - 1
+        rotations = float(f.attrs.get("tau_rotations", np.nan))   # written by drum.py
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
         out = os.path.join(tmp, "ext.h5")
         settings = Settings(periods=periods, sample_every=n, max_duration=max_duration,
@@ -71,7 +75,8 @@ def measure(recording, n, max_duration, scheme, cells=40, seed=0, workdir=None):
         r = compare(recording, {"e": out}, cells=cells, seed=seed)
         rp = recorded_period(recording, out, cells=cells, seed=seed)
     later = [b["e"] for b in r["boundaries"] if b["k"] > 0 and "e" in b]
-    return {"recording": str(recording), "pairing_period_s": r["tau"], "sample_factor": n,
+    return {"recording": str(recording), "pairing_period_s": r["tau"], "tau_rotations": rotations,
+            "sample_factor": n,
             "max_duration": "none" if max_duration is None else max_duration, "scheme": scheme,
             "eps_rel_mean": float(np.mean([e["eps_rel"] for e in later])),
             "eps_rel_worst": float(np.max([e["eps_rel"] for e in later])),
@@ -79,6 +84,7 @@ def measure(recording, n, max_duration, scheme, cells=40, seed=0, workdir=None):
             "recorded_eps_rel": rp["eps_rel"], "recorded_max_error_K": rp["max_error"],
             "rows": int(attrs["table_rows"]), "table_bytes": int(table_bytes),
             "peak_memory_bytes": int(peak), "seconds_per_period": float(attrs["seconds_per_period"]),
+            "seconds_per_rotation": float(attrs["seconds_per_period"]) / rotations,
             "seconds_table": float(attrs["seconds_table"])}
 
 
@@ -132,22 +138,22 @@ def pareto(cost, error):
     return keep
 
 
-def recommend(rows, levels=(0.01, 0.03), error="eps_rel_mean", cost="seconds_per_period"):
+def recommend(rows, levels=(0.01, 0.03), error="eps_rel_mean", cost="seconds_per_rotation"):
     """Plain words: for each error level, the cheapest measured point that
-    reaches it, or the best point if none does."""
+    reaches it, or the best point if none does.  Errors named eps_* are
+    fractions (shown in %), the others are in K."""
+    show = (lambda v: f"{v:.2%}") if error.startswith("eps") else (lambda v: f"{v:.3g} K")
+
+    def what(r):
+        return (f"n = {int(r['sample_factor'])}, maximum duration {r['max_duration']} steps, "
+                f"scheme {r['scheme']}, pairing period {r['pairing_period_s']:.3g} s "
+                f"({r[cost]:.3g} {cost.replace('_', ' ')}, {error} {show(r[error])})")
     lines = []
     for level in levels:
         ok = [r for r in rows if r[error] <= level]
         if ok:
-            r = min(ok, key=lambda r: r[cost])
-            lines.append(f"{error} <= {level:.0%}: cheapest is n = {r['sample_factor']}, maximum "
-                         f"duration {r['max_duration']} steps, scheme {r['scheme']}, pairing "
-                         f"period {r['pairing_period_s']:.3g} s ({r[cost]:.3g} s per period, "
-                         f"{r[error]:.2%})")
+            lines.append(f"{error} <= {show(level)}: cheapest: {what(min(ok, key=lambda r: r[cost]))}")
         else:
-            r = min(rows, key=lambda r: r[error])
-            lines.append(f"{error} <= {level:.0%}: no measured point reaches it; the lowest, "
-                         f"{r[error]:.2%}, is n = {r['sample_factor']}, maximum duration "
-                         f"{r['max_duration']} steps, scheme {r['scheme']}, pairing period "
-                         f"{r['pairing_period_s']:.3g} s ({r[cost]:.3g} s per period)")
+            lines.append(f"{error} <= {show(level)}: no measured point reaches it; the lowest: "
+                         f"{what(min(rows, key=lambda r: r[error]))}")
     return lines

@@ -24,7 +24,7 @@ class TableWriter:
 
     def __init__(self, group: h5py.Group, slot: float, expected_rows=1 << 18, **attrs):
         self.group, self.rows = group, 0
-        chunk = int(min(1 << 18, max(1024, expected_rows)))   # small tables stay small
+        chunk = int(min(1 << 16, max(1024, expected_rows)))   # small tables stay small
         for name, dtype in COLUMNS.items():
             d = group.create_dataset(name, shape=(0,), dtype=dtype, chunks=(chunk,),
                                      maxshape=(None,))

@@ -26,10 +26,10 @@ def test_pareto_front_against_brute_force():
 
 def test_recommendation_is_the_cheapest_point_reaching_each_level():
     rows = [{"sample_factor": n, "max_duration": 10, "scheme": "exact", "pairing_period_s": 2.5,
-             "eps_rel_mean": e, "seconds_per_period": c}
+             "eps_rel_mean": e, "seconds_per_rotation": c}
             for n, e, c in ((1, 0.005, 3.0), (2, 0.009, 2.0), (5, 0.02, 1.0), (10, 0.05, 0.5))]
     one, three = study.recommend(rows)
-    assert "n = 2," in one and "0.90%" in one
+    assert "cheapest: n = 2," in one and "0.90%" in one
     assert "n = 5," in three
     never = study.recommend(rows, levels=(0.001,))[0]
     assert "no measured point" in never and "n = 1," in never
