@@ -12,6 +12,7 @@ then in the order the DEM listed the contacts at that sample.
 """
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 #: column names and dtypes of a collision table
@@ -62,10 +63,8 @@ def build_table(sample, i, j, conductance, keep_every=1, max_slots=None):
     if len(sample) and np.any(np.diff(sample) < 0):
         raise ValueError("rows must be ordered by sample")
     n_samples = int(sample[-1]) + 1 if len(sample) else 0
-    # one window holding every row; unlimited pieces are at most the period
-    whole = max(1, -(-n_samples // keep_every)) if max_slots is None else max_slots
     parts = list(stream_table(lambda a, b: (sample[a:b], i[a:b], j[a:b], h[a:b]),
-                              sample_offsets(sample, n_samples), keep_every, whole,
+                              sample_offsets(sample, n_samples), keep_every, max_slots,
                               window_rows=len(sample) + 1))
     if not parts:
         return {k: np.zeros(0, dt) for k, dt in COLUMNS.items()}
@@ -84,73 +83,151 @@ def sample_offsets(sample_column, n_samples, chunk=1 << 24):
     return np.concatenate([[0], np.cumsum(counts)])
 
 
-def stream_table(contacts, offsets, keep_every=1, max_slots=10, window_rows=1 << 22):
-    """The table of :func:`build_table`, built window by window: yields
-    dicts of COLUMNS arrays whose concatenation equals build_table's result,
-    holding about `window_rows` rows (plus a look-ahead of max_slots slots)
-    in memory at a time, however long the recording.
+#: open partners tracked per particle at first; doubled when a particle has more
+WIDTH = 16
+_NO_LIMIT = np.iinfo(np.int64).max
+
+
+@numba.njit(cache=True, nogil=True)
+def _pieces(q, i, j, h, m, partner, last, length, open_piece, first_piece, n_open,
+            out_i, out_j, out_start, out_slots, out_h):
+    """One pass over rows in recording order (q: slot of each row, ordered).
+
+    Per particle a, up to W open runs with partners b > a: partner[a, k],
+    the slot of its last row last[a, k], the length so far of its current
+    piece length[a, k] and that piece's global number open_piece[a, k].  A
+    row extends its pair's piece when the pair was in contact at the slot
+    before and the piece is shorter than m slots; otherwise it opens a new
+    piece.  Pieces are numbered in the order they open, which is the order
+    of appearance; out_* hold pieces first_piece onwards, n_open were
+    opened before these rows.  Returns (pieces opened in total, rows done):
+    fewer rows than given if a particle had more than W open partners at
+    once (nothing of that row is done; the caller widens and goes on)."""
+    W = partner.shape[1]
+    for r in range(len(q)):
+        a, b, s = i[r], j[r], q[r]
+        k_pair, k_free = -1, -1
+        for k in range(W):
+            p = partner[a, k]
+            if p == b:
+                k_pair = k
+                break
+            if k_free < 0 and (p < 0 or last[a, k] < s - 1):
+                k_free = k
+        if k_pair >= 0 and last[a, k_pair] == s - 1 and length[a, k_pair] < m:
+            g = open_piece[a, k_pair] - first_piece
+            out_slots[g] += 1
+            out_h[g] += h[r]
+            length[a, k_pair] += 1
+            last[a, k_pair] = s
+            continue
+        k = k_pair if k_pair >= 0 else k_free
+        if k < 0:
+            return n_open, r
+        g = n_open - first_piece
+        out_i[g] = a
+        out_j[g] = b
+        out_start[g] = s
+        out_slots[g] = 1
+        out_h[g] = h[r]
+        partner[a, k] = b
+        last[a, k] = s
+        length[a, k] = 1
+        open_piece[a, k] = n_open
+        n_open += 1
+    return n_open, len(q)
+
+
+def stream_table(contacts, offsets, keep_every=1, max_slots=10, window_rows=1 << 22,
+                 n_particles=None):
+    """The collision table, built window by window: yields dicts of COLUMNS
+    arrays whose concatenation is the table of :func:`build_table`, reading
+    about `window_rows` contact rows at a time.
 
     contacts : callable (start, stop) -> (sample, i, j, conductance) of the
         recording's rows [start, stop) (:meth:`Recording.contacts`).
     offsets : (S + 1,) int, :func:`sample_offsets`.
-    keep_every, max_slots : as in build_table; max_slots must be a number:
-        a piece then ends within max_slots slots of its start, which is what
-        lets a window be finished without the rest of the recording.
+    keep_every, max_slots : as in build_table.
+    n_particles : particle count (default: found from the rows).
 
-    A piece belongs to the window its first slot is in; a window reads
-    max_slots - 1 slots past its end to finish its pieces, and hands the
-    next one the start of every run still going on at its last slot.
+    One pass in recording order (numba), with each particle's open runs
+    carried from window to window.  A piece can be handed out once it can
+    no longer grow: when it has max_slots slots or its pair missed a slot.
+    Memory: the rows of one window and the pieces not yet handed out (with
+    max_slots None, a contact lasting the whole period holds back every
+    piece after it: the whole table).
     """
-    if max_slots is None or max_slots < 1:
-        raise ValueError("stream_table needs a maximum piece length (max_slots >= 1)")
+    m = _NO_LIMIT if max_slots is None else int(max_slots)
+    if m < 1:
+        raise ValueError(f"max_slots must be >= 1 or None, got {max_slots}")
     n = int(keep_every)
     n_samples = len(offsets) - 1
     n_slots = -(-n_samples // n)
     # first row of each slot q (the rows of sample q n onwards), q = 0..n_slots
     slot_row = np.asarray(offsets, np.int64)[np.minimum(np.arange(n_slots + 1) * n, n_samples)]
-    carry_key, carry_start = np.zeros(0, np.int64), np.zeros(0, np.int64)
+    state = None
+    buf = {k: np.zeros(0, dt) for k, dt in (("i", np.int64), ("j", np.int64), ("start", np.int64),
+                                            ("slots", np.int64), ("conductance", np.float64))}
+    first = 0                  # global number of the first piece in buf
     q0 = 0
     while q0 < n_slots:
-        # slots [q0, q1): about window_rows rows, at least one slot
         q1 = int(np.searchsorted(slot_row, slot_row[q0] + window_rows, side="right")) - 1
         q1 = min(max(q1, q0 + 1), n_slots)
-        sample, i, j, h = contacts(slot_row[q0], slot_row[min(q1 + max_slots - 1, n_slots)])
+        sample, i, j, h = contacts(slot_row[q0], slot_row[q1])
         keep = np.flatnonzero(sample % n == 0)
-        q, i, j, h = sample[keep] // n, i[keep], j[keep], h[keep]
+        q = np.ascontiguousarray(sample[keep] // n, np.int64)
+        i = np.ascontiguousarray(i[keep], np.int64)
+        j = np.ascontiguousarray(j[keep], np.int64)
+        h = np.ascontiguousarray(h[keep], np.float64)
         if len(h) and (not np.all(np.isfinite(h)) or h.min() < 0):
             raise ValueError("conductances must be finite and >= 0 W/K")
-        key = i * (1 << 32) + j
-        order = np.lexsort((q, key))
-        ks, qs = key[order], q[order]
-        new_run = np.ones(len(qs), bool)
-        new_run[1:] = (ks[1:] != ks[:-1]) | (qs[1:] != qs[:-1] + 1)
-        first = np.flatnonzero(new_run)
-        start = qs[first]
-        # runs that go on from the previous window start where it said
-        if len(carry_key):
-            at = np.searchsorted(carry_key, ks[first])
-            at = np.minimum(at, len(carry_key) - 1)
-            goes_on = (start == q0) & (carry_key[at] == ks[first])
-            start = np.where(goes_on, carry_start[at], start)
-        run_start = start[np.cumsum(new_run) - 1]
-        offset = qs - run_start
-        new_piece = new_run | (offset % max_slots == 0)
-        piece = np.cumsum(new_piece) - 1
-        pf = np.flatnonzero(new_piece)
-        slots = np.diff(np.append(pf, len(qs)))
-        hsum = np.bincount(piece, weights=h[order], minlength=len(pf))
-        # where each piece really starts: the head of a run carried over
-        # belongs to a piece of the previous window (it starts before q0)
-        true_start = run_start[pf] + offset[pf] // max_slots * max_slots
-        mine = np.flatnonzero((true_start >= q0) & (true_start < q1))
-        mine = mine[np.argsort(order[pf[mine]], kind="stable")]
-        f = pf[mine]
-        yield {"i": i[order][f].astype(np.int32), "j": j[order][f].astype(np.int32),
-               "start": qs[f], "slots": slots[mine].astype(np.int32),
-               "conductance": hsum[mine] / slots[mine]}
-        last = np.flatnonzero(qs == q1 - 1)           # runs going on at the window's last slot
-        carry_key, carry_start = ks[last], run_start[last]   # ks sorted: carry_key sorted
+        if state is None:
+            N = n_particles if n_particles is not None else int(j.max()) + 1 if len(j) else 1
+            state = _state(N, WIDTH)
+        held = len(buf["i"])
+        out = {k: np.empty(held + len(q), v.dtype) for k, v in buf.items()}
+        for k in out:
+            out[k][:held] = buf[k]
+        total, r = first + held, 0
+        while r < len(q):
+            total, done = _pieces(q[r:], i[r:], j[r:], h[r:], m, *state, first, total,
+                                  out["i"], out["j"], out["start"], out["slots"],
+                                  out["conductance"])
+            r += done
+            if r < len(q):
+                state = _widen(state)
+        size = total - first
+        out = {k: v[:size] for k, v in out.items()}
+        # pieces that can still grow: shorter than m and in contact at the last slot
+        partner, last, length, open_piece = state
+        growing = (partner >= 0) & (last == q1 - 1) & (length < m)
+        hold_from = int(open_piece[growing].min()) - first if growing.any() else size
+        done = {k: v[:hold_from] for k, v in out.items()}
+        yield {"i": done["i"].astype(np.int32), "j": done["j"].astype(np.int32),
+               "start": done["start"], "slots": done["slots"].astype(np.int32),
+               "conductance": done["conductance"] / done["slots"]}
+        buf = {k: v[hold_from:] for k, v in out.items()}
+        first += hold_from
         q0 = q1
+    if len(buf["i"]):
+        yield {"i": buf["i"].astype(np.int32), "j": buf["j"].astype(np.int32),
+               "start": buf["start"], "slots": buf["slots"].astype(np.int32),
+               "conductance": buf["conductance"] / buf["slots"]}
+
+
+def _state(n, width):
+    """partner, last, length, open_piece arrays of n particles x width runs."""
+    return (np.full((n, width), -1, np.int64), np.full((n, width), -2, np.int64),
+            np.zeros((n, width), np.int64), np.zeros((n, width), np.int64))
+
+
+def _widen(state):
+    """The same state with twice the runs per particle."""
+    n, w = state[0].shape
+    wide = _state(n, 2 * w)
+    for a, b in zip(wide, state):
+        a[:, :w] = b
+    return wide
 
 
 def duration_cdf(slots):

@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from extrapolate import collisions
 from extrapolate.collisions import (build_table, duration_cdf, max_slots_for, sample_offsets,
                                     stream_table)
 
@@ -113,3 +114,18 @@ def test_streamed_table_equals_whole(keep_every, max_slots, window):
         got = np.concatenate([t[name] for t in parts])
         np.testing.assert_array_equal(got, whole[name]) if name != "conductance" else \
             np.testing.assert_allclose(got, whole[name], rtol=1e-14)
+
+
+def test_particle_with_more_partners_than_tracked(monkeypatch):
+    """A particle touching 29 others at once: the builder widens its
+    per-particle run table and gives the same pieces."""
+    rng = np.random.default_rng(1)
+    rows = [(q, 0, b) for q in range(60) for b in range(1, 30) if rng.random() < 0.7]
+    s, i, j = map(np.array, zip(*rows))
+    h = rng.random(len(s))
+    ref = build_table(s, i, j, h, max_slots=4)
+    monkeypatch.setattr(collisions, "WIDTH", 2)
+    got = build_table(s, i, j, h, max_slots=4)
+    for k in ref:
+        np.testing.assert_array_equal(got[k], ref[k])
+    assert ref["slots"].sum() == len(s)
