@@ -15,7 +15,9 @@ STUDY_OUT   ?= out/study
 STUDY_CELLS ?= 10
 STUDY_SET   ?= particles.conductivity=10.0
 # reference periods per pairing period: 3 rotations of full DEM for each
-STUDY_REFS  := 0.25:12 0.5:6 1.0:3
+STUDY_REFS  ?= 0.25:12 0.5:6 1.0:3
+STUDY_WORKERS ?= 1
+STUDY_NAME  ?= study
 
 .PHONY: deps install test demo report study bench-record bench-extrapolate
 
@@ -66,9 +68,9 @@ study: install
 	    time.reference_periods=$${tr#*:} time.sample_every=1 time.position_every=100000 $(STUDY_SET) \
 	    > $(STUDY_OUT)/tau$$tau.log 2>&1 & pids="$$pids $$!"; \
 	done; for p in $$pids; do wait $$p || { echo "a DEM run failed: see $(STUDY_OUT)/*.log"; exit 1; }; done
-	$(PY) -m extrapolate study $(STUDY_OUT)/tau0.25.h5 $(STUDY_OUT)/tau0.5.h5 $(STUDY_OUT)/tau1.0.h5 \
-	  --csv $(STUDY_OUT)/study.csv --cells $(STUDY_CELLS)
-	$(PY) figures/study.py $(STUDY_OUT)/study.csv
+	$(PY) -m extrapolate study $(foreach tr,$(STUDY_REFS),$(STUDY_OUT)/tau$(firstword $(subst :, ,$(tr))).h5) \
+	  --csv $(STUDY_OUT)/study.csv --cells $(STUDY_CELLS) --workers $(STUDY_WORKERS)
+	$(PY) figures/study.py $(STUDY_OUT)/study.csv --name $(STUDY_NAME)
 
 bench-record: install
 	$(PY) benchmarks/bench_recording.py $(SCENE)

@@ -87,7 +87,7 @@ def figure(rows, path):
     for key, name in STAGES:
         y = [r[key] for r in rows]
         line, = ax.loglog(n, y, "o-")
-        ax.annotate(f"{name}: n^{exponent(n, y):.2f}", (n[-1], y[-1]), xytext=(6, 0),
+        ax.annotate(f"{name}: N^{exponent(n, y):.2f}", (n[-1], y[-1]), xytext=(6, 0),
                     textcoords="offset points", va="center", color=line.get_color(), fontsize=8)
     ax.set_xlabel("particles")
     ax.set_ylabel("wall-clock seconds (one core)")
