@@ -16,7 +16,7 @@ import h5py
 import numpy as np
 
 from . import motion
-from .collisions import build_table, max_slots_for, stream_table
+from .collisions import max_slots_for, stream_table
 from .pairing import groups_of, pair
 from .progress import Progress
 from .recording import RecordingError, read_recording
@@ -96,12 +96,11 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
                                  expected_rows=rec.n_contact_rows // s.sample_every + 1,
                                  sample_factor=s.sample_every,
                                  max_slots=-1 if max_slots is None else max_slots)
-            if max_slots is None:      # whole collisions: the rows must all be in memory
-                writer.append(build_table(*rec.contacts(), keep_every=s.sample_every))
-            else:                      # window by window, memory bounded
-                for part in stream_table(rec.contacts, rec.sample_offsets(), s.sample_every,
-                                         max_slots, s.chunk_rows):
-                    writer.append(part)
+            # window by window: memory holds one window's rows and the pieces
+            # not yet handed out
+            for part in stream_table(rec.contacts, rec.sample_offsets(), s.sample_every,
+                                     max_slots, s.chunk_rows, n_particles=rec.n):
+                writer.append(part)
             replayer = Replayer(rec.heat_capacity, slot, s.scheme)
             store = TableStore(f["table"], s.chunk_rows, whole_slots=s.scheme == "dem",
                                cache_bytes=s.cache_bytes, prepare=replayer.prepare)
