@@ -102,13 +102,17 @@ def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, pro
     w = csv.DictWriter(f, fieldnames=FIELDS) if f else None
     if w:
         w.writeheader()
+    pool = None
     try:
         if workers > 1:
+            # a worker that dies (killed for memory, say) fails the study
+            # with BrokenProcessPool instead of leaving it waiting
             import multiprocessing
-            pool = multiprocessing.get_context("spawn").Pool(workers)
-            results = pool.imap(_measure, jobs)
+            from concurrent.futures import ProcessPoolExecutor
+            pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+            results = pool.map(_measure, jobs)
         else:
-            pool, results = None, map(_measure, jobs)
+            results = map(_measure, jobs)
         for k, row in enumerate(results, 1):
             rows.append(row)
             if w:
@@ -119,9 +123,9 @@ def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, pro
                          f"n {row['sample_factor']}, max {row['max_duration']}, "
                          f"{row['scheme']}: eps_rel {100 * row['eps_rel_mean']:.2f} %, "
                          f"{row['seconds_per_period']:.3g} s/period")
-        if pool:
-            pool.close()
     finally:
+        if pool:
+            pool.shutdown(cancel_futures=True)
         if f:
             f.close()
     return rows
