@@ -70,7 +70,8 @@ study: install
 	done; for p in $$pids; do wait $$p || { echo "a DEM run failed: see $(STUDY_OUT)/*.log"; exit 1; }; done
 	$(PY) -m extrapolate study $(foreach tr,$(STUDY_REFS),$(STUDY_OUT)/tau$(firstword $(subst :, ,$(tr))).h5) \
 	  --csv $(STUDY_OUT)/study.csv --cells $(STUDY_CELLS) --workers $(STUDY_WORKERS)
-	$(PY) figures/study.py $(STUDY_OUT)/study.csv --name $(STUDY_NAME)
+	cp $(STUDY_OUT)/study.csv figures/$(STUDY_NAME).csv
+	$(PY) figures/study.py figures/$(STUDY_NAME).csv --name $(STUDY_NAME)
 
 bench-record: install
 	$(PY) benchmarks/bench_recording.py $(SCENE)
