@@ -202,17 +202,19 @@ def stream_table(contacts, offsets, keep_every=1, max_slots=10, window_rows=1 <<
         partner, last, length, open_piece = state
         growing = (partner >= 0) & (last == q1 - 1) & (length < m)
         hold_from = int(open_piece[growing].min()) - first if growing.any() else size
-        done = {k: v[:hold_from] for k, v in out.items()}
-        yield {"i": done["i"].astype(np.int32), "j": done["j"].astype(np.int32),
-               "start": done["start"], "slots": done["slots"].astype(np.int32),
-               "conductance": done["conductance"] / done["slots"]}
+        yield _as_table({k: v[:hold_from] for k, v in out.items()})
         buf = {k: v[hold_from:] for k, v in out.items()}
         first += hold_from
         q0 = q1
     if len(buf["i"]):
-        yield {"i": buf["i"].astype(np.int32), "j": buf["j"].astype(np.int32),
-               "start": buf["start"], "slots": buf["slots"].astype(np.int32),
-               "conductance": buf["conductance"] / buf["slots"]}
+        yield _as_table(buf)
+
+
+def _as_table(pieces):
+    """Finished pieces (conductance summed over their slots) as table rows."""
+    return {"i": pieces["i"].astype(np.int32), "j": pieces["j"].astype(np.int32),
+            "start": pieces["start"], "slots": pieces["slots"].astype(np.int32),
+            "conductance": pieces["conductance"] / pieces["slots"]}
 
 
 def _state(n, width):

@@ -42,11 +42,6 @@ class TableWriter:
         self.rows += n
 
 
-def write_table(group: h5py.Group, table: dict, slot: float, **attrs):
-    """Store a whole table (dict of COLUMNS arrays) in an HDF5 group; slot in s."""
-    TableWriter(group, slot, expected_rows=len(table["i"]), **attrs).append(table)
-
-
 class TableStore:
     """Chunked reader of a table group.
 
