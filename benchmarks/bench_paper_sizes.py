@@ -18,8 +18,6 @@ does not grow with the periods; a table larger than the replay's cache
 """
 import argparse
 import os
-import resource
-import subprocess
 import sys
 import tempfile
 import time
@@ -29,26 +27,16 @@ import h5py
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 from extrapolate import synthetic  # noqa: E402
+from extrapolate.table_store import storage_bytes  # noqa: E402
+from peak_memory import peak_mib  # noqa: E402
 
 PAPER = {80000: {"pairing": 551, "table": 7619, "one_period": 6},
          400000: {"pairing": 3060, "one_period": 24}}
 
 
-def run_peak_mib(args):
-    """Run a command; returns its peak resident memory in MiB (RUSAGE_CHILDREN
-    of a fresh helper process, so earlier runs do not count)."""
-    code = ("import resource, subprocess, sys; p = subprocess.run(sys.argv[1:]); "
-            "sys.stderr.write('PEAK %d\\n' % resource.getrusage(resource.RUSAGE_CHILDREN)"
-            ".ru_maxrss); sys.exit(p.returncode)")
-    p = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True)
-    if p.returncode:
-        raise RuntimeError(f"{' '.join(args)} failed:\n{p.stderr[-2000:]}")
-    return int(p.stderr.rsplit("PEAK", 1)[1]) / 1024
-
-
-def table_bytes(path):
+def _table_bytes(path):
     with h5py.File(path) as f:
-        return sum(f["table"][k].id.get_storage_size() for k in f["table"])
+        return storage_bytes(f["table"])
 
 
 def main():
@@ -80,13 +68,13 @@ def main():
             for k in args.periods:
                 ext = os.path.join(tmp, f"ext{n}_{k}.h5")
                 t = time.monotonic()
-                peak = run_peak_mib([sys.executable, "-m", "extrapolate", "run", rec, "-o", ext,
+                peak = peak_mib([sys.executable, "-m", "extrapolate", "run", rec, "-o", ext,
                                      "--periods", str(k), "--save-every", str(k), "--quiet"])
                 with h5py.File(ext) as f:
                     a = dict(f.attrs)
                 row = {"n": n, "periods": k, "pairing": a["seconds_pairing"],
                        "table": a["seconds_table"], "one_period": a["seconds_per_period"],
-                       "rows": int(a["table_rows"]), "table_gib": table_bytes(ext) / 2**30,
+                       "rows": int(a["table_rows"]), "table_gib": _table_bytes(ext) / 2**30,
                        "peak_mib": peak, "drift": a["energy_relative_drift"]}
                 rows.append(row)
                 print(f"{n}, {k} periods ({time.monotonic() - t:.0f} s): " +

@@ -17,15 +17,15 @@ import argparse
 import csv
 import json
 import os
-import resource
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 
 import h5py
 import numpy as np
+
+from peak_memory import peak_mib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TINY = os.path.join(ROOT, "scenes", "tiny.toml")
@@ -36,25 +36,14 @@ STAGES = [("dem_period", "DEM, one period"), ("record_overhead_s", "recorder ove
           ("replay_period", "replay, one period")]
 
 
-def child_peak_mib(run):
-    """Run a subprocess (list of args) and return its peak resident memory, MiB."""
-    code = ("import resource, subprocess, sys; p = subprocess.run(sys.argv[1:], "
-            "stdout=subprocess.DEVNULL); print(resource.getrusage(resource.RUSAGE_CHILDREN)"
-            ".ru_maxrss); sys.exit(p.returncode)")
-    out = subprocess.run([sys.executable, "-c", code, *run], capture_output=True, text=True)
-    if out.returncode:
-        raise RuntimeError(f"{' '.join(run)} failed:\n{out.stderr[-2000:]}")
-    return int(out.stdout.split()[-1]) / 1024
-
-
 def measure(n, tmp, periods):
     rec, ext = os.path.join(tmp, f"n{n}.h5"), os.path.join(tmp, f"n{n}_ext.h5")
     length = BASE_LENGTH * n / BASE_COUNT
-    dem_mib = child_peak_mib(["yade", "-n", "-x", os.path.join(ROOT, "yade_scripts", "drum.py"),
+    dem_mib = peak_mib(["yade", "-n", "-x", os.path.join(ROOT, "yade_scripts", "drum.py"),
                               TINY, rec, f"particles.count={n}", f"drum.length={length}",
                               "time.sample_every=10", "time.position_every=2000",
                               "time.reference_periods=2"])
-    ext_mib = child_peak_mib([sys.executable, "-m", "extrapolate", "run", rec, "-o", ext,
+    ext_mib = peak_mib([sys.executable, "-m", "extrapolate", "run", rec, "-o", ext,
                               "--periods", str(periods), "--quiet"])
     with h5py.File(rec) as f:
         dem = statistics.median(f.attrs["seconds_reference_periods"])

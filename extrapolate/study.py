@@ -28,6 +28,7 @@ import numpy as np
 from .compare import compare, recorded_period
 from .extrapolation import Settings, run
 from .replay import SCHEMES
+from .table_store import storage_bytes
 
 #: the issue's grid: sampling factors, maximum durations (DEM steps; None:
 #: collisions kept whole) and schemes
@@ -71,7 +72,7 @@ def measure(recording, n, max_duration, scheme, cells=40, seed=0, workdir=None):
         peak = tracemalloc.get_traced_memory()[1]
         tracemalloc.stop()
         with h5py.File(out, "r") as f:
-            table_bytes = sum(f["table"][k].id.get_storage_size() for k in f["table"])
+            table_bytes = storage_bytes(f["table"])
         r = compare(recording, {"e": out}, cells=cells, seed=seed)
         rp = recorded_period(recording, out, cells=cells, seed=seed)
     later = [b["e"] for b in r["boundaries"] if b["k"] > 0 and "e" in b]

@@ -42,6 +42,11 @@ class TableWriter:
         self.rows += n
 
 
+def storage_bytes(group: h5py.Group) -> int:
+    """Bytes a table group's columns take on disk."""
+    return sum(group[name].id.get_storage_size() for name in COLUMNS)
+
+
 class TableStore:
     """Chunked reader of a table group.
 
