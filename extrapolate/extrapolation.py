@@ -9,6 +9,7 @@ for the output names; this module adds ``/table`` (the collision table) and
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
 import warnings
 
@@ -55,8 +56,24 @@ def _dataset(f, name, shape, units, dtype=np.float64):
     return d
 
 
-def run(recording_path, out_path, settings: Settings = Settings(), progress=True):
-    """Extrapolate a recording; writes out_path and returns its root attributes."""
+def table_key(settings: Settings, recording_sample_every: int):
+    """What fixes the collision table: (sample factor, longest piece in slots
+    or None).  Settings with the same key build the same table: the dem
+    scheme's one-slot rows are those of any maximum duration up to one
+    sample spacing, which rounds up to one slot."""
+    if settings.scheme == "dem":
+        return settings.sample_every, 1
+    return (settings.sample_every,
+            max_slots_for(settings.max_duration, recording_sample_every * settings.sample_every))
+
+
+def run(recording_path, out_path, settings: Settings = Settings(), progress=True, table=None):
+    """Extrapolate a recording; writes out_path and returns its root attributes.
+
+    table: an earlier extrapolation file of the same recording whose table
+    has the same :func:`table_key`; its table is used (an HDF5 external link
+    in out_path, not a copy) instead of being built again, and
+    ``seconds_table`` is 0."""
     settings.check()
     rec = read_recording(recording_path)
     if not rec.complete:
@@ -89,22 +106,24 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
         store, replayer = None, None
         if rec.thermal:
             t = time.perf_counter()
-            slot_steps = rec.sample_every * s.sample_every
-            max_slots = 1 if s.scheme == "dem" else max_slots_for(s.max_duration, slot_steps)
-            slot = slot_steps * rec.dt
-            writer = TableWriter(f.create_group("table"), slot,
-                                 expected_rows=rec.n_contact_rows // s.sample_every + 1,
-                                 sample_factor=s.sample_every,
-                                 max_slots=-1 if max_slots is None else max_slots)
-            # window by window: memory holds one window's rows and the pieces
-            # not yet handed out
-            for part in stream_table(rec.contacts, rec.sample_offsets(), s.sample_every,
-                                     max_slots, s.chunk_rows, n_particles=rec.n):
-                writer.append(part)
+            slot = rec.sample_every * s.sample_every * rec.dt
+            _, max_slots = key = table_key(s, rec.sample_every)
+            if table is None:
+                writer = TableWriter(f.create_group("table"), slot,
+                                     expected_rows=rec.n_contact_rows // s.sample_every + 1,
+                                     sample_factor=s.sample_every,
+                                     max_slots=-1 if max_slots is None else max_slots)
+                # window by window: memory holds one window's rows and the
+                # pieces not yet handed out
+                for part in stream_table(rec.contacts, rec.sample_offsets(), s.sample_every,
+                                         max_slots, s.chunk_rows, n_particles=rec.n):
+                    writer.append(part)
+            else:
+                _link_table(f, table, key, rec)
             replayer = Replayer(rec.heat_capacity, slot, s.scheme)
             store = TableStore(f["table"], s.chunk_rows, whole_slots=s.scheme == "dem",
                                cache_bytes=s.cache_bytes, prepare=replayer.prepare)
-            seconds["table"] = time.perf_counter() - t
+            seconds["table"] = time.perf_counter() - t if table is None else 0.0
             f.attrs["table_rows"] = store.rows
             # the recorded period replayed from T(t0): how far sampling and
             # splitting alone are from the DEM at t1
@@ -156,3 +175,19 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
             f.attrs["energy_relative_drift"] = abs(e1 - e0) / abs(e0) if e0 else abs(e1 - e0)
         f.attrs["complete"] = True
         return dict(f.attrs)
+
+
+def _link_table(f, path, key, rec):
+    """Point f's /table at the table of the extrapolation file `path`,
+    after checking that it was built from the same recording with the same
+    table key."""
+    with h5py.File(path, "r") as src:
+        a = src.attrs
+        theirs = table_key(Settings(sample_every=int(a["sample_factor"]), scheme=str(a["scheme"]),
+                                    max_duration=None if a["max_duration_steps"] < 0
+                                    else int(a["max_duration_steps"])), rec.sample_every)
+        if a["recording"] != f.attrs["recording"] or theirs != key:
+            raise ValueError(f"{path}: its table (recording {a['recording']}, key {theirs}) "
+                             f"is not the one these settings need (key {key})")
+    f["table"] = h5py.ExternalLink(os.path.abspath(path), "/table")
+    f.attrs["table_from"] = os.path.abspath(path)

@@ -8,10 +8,12 @@ in the same process: the errors against the full DEM (Eq. 9 cells, mean and
 worst over the reference periods; Eq. 10), the recorded period's own error
 (replayed from T(t0) against the DEM at t1: what sampling and splitting
 cost, free of the pairing and of chaos), the table's rows and bytes on disk,
-the peak Python-heap memory of the run (tracemalloc) and the replay's seconds
-per period and per drum rotation (the fair cost across pairing periods; give
-each recording reference periods covering the same drum time, so that the
-errors are over the same horizon too).  Rows are plain dicts, written as CSV.
+the peak Python-heap memory (tracemalloc) of the replay and of the table's
+build, and the seconds of the build and of the replay per period and per drum
+rotation (the fair cost across pairing periods; give each recording reference
+periods covering the same drum time, so that the errors are over the same
+horizon too).  Each table is built once and replayed by every scheme and
+every point that needs it.  Rows are plain dicts, written as CSV.
 """
 from __future__ import annotations
 
@@ -26,7 +28,7 @@ import h5py
 import numpy as np
 
 from .compare import compare, recorded_period
-from .extrapolation import Settings, run
+from .extrapolation import Settings, run, table_key
 from .replay import SCHEMES
 from .table_store import storage_bytes
 
@@ -37,10 +39,11 @@ GRID = {"sample_factor": (1, 2, 5, 10, 20), "max_duration": (1, 5, 10, 20, 50, 1
 #: the paper's reference settings
 PAPER = {"sample_factor": 10, "max_duration": 10}
 FIELDS = ("recording", "pairing_period_s", "tau_rotations", "sample_factor", "max_duration",
-          "scheme",
+          "scheme", "max_slots",
           "eps_rel_mean", "eps_rel_worst", "exchange_error_mean", "recorded_eps_rel",
           "recorded_max_error_K", "rows", "table_bytes", "peak_memory_bytes",
-          "seconds_per_period", "seconds_per_rotation", "seconds_table")
+          "peak_memory_table_bytes", "seconds_per_period", "seconds_per_rotation",
+          "seconds_table")
 
 
 def points(grid=GRID):
@@ -55,49 +58,90 @@ def points(grid=GRID):
     return out
 
 
-def measure(recording, n, max_duration, scheme, cells=40, seed=0, workdir=None):
-    """One point: extrapolate `recording` over its reference periods with
-    these settings and compare with its full DEM; returns a row (FIELDS)."""
+def by_table(points, recording_sample_every):
+    """The points grouped by the collision table they need
+    (:func:`extrapolate.extrapolation.table_key`), in first-seen order:
+    [(key, [(n, max_duration, scheme), ...]), ...]."""
+    groups = {}
+    for n, d, s in points:
+        key = table_key(Settings(sample_every=n, max_duration=d, scheme=s), recording_sample_every)
+        groups.setdefault(key, []).append((n, d, s))
+    return list(groups.items())
+
+
+def _traced(fn, *args, **kwargs):
+    """fn(*args, **kwargs) and its peak Python-heap bytes (tracemalloc)."""
+    tracemalloc.start()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")   # fall-backs are counted in the file
+            out = fn(*args, **kwargs)
+        return out, tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+def measure_table(recording, key, members, cells=40, seed=0, workdir=None):
+    """The points `members` that share the table `key`: the table is built
+    once (its seconds and peak memory are every member's), then each scheme
+    extrapolates the recording over its reference periods from it and is
+    compared with the full DEM.  Members that differ only by a maximum
+    duration giving the same table are the same computation, measured once.
+    Returns one row (FIELDS) per member."""
     with h5py.File(recording, "r") as f:
         periods = len(f["reference/time"]) - 1
         rotations = float(f.attrs.get("tau_rotations", np.nan))   # written by drum.py
+    n, max_slots = key
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
-        out = os.path.join(tmp, "ext.h5")
-        settings = Settings(periods=periods, sample_every=n, max_duration=max_duration,
-                            scheme=scheme)
-        tracemalloc.start()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")   # fall-backs are counted in the file
-            attrs = run(recording, out, settings, progress=False)
-        peak = tracemalloc.get_traced_memory()[1]
-        tracemalloc.stop()
-        with h5py.File(out, "r") as f:
+        table = os.path.join(tmp, "table.h5")
+        _, d0, s0 = members[0]
+        built, peak_table = _traced(run, recording, table, Settings(
+            periods=0, sample_every=n, max_duration=d0, scheme=s0), progress=False)
+        with h5py.File(table, "r") as f:
             table_bytes = storage_bytes(f["table"])
-        r = compare(recording, {"e": out}, cells=cells, seed=seed)
-        rp = recorded_period(recording, out, cells=cells, seed=seed)
-    later = [b["e"] for b in r["boundaries"] if b["k"] > 0 and "e" in b]
-    return {"recording": str(recording), "pairing_period_s": r["tau"], "tau_rotations": rotations,
-            "sample_factor": n,
-            "max_duration": "none" if max_duration is None else max_duration, "scheme": scheme,
-            "eps_rel_mean": float(np.mean([e["eps_rel"] for e in later])),
-            "eps_rel_worst": float(np.max([e["eps_rel"] for e in later])),
-            "exchange_error_mean": float(np.mean([abs(e["exchange_error"]) for e in later])),
-            "recorded_eps_rel": rp["eps_rel"], "recorded_max_error_K": rp["max_error"],
-            "rows": int(attrs["table_rows"]), "table_bytes": int(table_bytes),
-            "peak_memory_bytes": int(peak), "seconds_per_period": float(attrs["seconds_per_period"]),
-            "seconds_per_rotation": float(attrs["seconds_per_period"]) / rotations,
-            "seconds_table": float(attrs["seconds_table"])}
+        measured = {}
+        for _, d, scheme in members:
+            if scheme in measured:
+                continue
+            out = os.path.join(tmp, f"{scheme}.h5")
+            attrs, peak = _traced(run, recording, out, Settings(
+                periods=periods, sample_every=n, max_duration=d, scheme=scheme),
+                progress=False, table=table)
+            r = compare(recording, {"e": out}, cells=cells, seed=seed)
+            rp = recorded_period(recording, out, cells=cells, seed=seed)
+            later = [b["e"] for b in r["boundaries"] if b["k"] > 0 and "e" in b]
+            measured[scheme] = {
+                "recording": str(recording), "pairing_period_s": r["tau"],
+                "tau_rotations": rotations, "sample_factor": n, "scheme": scheme,
+                "max_slots": "none" if max_slots is None else max_slots,
+                "eps_rel_mean": float(np.mean([e["eps_rel"] for e in later])),
+                "eps_rel_worst": float(np.max([e["eps_rel"] for e in later])),
+                "exchange_error_mean": float(np.mean([abs(e["exchange_error"]) for e in later])),
+                "recorded_eps_rel": rp["eps_rel"], "recorded_max_error_K": rp["max_error"],
+                "rows": int(attrs["table_rows"]), "table_bytes": int(table_bytes),
+                "peak_memory_bytes": int(peak), "peak_memory_table_bytes": int(peak_table),
+                "seconds_per_period": float(attrs["seconds_per_period"]),
+                "seconds_per_rotation": float(attrs["seconds_per_period"]) / rotations,
+                "seconds_table": float(built["seconds_table"])}
+    return [dict(measured[s], max_duration="none" if d is None else d) for _, d, s in members]
 
 
 def _measure(args):
-    return measure(*args)
+    return measure_table(*args)
 
 
 def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, progress=print):
     """Every point of `grid` for every recording; rows written to csv_path
-    as they come (a run that dies keeps what it measured).  workers > 1
-    measures points in parallel processes (timings then share the cores)."""
-    jobs = [(rec, n, d, s, cells, seed) for rec in recordings for n, d, s in points(grid)]
+    as they come (a run that dies keeps what it measured).  Each collision
+    table is built once per recording and shared by the points that need it.
+    workers > 1 measures tables in parallel processes (timings then share
+    the cores)."""
+    jobs = []
+    for rec in recordings:
+        with h5py.File(rec, "r") as f:
+            every = int(f.attrs["sample_every"])
+        jobs += [(rec, key, members, cells, seed) for key, members in by_table(points(grid), every)]
+    total = sum(len(j[2]) for j in jobs)
     rows = []
     f = open(csv_path, "w", newline="") if csv_path else None
     w = csv.DictWriter(f, fieldnames=FIELDS) if f else None
@@ -114,16 +158,18 @@ def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, pro
             results = pool.map(_measure, jobs)
         else:
             results = map(_measure, jobs)
-        for k, row in enumerate(results, 1):
-            rows.append(row)
-            if w:
-                w.writerow(row)
+        for group in results:
+            for row in group:
+                rows.append(row)
+                if w:
+                    w.writerow(row)
+                if progress:
+                    progress(f"[study] {len(rows)}/{total}: tau {row['pairing_period_s']:.3g} s, "
+                             f"n {row['sample_factor']}, max {row['max_duration']}, "
+                             f"{row['scheme']}: eps_rel {100 * row['eps_rel_mean']:.2f} %, "
+                             f"{row['seconds_per_period']:.3g} s/period")
+            if f:
                 f.flush()
-            if progress:
-                progress(f"[study] {k}/{len(jobs)}: tau {row['pairing_period_s']:.3g} s, "
-                         f"n {row['sample_factor']}, max {row['max_duration']}, "
-                         f"{row['scheme']}: eps_rel {100 * row['eps_rel_mean']:.2f} %, "
-                         f"{row['seconds_per_period']:.3g} s/period")
     finally:
         if pool:
             pool.shutdown(cancel_futures=True)

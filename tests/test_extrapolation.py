@@ -165,3 +165,25 @@ def test_measured_like_keeps_the_contact_statistics(tmp_path):
     assert coarse.tau == pytest.approx(read_recording(tmp_path / "m.h5").tau)
     assert np.median(synthetic.contact_statistics(tmp_path / "c.h5")["durations"]) == \
         pytest.approx(np.median(st["durations"]) / 4, abs=1)
+
+
+def test_a_shared_table_gives_what_its_own_gives(recording, tmp_path):
+    """An extrapolation replaying another file's table (same sample factor,
+    same longest piece) ends exactly where it ends with its own; a table
+    built for other settings is refused."""
+    path, _ = recording
+    shared = tmp_path / "shared.h5"
+    run(path, shared, Settings(periods=0, scheme="paper", sample_every=2, max_duration=2),
+        progress=False)
+    for scheme in ("exact", "dem"):        # dem rows are one slot: max_duration <= 2 steps
+        own, linked = tmp_path / f"own-{scheme}.h5", tmp_path / f"linked-{scheme}.h5"
+        s = Settings(periods=4, scheme=scheme, sample_every=2, max_duration=1)
+        run(path, own, s, progress=False)
+        attrs = run(path, linked, s, progress=False, table=shared)
+        assert attrs["seconds_table"] == 0 and attrs["table_from"] == str(shared)
+        with h5py.File(own) as a, h5py.File(linked) as b:
+            for name in ("/periods/temperature", "/recorded_period/temperature", "/table/i"):
+                np.testing.assert_array_equal(a[name][()], b[name][()])
+    with pytest.raises(ValueError, match="not the one"):
+        run(path, tmp_path / "bad.h5", Settings(periods=1, sample_every=2, max_duration=10),
+            progress=False, table=shared)
