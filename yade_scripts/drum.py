@@ -14,6 +14,7 @@
 # complete = false.
 import json
 import math
+import operator
 import os
 import signal
 import sys
@@ -30,8 +31,10 @@ from yade import (O, FlowEngine, ForceResetter, FrictMat, InsertionSortCollider,
 # project is importable without being installed.
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(sys.argv[0])), ".."))
 from extrapolate import scene as scenes  # noqa: E402
+from extrapolate.contacts import ContactFinder  # noqa: E402
 from extrapolate.recording import RecordingWriter  # noqa: E402
 
+CONTACT = operator.attrgetter("id1", "id2", "geom.penetrationDepth")
 FLUSH_SECONDS = 2.0      # wall-clock seconds between two writes of buffered samples
 PROGRESS_SECONDS = 5.0
 
@@ -156,36 +159,58 @@ def rolling_stiffness(sc):
 
 # ---------------------------------------------------------------- recording
 
-class Recorder:
-    """Samples contacts, buffers them and writes whole samples."""
+class RecorderMismatch(RuntimeError):
+    """The contacts found from positions are not YADE's real interactions."""
 
-    def __init__(self, writer, first_sphere, radius, conductivity, law):
-        self.w, self.first = writer, first_sphere
+
+class Recorder:
+    """Samples contacts, buffers them and writes whole samples.
+
+    The contacts come from the spheres' positions (extrapolate.contacts),
+    which is what YADE's contact law keeps real; on every flush one sample is
+    checked against YADE's own interactions, read one by one."""
+
+    def __init__(self, writer, sids, radius, conductivity, law):
+        self.w, self.sids = writer, sids
         self.r, self.k, self.law = radius, conductivity, law
+        self.find = ContactFinder(radius)
         self.buf, self.times, self.count = [], [], 0
+        self.failure = None
         self.last_flush = time.monotonic()
 
     def sample(self):
         """Called by a PyRunner after the InteractionLoop, before the heat
         engine, every `every` steps from t0: the contacts it sees are the
         ones the engine uses at this step."""
-        first = self.first
-        rows = [(i.id1, i.id2, i.geom.penetrationDepth) for i in O.interactions
-                if i.isReal and i.id1 >= first and i.id2 >= first]
-        self.buf.append(rows)
+        found = self.find(positions(self.sids))
+        self.buf.append(found)
         self.times.append(O.time)
         if time.monotonic() - self.last_flush > FLUSH_SECONDS:
+            self.check(*found)
             self.flush()
+
+    def check(self, i, j, overlap):
+        """Raises RecorderMismatch unless (i, j, overlap) are the real
+        sphere-sphere interactions YADE holds now (overlaps to 1e-15 m)."""
+        rows = np.array(list(map(CONTACT, O.interactions.all(True))), float).reshape(-1, 3)
+        a = rows[:, 0].astype(np.int64) - self.sids[0]
+        b = rows[:, 1].astype(np.int64) - self.sids[0]
+        spheres = (a >= 0) & (b >= 0)            # facets come before the spheres
+        a, b, o = np.minimum(a, b)[spheres], np.maximum(a, b)[spheres], rows[spheres, 2]
+        order = np.lexsort((b, a))
+        if not (np.array_equal(a[order], i) and np.array_equal(b[order], j)
+                and np.allclose(o[order], overlap, rtol=0, atol=1e-15)):
+            self.buf, self.times = [], []        # keep only samples checked at a flush
+            self.failure = (f"at t = {O.time:.6f} s the {len(i)} contacts found from positions "
+                            f"are not YADE's {len(a)} real sphere-sphere interactions: the "
+                            "scene's contact law keeps contacts the recorder does not see")
+            raise RecorderMismatch(self.failure)
 
     def flush(self):
         if not self.times:
             return
-        counts = [len(b) for b in self.buf]
-        flat = np.array([r for b in self.buf for r in b], dtype=float).reshape(-1, 3)
-        a = flat[:, 0].astype(np.int64) - self.first
-        b = flat[:, 1].astype(np.int64) - self.first
-        i, j = np.minimum(a, b), np.maximum(a, b)
-        overlap = flat[:, 2]
+        counts = [len(f[0]) for f in self.buf]
+        i, j, overlap = (np.concatenate(c) for c in zip(*self.buf))
         sample = np.repeat(np.arange(self.count, self.count + len(counts)), counts)
         self.w.add_samples(np.array(self.times), sample, i, j,
                            conductance(self.r[i], self.r[j], self.k[i], self.k[j], overlap, self.law),
@@ -207,7 +232,12 @@ def conductance(r1, r2, k1, k2, overlap, law):
 
 
 def positions(sids):
-    return np.array([tuple(O.bodies[i].state.pos) for i in sids])
+    """(N, 3) m, the spheres' centres, from YADE's bulk getter (all bodies in
+    id order; the spheres' ids are consecutive)."""
+    x = np.array([utils.coordsAndDisplacements(axis)[0] for axis in range(3)]).T
+    if len(x) != len(O.bodies):
+        raise RuntimeError("coordsAndDisplacements skipped bodies: positions would be misread")
+    return x[sids[0]:sids[-1] + 1]
 
 
 class BlewUp(RuntimeError):
@@ -339,7 +369,7 @@ def main():
         engines = list(O.engines)
         at = [type(e).__name__ for e in engines].index("InteractionLoop") + 1
         if conduction:
-            recorder = Recorder(writer, sids[0], radius, particles["conductivity"],
+            recorder = Recorder(writer, sids, radius, particles["conductivity"],
                                 th["conductance_law"])
             builtins.recorder = recorder
             engines.insert(at, PyRunner(iterPeriod=tm["sample_every"], initRun=True,
@@ -367,8 +397,10 @@ def main():
             timing.setdefault("seconds_reference_periods", []).append(time.monotonic() - wall)
             writer.add_reference(O.time, *snapshot())
         ok = True
-    except (KeyboardInterrupt, BlewUp) as e:
-        print(f"[drum] stopped ({e}): {out} keeps every complete sample, complete = false",
+    except (KeyboardInterrupt, BlewUp, RuntimeError) as e:
+        # an error raised in a PyRunner reaches here as YADE's "PyRunner error."
+        why = recorder.failure if recorder is not None and recorder.failure else e
+        print(f"[drum] stopped ({why}): {out} keeps every complete sample, complete = false",
               file=sys.stderr, flush=True)
     finally:
         if recorder is not None and not ok:

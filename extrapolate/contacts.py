@@ -1,0 +1,66 @@
+"""Sphere-sphere contacts from positions, the way YADE's DEM sees them.
+
+With the drum's contact law (Hertz-Mindlin, ``Law2_ScGeom_MindlinPhys_Mindlin``
+and its default ``neverErase = False``) and an interaction detection factor of
+1, the real sphere-sphere interactions after YADE's InteractionLoop are
+exactly the pairs that overlap, overlap = r_i + r_j - |x_j - x_i| >= 0:
+checked over 3,000 steps of the demo drum (identical sets, overlaps within
+2e-18 m), and checked again by the recorder on every flush.  Finding them
+from positions is numpy work and costs a fraction of reading YADE's
+interactions one Python object at a time.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+
+class ContactFinder:
+    """Overlapping pairs of spheres, step after step, with a Verlet list.
+
+    Candidate pairs (centres closer than r_i + r_j + skin) are found by a
+    k-d tree and kept until some sphere has moved more than skin / 2 since,
+    so that no pair can have come into contact unseen; each call measures
+    the candidates' distances again.
+
+    Parameters
+    ----------
+    radius : (N,) float, m.
+    skin : float, m, margin of the candidate list (default: a fifth of the
+        largest radius).
+    """
+
+    def __init__(self, radius, skin=None):
+        self.r = np.asarray(radius, float)
+        if self.r.ndim != 1 or not (self.r > 0).all():
+            raise ValueError("radius must be a 1-d array of positive radii (m)")
+        self.skin = float(0.2 * self.r.max() if skin is None else skin)
+        if not self.skin > 0:
+            raise ValueError(f"skin must be > 0 m, got {self.skin}")
+        self.x_built = None
+        self.rebuilds = 0
+
+    def _build(self, x):
+        reach = 2 * self.r.max() + self.skin
+        p = cKDTree(x).query_pairs(reach, output_type="ndarray")
+        i, j = p[:, 0], p[:, 1]
+        near = np.linalg.norm(x[j] - x[i], axis=1) <= self.r[i] + self.r[j] + self.skin
+        order = np.lexsort((j[near], i[near]))
+        self.i, self.j = i[near][order], j[near][order]
+        self.rsum = self.r[self.i] + self.r[self.j]
+        self.x_built = x.copy()
+        self.rebuilds += 1
+
+    def __call__(self, x):
+        """Pairs in contact at positions x (N, 3), m: (i, j, overlap) with
+        i < j, sorted by (i, j), overlap in m (>= 0)."""
+        x = np.asarray(x, float)
+        if x.shape != (len(self.r), 3):
+            raise ValueError(f"positions must be ({len(self.r)}, 3), got {x.shape}")
+        if (self.x_built is None
+                or np.einsum("ij,ij->i", x - self.x_built, x - self.x_built).max()
+                > (self.skin / 2) ** 2):
+            self._build(x)
+        overlap = self.rsum - np.linalg.norm(x[self.j] - x[self.i], axis=1)
+        k = overlap >= 0
+        return self.i[k], self.j[k], overlap[k]

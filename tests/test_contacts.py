@@ -1,0 +1,41 @@
+"""Contacts from positions against every pair, step after step."""
+import numpy as np
+import pytest
+
+from extrapolate.contacts import ContactFinder
+
+
+def all_pairs(x, r):
+    i, j = np.triu_indices(len(x), 1)
+    overlap = r[i] + r[j] - np.linalg.norm(x[j] - x[i], axis=1)
+    k = overlap >= 0
+    return i[k], j[k], overlap[k]
+
+
+def test_contacts_match_every_pair_while_spheres_wander():
+    rng = np.random.default_rng(3)
+    n = 400
+    r = rng.uniform(0.004, 0.006, n)                   # m, polydisperse
+    x = rng.uniform(0, 0.08, (n, 3))                   # dense enough for many contacts
+    find = ContactFinder(r)
+    seen = 0
+    for step in range(60):
+        # mostly small moves (the list is reused), now and then a jump of one sphere
+        x = x + rng.normal(0, 2e-5, x.shape)
+        if step % 15 == 7:
+            x[rng.integers(n)] += 0.01
+        got, want = find(x), all_pairs(x, r)
+        for a, b in zip(got, want):
+            np.testing.assert_array_equal(a, b)
+        seen += len(got[0])
+    assert seen > 60 * 100                             # contacts were there to find
+    assert 1 < find.rebuilds < 60                      # the list was rebuilt, and reused
+
+
+def test_bad_input_is_refused():
+    with pytest.raises(ValueError, match="positive"):
+        ContactFinder(np.array([0.005, 0.0]))
+    with pytest.raises(ValueError, match="skin"):
+        ContactFinder(np.full(3, 0.005), skin=0.0)
+    with pytest.raises(ValueError, match=r"\(3, 3\)"):
+        ContactFinder(np.full(3, 0.005))(np.zeros((2, 3)))
