@@ -1,6 +1,7 @@
 """Benchmark (not a test): what recording the contacts costs the DEM.
 
     /usr/bin/python3 benchmarks/bench_recording.py [SCENE] [--sample-every 10 1] [--reference 3]
+                                                   [--set section.key=value ...]
 
 For each sampling interval, one YADE run of the scene: the recorded period
 [t0, t1] runs with the recorder, then --reference periods of the same length
@@ -25,6 +26,8 @@ def main():
     ap.add_argument("scene", nargs="?", default=os.path.join(ROOT, "scenes", "drum.toml"))
     ap.add_argument("--sample-every", type=int, nargs="+", default=[10], metavar="STEPS")
     ap.add_argument("--reference", type=int, default=3, help="periods without the recorder")
+    ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="scene overrides, e.g. time.tau=0.1 for a shorter period")
     args = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -32,7 +35,7 @@ def main():
             out = os.path.join(tmp, f"n{n}.h5")
             subprocess.run(["yade", "-n", "-x", os.path.join(ROOT, "yade_scripts", "drum.py"),
                             args.scene, out, f"time.sample_every={n}",
-                            f"time.reference_periods={args.reference}"],
+                            f"time.reference_periods={args.reference}", *args.set],
                            check=True, stdout=subprocess.DEVNULL)
             with h5py.File(out) as f:
                 rec = float(f.attrs["seconds_record"])
