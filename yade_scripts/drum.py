@@ -19,6 +19,7 @@ import os
 import signal
 import sys
 import time
+import traceback
 
 import numpy as np
 from yade import (O, FlowEngine, ForceResetter, FrictMat, InsertionSortCollider, InteractionLoop,
@@ -202,8 +203,8 @@ class Recorder:
                 and np.allclose(o[order], overlap, rtol=0, atol=1e-15)):
             self.buf, self.times = [], []        # keep only samples checked at a flush
             self.failure = (f"at t = {O.time:.6f} s the {len(i)} contacts found from positions "
-                            f"are not YADE's {len(a)} real sphere-sphere interactions: the "
-                            "scene's contact law keeps contacts the recorder does not see")
+                            f"are not YADE's {len(a)} real sphere-sphere interactions: with "
+                            "this scene's contact law, overlapping is not the same as in contact")
             raise RecorderMismatch(self.failure)
 
     def flush(self):
@@ -400,6 +401,8 @@ def main():
     except (KeyboardInterrupt, BlewUp, RuntimeError) as e:
         # an error raised in a PyRunner reaches here as YADE's "PyRunner error."
         why = recorder.failure if recorder is not None and recorder.failure else e
+        if isinstance(e, RuntimeError) and not isinstance(e, BlewUp) and why is e:
+            traceback.print_exc()                # not one of ours: show where
         print(f"[drum] stopped ({why}): {out} keeps every complete sample, complete = false",
               file=sys.stderr, flush=True)
     finally:
