@@ -119,7 +119,7 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
                                          max_slots, s.chunk_rows, n_particles=rec.n):
                     writer.append(part)
             else:
-                _link_table(f, table, key, rec)
+                _link_table(f, table, key)
             replayer = Replayer(rec.heat_capacity, slot, s.scheme)
             store = TableStore(f["table"], s.chunk_rows, whole_slots=s.scheme == "dem",
                                cache_bytes=s.cache_bytes, prepare=replayer.prepare)
@@ -177,17 +177,15 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
         return dict(f.attrs)
 
 
-def _link_table(f, path, key, rec):
+def _link_table(f, path, key):
     """Point f's /table at the table of the extrapolation file `path`,
     after checking that it was built from the same recording with the same
-    table key."""
+    table key (read from the table's own attributes)."""
     with h5py.File(path, "r") as src:
-        a = src.attrs
-        theirs = table_key(Settings(sample_every=int(a["sample_factor"]), scheme=str(a["scheme"]),
-                                    max_duration=None if a["max_duration_steps"] < 0
-                                    else int(a["max_duration_steps"])), rec.sample_every)
-        if a["recording"] != f.attrs["recording"] or theirs != key:
-            raise ValueError(f"{path}: its table (recording {a['recording']}, key {theirs}) "
-                             f"is not the one these settings need (key {key})")
+        t = src["table"].attrs
+        theirs = (int(t["sample_factor"]), None if t["max_slots"] < 0 else int(t["max_slots"]))
+        if src.attrs["recording"] != f.attrs["recording"] or theirs != key:
+            raise ValueError(f"{path}: its table (recording {src.attrs['recording']}, key "
+                             f"{theirs}) is not the one these settings need (key {key})")
     f["table"] = h5py.ExternalLink(os.path.abspath(path), "/table")
     f.attrs["table_from"] = os.path.abspath(path)
