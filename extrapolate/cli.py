@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 
-from . import compare, study, timing, vtk
+from . import compare, outputs, study, timing, vtk
 from .extrapolation import Settings, run
 from .recording import RecordingError
 from .replay import SCHEMES
@@ -39,7 +39,7 @@ def parser():
                        description="Pair the particles at t1 with those at t0, build the "
                                    "collision table, and replay it period after period. "
                                    "All quantities SI: m, s, K, W/K, J/K.")
-    r.add_argument("recording", help="recording HDF5 file (see data-contract.md)")
+    r.add_argument("recording", help="recording HDF5 file (see docs/data-contract.md)")
     r.add_argument("-o", "--output", required=True, help="extrapolation HDF5 file to write")
     r.add_argument("--periods", type=int, default=100, metavar="K",
                    help="number of periods tau = t1 - t0 to extrapolate after t1 (default 100)")
@@ -165,49 +165,62 @@ def summary(r):
 
 
 def main(argv=None):
+    """Run one subcommand; returns the exit status: 0, 2 on bad input
+    (one line on stderr, no traceback), 130 on Ctrl-C, 128 + the signal on
+    SIGTERM or SIGHUP.  Outputs are whole or absent: an interrupted or
+    failed command removes its temporary files and leaves earlier outputs
+    as they were."""
     args = parser().parse_args(argv)
     try:
-        if args.command == "compare":
-            out = report(args)
-            if args.report:
-                with open(args.report, "w") as f:
-                    json.dump(out, f, indent=1)
-            print(json.dumps(out, indent=1) if args.json else summary(out))
-            if out["particles_per_cell"]["mean"] < MIN_PER_CELL:
-                print(f"warning: {out['particles_per_cell']['mean']:.1f} particles per cell on "
-                      f"average: cell means are noise; use fewer --cells", file=sys.stderr)
-            return 0
-        if args.command == "study":
-            grid = study.GRID if args.grid == "full" else {
-                "sample_factor": (1, 5), "max_duration": (1, 10, None), "scheme": SCHEMES}
-            rows = study.study(args.recordings, grid, args.cells, args.seed, args.csv,
-                               args.workers, progress=lambda m: print(m, file=sys.stderr))
-            cost = "seconds_per_rotation" if all(np.isfinite(r["seconds_per_rotation"])
-                                                     for r in rows) else "seconds_per_period"
-            front = study.pareto([r[cost] for r in rows], [r["eps_rel_mean"] for r in rows])
-            print(f"Pareto points ({cost} against mean eps_rel):")
-            for r in sorted((r for r, k in zip(rows, front) if k), key=lambda r: r[cost]):
-                print(f"  tau {r['pairing_period_s']:.3g} s, n {r['sample_factor']}, max "
-                      f"{r['max_duration']}, {r['scheme']}: {r[cost]:.3g} s, "
-                      f"eps_rel {r['eps_rel_mean']:.2%} (worst {r['eps_rel_worst']:.2%}), "
-                      f"recorded period {r['recorded_max_error_K']:.3g} K")
-            print("\n".join(study.recommend(rows, cost=cost)))
-            return 0
-        if args.command == "vtk":
-            name = args.name or os.path.splitext(os.path.basename(args.file))[0]
-            print(vtk.export(args.file, args.outdir, name))
-            return 0
+        with outputs.interruptible():
+            return _command(args)
     except (compare.CompareError, RecordingError, ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"interrupted (Ctrl-C): {args.command} stopped; earlier outputs are untouched",
+              file=sys.stderr)
+        return 130
+    except outputs.Interrupted as e:
+        print(f"{e}: {args.command} stopped; earlier outputs are untouched", file=sys.stderr)
+        return 128 + e.signum
+
+
+def _command(args):
+    if args.command == "compare":
+        outputs.refuse_overwrite([args.recording, args.extrapolation, args.twin], [args.report])
+        out = report(args)
+        if args.report:
+            outputs.write_text(args.report, json.dumps(out, indent=1))
+        print(json.dumps(out, indent=1) if args.json else summary(out))
+        if out["particles_per_cell"]["mean"] < MIN_PER_CELL:
+            print(f"warning: {out['particles_per_cell']['mean']:.1f} particles per cell on "
+                  f"average: cell means are noise; use fewer --cells", file=sys.stderr)
+        return 0
+    if args.command == "study":
+        grid = study.GRID if args.grid == "full" else {
+            "sample_factor": (1, 5), "max_duration": (1, 10, None), "scheme": SCHEMES}
+        rows = study.study(args.recordings, grid, args.cells, args.seed, args.csv,
+                           args.workers, progress=lambda m: print(m, file=sys.stderr))
+        cost = "seconds_per_rotation" if all(np.isfinite(r["seconds_per_rotation"])
+                                             for r in rows) else "seconds_per_period"
+        front = study.pareto([r[cost] for r in rows], [r["eps_rel_mean"] for r in rows])
+        print(f"Pareto points ({cost} against mean eps_rel):")
+        for r in sorted((r for r, k in zip(rows, front) if k), key=lambda r: r[cost]):
+            print(f"  tau {r['pairing_period_s']:.3g} s, n {r['sample_factor']}, max "
+                  f"{r['max_duration']}, {r['scheme']}: {r[cost]:.3g} s, "
+                  f"eps_rel {r['eps_rel_mean']:.2%} (worst {r['eps_rel_worst']:.2%}), "
+                  f"recorded period {r['recorded_max_error_K']:.3g} K")
+        print("\n".join(study.recommend(rows, cost=cost)))
+        return 0
+    if args.command == "vtk":
+        name = args.name or os.path.splitext(os.path.basename(args.file))[0]
+        print(vtk.export(args.file, args.outdir, name))
+        return 0
     settings = Settings(periods=args.periods, sample_every=args.sample_every,
                         max_duration=args.max_duration, scheme=args.scheme,
                         save_every=args.save_every, chunk_rows=args.chunk_rows)
-    try:
-        attrs = run(args.recording, args.output, settings, progress=not args.quiet)
-    except (RecordingError, ValueError, OSError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    attrs = run(args.recording, args.output, settings, progress=not args.quiet)
     shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
              if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured"))}
     print(json.dumps(shown, indent=1))

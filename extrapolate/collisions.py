@@ -12,7 +12,7 @@ then in the order the DEM listed the contacts at that sample.
 """
 from __future__ import annotations
 
-import numba
+from .jit import njit
 import numpy as np
 
 #: column names and dtypes of a collision table
@@ -88,7 +88,7 @@ WIDTH = 16
 _NO_LIMIT = np.iinfo(np.int64).max
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _pieces(q, i, j, h, m, partner, last, length, open_piece, first_piece, n_open,
             out_i, out_j, out_start, out_slots, out_h):
     """One pass over rows in recording order (q: slot of each row, ordered).

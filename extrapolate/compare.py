@@ -32,9 +32,11 @@ class Series:
     position: np.ndarray     # (K, N, 3) m
 
 
-def load_series(path):
-    """The boundaries of a recording (its full-DEM ``/reference``) or of an
-    extrapolation (its ``/periods``)."""
+def load_series(path, made_from=None):
+    """The boundaries of a recording (its full-DEM ``/reference``; in a run
+    that died, its whole boundaries) or of a complete extrapolation (its
+    ``/periods``).  made_from: a :class:`~extrapolate.recording.Recording`
+    an extrapolation must have been made from (checked by its identity)."""
     try:
         f = h5py.File(path, "r")
     except OSError as e:
@@ -44,11 +46,33 @@ def load_series(path):
         if group is None:
             raise CompareError(f"{path}: neither /periods (an extrapolation) nor /reference "
                                "(a recording with reference periods)")
+        if group == "periods":
+            check_extrapolation(f, path, made_from)
         if "temperature" not in f[group]:
             raise CompareError(f"{path}: /{group} has no temperatures (a scene without "
                                "conduction): nothing to compare")
-        return Series(str(path), f[group]["time"][:], f[group]["temperature"][:],
-                      f[group]["position"][:])
+        time = f[group]["time"][:]
+        # a recording's boundary counts once its time is written (the last)
+        return Series(str(path), time, f[group]["temperature"][:len(time)],
+                      f[group]["position"][:len(time)])
+
+
+def check_extrapolation(f, path, made_from=None):
+    """Refuse an extrapolation file (open h5py.File f) that did not finish,
+    or that was not made from the recording `made_from` (if given)."""
+    complete = f.attrs.get("complete")
+    if not (isinstance(complete, (bool, np.bool_)) and complete):
+        raise CompareError(f"{path}: the extrapolation is incomplete (its run stopped before "
+                           "the end): nothing to compare or export")
+    if made_from is not None:
+        theirs = f.attrs.get("recording_id")
+        if theirs is None:
+            raise CompareError(f"{path}: no recording_id (written by an older version): "
+                               "run `extrapolate run` again")
+        if str(theirs) != made_from.identity:
+            raise CompareError(f"{path}: made from another recording ({f.attrs.get('recording')}"
+                               f", id {theirs}), not from {made_from.path} (id "
+                               f"{made_from.identity})")
 
 
 def matched(a, b, tol):
@@ -112,19 +136,14 @@ def compare(recording, others, cells=200, seed=0):
     group means over the gap), the Eq. 10 error and the energy drift;
     drifts are |sum C T - sum C T(t1) of the DEM| / sum C T(t1) of the DEM.
     """
-    try:
-        rec = read_recording(recording)
-    except RecordingError as e:
-        raise CompareError(str(e)) from None
-    if not rec.thermal:
-        raise CompareError(f"{recording}: no temperatures (a scene without conduction)")
+    rec = _recording(recording)
     ref = load_series(recording)
     C = rec.heat_capacity
     mid = 0.5 * (rec.T0.max() + rec.T0.min())
     hot = rec.T0 > mid
     if hot.all() or not hot.any():
         raise CompareError(f"{recording}: T(t0) is uniform: no hot and cold particles")
-    series = {label: load_series(p) for label, p in others.items()}
+    series = {label: load_series(p, made_from=rec) for label, p in others.items()}
     for label, s in series.items():
         if s.temperature.shape[1] != rec.n:
             raise CompareError(f"{s.path}: {s.temperature.shape[1]} particles, the recording "
@@ -169,13 +188,25 @@ def compare(recording, others, cells=200, seed=0):
             "boundaries": rows}
 
 
+def _recording(path):
+    """The recording, checked (not its contact rows, which compare does not read)."""
+    try:
+        rec = read_recording(path, rows=False)
+    except RecordingError as e:
+        raise CompareError(str(e)) from None
+    if not rec.thermal:
+        raise CompareError(f"{path}: no temperatures (a scene without conduction)")
+    return rec
+
+
 def recorded_period(recording, extrapolation, cells=200, seed=0):
     """What sampling and collision splitting alone cost: the recorded period
     replayed from the DEM's T(t0) (stored by ``extrapolate run``) against the
     DEM's T(t1), with the Voronoi cells of :func:`compare` at t1.
     Returns {eps_abs K, eps_rel, max_error K} or None if the file lacks it."""
-    rec = read_recording(recording)
+    rec = _recording(recording)
     with h5py.File(extrapolation, "r") as f:
+        check_extrapolation(f, extrapolation, made_from=rec)
         if "recorded_period/temperature" not in f:
             return None
         T = f["recorded_period/temperature"][:]

@@ -2,9 +2,9 @@
 
 Stages, each timed (wall-clock seconds in the root attribute ``seconds_*``):
 pairing, collision table, replay of the recorded period (a check: it should
-give T(t1)), and K periods of replay.  See ``shared/design/data-contract.md``
-for the output names; this module adds ``/table`` (the collision table) and
-``/periods/k`` (which boundaries are stored) beside them.
+give T(t1)), and K periods of replay.  The output's names are in
+``docs/data-contract.md``.  The file is written under a temporary name and
+renamed into place when complete (:mod:`extrapolate.outputs`).
 """
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ import numpy as np
 
 from . import motion
 from .collisions import max_slots_for, stream_table
+from .outputs import refuse_overwrite, replacing
 from .pairing import groups_of, pair
 from .progress import Progress
 from .recording import RecordingError, read_recording
@@ -75,15 +76,21 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
     in out_path, not a copy) instead of being built again, and
     ``seconds_table`` is 0."""
     settings.check()
-    rec = read_recording(recording_path)
+    refuse_overwrite([recording_path, table], [out_path])
+    # a linked table needs none of the contact rows: they are checked when built
+    rec = read_recording(recording_path, rows=table is None)
     if not rec.complete:
         raise RecordingError(f"{recording_path}: the recording is incomplete "
                              "(the run stopped before t1); nothing to extrapolate")
     s, tau = settings, rec.tau
+    if rec.thermal and s.sample_every > len(rec.sample_time):
+        raise ValueError(f"--sample-every {s.sample_every} is larger than the "
+                         f"{len(rec.sample_time)} contact samples of {recording_path}")
     saved = sorted(set(range(0, s.periods + 1, s.save_every)) | {s.periods})
     seconds = {}
-    with h5py.File(out_path, "w") as f:
-        f.attrs.update({"recording": str(recording_path), "periods": s.periods,
+    with replacing(out_path) as tmp, h5py.File(tmp, "w") as f:
+        f.attrs.update({"recording": str(recording_path), "recording_id": rec.identity,
+                        "periods": s.periods,
                         "sample_factor": s.sample_every, "scheme": s.scheme,
                         "max_duration_steps": -1 if s.max_duration is None else s.max_duration,
                         "pairing_period": tau, "t1": rec.t1, "complete": False})
@@ -174,7 +181,8 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
             e0, e1 = float(C @ rec.T1), float(C @ T)
             f.attrs["energy_relative_drift"] = abs(e1 - e0) / abs(e0) if e0 else abs(e1 - e0)
         f.attrs["complete"] = True
-        return dict(f.attrs)
+        attrs = dict(f.attrs)
+    return attrs
 
 
 def _link_table(f, path, key):
@@ -184,7 +192,7 @@ def _link_table(f, path, key):
     with h5py.File(path, "r") as src:
         t = src["table"].attrs
         theirs = (int(t["sample_factor"]), None if t["max_slots"] < 0 else int(t["max_slots"]))
-        if src.attrs["recording"] != f.attrs["recording"] or theirs != key:
+        if src.attrs.get("recording_id") != f.attrs["recording_id"] or theirs != key:
             raise ValueError(f"{path}: its table (recording {src.attrs['recording']}, key "
                              f"{theirs}) is not the one these settings need (key {key})")
     f["table"] = h5py.ExternalLink(os.path.abspath(path), "/table")

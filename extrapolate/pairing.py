@@ -22,12 +22,12 @@ The optimum is exact, not approximate, and found on a sparse graph:
 """
 from __future__ import annotations
 
-import numba
+from .jit import njit
 import numpy as np
 from scipy.spatial import cKDTree
 
 
-@numba.njit(cache=True)
+@njit()
 def _shortest_from_all(n, indptr, target, weight):
     """Bellman-Ford with a FIFO queue (SPFA) from a virtual source joined to
     every node by a zero edge.  Returns d (n,) <= 0, or raises on a negative
@@ -66,7 +66,7 @@ def _check(x, name):
     return x
 
 
-@numba.njit(cache=True)
+@njit()
 def _heap_push(hd, hc, size, d, c):
     k = size
     hd[k] = d
@@ -81,7 +81,7 @@ def _heap_push(hd, hc, size, d, c):
     return size + 1
 
 
-@numba.njit(cache=True)
+@njit()
 def _heap_pop(hd, hc, size):
     d, c = hd[0], hc[0]
     size -= 1
@@ -101,7 +101,7 @@ def _heap_pop(hd, hc, size):
     return d, c, size
 
 
-@numba.njit(cache=True)
+@njit()
 def _shortest_augmenting_paths(n, indptr, cols, cost, v):
     """Min-cost perfect matching on a sparse bipartite graph (rows in CSR),
     by successive shortest augmenting paths (Dijkstra on reduced costs, as in

@@ -1,7 +1,6 @@
 """Recording files: the HDF5 interface between a DEM run and the extrapolation.
 
-The schema is ``shared/design/data-contract.md`` (names kept) plus what this
-project adds beside it; the README's "The files" section lists every name.
+The schema is ``docs/data-contract.md``.
 All values are SI and every dataset carries a ``units`` attribute.
 
 Writing is crash-safe: :class:`RecordingWriter` creates every dataset up front,
@@ -15,6 +14,9 @@ sees half a sample.  ``complete`` turns true only in :meth:`RecordingWriter.clos
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import math
+import uuid
 
 import h5py
 import numpy as np
@@ -32,6 +34,9 @@ REQUIRED_THERMAL = ("/particles/heat_capacity", "/particles/conductivity",
                     "/record/contacts/i", "/record/contacts/j",
                     "/record/contacts/conductance",
                     "/record/t0/temperature", "/record/t1/temperature")
+
+PER_PARTICLE_THERMAL = ("/particles/heat_capacity", "/particles/conductivity",
+                        "/record/t0/temperature", "/record/t1/temperature")
 
 UNITS = {
     "/particles/radius": "m", "/particles/mass": "kg",
@@ -68,8 +73,8 @@ def _open(path):
 class Recording:
     """One recorded period, in memory except for the contact rows.
 
-    Shapes: N particles, S contact samples, M intermediate position samples,
-    P+1 reference boundaries.  Temperatures are None for a motion-only file.
+    Shapes: N particles, S contact samples.  Temperatures are None for a
+    motion-only file.
     """
     path: str
     dt: float                       # s, DEM time step
@@ -88,9 +93,9 @@ class Recording:
     T1: np.ndarray | None           # (N,) K
     sample_time: np.ndarray | None  # (S,) s
     n_contact_rows: int             # rows of complete samples
+    identity: str = ""              # recording_id, or a fingerprint of its content
     scene: str = ""
-    position_time: np.ndarray | None = None   # (M,) s
-    reference_time: np.ndarray | None = None  # (P+1,) s
+    offsets: np.ndarray | None = None   # (S + 1,) int, found by the row check
 
     @property
     def n(self) -> int:
@@ -117,109 +122,238 @@ class Recording:
 
     def sample_offsets(self) -> np.ndarray:
         """(S + 1,) int: the contact rows of sample s are [off[s], off[s + 1])."""
-        with _open(self.path) as f:
-            return sample_offsets(f["/record/contacts/sample"], len(self.sample_time))
-
-    def read(self, name: str) -> np.ndarray:
-        with _open(self.path) as f:
-            return f[name][()]
-
-
-def _check_finite(name, a):
-    a = np.asarray(a)
-    if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
-        raise RecordingError(f"{name} holds NaN or inf")
-    return a
+        if self.offsets is None:
+            with _open(self.path) as f:
+                self.offsets = sample_offsets(f["/record/contacts/sample"][:self.n_contact_rows],
+                                              len(self.sample_time))
+        return self.offsets
 
 
-def read_recording(path: str) -> Recording:
+#: contact rows checked at a time: memory stays near 30 bytes x this
+CHECK_ROWS = 1 << 22
+#: relative tolerance on sample times and on the period against the samples' span
+TIME_TOLERANCE = 1e-3
+
+
+def fingerprint(x0, x1, T0=None, T1=None) -> str:
+    """A content fingerprint of a recording (sha256 of its positions and
+    temperatures at t0 and t1, as float64): identifies a file that was
+    written without a ``recording_id``."""
+    h = hashlib.sha256()
+    for a in (x0, x1, T0, T1):
+        if a is not None:
+            h.update(np.ascontiguousarray(a, np.float64).tobytes())
+    return "sha256:" + h.hexdigest()
+
+
+class _Checker:
+    """Reads names of an open recording, refusing anything malformed with
+    a message that names the file and the dataset or attribute."""
+
+    def __init__(self, f, path):
+        self.f, self.path = f, path
+
+    def error(self, name, message):
+        return RecordingError(f"{self.path}: {name}: {message}")
+
+    def number(self, name, integer=False):
+        v = self.f.attrs[name]
+        a = np.asarray(v)
+        if a.ndim != 0 or a.dtype.kind not in ("iu" if integer else "iuf"):
+            raise self.error(f"root attribute '{name}'",
+                             f"must be {'a whole number' if integer else 'a number'}, got {v!r}")
+        x = a.item()
+        if not math.isfinite(x):
+            raise self.error(f"root attribute '{name}'", f"must be finite, got {x}")
+        return x
+
+    def array(self, name, shape, kinds="iuf", finite=True, sign=None):
+        """The dataset `name`, checked: shape, dtype kind ('iu' integers,
+        'iuf' numbers), finite values, sign '>0' or '>=0'."""
+        d = self.f[name]
+        if not isinstance(d, h5py.Dataset):
+            raise self.error(name, "is not a dataset")
+        if d.shape != tuple(shape):
+            raise self.error(name, f"has shape {d.shape}, expected {tuple(shape)}")
+        if d.dtype.kind not in kinds:
+            raise self.error(name, f"must hold {'integers' if kinds == 'iu' else 'numbers'}, "
+                                   f"got dtype {d.dtype}")
+        a = d[()]
+        if finite and a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+            raise self.error(name, "holds NaN or inf")
+        bad = (a <= 0) if sign == ">0" else (a < 0) if sign == ">=0" else None
+        if bad is not None and bad.any():
+            k = int(np.flatnonzero(bad.ravel())[0])
+            raise self.error(name, f"must be {sign[0]} {sign[1:]}, got {a.ravel()[k]!r} "
+                                   f"at index {k}")
+        return a
+
+    def particle_count(self, names):
+        """N: the length most of the per-particle datasets `names` agree on
+        (so that a wrong length is blamed on the dataset that has it)."""
+        lengths = [self.f[d].shape[0] if self.f[d].ndim else -1 for d in names]
+        return max(set(lengths), key=lambda n: (lengths.count(n), n == lengths[0]))
+
+    def rows(self, n, n_samples, complete, chunk):
+        """Check every contact row, `chunk` rows at a time; returns (rows of
+        complete samples, (S + 1,) sample offsets)."""
+        g = self.f["/record/contacts"]
+        names = [c for c in ("sample", "i", "j", "conductance", "overlap") if c in g]
+        for c in names:
+            d = g[c]
+            if not isinstance(d, h5py.Dataset) or d.ndim != 1:
+                raise self.error(f"/record/contacts/{c}", "must be a 1-D dataset")
+            if d.dtype.kind not in ("iu" if c in ("sample", "i", "j") else "iuf"):
+                raise self.error(f"/record/contacts/{c}",
+                                 f"must hold {'integers' if c in ('sample', 'i', 'j') else 'numbers'}"
+                                 f", got dtype {d.dtype}")
+        lengths = {c: len(g[c]) for c in names}
+        if complete and len(set(lengths.values())) > 1:
+            raise self.error("/record/contacts", "columns of unequal length in a complete file ("
+                             + ", ".join(f"{c} {k}" for c, k in lengths.items()) + ")")
+        rows = min(lengths.values())
+        counts = np.zeros(n_samples + 1, np.int64)    # the last bin: rows past the samples
+        last = 0
+        for a in range(0, rows, chunk):
+            b = min(rows, a + chunk)
+            s = g["sample"][a:b].astype(np.int64)
+            i, j = g["i"][a:b].astype(np.int64), g["j"][a:b].astype(np.int64)
+            step = np.diff(s, prepend=last)
+            for bad, name, what in (
+                    (s < 0, "sample", lambda k: f"negative sample index {s[k]}"),
+                    (step < 0, "sample", lambda k: f"sample {s[k]} after sample {s[k] - step[k]}: "
+                                                   "rows must be ordered by sample"),
+                    ((i < 0) | (j <= i) | (j >= n), "i, j",
+                     lambda k: f"i = {i[k]}, j = {j[k]}: need 0 <= i < j < N = {n}")):
+                if bad.any():
+                    k = int(np.flatnonzero(bad)[0])
+                    raise self.error(f"/record/contacts/{name}", f"row {a + k}: {what(k)}")
+            for c in names[3:]:
+                v = g[c][a:b]
+                bad = ~np.isfinite(v) | ((v < 0) if c == "conductance" else False)
+                if bad.any():
+                    k = int(np.flatnonzero(bad)[0])
+                    raise self.error(f"/record/contacts/{c}", f"row {a + k}: {v[k]!r} "
+                                     f"(must be finite{' and >= 0 W/K' if c == 'conductance' else ''})")
+            counts += np.bincount(np.minimum(s, n_samples), minlength=n_samples + 1)
+            last = int(s[-1])
+        past = int(counts[n_samples])
+        if past and complete:
+            raise self.error("/record/contacts/sample",
+                             f"{past} rows have a sample index >= {n_samples}, the number of "
+                             "samples in /record/sample_time")
+        # in an unfinished file these are the rows of the sample being written
+        return rows - past, np.concatenate([[0], np.cumsum(counts[:n_samples])])
+
+
+def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -> Recording:
     """Open and validate a recording; contact rows stay on disk.
 
-    Raises RecordingError naming the first missing or malformed entry.
-    Works on an incomplete file (a run that died): only complete samples count.
+    Every name is checked (shapes, dtypes, finite and positive values where
+    physics asks, timing consistent with the samples); with rows=True also
+    every contact row, `chunk_rows` at a time (bounded memory), which finds
+    the sample offsets on the way.  rows=False skips that pass, for callers
+    that do not read the rows.  Raises RecordingError naming the file and
+    the first missing or malformed entry.  Works on an incomplete file (a
+    run that died): only complete samples count.
     """
     try:
         f = _open(path)
     except OSError as e:
         raise RecordingError(f"{path}: not a readable HDF5 file ({e})") from None
     with f:
+        c = _Checker(f, path)
         for a in REQUIRED_ATTRS:
             if a not in f.attrs:
                 raise RecordingError(f"{path}: missing root attribute '{a}'")
         for d in REQUIRED_MOTION:
             if d not in f:
                 raise RecordingError(f"{path}: missing dataset '{d}'")
-        thermal = "/record/t0/temperature" in f or "/record/contacts/i" in f
-        if thermal:
-            for d in REQUIRED_THERMAL:
-                if d not in f:
-                    raise RecordingError(f"{path}: missing dataset '{d}' "
-                                         "(needed for a recording with heat conduction)")
-        dt, t0, t1 = (float(f.attrs[k]) for k in ("dt", "t0", "t1"))
-        every = int(f.attrs["sample_every"])
-        if not (dt > 0 and t1 > t0 and every >= 1):
-            raise RecordingError(f"{path}: need dt > 0, t1 > t0, sample_every >= 1 "
-                                 f"(got dt={dt}, t0={t0}, t1={t1}, sample_every={every})")
-        radius = _check_finite("/particles/radius", f["/particles/radius"][()].astype(float))
-        n = len(radius)
-        get = lambda d: _check_finite(d, f[d][()]).astype(float)  # noqa: E731
-        mass = get("/particles/mass")
-        complete = bool(f.attrs.get("complete", True))
-        x0 = get("/record/t0/position")
+        present = [d for d in REQUIRED_THERMAL if d in f]
+        thermal = bool(present)
+        if thermal and len(present) < len(REQUIRED_THERMAL):
+            missing = [d for d in REQUIRED_THERMAL if d not in f]
+            raise RecordingError(f"{path}: missing dataset '{missing[0]}' (a recording with heat "
+                                 f"conduction needs all of {', '.join(REQUIRED_THERMAL)}; "
+                                 f"missing: {', '.join(missing)})")
+        dt, t0, t1 = (c.number(k) for k in ("dt", "t0", "t1"))
+        every = c.number("sample_every", integer=True)
+        if dt <= 0:
+            raise c.error("root attribute 'dt'", f"must be > 0 s, got {dt}")
+        if every < 1:
+            raise c.error("root attribute 'sample_every'", f"must be >= 1 DEM step, got {every}")
+        if not t1 > t0:
+            raise c.error("root attribute 't1'", f"must be after t0 = {t0} s, got {t1}")
+        complete = f.attrs.get("complete", True)
+        if not isinstance(complete, (bool, np.bool_)):
+            raise c.error("root attribute 'complete'", f"must be a boolean, got {complete!r}")
+        complete = bool(complete)
+        per_particle = ["/particles/radius", "/particles/mass", "/record/t0/position",
+                        "/record/t1/position"] + [
+            d for d in PER_PARTICLE_THERMAL if thermal] + [
+            d for d in ("/particles/material", "/particles/body_id") if d in f]
+        n = c.particle_count(per_particle)
+        radius = c.array("/particles/radius", (n,), sign=">0").astype(float)
+        mass = c.array("/particles/mass", (n,), sign=">0").astype(float)
+        x0 = c.array("/record/t0/position", (n, 3)).astype(float)
         # an incomplete file (the run died before t1) has NaN at t1: readable,
         # but not extrapolatable; callers check rec.complete
-        x1 = (get("/record/t1/position") if complete
-              else f["/record/t1/position"][()].astype(float))
-        for name, a, shape in (("/particles/mass", mass, (n,)),
-                               ("/record/t0/position", x0, (n, 3)),
-                               ("/record/t1/position", x1, (n, 3))):
-            if a.shape != shape:
-                raise RecordingError(f"{path}: {name} has shape {a.shape}, expected {shape}")
-        material = (f["/particles/material"][()] if "/particles/material" in f
-                    else np.zeros(n, int))
-        rec = Recording(path=path, dt=dt, t0=t0, t1=t1, sample_every=every,
-                        complete=complete,
-                        radius=radius, mass=mass, heat_capacity=None, conductivity=None,
-                        material=np.asarray(material), x0=x0, x1=x1, T0=None, T1=None,
-                        sample_time=None, n_contact_rows=0,
+        x1 = c.array("/record/t1/position", (n, 3), finite=complete).astype(float)
+        material = (c.array("/particles/material", (n,), kinds="iu")
+                    if "/particles/material" in f else np.zeros(n, int))
+        if "/particles/body_id" in f:
+            c.array("/particles/body_id", (n,), kinds="iu")
+        rec = Recording(path=str(path), dt=dt, t0=t0, t1=t1, sample_every=every,
+                        complete=complete, radius=radius, mass=mass, heat_capacity=None,
+                        conductivity=None, material=np.asarray(material), x0=x0, x1=x1,
+                        T0=None, T1=None, sample_time=None, n_contact_rows=0,
                         scene=str(f.attrs.get("scene", "")))
-        if "/record/positions/time" in f:
-            rec.position_time = f["/record/positions/time"][()]
-        if "/reference/time" in f:
-            rec.reference_time = f["/reference/time"][()]
-        if not thermal:
-            return rec
-        rec.heat_capacity = get("/particles/heat_capacity")
-        rec.conductivity = get("/particles/conductivity")
-        rec.T0 = get("/record/t0/temperature")
-        rec.T1 = (get("/record/t1/temperature") if complete
-                  else f["/record/t1/temperature"][()].astype(float))
-        for name, a in (("/particles/heat_capacity", rec.heat_capacity),
-                        ("/particles/conductivity", rec.conductivity),
-                        ("/record/t0/temperature", rec.T0),
-                        ("/record/t1/temperature", rec.T1)):
-            if a.shape != (n,):
-                raise RecordingError(f"{path}: {name} has shape {a.shape}, expected ({n},)")
-        if np.any(rec.heat_capacity <= 0):
-            raise RecordingError(f"{path}: /particles/heat_capacity must be > 0")
-        rec.sample_time = f["/record/sample_time"][()].astype(float)
-        s = f["/record/contacts/sample"]
-        lens = {len(f[f"/record/contacts/{k}"]) for k in ("sample", "i", "j", "conductance")}
-        rows = min(lens)
-        # rows of complete samples only: cut at the first row of an unfinished sample
-        n_samples = len(rec.sample_time)
-        if rows and s[rows - 1] >= n_samples:
-            rows = int(np.searchsorted(s[:rows], n_samples, side="left"))
-        rec.n_contact_rows = rows
-        if rows:
-            # cheap structural check on the first and last rows
-            head = slice(0, min(rows, 100000))
-            i, j = f["/record/contacts/i"][head], f["/record/contacts/j"][head]
-            if np.any(i >= j) or i.min() < 0 or j.max() >= n:
-                raise RecordingError(f"{path}: contact rows need 0 <= i < j < {n}")
-            if np.any(np.diff(s[head]) < 0):
-                raise RecordingError(f"{path}: contact rows must be ordered by sample")
+        for name in ("/reference/position", "/reference/temperature"):
+            if name in f and f[name].shape[1:] != ((n, 3) if name.endswith("position") else (n,)):
+                raise c.error(name, f"has shape {f[name].shape}, expected (P+1, {n}"
+                                    f"{', 3' if name.endswith('position') else ''})")
+        if thermal:
+            rec.heat_capacity = c.array("/particles/heat_capacity", (n,), sign=">0").astype(float)
+            rec.conductivity = c.array("/particles/conductivity", (n,), sign=">=0").astype(float)
+            rec.T0 = c.array("/record/t0/temperature", (n,)).astype(float)
+            rec.T1 = c.array("/record/t1/temperature", (n,), finite=complete).astype(float)
+            _check_samples(c, rec)
+            if rows:
+                rec.n_contact_rows, rec.offsets = c.rows(n, len(rec.sample_time), complete,
+                                                         int(chunk_rows))
+            else:
+                lengths = [len(f[f"/record/contacts/{k}"]) for k in ("sample", "i", "j",
+                                                                     "conductance")]
+                rec.n_contact_rows = min(lengths)
+        rid = f.attrs.get("recording_id")
+        rec.identity = str(rid) if rid is not None else fingerprint(x0, x1, rec.T0, rec.T1)
         return rec
+
+
+def _check_samples(c, rec):
+    """Sample times: S finite times from t0, one sample spacing
+    (sample_every x dt) apart, spanning the period t1 - t0 (whole in a
+    complete file, at most in an unfinished one)."""
+    spacing = rec.sample_every * rec.dt
+    d = c.f["/record/sample_time"]
+    if d.ndim != 1:
+        raise c.error("/record/sample_time", f"must be 1-D, has shape {d.shape}")
+    st = c.array("/record/sample_time", d.shape).astype(float)
+    tol = TIME_TOLERANCE * spacing
+    if len(st) and abs(st[0] - rec.t0) > tol:
+        raise c.error("/record/sample_time", f"starts at {st[0]} s, not at t0 = {rec.t0} s")
+    gaps = np.diff(st)
+    off = np.abs(gaps - spacing) > tol
+    if off.any():
+        k = int(np.flatnonzero(off)[0])
+        raise c.error("/record/sample_time", f"samples {k} and {k + 1} are {gaps[k]:.6g} s "
+                      f"apart, not sample_every x dt = {spacing:.6g} s")
+    span = len(st) * spacing
+    if span > rec.tau + spacing + tol or (rec.complete and span < rec.tau - spacing - tol):
+        raise c.error("root attribute 't1'",
+                      f"t1 - t0 = {rec.tau:.6g} s, but the {len(st)} samples of /record/sample_time, "
+                      f"sample_every x dt = {spacing:.6g} s each, span {span:.6g} s")
+    rec.sample_time = st
 
 
 class RecordingWriter:
@@ -240,6 +374,8 @@ class RecordingWriter:
         n = len(particles["radius"])
         self.n, self.thermal = n, T0 is not None
         self.f = f = h5py.File(path, "w", libver="latest")
+        # what an extrapolation copies, so that compare knows it was made from this file
+        f.attrs["recording_id"] = uuid.uuid4().hex
         for k, v in attrs.items():
             f.attrs[k] = v
         f.attrs["complete"] = False

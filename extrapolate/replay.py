@@ -25,7 +25,7 @@ Schemes, by name:
 """
 from __future__ import annotations
 
-import numba
+from .jit import njit
 import numpy as np
 
 SCHEMES = ("paper", "exact", "dem")
@@ -52,7 +52,7 @@ def _pair_weights(C, i, j, h, dur, code):
     return q * cj, q * ci, fallback
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _pairwise(T, i, j, alpha, beta):
     """Sequential pair updates, rows in order."""
     for r in range(len(i)):
@@ -63,7 +63,7 @@ def _pairwise(T, i, j, alpha, beta):
         T[b] += beta[r] * d
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _jacobi(T, C, i, j, h, start, dt, flux, sumh):
     """All rows of a slot at once (explicit Euler over dt), slot after slot;
     returns the number of sub-stepped slots."""

@@ -152,6 +152,8 @@ def validate(scene):
                 v = got[key] = float(v)
             if not isinstance(v, typ) or isinstance(v, bool):
                 raise SceneError(f"scene key {section}.{key} must be {typ.__name__}, got {v!r}")
+            if typ is float and not math.isfinite(v):
+                raise SceneError(f"scene key {section}.{key} must be finite, got {v!r}")
             if ok is not None and not ok(v):
                 raise SceneError(f"scene key {section}.{key} = {v!r}"
                                  + (f" {unit}" if unit else "") + " is out of range")
@@ -163,6 +165,7 @@ def validate(scene):
         raise SceneError("time.spin_up must be at least 1 rotation before the recorded "
                          f"period starts, got {scene['time']['spin_up']}")
     scene["derived"] = derived = _derive(scene)
+    _check_period(scene, derived)
     _check_fill(scene, derived)
     _check_dem_step(scene, derived)
     if "conduction" in effects:
@@ -212,6 +215,18 @@ def lattice_sites(scene):
 def _facet_sag(scene):
     """How far the polygonal drum wall comes inside the ideal circle, m."""
     return scene["drum"]["radius"] * (1 - math.cos(math.pi / scene["drum"]["segments"]))
+
+
+def _check_period(scene, derived):
+    """The recorded period must last at least one DEM step and hold at
+    least one contact sample."""
+    t, steps = scene["time"], derived["tau_steps"]
+    if steps < 1:
+        raise SceneError(f"time.tau = {t['tau']} rotations is {t['tau'] * scene['drum']['rotation_period']:.3g} s, "
+                         f"shorter than one DEM step (time.dt = {t['dt']} s)")
+    if "conduction" in scene["scene"]["effects"] and t["sample_every"] > steps:
+        raise SceneError(f"time.sample_every = {t['sample_every']} DEM steps is longer than the "
+                         f"recorded period time.tau ({steps} steps): not one contact sample")
 
 
 def _check_fill(scene, derived):

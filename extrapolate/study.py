@@ -17,9 +17,12 @@ every point that needs it.  Rows are plain dicts, written as CSV.
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import itertools
+import multiprocessing
 import os
+import signal
 import tempfile
 import tracemalloc
 import warnings
@@ -29,6 +32,8 @@ import numpy as np
 
 from .compare import compare, recorded_period
 from .extrapolation import Settings, run, table_key
+from .outputs import refuse_overwrite, replacing
+from .recording import RecordingError, read_recording
 from .replay import SCHEMES
 from .table_store import storage_bytes
 
@@ -130,51 +135,78 @@ def _measure(args):
     return measure_table(*args)
 
 
+def _sample_every(path):
+    """DEM steps between the samples of a recording the study can use:
+    complete, thermal, with reference periods to compare with."""
+    rec = read_recording(path, rows=False)
+    why = ("it is incomplete (the run stopped before t1)" if not rec.complete else
+           "it has no temperatures (a scene without conduction)" if not rec.thermal else None)
+    if why is None:
+        with h5py.File(path, "r") as f:
+            if "reference/time" not in f or len(f["reference/time"]) < 2:
+                why = ("it has no reference period of full DEM after t1 (record it with "
+                       "time.reference_periods >= 1)")
+    if why:
+        raise RecordingError(f"{path}: cannot be studied: {why}")
+    return rec.sample_every
+
+
+def _ignore_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_IGN)     # Ctrl-C is the parent's to handle
+
+
 def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, progress=print):
     """Every point of `grid` for every recording; rows written to csv_path
-    as they come (a run that dies keeps what it measured).  Each collision
-    table is built once per recording and shared by the points that need it.
-    workers > 1 measures tables in parallel processes (timings then share
-    the cores)."""
+    (under a temporary name, renamed into place when the study is done).
+    Each collision table is built once per recording and shared by the
+    points that need it.  workers > 1 measures tables in parallel processes
+    (timings then share the cores)."""
+    if csv_path is not None:
+        refuse_overwrite(recordings, [csv_path])
     jobs = []
     for rec in recordings:
-        with h5py.File(rec, "r") as f:
-            every = int(f.attrs["sample_every"])
-        jobs += [(rec, key, members, cells, seed) for key, members in by_table(points(grid), every)]
+        jobs += [(rec, key, members, cells, seed)
+                 for key, members in by_table(points(grid), _sample_every(rec))]
     total = sum(len(j[2]) for j in jobs)
     rows = []
-    f = open(csv_path, "w", newline="") if csv_path else None
-    w = csv.DictWriter(f, fieldnames=FIELDS) if f else None
-    if w:
-        w.writeheader()
     pool = None
-    try:
-        if workers > 1:
-            # a worker that dies (killed for memory, say) fails the study
-            # with BrokenProcessPool instead of leaving it waiting
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
-            pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
-            results = pool.map(_measure, jobs)
-        else:
-            results = map(_measure, jobs)
-        for group in results:
-            for row in group:
-                rows.append(row)
-                if w:
-                    w.writerow(row)
-                if progress:
-                    progress(f"[study] {len(rows)}/{total}: tau {row['pairing_period_s']:.3g} s, "
-                             f"n {row['sample_factor']}, max {row['max_duration']}, "
-                             f"{row['scheme']}: eps_rel {100 * row['eps_rel_mean']:.2f} %, "
-                             f"{row['seconds_per_period']:.3g} s/period")
+    with (replacing(csv_path) if csv_path else contextlib.nullcontext()) as tmp:
+        f = open(tmp, "w", newline="") if tmp else None
+        w = csv.DictWriter(f, fieldnames=FIELDS) if f else None
+        if w:
+            w.writeheader()
+        try:
+            if workers > 1:
+                # a worker that dies (killed for memory, say) fails the study
+                # with BrokenProcessPool instead of leaving it waiting
+                from concurrent.futures import ProcessPoolExecutor
+                pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                           initializer=_ignore_sigint)
+                results = pool.map(_measure, jobs)
+            else:
+                results = map(_measure, jobs)
+            for group in results:
+                for row in group:
+                    rows.append(row)
+                    if w:
+                        w.writerow(row)
+                    if progress:
+                        progress(f"[study] {len(rows)}/{total}: tau {row['pairing_period_s']:.3g} s, "
+                                 f"n {row['sample_factor']}, max {row['max_duration']}, "
+                                 f"{row['scheme']}: eps_rel {100 * row['eps_rel_mean']:.2f} %, "
+                                 f"{row['seconds_per_period']:.3g} s/period")
+        except BaseException:
+            if pool:
+                pool.shutdown(wait=False, cancel_futures=True)
+                for child in multiprocessing.active_children():
+                    child.terminate()
+                pool = None
+            raise
+        finally:
+            if pool:
+                pool.shutdown()
             if f:
-                f.flush()
-    finally:
-        if pool:
-            pool.shutdown(cancel_futures=True)
-        if f:
-            f.close()
+                f.close()
     return rows
 
 

@@ -8,6 +8,7 @@ scale by ``radius``, colour by ``temperature``).  Plain text, no dependency.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 from xml.sax.saxutils import quoteattr
 
@@ -15,6 +16,7 @@ import h5py
 import numpy as np
 
 from .compare import load_series
+from .outputs import refuse_overwrite, replacing
 
 
 def _array(name, values, components=1, fmt="%.9g"):
@@ -45,20 +47,26 @@ def write_vtp(path, x, T, radius):
 def export(path, outdir, name, radius=None):
     """Every boundary of a recording's reference run or an extrapolation's
     periods as ``outdir/name_KKKK.vtp`` plus ``outdir/name.pvd``; returns the
-    .pvd path.  radius (N,) m: read from the file's /particles/radius if None."""
+    .pvd path.  radius (N,) m: read from the file's /particles/radius if None.
+    The series is written under temporary names and renamed into place, the
+    .pvd last, only once every file is written: an interrupted export leaves
+    an earlier series as it was."""
     s = load_series(path)
     if radius is None:
         radius = _radius(path)
     os.makedirs(outdir, exist_ok=True)
-    entries = []
-    for k, (t, x, T) in enumerate(zip(s.time, s.position, s.temperature)):
-        file = f"{name}_{k:04d}.vtp"
-        write_vtp(os.path.join(outdir, file), x, T, radius)
-        entries.append(f'<DataSet timestep="{t:.9g}" file={quoteattr(file)}/>')
+    files = [f"{name}_{k:04d}.vtp" for k in range(len(s.time))]
     pvd = os.path.join(outdir, f"{name}.pvd")
-    with open(pvd, "w") as f:
-        f.write('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n'
-                "<Collection>\n" + "\n".join(entries) + "\n</Collection>\n</VTKFile>\n")
+    refuse_overwrite([path], [pvd] + [os.path.join(outdir, file) for file in files])
+    with contextlib.ExitStack() as stack:
+        pvd_tmp = stack.enter_context(replacing(pvd))       # renamed last
+        for file, x, T in zip(files, s.position, s.temperature):
+            write_vtp(stack.enter_context(replacing(os.path.join(outdir, file))), x, T, radius)
+        entries = [f'<DataSet timestep="{t:.9g}" file={quoteattr(file)}/>'
+                   for t, file in zip(s.time, files)]
+        with open(pvd_tmp, "w") as f:
+            f.write('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n'
+                    "<Collection>\n" + "\n".join(entries) + "\n</Collection>\n</VTKFile>\n")
     return pvd
 
 

@@ -26,7 +26,7 @@ def _reference(path, rng=0):
     C = np.full(N, 1.1)
     w = RecordingWriter(path, {"radius": np.full(N, 0.005), "mass": C / 840,
                                "heat_capacity": C, "conductivity": np.full(N, 2.0)},
-                        {"dt": 1e-4, "t0": 1.0, "t1": 1.0 + TAU, "sample_every": 1},
+                        {"dt": 1e-4, "t0": 1.0, "t1": 1.0 + TAU, "sample_every": int(TAU / 1e-4)},
                         x[0], T0, reference=True)
     w.add_samples(np.array([1.0]), np.array([0]), np.array([0]), np.array([1]),
                   np.array([0.1]), np.array([0.0]))
@@ -39,8 +39,12 @@ def _reference(path, rng=0):
 
 
 def _other(path, x, T, times=None):
-    """An extrapolation-like file holding /periods."""
+    """An extrapolation-like file holding /periods, complete and made from
+    the recording rec.h5 beside it."""
+    with h5py.File(path.parent / "rec.h5", "r") as f:
+        rid = f.attrs["recording_id"]
     with h5py.File(path, "w") as f:
+        f.attrs.update(complete=True, recording_id=rid)
         f["periods/time"] = 1.0 + TAU * (np.arange(len(T)) + 1) if times is None else times
         f["periods/temperature"] = T
         f["periods/position"] = x

@@ -84,7 +84,7 @@ from extrapolate.recording import RecordingWriter
 n = 20
 w = RecordingWriter(sys.argv[1], {"radius": np.ones(n), "mass": np.ones(n),
                     "heat_capacity": np.ones(n), "conductivity": np.ones(n)},
-                    {"dt": 1e-4, "t0": 0.0, "t1": 1.0, "sample_every": 1},
+                    {"dt": 1e-4, "t0": 0.0, "t1": 1e3, "sample_every": 1},
                     np.zeros((n, 3)), np.ones(n))
 s = 0
 while True:

@@ -33,6 +33,7 @@ from yade import (O, FlowEngine, ForceResetter, FrictMat, InsertionSortCollider,
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(sys.argv[0])), ".."))
 from extrapolate import scene as scenes  # noqa: E402
 from extrapolate.contacts import ContactFinder  # noqa: E402
+from extrapolate.outputs import OutputError, refuse_overwrite  # noqa: E402
 from extrapolate.recording import RecordingWriter  # noqa: E402
 
 CONTACT = operator.attrgetter("id1", "id2", "geom.penetrationDepth")
@@ -297,8 +298,9 @@ def run_steps(n):
 def main():
     path, out, overrides = arguments()
     try:
+        refuse_overwrite([path], [out])
         sc = scenes.load(path, overrides)
-    except scenes.SceneError as e:
+    except (scenes.SceneError, OutputError) as e:
         print(f"[drum] error: {e}", file=sys.stderr, flush=True)
         sys.exit(2)
     der, tm, p, th = sc["derived"], sc["time"], sc["particles"], sc["thermal"]

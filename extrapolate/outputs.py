@@ -1,0 +1,93 @@
+"""Output files that appear whole or not at all, and never over an input.
+
+Every command of the package writes through :func:`replacing`: the file is
+written under a temporary name in its own folder and renamed into place
+(atomically, ``os.replace``) only when complete; a failure or an
+interruption removes the temporary file and leaves any earlier output under
+the final name untouched.  :func:`refuse_overwrite` compares real paths
+(after symbolic links; hard links too) so that no output can be an input.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import tempfile
+
+
+class OutputError(ValueError):
+    """An output that would destroy an input, with both names."""
+
+
+class Interrupted(Exception):
+    """SIGTERM (or SIGHUP) received: raised in the main thread so that
+    temporary files are removed on the way out, as on Ctrl-C."""
+
+    def __init__(self, signum):
+        self.signum = signum
+        super().__init__(f"interrupted by {signal.Signals(signum).name}")
+
+
+def _same(a, b) -> bool:
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:                # one of them does not exist yet
+        return False
+
+
+def refuse_overwrite(inputs, outputs):
+    """Raise OutputError if any output path is (after links) one of the
+    inputs; None entries (options not given) are skipped."""
+    inputs = [p for p in inputs if p is not None]
+    for out in (p for p in outputs if p is not None):
+        for inp in inputs:
+            if _same(out, inp):
+                raise OutputError(f"output {out} is the input {inp}: refusing to write over it "
+                                  "(choose another output name)")
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+@contextlib.contextmanager
+def replacing(path):
+    """Yield a temporary path beside `path`; rename it to `path` when the
+    block ends normally, remove it when the block raises (anything,
+    KeyboardInterrupt included)."""
+    folder, name = os.path.split(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".part", dir=folder)
+    os.close(fd)
+    try:
+        yield tmp
+        os.chmod(tmp, 0o666 & ~_umask())       # mkstemp makes it 0600
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(tmp)
+        raise
+
+
+def write_text(path, text):
+    """`text` to `path`, whole or not at all."""
+    with replacing(path) as tmp:
+        with open(tmp, "w") as f:
+            f.write(text)
+
+
+@contextlib.contextmanager
+def interruptible(signals=(signal.SIGTERM, signal.SIGHUP)):
+    """Within the block, `signals` raise :class:`Interrupted` in the main
+    thread instead of killing the process without clean-up."""
+    def handler(signum, frame):
+        raise Interrupted(signum)
+    old = {s: signal.signal(s, handler) for s in signals}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
