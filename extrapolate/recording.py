@@ -69,6 +69,12 @@ def _open(path):
         return h5py.File(path, "r")
 
 
+#: contact rows checked at a time: memory stays near 20 bytes x this
+CHECK_ROWS = 1 << 22
+#: relative tolerance on sample times and on the period against the samples' span
+TIME_TOLERANCE = 1e-3
+
+
 @dataclasses.dataclass
 class Recording:
     """One recorded period, in memory except for the contact rows.
@@ -111,14 +117,23 @@ class Recording:
         return self.t1 - self.t0
 
     def contacts(self, start: int = 0, stop: int | None = None):
-        """Contact rows [start, stop) as (sample, i, j, conductance) arrays."""
+        """Contact rows [start, stop) as (sample, i, j, conductance) arrays,
+        checked on the way (0 <= i < j < N, conductances finite and >= 0;
+        the sample indices were checked by :func:`read_recording`): no row
+        reaches a kernel unchecked.  Raises RecordingError naming the row."""
         stop = self.n_contact_rows if stop is None else min(stop, self.n_contact_rows)
         with _open(self.path) as f:
             g = f["/record/contacts"]
-            return (g["sample"][start:stop].astype(np.int64),
-                    g["i"][start:stop].astype(np.int64),
-                    g["j"][start:stop].astype(np.int64),
-                    g["conductance"][start:stop].astype(np.float64))
+            i, j, h = g["i"][start:stop], g["j"][start:stop], g["conductance"][start:stop]
+            _check_rows(self.path, start, i, j, h, self.n)
+            return (g["sample"][start:stop].astype(np.int64), i.astype(np.int64),
+                    j.astype(np.int64), h.astype(np.float64))
+
+    def check_rows(self, chunk_rows: int = CHECK_ROWS):
+        """Check every contact row now, `chunk_rows` at a time (what
+        :meth:`contacts` checks as the rows are read)."""
+        for a in range(0, self.n_contact_rows, int(chunk_rows)):
+            self.contacts(a, a + int(chunk_rows))
 
     def sample_offsets(self) -> np.ndarray:
         """(S + 1,) int: the contact rows of sample s are [off[s], off[s + 1])."""
@@ -127,12 +142,6 @@ class Recording:
                 self.offsets = sample_offsets(f["/record/contacts/sample"][:self.n_contact_rows],
                                               len(self.sample_time))
         return self.offsets
-
-
-#: contact rows checked at a time: memory stays near 30 bytes x this
-CHECK_ROWS = 1 << 22
-#: relative tolerance on sample times and on the period against the samples' span
-TIME_TOLERANCE = 1e-3
 
 
 def fingerprint(x0, x1, T0=None, T1=None) -> str:
@@ -194,56 +203,62 @@ class _Checker:
         lengths = [self.f[d].shape[0] if self.f[d].ndim else -1 for d in names]
         return max(set(lengths), key=lambda n: (lengths.count(n), n == lengths[0]))
 
-    def rows(self, n, n_samples, complete, chunk):
-        """Check every contact row, `chunk` rows at a time; returns (rows of
-        complete samples, (S + 1,) sample offsets)."""
+    def samples(self, n_samples, complete, chunk):
+        """Check the contact columns' dtypes and lengths, and every row's
+        sample index, `chunk` rows at a time; returns (rows of complete
+        samples, (S + 1,) sample offsets)."""
         g = self.f["/record/contacts"]
         names = [c for c in ("sample", "i", "j", "conductance", "overlap") if c in g]
         for c in names:
             d = g[c]
+            integer = c in ("sample", "i", "j")
             if not isinstance(d, h5py.Dataset) or d.ndim != 1:
                 raise self.error(f"/record/contacts/{c}", "must be a 1-D dataset")
-            if d.dtype.kind not in ("iu" if c in ("sample", "i", "j") else "iuf"):
-                raise self.error(f"/record/contacts/{c}",
-                                 f"must hold {'integers' if c in ('sample', 'i', 'j') else 'numbers'}"
-                                 f", got dtype {d.dtype}")
+            if d.dtype.kind not in ("iu" if integer else "iuf"):
+                raise self.error(f"/record/contacts/{c}", f"must hold "
+                                 f"{'integers' if integer else 'numbers'}, got dtype {d.dtype}")
         lengths = {c: len(g[c]) for c in names}
         if complete and len(set(lengths.values())) > 1:
             raise self.error("/record/contacts", "columns of unequal length in a complete file ("
                              + ", ".join(f"{c} {k}" for c, k in lengths.items()) + ")")
         rows = min(lengths.values())
-        counts = np.zeros(n_samples + 1, np.int64)    # the last bin: rows past the samples
+        below = np.zeros(n_samples + 1, np.int64)     # rows with a sample index < k
         last = 0
         for a in range(0, rows, chunk):
-            b = min(rows, a + chunk)
-            s = g["sample"][a:b].astype(np.int64)
-            i, j = g["i"][a:b].astype(np.int64), g["j"][a:b].astype(np.int64)
-            step = np.diff(s, prepend=last)
-            for bad, name, what in (
-                    (s < 0, "sample", lambda k: f"negative sample index {s[k]}"),
-                    (step < 0, "sample", lambda k: f"sample {s[k]} after sample {s[k] - step[k]}: "
-                                                   "rows must be ordered by sample"),
-                    ((i < 0) | (j <= i) | (j >= n), "i, j",
-                     lambda k: f"i = {i[k]}, j = {j[k]}: need 0 <= i < j < N = {n}")):
-                if bad.any():
-                    k = int(np.flatnonzero(bad)[0])
-                    raise self.error(f"/record/contacts/{name}", f"row {a + k}: {what(k)}")
-            for c in names[3:]:
-                v = g[c][a:b]
-                bad = ~np.isfinite(v) | ((v < 0) if c == "conductance" else False)
-                if bad.any():
-                    k = int(np.flatnonzero(bad)[0])
-                    raise self.error(f"/record/contacts/{c}", f"row {a + k}: {v[k]!r} "
-                                     f"(must be finite{' and >= 0 W/K' if c == 'conductance' else ''})")
-            counts += np.bincount(np.minimum(s, n_samples), minlength=n_samples + 1)
-            last = int(s[-1])
-        past = int(counts[n_samples])
+            s = g["sample"][a:min(rows, a + chunk)]
+            if s.min() < 0:
+                k = int(np.flatnonzero(s < 0)[0])
+                raise self.error("/record/contacts/sample", f"row {a + k}: negative sample "
+                                 f"index {s[k]}")
+            if s[0] < last or np.any(s[1:] < s[:-1]):
+                k = 0 if s[0] < last else int(np.flatnonzero(s[1:] < s[:-1])[0]) + 1
+                raise self.error("/record/contacts/sample", f"row {a + k}: sample {s[k]} after "
+                                 f"sample {s[k - 1] if k else last}: rows must be ordered by sample")
+            below += np.searchsorted(s, np.arange(n_samples + 1))
+            last = s[-1]
+        past = rows - int(below[n_samples])
         if past and complete:
             raise self.error("/record/contacts/sample",
                              f"{past} rows have a sample index >= {n_samples}, the number of "
                              "samples in /record/sample_time")
         # in an unfinished file these are the rows of the sample being written
-        return rows - past, np.concatenate([[0], np.cumsum(counts[:n_samples])])
+        return rows - past, below
+
+
+def _check_rows(path, first, i, j, h, n):
+    """Contact rows first, first + 1, ...: 0 <= i < j < n and conductances
+    h finite and >= 0 W/K, else RecordingError naming the first bad row.
+    Reductions first (cheap), the culprit looked for only on failure."""
+    if not len(i):
+        return
+    if not (i.min() >= 0 and j.max() < n and np.all(j > i)):
+        k = int(np.flatnonzero((i < 0) | (j <= i) | (j >= n))[0])
+        raise RecordingError(f"{path}: /record/contacts/i, j: row {first + k}: i = {i[k]}, "
+                             f"j = {j[k]}: need 0 <= i < j < N = {n}")
+    if not (h.min() >= 0 and np.isfinite(h.max())):           # NaN fails the first
+        k = int(np.flatnonzero(~np.isfinite(h) | (h < 0))[0])
+        raise RecordingError(f"{path}: /record/contacts/conductance: row {first + k}: {h[k]!r} "
+                             "(must be finite and >= 0 W/K)")
 
 
 def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -> Recording:
@@ -251,9 +266,11 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
 
     Every name is checked (shapes, dtypes, finite and positive values where
     physics asks, timing consistent with the samples); with rows=True also
-    every contact row, `chunk_rows` at a time (bounded memory), which finds
-    the sample offsets on the way.  rows=False skips that pass, for callers
-    that do not read the rows.  Raises RecordingError naming the file and
+    the sample index of every contact row, `chunk_rows` at a time (bounded
+    memory), which finds the sample offsets on the way.  rows=False skips
+    that pass, for callers that do not read the rows.  The particle indices
+    and conductances of the rows are checked as they are read
+    (:meth:`Recording.contacts`; all at once: :meth:`Recording.check_rows`).  Raises RecordingError naming the file and
     the first missing or malformed entry.  Works on an incomplete file (a
     run that died): only complete samples count.
     """
@@ -319,8 +336,8 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
             rec.T1 = c.array("/record/t1/temperature", (n,), finite=complete).astype(float)
             _check_samples(c, rec)
             if rows:
-                rec.n_contact_rows, rec.offsets = c.rows(n, len(rec.sample_time), complete,
-                                                         int(chunk_rows))
+                rec.n_contact_rows, rec.offsets = c.samples(len(rec.sample_time), complete,
+                                                            int(chunk_rows))
             else:
                 lengths = [len(f[f"/record/contacts/{k}"]) for k in ("sample", "i", "j",
                                                                      "conductance")]

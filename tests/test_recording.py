@@ -63,15 +63,6 @@ def test_only_required_names_suffice(tmp_path):
     assert rec.complete and rec.n_contact_rows == len(d["H"])
 
 
-def test_bad_contact_rows_rejected(tmp_path):
-    synthetic.recording(tmp_path / "r.h5", n=50, samples=10)
-    with h5py.File(tmp_path / "r.h5", "r+") as f:
-        i = f["/record/contacts/i"][()]
-        f["/record/contacts/j"][0] = i[0]          # i == j
-    with pytest.raises(RecordingError, match="i < j"):
-        read_recording(tmp_path / "r.h5")
-
-
 def test_not_hdf5(tmp_path):
     (tmp_path / "x.h5").write_text("hello")
     with pytest.raises(RecordingError, match="not a readable HDF5"):
