@@ -79,6 +79,12 @@ def write_text(path, text):
             f.write(text)
 
 
+def save_figure(fig, path, **options):
+    """matplotlib's fig.savefig(path, **options), whole or not at all."""
+    with replacing(path) as tmp:
+        fig.savefig(tmp, format=os.path.splitext(path)[1][1:] or None, **options)
+
+
 @contextlib.contextmanager
 def interruptible(signals=(signal.SIGTERM, signal.SIGHUP)):
     """Within the block, `signals` raise :class:`Interrupted` in the main

@@ -14,6 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from extrapolate.outputs import save_figure  # noqa: E402
 from extrapolate.collisions import build_table, duration_cdf  # noqa: E402
 from extrapolate.recording import read_recording  # noqa: E402
 
@@ -42,7 +43,7 @@ def main():
                  f"{rec.sample_every} steps", fontsize=9)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(args.output, dpi=120)
+    save_figure(fig, args.output, dpi=120)
     print(f"wrote {args.output}")
 
 

@@ -19,6 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from extrapolate.outputs import save_figure  # noqa: E402
 from extrapolate.compare import compare, load_series  # noqa: E402
 
 DEM, EXT, TWIN = "#1f3b73", "#d95f02", "#7f7f7f"
@@ -61,7 +62,7 @@ def cross_section(out, rec, twin, ext, report, to):
     fig.colorbar(sc, ax=axes, shrink=0.8, label="temperature (K)")
     fig.suptitle("Drum cross-section (all particles projected on the end cap); "
                  f"k = periods of {report['tau']:.2f} s after t1", fontsize=10)
-    fig.savefig(os.path.join(to, "demo_cross_section.png"), dpi=100)
+    save_figure(fig, os.path.join(to, "demo_cross_section.png"), dpi=100)
     plt.close(fig)
 
 
@@ -98,7 +99,7 @@ def group_means(rec, ext, twin, report, to):
         ax.annotate("initially cold", (ext.time[0], cold[0]), xytext=(8, -14),
                     textcoords="offset points", color=COLD)
     fig.tight_layout()
-    fig.savefig(os.path.join(to, "demo_group_means.png"), dpi=110)
+    save_figure(fig, os.path.join(to, "demo_group_means.png"), dpi=110)
     plt.close(fig)
 
 
@@ -155,7 +156,7 @@ def errors(report, out, to):
     bx.set_ylim(bottom=0)
     bx.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(os.path.join(to, "demo_errors.png"), dpi=110)
+    save_figure(fig, os.path.join(to, "demo_errors.png"), dpi=110)
     plt.close(fig)
     return dict(zip(counts, zip(*sweep.values())))
 
@@ -182,7 +183,7 @@ def timing(report, to):
     ax.set_title(f"gain {t['gain_per_period']:.0f}x per period, "
                  f"{t['gain_total']:.1f}x over {t['periods']} periods", fontsize=9)
     fig.tight_layout()
-    fig.savefig(os.path.join(to, "demo_timing.png"), dpi=110)
+    save_figure(fig, os.path.join(to, "demo_timing.png"), dpi=110)
     plt.close(fig)
 
 

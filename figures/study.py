@@ -19,6 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from extrapolate.outputs import save_figure, write_text  # noqa: E402
 from extrapolate.study import PAPER, pareto  # noqa: E402
 
 MARKERS = {"paper": "o", "exact": "s", "dem": "^"}
@@ -75,7 +76,7 @@ def figure(rows, x_key, x_label, path):
                            label="paper's settings (n 10, max 10 steps)")]
     axes[1].legend(handles=handles, fontsize=7, loc="best")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -127,8 +128,8 @@ def main():
         r["table_mib"] = r["table_bytes"] / 2**20
     figure(rows, "table_mib", "collision table on disk (MiB)",
            os.path.join(a.to, f"{a.name}_size.png"))
-    with open(os.path.join(a.to, f"{a.name}_summary.md"), "w") as f:
-        f.write(summary(rows, "seconds_per_rotation" if per_rotation else "seconds_per_period"))
+    write_text(os.path.join(a.to, f"{a.name}_summary.md"),
+               summary(rows, "seconds_per_rotation" if per_rotation else "seconds_per_period"))
     print(f"wrote {a.name}_time.png, {a.name}_size.png and {a.name}_summary.md in {a.to}")
 
 
