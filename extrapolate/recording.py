@@ -143,6 +143,11 @@ class Recording:
                                               len(self.sample_time))
         return self.offsets
 
+    def read(self, name: str) -> np.ndarray:
+        """The whole dataset `name` of the file."""
+        with _open(self.path) as f:
+            return f[name][()]
+
 
 def fingerprint(x0, x1, T0=None, T1=None) -> str:
     """A content fingerprint of a recording (sha256 of its positions and
