@@ -19,7 +19,7 @@ from extrapolate import synthetic
 from extrapolate.collisions import build_table
 from extrapolate.pairing import pair
 from extrapolate.recording import read_recording
-from extrapolate.replay import SCHEMES, Replayer
+from extrapolate.replay import SCHEMES, scheme as make_scheme
 
 
 def median_time(fn, repeat):
@@ -48,11 +48,11 @@ def main():
             print(f"{n:>8} {'pairing':<22} {time.perf_counter() - t:>10.3f}", flush=True)
             contacts = rec.contacts()
             for scheme in SCHEMES:
-                max_slots = 1 if scheme == "dem" else 10
+                max_slots = SCHEMES[scheme].table_slots(10)
                 t = time.perf_counter()
                 table = build_table(*contacts, max_slots=max_slots)
                 built = time.perf_counter() - t
-                rp = Replayer(rec.heat_capacity, rec.dt, scheme)
+                rp = make_scheme(scheme, rec.heat_capacity, rec.dt)
                 T = rec.T1[f].copy()
                 prepared = rp.prepare(table)   # once, as the driver does
                 rp.apply(T, prepared)          # compile and warm up

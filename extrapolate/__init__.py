@@ -4,4 +4,3 @@ Pipeline, one module a stage: recording (HDF5 in) -> pairing (f_ext) ->
 collisions (the collision table) -> replay (temperatures) -> motion
 (positions) -> extrapolation (the driver and HDF5 out) -> cli.
 """
-__version__ = "0.1.0"

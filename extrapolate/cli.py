@@ -43,9 +43,10 @@ def parser():
     r.add_argument("-o", "--output", required=True, help="extrapolation HDF5 file to write")
     r.add_argument("--periods", type=int, default=100, metavar="K",
                    help="number of periods tau = t1 - t0 to extrapolate after t1 (default 100)")
-    r.add_argument("--sample-every", type=_positive_int, default=1, metavar="N",
+    r.add_argument("--sample-factor", type=_positive_int, default=None, metavar="N",
                    help="sampling factor n: keep every N-th recorded contact sample; a kept "
                         "contact acts for N x (recording's sample_every) x dt seconds (default 1)")
+    r.add_argument("--sample-every", type=_positive_int, default=None, help=argparse.SUPPRESS)
     r.add_argument("--max-duration", type=_duration, default=10, metavar="STEPS",
                    help="maximum collision duration Delta t_c^max, in DEM steps (dt each); "
                         "longer collisions are split into pieces of at most this many steps, "
@@ -153,7 +154,7 @@ def summary(r):
         lines.append(line)
     t = r.get("timing")
     if t:
-        d, e = t["dem"], t["extrapolated"]
+        d, e = t["full_dem"], t["extrapolated"]
         lines.append(f"{'seconds':<24} {'full DEM':>10} {'extrapolated':>13}")
         for key, name in (("until_t1", "until t1"), ("pairing", "pairing"),
                           ("table", "collision table"), ("one_period", "one period"),
@@ -199,7 +200,7 @@ def _command(args):
         return 0
     if args.command == "study":
         grid = study.GRID if args.grid == "full" else {
-            "sample_factor": (1, 5), "max_duration": (1, 10, None), "scheme": SCHEMES}
+            "sample_factor": (1, 5), "max_duration": (1, 10, None), "scheme": tuple(SCHEMES)}
         rows = study.study(args.recordings, grid, args.cells, args.seed, args.csv,
                            args.workers, progress=lambda m: print(m, file=sys.stderr))
         cost = "seconds_per_rotation" if all(np.isfinite(r["seconds_per_rotation"])
@@ -217,7 +218,15 @@ def _command(args):
         name = args.name or os.path.splitext(os.path.basename(args.file))[0]
         print(vtk.export(args.file, args.outdir, name))
         return 0
-    settings = Settings(periods=args.periods, sample_every=args.sample_every,
+    factor = args.sample_factor
+    if args.sample_every is not None:
+        print("warning: --sample-every is deprecated, and will go: use --sample-factor",
+              file=sys.stderr)
+        if factor is not None and factor != args.sample_every:
+            raise ValueError(f"--sample-factor {factor} and --sample-every {args.sample_every} "
+                             "disagree (they are the same option)")
+        factor = args.sample_every
+    settings = Settings(periods=args.periods, sample_factor=1 if factor is None else factor,
                         max_duration=args.max_duration, scheme=args.scheme,
                         save_every=args.save_every, chunk_rows=args.chunk_rows)
     attrs = run(args.recording, args.output, settings, progress=not args.quiet)

@@ -1,7 +1,7 @@
 """The collision table (the paper's Table 1 and Algorithm 2).
 
 Time inside a recorded period is counted in *slots*: one slot is the time
-between two kept contact samples, ``keep_every * sample_every * dt`` seconds.
+between two kept contact samples, ``sample_factor * sample_every * dt`` seconds.
 A contact present at a kept sample acts for one slot from that sample's time.
 
 A table row is one collision piece: particles ``i < j`` (indices of the
@@ -30,7 +30,7 @@ def max_slots_for(max_steps, slot_steps):
     return max(1, int(max_steps) // int(slot_steps))
 
 
-def build_table(sample, i, j, conductance, keep_every=1, max_slots=None):
+def build_table(sample, i, j, conductance, sample_factor=1, max_slots=None):
     """Merge contact samples into collisions and split the long ones.
 
     Parameters
@@ -39,7 +39,7 @@ def build_table(sample, i, j, conductance, keep_every=1, max_slots=None):
         by sample.
     i, j : (C,) int, particle indices, i < j.
     conductance : (C,) float, W/K.
-    keep_every : int, the sampling factor n: only samples whose index is a
+    sample_factor : int, the sampling factor n: only samples whose index is a
         multiple of n are kept; slot q is kept sample q * n.
     max_slots : int or None, split collisions into pieces of at most this many
         slots (the paper's Delta t_c^max); None keeps them whole.
@@ -54,17 +54,13 @@ def build_table(sample, i, j, conductance, keep_every=1, max_slots=None):
     h = np.asarray(conductance, np.float64)
     if not (len(sample) == len(i) == len(j) == len(h)):
         raise ValueError("sample, i, j and conductance must have the same length")
-    if keep_every < 1:
-        raise ValueError(f"keep_every must be >= 1, got {keep_every}")
-    if max_slots is not None and max_slots < 1:
-        raise ValueError(f"max_slots must be >= 1 or None, got {max_slots}")
     if len(h) and (not np.all(np.isfinite(h)) or h.min() < 0):
         raise ValueError("conductances must be finite and >= 0 W/K")
     if len(sample) and np.any(np.diff(sample) < 0):
         raise ValueError("rows must be ordered by sample")
     n_samples = int(sample[-1]) + 1 if len(sample) else 0
     parts = list(stream_table(lambda a, b: (sample[a:b], i[a:b], j[a:b], h[a:b]),
-                              sample_offsets(sample, n_samples), keep_every, max_slots,
+                              sample_offsets(sample, n_samples), sample_factor, max_slots,
                               window_rows=len(sample) + 1))
     if not parts:
         return {k: np.zeros(0, dt) for k, dt in COLUMNS.items()}
@@ -138,7 +134,7 @@ def _pieces(q, i, j, h, m, partner, last, length, open_piece, first_piece, n_ope
     return n_open, len(q)
 
 
-def stream_table(contacts, offsets, keep_every=1, max_slots=10, window_rows=1 << 22,
+def stream_table(contacts, offsets, sample_factor=1, max_slots=None, window_rows=1 << 22,
                  n_particles=None):
     """The collision table, built window by window: yields dicts of COLUMNS
     arrays whose concatenation is the table of :func:`build_table`, reading
@@ -147,7 +143,7 @@ def stream_table(contacts, offsets, keep_every=1, max_slots=10, window_rows=1 <<
     contacts : callable (start, stop) -> (sample, i, j, conductance) of the
         recording's rows [start, stop) (:meth:`Recording.contacts`).
     offsets : (S + 1,) int, :func:`sample_offsets`.
-    keep_every, max_slots : as in build_table.
+    sample_factor, max_slots : as in build_table.
     n_particles : particle count (default: found from the rows).
 
     One pass in recording order (numba), with each particle's open runs
@@ -160,7 +156,9 @@ def stream_table(contacts, offsets, keep_every=1, max_slots=10, window_rows=1 <<
     m = _NO_LIMIT if max_slots is None else int(max_slots)
     if m < 1:
         raise ValueError(f"max_slots must be >= 1 or None, got {max_slots}")
-    n = int(keep_every)
+    n = int(sample_factor)
+    if n < 1:
+        raise ValueError(f"sample_factor must be >= 1, got {sample_factor}")
     n_samples = len(offsets) - 1
     n_slots = -(-n_samples // n)
     # first row of each slot q (the rows of sample q n onwards), q = 0..n_slots
@@ -179,8 +177,6 @@ def stream_table(contacts, offsets, keep_every=1, max_slots=10, window_rows=1 <<
         i = np.ascontiguousarray(i[keep], np.int64)
         j = np.ascontiguousarray(j[keep], np.int64)
         h = np.ascontiguousarray(h[keep], np.float64)
-        if len(h) and (not np.all(np.isfinite(h)) or h.min() < 0):
-            raise ValueError("conductances must be finite and >= 0 W/K")
         if state is None:
             N = n_particles if n_particles is not None else int(j.max()) + 1 if len(j) else 1
             state = _state(N, WIDTH)

@@ -124,43 +124,57 @@ def exchanged(T_a, T_b, C):
     return float(C @ np.abs(T_b - T_a))
 
 
-def compare(recording, others, cells=200, seed=0):
-    """Compare the full DEM of `recording` with each of `others`.
+def hot_particles(rec):
+    """(N,) bool: the initially hot particles of the recording `rec`, above
+    the middle of T(t0)'s range (K); CompareError if T(t0) is uniform."""
+    hot = rec.T0 > 0.5 * (rec.T0.max() + rec.T0.min())
+    if hot.all() or not hot.any():
+        raise CompareError(f"{rec.path}: T(t0) is uniform: no hot and cold particles")
+    return hot
 
-    recording : path of a recording with reference periods.
-    others : {label: path} of extrapolations or twin recordings.
+
+def compare(recording, others, cells=200, seed=0):
+    """:func:`compare_series` from files: the recording (with reference
+    periods) and {label: path} of extrapolations (complete, made from that
+    recording) or twin recordings."""
+    rec = load_recording(recording)
+    series = {label: load_series(p, made_from=rec) for label, p in others.items()}
+    return {"recording": str(recording), "others": {k: str(v) for k, v in others.items()},
+            **compare_series(rec, load_series(recording), series, cells, seed)}
+
+
+def compare_series(rec, ref, others, cells=200, seed=0):
+    """Compare the full DEM with each of `others`, on loaded series.
+
+    rec : the Recording (its T0, heat capacities, tau); ref : the Series of
+    its reference periods (the full DEM); others : {label: Series}.
     cells : Voronoi cells; seed : seeds the draw of their seeds.
     Returns a plain dict (JSON-ready): one row per reference boundary, with
-    the DEM's group means, gap and energy drift and, per label, its group
-    means, eps_abs (K), eps_rel, group_error (the larger error of the two
-    group means over the gap), the Eq. 10 error and the energy drift;
-    drifts are |sum C T - sum C T(t1) of the DEM| / sum C T(t1) of the DEM.
+    the full DEM's group means, gap and energy drift (key ``full_dem``) and,
+    per label, its group means, eps_abs (K), eps_rel, group_error (the
+    larger error of the two group means over the gap), the Eq. 10 error and
+    the energy drift; drifts are |sum C T - sum C T(t1) of the DEM| / sum C
+    T(t1) of the DEM.
     """
-    rec = _recording(recording)
-    ref = load_series(recording)
     C = rec.heat_capacity
-    mid = 0.5 * (rec.T0.max() + rec.T0.min())
-    hot = rec.T0 > mid
-    if hot.all() or not hot.any():
-        raise CompareError(f"{recording}: T(t0) is uniform: no hot and cold particles")
-    series = {label: load_series(p, made_from=rec) for label, p in others.items()}
-    for label, s in series.items():
+    hot = hot_particles(rec)
+    for label, s in others.items():
         if s.temperature.shape[1] != rec.n:
             raise CompareError(f"{s.path}: {s.temperature.shape[1]} particles, the recording "
                                f"has {rec.n}")
     tol = 1e-6 * rec.tau
-    pairs = {label: dict(matched(ref.time, s.time, tol)) for label, s in series.items()}
+    pairs = {label: dict(matched(ref.time, s.time, tol)) for label, s in others.items()}
     energy0 = float(C @ ref.temperature[0])
     rows, counts = [], []
     for a, t in enumerate(ref.time):
         h, c = group_means(ref.temperature[a], hot)
         drift = abs(float(C @ ref.temperature[a]) - energy0) / abs(energy0)
-        row = {"k": a, "time": float(t), "dem": {"hot": h, "cold": c, "energy_drift": drift},
+        row = {"k": a, "time": float(t), "full_dem": {"hot": h, "cold": c, "energy_drift": drift},
                "gap": abs(h - c)}
         tree = cKDTree(seeds(ref.position[a], cells, np.random.default_rng([seed, a])))
         ref_means, n_ref = cell_means(ref.position[a], ref.temperature[a], tree, cells)
         counts.append(n_ref)
-        for label, s in series.items():
+        for label, s in others.items():
             b = pairs[label].get(a)
             if b is None:
                 continue
@@ -180,15 +194,14 @@ def compare(recording, others, cells=200, seed=0):
         rows.append(row)
     counts = np.concatenate(counts)
     gap0 = abs(np.subtract(*group_means(rec.T0, hot)))
-    return {"recording": str(recording), "others": {k: str(v) for k, v in others.items()},
-            "particles": rec.n, "cells": cells, "seed": seed, "tau": rec.tau,
+    return {"particles": rec.n, "cells": cells, "seed": seed, "tau": rec.tau,
             "particles_per_cell": {"mean": float(counts.mean()), "min": int(counts.min()),
                                    "max": int(counts.max())},
             "gap_t0": float(gap0), "gap_last_over_t0": rows[-1]["gap"] / gap0,
             "boundaries": rows}
 
 
-def _recording(path):
+def load_recording(path):
     """The recording, checked (not its contact rows, which compare does not read)."""
     try:
         rec = read_recording(path, rows=False)
@@ -200,17 +213,23 @@ def _recording(path):
 
 
 def recorded_period(recording, extrapolation, cells=200, seed=0):
-    """What sampling and collision splitting alone cost: the recorded period
-    replayed from the DEM's T(t0) (stored by ``extrapolate run``) against the
-    DEM's T(t1), with the Voronoi cells of :func:`compare` at t1.
-    Returns {eps_abs K, eps_rel, max_error K} or None if the file lacks it."""
-    rec = _recording(recording)
+    """:func:`recorded_period_error` from files, or None if the
+    extrapolation lacks the replayed recorded period."""
+    rec = load_recording(recording)
     with h5py.File(extrapolation, "r") as f:
         check_extrapolation(f, extrapolation, made_from=rec)
         if "recorded_period/temperature" not in f:
             return None
         T = f["recorded_period/temperature"][:]
-    hot = rec.T0 > 0.5 * (rec.T0.max() + rec.T0.min())
+    return recorded_period_error(rec, T, cells, seed)
+
+
+def recorded_period_error(rec, T, cells=200, seed=0):
+    """What sampling and collision splitting alone cost: T (N,) K, the
+    recorded period replayed from the DEM's T(t0), against the DEM's T(t1),
+    in the Voronoi cells of :func:`compare_series` at t1.
+    Returns {eps_abs K, eps_rel, max_error K}."""
+    hot = hot_particles(rec)
     tree = cKDTree(seeds(rec.x1, cells, np.random.default_rng([seed, 0])))
     e_abs = cell_error(cell_means(rec.x1, rec.T1, tree, cells)[0], rec.x1, T, tree)[0]
     gap = abs(np.subtract(*group_means(rec.T1, hot)))

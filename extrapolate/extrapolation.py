@@ -1,15 +1,16 @@
-"""The driver: one recording in, one extrapolation file out.
+"""The extrapolation: the period kernel on arrays, and the driver that
+writes one extrapolation file from one recording.
 
-Stages, each timed (wall-clock seconds in the root attribute ``seconds_*``):
-pairing, collision table, replay of the recorded period (a check: it should
-give T(t1)), and K periods of replay.  The output's names are in
-``docs/data-contract.md``.  The file is written under a temporary name and
-renamed into place when complete (:mod:`extrapolate.outputs`).
+Stages, each timed (wall-clock seconds in the root attributes
+``seconds_*``): pairing, collision table, replay of the recorded period (a
+check: it should give T(t1)), and K periods of replay.  The output's names
+are in ``docs/data-contract.md``.  The file is written under a temporary
+name and renamed into place when complete (:mod:`extrapolate.outputs`).
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
-import os
 import time
 import warnings
 
@@ -22,7 +23,7 @@ from .outputs import refuse_overwrite, replacing
 from .pairing import groups_of, pair
 from .progress import Progress
 from .recording import RecordingError, read_recording
-from .replay import SCHEMES, Replayer
+from .replay import scheme, scheme_class
 from .table_store import TableStore, TableWriter
 
 
@@ -30,7 +31,7 @@ from .table_store import TableStore, TableWriter
 class Settings:
     """What an extrapolation is asked to do."""
     periods: int = 100            # K, periods after t1
-    sample_every: int = 1         # n, keep every n-th recorded contact sample
+    sample_factor: int = 1        # n, keep every n-th recorded contact sample
     max_duration: int | None = 10     # DEM steps (the paper's setting); None: kept whole
     scheme: str = "exact"
     save_every: int = 1           # store every s-th period boundary (and the last)
@@ -38,162 +39,160 @@ class Settings:
     cache_bytes: int = 1 << 30    # keep the table in memory if no larger
 
     def check(self):
+        for name in ("sample_factor", "save_every", "chunk_rows"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.periods < 0:
             raise ValueError(f"periods must be >= 0, got {self.periods}")
-        if self.sample_every < 1:
-            raise ValueError(f"sample-every must be >= 1, got {self.sample_every}")
-        if self.scheme not in SCHEMES:
-            raise ValueError(f"unknown scheme {self.scheme!r}; choose one of {', '.join(SCHEMES)}")
-        if self.save_every < 1:
-            raise ValueError(f"save-every must be >= 1, got {self.save_every}")
-        if self.max_duration is not None and self.max_duration <= 0:
-            raise ValueError(f"max-duration must be > 0 DEM steps, got {self.max_duration}")
+        max_slots_for(self.max_duration, 1)       # refuses a maximum <= 0
+        scheme_class(self.scheme)                 # refuses an unknown scheme
+
+    def check_for(self, rec):
+        """Refuse a recording these settings cannot extrapolate."""
+        if not rec.complete:
+            raise RecordingError(f"{rec.path}: the recording is incomplete "
+                                 "(the run stopped before t1); nothing to extrapolate")
+        if rec.thermal and self.sample_factor > len(rec.sample_time):
+            raise ValueError(f"--sample-factor {self.sample_factor} is larger than the "
+                             f"{len(rec.sample_time)} contact samples of {rec.path}")
+
+    def slot(self, rec):
+        """Seconds between two kept samples: one slot of the table."""
+        return rec.sample_every * self.sample_factor * rec.dt
+
+    def table_key(self, recording_sample_every):
+        """What fixes the collision table: (sample factor, longest piece in
+        slots or None).  Settings with the same key build the same table
+        (a maximum duration under one kept sample spacing rounds up to one
+        slot, the dem scheme's rows)."""
+        asked = max_slots_for(self.max_duration, recording_sample_every * self.sample_factor)
+        return self.sample_factor, scheme_class(self.scheme).table_slots(asked)
 
 
-def _dataset(f, name, shape, units, dtype=np.float64):
-    d = f.create_dataset(name, shape=shape, dtype=dtype,
+def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22):
+    """Build the collision table of `rec` into the HDF5 group `group`,
+    window by window (memory: one window's rows and the pieces not yet
+    handed out); returns the rows written."""
+    writer = TableWriter(group, rec.sample_every * sample_factor * rec.dt,
+                         expected_rows=rec.n_contact_rows // sample_factor + 1,
+                         sample_factor=sample_factor, max_slots=max_slots)
+    for part in stream_table(rec.contacts, rec.sample_offsets(), sample_factor, max_slots,
+                             chunk_rows, n_particles=rec.n):
+        writer.append(part)
+    return writer.rows
+
+
+def replay_table(T, store, scheme):
+    """One pass of the table in `store` on a copy of T (K, by recorded place)."""
+    T = np.array(T, np.float64)
+    for chunk in store:
+        scheme.apply(T, chunk)
+    return T
+
+
+def periods(T1, f_ext, store, scheme, count):
+    """The period kernel: yields (k, p, T) for k = 0, 1, ..., count.
+
+    T1 : (N,) K, temperatures at t1 by particle (None: motion only).
+    f_ext : (N,) int, the pairing (f_ext[j] = i: particle i takes j's place).
+    store : iterable of table chunks (a TableStore), scheme : its Scheme.
+    p : (N,) int, P_k: p[j] plays recorded role j in period k.
+    T : (N,) K, temperatures by particle at t1 + k tau (the same array,
+    updated in place: copy it to keep it), or None.
+    """
+    T = None if T1 is None else np.array(T1, np.float64)
+    p = np.arange(len(f_ext))
+    yield 0, p, T
+    for k in range(1, count + 1):
+        p = p[f_ext]
+        if T is not None:
+            T[p] = replay_table(T[p], store, scheme)
+        yield k, p, T
+
+
+@contextlib.contextmanager
+def _timed(seconds, name):
+    t = time.perf_counter()
+    yield
+    seconds[name] = time.perf_counter() - t
+
+
+def _dataset(f, name, shape, units):
+    d = f.create_dataset(name, shape=shape, dtype=np.float64,
                          chunks=(1,) + tuple(shape[1:]) if len(shape) > 1 else None)
     d.attrs["units"] = units
     return d
 
 
-def table_key(settings: Settings, recording_sample_every: int):
-    """What fixes the collision table: (sample factor, longest piece in slots
-    or None).  Settings with the same key build the same table: the dem
-    scheme's one-slot rows are those of any maximum duration up to one
-    sample spacing, which rounds up to one slot."""
-    if settings.scheme == "dem":
-        return settings.sample_every, 1
-    return (settings.sample_every,
-            max_slots_for(settings.max_duration, recording_sample_every * settings.sample_every))
-
-
-def run(recording_path, out_path, settings: Settings = Settings(), progress=True, table=None):
-    """Extrapolate a recording; writes out_path and returns its root attributes.
-
-    table: an earlier extrapolation file of the same recording whose table
-    has the same :func:`table_key`; its table is used (an HDF5 external link
-    in out_path, not a copy) instead of being built again, and
-    ``seconds_table`` is 0."""
-    settings.check()
-    refuse_overwrite([recording_path, table], [out_path])
-    # a linked table needs none of the contact rows: they are checked when built
-    rec = read_recording(recording_path, rows=table is None)
-    if not rec.complete:
-        raise RecordingError(f"{recording_path}: the recording is incomplete "
-                             "(the run stopped before t1); nothing to extrapolate")
-    s, tau = settings, rec.tau
-    if rec.thermal and s.sample_every > len(rec.sample_time):
-        raise ValueError(f"--sample-every {s.sample_every} is larger than the "
-                         f"{len(rec.sample_time)} contact samples of {recording_path}")
+def run(recording_path, out_path, settings: Settings = Settings(), progress=True):
+    """Extrapolate a recording; writes out_path and returns its root attributes."""
+    s = settings
+    s.check()
+    refuse_overwrite([recording_path], [out_path])
+    rec = read_recording(recording_path)
+    s.check_for(rec)
     saved = sorted(set(range(0, s.periods + 1, s.save_every)) | {s.periods})
     seconds = {}
     with replacing(out_path) as tmp, h5py.File(tmp, "w") as f:
         f.attrs.update({"recording": str(recording_path), "recording_id": rec.identity,
-                        "periods": s.periods,
-                        "sample_factor": s.sample_every, "scheme": s.scheme,
+                        "periods": s.periods, "sample_factor": s.sample_factor,
+                        "scheme": s.scheme, "pairing_period": rec.tau, "t1": rec.t1,
                         "max_duration_steps": -1 if s.max_duration is None else s.max_duration,
-                        "pairing_period": tau, "t1": rec.t1, "complete": False})
-        t = time.perf_counter()
-        f_ext = pair(rec.x1, rec.x0, groups_of(rec.radius, rec.material))
-        seconds["pairing"] = time.perf_counter() - t
-        d = f.create_dataset("/pairing/f_ext", data=f_ext)
-        d.attrs["meaning"] = ("f_ext[j] = i: particle i, at t1, takes the place particle j "
-                              "had at t0 and plays j's recorded role in the next period")
-        d.attrs["units"] = "1"
-        f["/pairing/distance"] = np.linalg.norm(rec.x1[f_ext] - rec.x0, axis=1)
-        f["/pairing/distance"].attrs["units"] = "m"
-        f["/particles/radius"] = rec.radius
-        f["/particles/radius"].attrs["units"] = "m"
+                        "complete": False})
+        with _timed(seconds, "pairing"):
+            f_ext = pair(rec.x1, rec.x0, groups_of(rec.radius, rec.material))
+        _put(f, "/pairing/f_ext", f_ext, "1", meaning=(
+            "f_ext[j] = i: particle i, at t1, takes the place particle j had at t0 and "
+            "plays j's recorded role in the next period"))
+        _put(f, "/pairing/distance", np.linalg.norm(rec.x1[f_ext] - rec.x0, axis=1), "m")
+        _put(f, "/particles/radius", rec.radius, "m")
         f["/periods/k"] = np.array(saved)
-        f["/periods/time"] = rec.t1 + tau * np.array(saved, float)
-        f["/periods/time"].attrs["units"] = "s"
+        _put(f, "/periods/time", rec.t1 + rec.tau * np.array(saved, float), "s")
         pos = _dataset(f, "/periods/position", (len(saved), rec.n, 3), "m")
-        temp = _dataset(f, "/periods/temperature", (len(saved), rec.n), "K") if rec.thermal else None
-        store, replayer = None, None
+        store = sch = temp = None
         if rec.thermal:
-            t = time.perf_counter()
-            slot = rec.sample_every * s.sample_every * rec.dt
-            _, max_slots = key = table_key(s, rec.sample_every)
-            if table is None:
-                writer = TableWriter(f.create_group("table"), slot,
-                                     expected_rows=rec.n_contact_rows // s.sample_every + 1,
-                                     sample_factor=s.sample_every,
-                                     max_slots=-1 if max_slots is None else max_slots)
-                # window by window: memory holds one window's rows and the
-                # pieces not yet handed out
-                for part in stream_table(rec.contacts, rec.sample_offsets(), s.sample_every,
-                                         max_slots, s.chunk_rows, n_particles=rec.n):
-                    writer.append(part)
-            else:
-                _link_table(f, table, key)
-            replayer = Replayer(rec.heat_capacity, slot, s.scheme)
-            store = TableStore(f["table"], s.chunk_rows, whole_slots=s.scheme == "dem",
-                               cache_bytes=s.cache_bytes, prepare=replayer.prepare)
-            seconds["table"] = time.perf_counter() - t if table is None else 0.0
+            temp = _dataset(f, "/periods/temperature", (len(saved), rec.n), "K")
+            sch = scheme(s.scheme, rec.heat_capacity, s.slot(rec))
+            with _timed(seconds, "table"):
+                write_table(rec, f.create_group("table"), *s.table_key(rec.sample_every),
+                            s.chunk_rows)
+                store = TableStore(f["table"], s.chunk_rows, whole_slots=sch.whole_slots,
+                                   cache_bytes=s.cache_bytes, prepare=sch.prepare)
             f.attrs["table_rows"] = store.rows
-            # the recorded period replayed from T(t0): how far sampling and
-            # splitting alone are from the DEM at t1
-            t = time.perf_counter()
-            T = rec.T0.copy()
-            for chunk in store:
-                replayer.apply(T, chunk)
-            seconds["recorded_period"] = time.perf_counter() - t
-            unhonoured = replayer.unhonoured      # in one pass over the table
+            with _timed(seconds, "recorded_period"):
+                T = replay_table(rec.T0, store, sch)
+            unhonoured, warning = sch.unhonoured, sch.warning()   # of one pass over the table
             f.attrs["recorded_period_max_error"] = float(np.abs(T - rec.T1).max())
-            d = f.create_dataset("/recorded_period/temperature", data=T)
-            d.attrs["units"] = "K"
-            d.attrs["meaning"] = ("the recorded period [t0, t1] replayed from the DEM's T(t0): "
-                                  "compared with the DEM's T(t1), what sampling and collision "
-                                  "splitting cost")
-        T = rec.T1.copy() if rec.thermal else None
-        p = np.arange(rec.n)
+            _put(f, "/recorded_period/temperature", T, "K", meaning=(
+                "the recorded period [t0, t1] replayed from the DEM's T(t0): compared with the "
+                "DEM's T(t1), what sampling and collision splitting cost"))
         bar = Progress(s.periods, "periods", enabled=progress)
-        t = time.perf_counter()
-        out_row = 0
-        for k in range(s.periods + 1):
-            if k > 0:
-                p = p[f_ext]                  # P_k
-                if rec.thermal:
-                    u = T[p]                  # temperatures of the roles
-                    for chunk in store:
-                        replayer.apply(u, chunk)
-                    T[p] = u
+        row = 0
+        with _timed(seconds, "replay"):
+            for k, p, T in periods(rec.T1, f_ext, store, sch, s.periods):
                 bar.update(k)
-            if k == saved[out_row]:
-                pos[out_row] = motion.place(rec.x1, p)
-                if temp is not None:
-                    temp[out_row] = T
-                out_row += 1
-        seconds["replay"] = time.perf_counter() - t
+                if k == saved[row]:
+                    pos[row] = motion.place(rec.x1, p)
+                    if temp is not None:
+                        temp[row] = T
+                    row += 1
         bar.close()
-        if replayer is not None and unhonoured:
-            what = "slots were sub-stepped" if s.scheme == "dem" else \
-                "collisions broke the explicit limit m H (1/Ci + 1/Cj) <= 1 and were applied exactly"
-            warnings.warn(f"scheme {s.scheme}: {unhonoured} {what} (of one pass over the table)",
-                          stacklevel=2)
+        if sch is not None and warning:
+            warnings.warn(warning, stacklevel=2)
             f.attrs["unhonoured"] = unhonoured
         for k, v in seconds.items():
             f.attrs[f"seconds_{k}"] = v
         f.attrs["seconds_per_period"] = seconds["replay"] / max(1, s.periods)
         if rec.thermal:
-            C = rec.heat_capacity
-            e0, e1 = float(C @ rec.T1), float(C @ T)
+            e0, e1 = float(rec.heat_capacity @ rec.T1), float(rec.heat_capacity @ T)
             f.attrs["energy_relative_drift"] = abs(e1 - e0) / abs(e0) if e0 else abs(e1 - e0)
         f.attrs["complete"] = True
         attrs = dict(f.attrs)
     return attrs
 
 
-def _link_table(f, path, key):
-    """Point f's /table at the table of the extrapolation file `path`,
-    after checking that it was built from the same recording with the same
-    table key (read from the table's own attributes)."""
-    with h5py.File(path, "r") as src:
-        t = src["table"].attrs
-        theirs = (int(t["sample_factor"]), None if t["max_slots"] < 0 else int(t["max_slots"]))
-        if src.attrs.get("recording_id") != f.attrs["recording_id"] or theirs != key:
-            raise ValueError(f"{path}: its table (recording {src.attrs['recording']}, key "
-                             f"{theirs}) is not the one these settings need (key {key})")
-    f["table"] = h5py.ExternalLink(os.path.abspath(path), "/table")
-    f.attrs["table_from"] = os.path.abspath(path)
+def _put(f, name, data, units, meaning=None):
+    d = f.create_dataset(name, data=data)
+    d.attrs["units"] = units
+    if meaning:
+        d.attrs["meaning"] = meaning

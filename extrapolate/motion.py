@@ -3,21 +3,13 @@
 With the pairing f (f[j] = i: particle i takes place j at the start of the
 next period), the role of recorded particle j in extrapolated period k
 (k = 1 for [t1, t1 + tau]) is played by particle P_k[j], where P_0 is the
-identity and P_k = P_{k-1}[f].  During that period particle P_k[j] follows
+identity and P_k = P_{k-1}[f] (:func:`extrapolate.extrapolation.periods`
+yields them).  During that period particle P_k[j] follows
 j's recorded trajectory, shifted by k tau.
 """
 from __future__ import annotations
 
 import numpy as np
-
-
-def roles(f, k):
-    """P_k (N,) int: P_k[j] is the particle that plays recorded role j in
-    extrapolated period k (k >= 0; P_0 is the identity)."""
-    p = np.arange(len(f))
-    for _ in range(k):
-        p = p[f]
-    return p
 
 
 def place(recorded, p):

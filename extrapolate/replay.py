@@ -25,17 +25,16 @@ Schemes, by name:
 """
 from __future__ import annotations
 
-from .jit import njit
 import numpy as np
 
-SCHEMES = ("paper", "exact", "dem")
+from .jit import njit
+
 #: the dem scheme sub-steps a slot at most this many times; stiffer slots are
 #: applied contact by contact with the exact two-body solution
 MAX_SUBSTEPS = 64
-_CODE = {"paper": 0, "exact": 1}
 
 
-def _pair_weights(C, i, j, h, dur, code):
+def _pair_weights(C, i, j, h, dur, explicit):
     """Per row, the fractions (alpha, beta) of the difference T_i - T_j that
     leave i and enter j (T_i -= alpha d, T_j += beta d, C_i alpha = C_j beta:
     energy moves, none is made); and the number of rows the explicit
@@ -44,10 +43,10 @@ def _pair_weights(C, i, j, h, dur, code):
     x = h * dur * (1.0 / ci + 1.0 / cj)
     w = -np.expm1(-x)                  # exact: 1 - exp(-x)
     fallback = 0
-    if code == 0:
-        explicit = x <= 1.0            # explicit Euler: 1 - (1 - x)
-        w[explicit] = x[explicit]
-        fallback = int(np.count_nonzero(~explicit))
+    if explicit:
+        ok = x <= 1.0                  # explicit Euler: 1 - (1 - x)
+        w[ok] = x[ok]
+        fallback = int(np.count_nonzero(~ok))
     q = w / (ci + cj)
     return q * cj, q * ci, fallback
 
@@ -111,71 +110,141 @@ def _jacobi(T, C, i, j, h, start, dt, flux, sumh):
     return substepped
 
 
-class Replayer:
-    """Replays table chunks on a temperature array, one scheme.
+class Scheme:
+    """A replay scheme bound to the particles' heat capacities and the slot.
 
-    Parameters
-    ----------
+    Each scheme says which table it needs (:meth:`table_slots`), whether its
+    chunks must hold whole slots, prepares chunks once (:meth:`prepare`),
+    replays them (:meth:`apply`) and words what it could not honour
+    (:meth:`warning`).  Choose one by name with :func:`scheme`.
+
     heat_capacity : (N,) float, J/K, of the particle in each recorded place.
     slot : float, s, duration of one slot.
-    scheme : one of :data:`SCHEMES`.
     """
+    name = ""
+    whole_slots = False      # chunks cut only between slots
+    uses_max_duration = True     # False: its table is the same whatever the maximum
+    unhonoured_what = ""     # what `unhonoured` counts, for the warning
 
-    def __init__(self, heat_capacity, slot, scheme="exact"):
-        if scheme not in SCHEMES:
-            raise ValueError(f"unknown scheme {scheme!r}; choose one of {', '.join(SCHEMES)}")
+    def __init__(self, heat_capacity, slot):
         C = np.ascontiguousarray(heat_capacity, np.float64)
         if not np.all(np.isfinite(C)) or np.any(C <= 0):
             raise ValueError("heat capacities must be finite and > 0 J/K")
         if not slot > 0:
             raise ValueError(f"slot duration must be > 0 s, got {slot}")
-        self.C, self.slot, self.scheme = C, float(slot), scheme
-        self.unhonoured = 0      # rows prepared (paper) or slots replayed (dem) not
-                                 # taken as given
-        if scheme == "dem":
-            self._flux = np.zeros(len(C))
-            self._sumh = np.zeros(len(C))
+        self.C, self.slot = C, float(slot)
+        self.unhonoured = 0       # rows or slots not taken as given
+
+    @staticmethod
+    def table_slots(max_slots):
+        """Longest piece, in slots, of the table this scheme replays when
+        asked for pieces of at most max_slots (None: whole collisions)."""
+        return max_slots
 
     def prepare(self, chunk):
-        """What the kernel needs of one chunk of table rows (dict of COLUMNS
-        arrays): computed once, replayed every period.  For ``paper`` the
-        rows that break the explicit limit are counted here, once per table."""
+        """What the kernel needs of one chunk of table rows (dict of
+        COLUMNS arrays): computed once, replayed every period."""
+        raise NotImplementedError
+
+    def apply(self, T, chunk):
+        """Replay one chunk (prepared, or a dict of COLUMNS arrays) on T in
+        place; T : (N,) float64, K, temperatures of the recorded places."""
+        raise NotImplementedError
+
+    def warning(self):
+        """What was not taken as given, in words, or None."""
+        if not self.unhonoured:
+            return None
+        return f"scheme {self.name}: {self.unhonoured} {self.unhonoured_what} (of one pass over the table)"
+
+
+class _Pairwise(Scheme):
+    """One collision at a time, in order of appearance: each row moves the
+    fractions (alpha, beta) of its pair's difference."""
+    explicit = False
+
+    def prepare(self, chunk):
         i = np.ascontiguousarray(chunk["i"], np.int64)
         j = np.ascontiguousarray(chunk["j"], np.int64)
         h = np.ascontiguousarray(chunk["conductance"], np.float64)
-        if self.scheme == "dem":
-            if len(chunk["slots"]) and chunk["slots"].max() > 1:
-                raise ValueError("the dem scheme replays one-slot rows: build the "
-                                 "table with max_slots=1")
-            return ("dem", i, j, h, np.ascontiguousarray(chunk["start"], np.int64))
         dur = chunk["slots"].astype(np.float64) * self.slot
-        alpha, beta, fallback = _pair_weights(self.C, i, j, h, dur, _CODE[self.scheme])
-        self.unhonoured += fallback
-        return ("pair", i, j, alpha, beta)
+        alpha, beta, fallback = _pair_weights(self.C, i, j, h, dur, self.explicit)
+        self.unhonoured += fallback       # counted once per table
+        return (i, j, alpha, beta)
 
     def apply(self, T, chunk):
-        """Replay one chunk on T in place: a dict of COLUMNS arrays or what
-        :meth:`prepare` made of one.
-
-        T : (N,) float64, K, temperatures of the particles in the recorded
-        places.  For ``dem`` a chunk must hold whole slots.
-        """
-        kind, i, j, a, b = chunk if isinstance(chunk, tuple) else self.prepare(chunk)
-        if kind == "dem":
-            self.unhonoured += _jacobi(T, self.C, i, j, a, b, self.slot, self._flux, self._sumh)
-        else:
-            _pairwise(T, i, j, a, b)
+        _pairwise(T, *(self.prepare(chunk) if isinstance(chunk, dict) else chunk))
         return T
 
 
-def replay(T, heat_capacity, table, slot, scheme="exact"):
-    """Replay a whole in-memory table once on a copy of T.
+class Paper(_Pairwise):
+    """Eqs. 7-8; rows past the explicit limit applied exactly, and counted."""
+    name = "paper"
+    explicit = True
+    unhonoured_what = ("collisions broke the explicit limit m H (1/Ci + 1/Cj) <= 1 and were "
+                       "applied exactly")
+
+
+class Exact(_Pairwise):
+    """Each collision as the exact two-body solution."""
+    name = "exact"
+
+
+class Dem(Scheme):
+    """YADE's explicit Euler, all contacts of a slot at once, sub-stepped
+    where needed (counted)."""
+    name = "dem"
+    whole_slots = True
+    uses_max_duration = False
+    unhonoured_what = "slots were sub-stepped"
+
+    def __init__(self, heat_capacity, slot):
+        super().__init__(heat_capacity, slot)
+        self._flux = np.zeros(len(self.C))
+        self._sumh = np.zeros(len(self.C))
+
+    @staticmethod
+    def table_slots(max_slots):
+        return 1                          # one-slot rows, whatever is asked
+
+    def prepare(self, chunk):
+        if len(chunk["slots"]) and chunk["slots"].max() > 1:
+            raise ValueError("the dem scheme replays one-slot rows: build the "
+                             "table with max_slots=1")
+        return tuple(np.ascontiguousarray(chunk[k], t) for k, t in (
+            ("i", np.int64), ("j", np.int64), ("conductance", np.float64), ("start", np.int64)))
+
+    def apply(self, T, chunk):
+        i, j, h, start = self.prepare(chunk) if isinstance(chunk, dict) else chunk
+        self.unhonoured += _jacobi(T, self.C, i, j, h, start, self.slot, self._flux, self._sumh)
+        return T
+
+
+#: the schemes, by name: the one place a scheme's name is looked up
+SCHEMES = {s.name: s for s in (Paper, Exact, Dem)}
+
+
+def scheme_class(name):
+    """The Scheme subclass called `name` (ValueError if there is none)."""
+    if name not in SCHEMES:
+        raise ValueError(f"unknown scheme {name!r}; choose one of {', '.join(SCHEMES)}")
+    return SCHEMES[name]
+
+
+def scheme(name, heat_capacity, slot) -> Scheme:
+    """The scheme called `name`, for these heat capacities (J/K) and slot (s)."""
+    return scheme_class(name)(heat_capacity, slot)
+
+
+def replay(T, heat_capacity, table, slot, name="exact"):
+    """Replay a whole in-memory table once on a copy of T with the scheme
+    `name`.
 
     T : (N,) float, K; heat_capacity : (N,) J/K; table : dict of COLUMNS;
     slot : s.  Returns (T_after (N,) float64 K, number of unhonoured rows or
-    slots, see :class:`Replayer`).
+    slots, see :class:`Scheme`).
     """
-    rp = Replayer(heat_capacity, slot, scheme)
+    rp = scheme(name, heat_capacity, slot)
     out = np.array(T, dtype=np.float64)
     if out.shape != rp.C.shape:
         raise ValueError(f"T has shape {out.shape}, heat capacities {rp.C.shape}")

@@ -24,23 +24,26 @@ import multiprocessing
 import os
 import signal
 import tempfile
+import time
 import tracemalloc
 import warnings
 
 import h5py
 import numpy as np
 
-from .compare import compare, recorded_period
-from .extrapolation import Settings, run, table_key
+from . import motion
+from .compare import Series, compare_series, load_series, recorded_period_error
+from .extrapolation import Settings, periods, replay_table, write_table
 from .outputs import refuse_overwrite, replacing
+from .pairing import groups_of, pair
 from .recording import RecordingError, read_recording
-from .replay import SCHEMES
-from .table_store import storage_bytes
+from .replay import SCHEMES, scheme
+from .table_store import TableStore, storage_bytes
 
 #: the issue's grid: sampling factors, maximum durations (DEM steps; None:
 #: collisions kept whole) and schemes
 GRID = {"sample_factor": (1, 2, 5, 10, 20), "max_duration": (1, 5, 10, 20, 50, 100, None),
-        "scheme": SCHEMES}
+        "scheme": tuple(SCHEMES)}
 #: the paper's reference settings
 PAPER = {"sample_factor": 10, "max_duration": 10}
 FIELDS = ("recording", "pairing_period_s", "tau_rotations", "sample_factor", "max_duration",
@@ -56,7 +59,7 @@ def points(grid=GRID):
     duration (one-slot rows), so it gets one point per n."""
     out = []
     for n, d, s in itertools.product(grid["sample_factor"], grid["max_duration"], grid["scheme"]):
-        if s == "dem":
+        if not SCHEMES[s].uses_max_duration:
             d = None
         if (n, d, s) not in out:
             out.append((n, d, s))
@@ -65,69 +68,86 @@ def points(grid=GRID):
 
 def by_table(points, recording_sample_every):
     """The points grouped by the collision table they need
-    (:func:`extrapolate.extrapolation.table_key`), in first-seen order:
+    (:meth:`Settings.table_key`), in first-seen order:
     [(key, [(n, max_duration, scheme), ...]), ...]."""
     groups = {}
     for n, d, s in points:
-        key = table_key(Settings(sample_every=n, max_duration=d, scheme=s), recording_sample_every)
+        key = Settings(sample_factor=n, max_duration=d, scheme=s).table_key(recording_sample_every)
         groups.setdefault(key, []).append((n, d, s))
     return list(groups.items())
 
 
 def _traced(fn, *args, **kwargs):
-    """fn(*args, **kwargs) and its peak Python-heap bytes (tracemalloc)."""
+    """fn(*args, **kwargs), its wall-clock seconds and its peak Python-heap
+    bytes (tracemalloc)."""
     tracemalloc.start()
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")   # fall-backs are counted in the file
-            out = fn(*args, **kwargs)
-        return out, tracemalloc.get_traced_memory()[1]
+        t = time.perf_counter()
+        out = fn(*args, **kwargs)
+        return out, time.perf_counter() - t, tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
+
+
+def _extrapolate(rec, f_ext, store, sch, count):
+    """The recorded period replayed from T(t0), then temperatures and
+    positions by particle at t1 + k tau, k = 0..count (a Series), and the
+    seconds of those count periods."""
+    recorded = replay_table(rec.T0, store, sch)
+    T, x = [], []
+    t = time.perf_counter()
+    for _, p, Tk in periods(rec.T1, f_ext, store, sch, count):
+        T.append(Tk.copy())
+        x.append(motion.place(rec.x1, p))
+    seconds = time.perf_counter() - t
+    times = rec.t1 + rec.tau * np.arange(count + 1)
+    return Series("extrapolated", times, np.array(T), np.array(x)), recorded, seconds
 
 
 def measure_table(recording, key, members, cells=40, seed=0, workdir=None):
     """The points `members` that share the table `key`: the table is built
     once (its seconds and peak memory are every member's), then each scheme
-    extrapolates the recording over its reference periods from it and is
-    compared with the full DEM.  Members that differ only by a maximum
-    duration giving the same table are the same computation, measured once.
-    Returns one row (FIELDS) per member."""
+    extrapolates the recording over its reference periods from it, in this
+    process, and is compared with the full DEM.  Members that differ only by
+    a maximum duration giving the same table are the same computation,
+    measured once.  Returns one row (FIELDS) per member."""
+    rec = read_recording(recording)
+    ref = load_series(recording)
+    count = len(ref.time) - 1
     with h5py.File(recording, "r") as f:
-        periods = len(f["reference/time"]) - 1
         rotations = float(f.attrs.get("tau_rotations", np.nan))   # written by drum.py
+    f_ext = pair(rec.x1, rec.x0, groups_of(rec.radius, rec.material))
     n, max_slots = key
-    with tempfile.TemporaryDirectory(dir=workdir) as tmp:
-        table = os.path.join(tmp, "table.h5")
-        _, d0, s0 = members[0]
-        built, peak_table = _traced(run, recording, table, Settings(
-            periods=0, sample_every=n, max_duration=d0, scheme=s0), progress=False)
-        with h5py.File(table, "r") as f:
-            table_bytes = storage_bytes(f["table"])
+    with tempfile.TemporaryDirectory(dir=workdir) as tmp, h5py.File(f"{tmp}/table.h5", "w") as f:
+        rows, seconds_table, peak_table = _traced(write_table, rec, f.create_group("table"),
+                                                  n, max_slots)
+        table_bytes = storage_bytes(f["table"])
         measured = {}
-        for _, d, scheme in members:
-            if scheme in measured:
+        for _, d, name in members:
+            if name in measured:
                 continue
-            out = os.path.join(tmp, f"{scheme}.h5")
-            attrs, peak = _traced(run, recording, out, Settings(
-                periods=periods, sample_every=n, max_duration=d, scheme=scheme),
-                progress=False, table=table)
-            r = compare(recording, {"e": out}, cells=cells, seed=seed)
-            rp = recorded_period(recording, out, cells=cells, seed=seed)
+            sch = scheme(name, rec.heat_capacity, Settings(sample_factor=n).slot(rec))
+            store = TableStore(f["table"], whole_slots=sch.whole_slots, prepare=sch.prepare)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                (series, recorded, seconds), _, peak = _traced(_extrapolate, rec, f_ext, store,
+                                                               sch, count)
+            r = compare_series(rec, ref, {"e": series}, cells=cells, seed=seed)
+            rp = recorded_period_error(rec, recorded, cells=cells, seed=seed)
             later = [b["e"] for b in r["boundaries"] if b["k"] > 0 and "e" in b]
-            measured[scheme] = {
+            measured[name] = {
                 "recording": str(recording), "pairing_period_s": r["tau"],
-                "tau_rotations": rotations, "sample_factor": n, "scheme": scheme,
+                "tau_rotations": rotations, "sample_factor": n, "scheme": name,
                 "max_slots": "none" if max_slots is None else max_slots,
                 "eps_rel_mean": float(np.mean([e["eps_rel"] for e in later])),
                 "eps_rel_worst": float(np.max([e["eps_rel"] for e in later])),
                 "exchange_error_mean": float(np.mean([abs(e["exchange_error"]) for e in later])),
                 "recorded_eps_rel": rp["eps_rel"], "recorded_max_error_K": rp["max_error"],
-                "rows": int(attrs["table_rows"]), "table_bytes": int(table_bytes),
+                "rows": int(rows), "table_bytes": int(table_bytes),
                 "peak_memory_bytes": int(peak), "peak_memory_table_bytes": int(peak_table),
-                "seconds_per_period": float(attrs["seconds_per_period"]),
-                "seconds_per_rotation": float(attrs["seconds_per_period"]) / rotations,
-                "seconds_table": float(built["seconds_table"])}
+                "seconds_per_period": seconds / count,
+                "seconds_per_rotation": seconds / count / rotations,
+                "seconds_table": seconds_table}
     return [dict(measured[s], max_duration="none" if d is None else d) for _, d, s in members]
 
 

@@ -20,9 +20,11 @@ ROW_BYTES = sum(np.dtype(t).itemsize for t in COLUMNS.values())
 class TableWriter:
     """Appends table parts (dicts of COLUMNS arrays, in order) to an HDF5
     group; slot in s; expected_rows (an upper bound will do) sizes the HDF5
-    chunks; attrs are stored on the group."""
+    chunks; the sampling factor and the longest piece in slots (None:
+    whole collisions, stored as -1) are stored on the group."""
 
-    def __init__(self, group: h5py.Group, slot: float, expected_rows=1 << 18, **attrs):
+    def __init__(self, group: h5py.Group, slot: float, expected_rows=1 << 18, sample_factor=1,
+                 max_slots=None):
         self.group, self.rows = group, 0
         chunk = int(min(1 << 16, max(1024, expected_rows)))   # small tables stay small
         for name, dtype in COLUMNS.items():
@@ -30,8 +32,8 @@ class TableWriter:
                                      maxshape=(None,))
             d.attrs["units"] = UNITS[name]
         group.attrs["slot_seconds"] = slot
-        for k, v in attrs.items():
-            group.attrs[k] = v
+        group.attrs["sample_factor"] = sample_factor
+        group.attrs["max_slots"] = -1 if max_slots is None else max_slots
 
     def append(self, table: dict):
         n = len(table["i"])
@@ -65,7 +67,6 @@ class TableStore:
                  prepare=None):
         self.group, self.prepare = group, prepare
         self.rows = len(group["i"])
-        self.slot = float(group.attrs["slot_seconds"])
         self.bounds = self._bounds(int(chunk_rows), whole_slots)
         self._cache = [] if self.rows * ROW_BYTES <= cache_bytes else None
 

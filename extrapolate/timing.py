@@ -38,7 +38,7 @@ def table(recording, extrapolation, periods=100):
            "table": float(e["seconds_table"]), "one_period": float(e["seconds_per_period"])}
     for d in (dem, ext):
         d["total"] = d["until_t1"] + d["pairing"] + d["table"] + periods * d["one_period"]
-    return {"periods": periods, "dem": dem, "extrapolated": ext,
+    return {"periods": periods, "full_dem": dem, "extrapolated": ext,
             "dem_periods_measured": len(np.atleast_1d(r["seconds_reference_periods"])),
             "gain_per_period": dem["one_period"] / ext["one_period"],
             "gain_total": dem["total"] / ext["total"]}

@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from extrapolate.outputs import save_figure  # noqa: E402
-from extrapolate.compare import compare, load_series  # noqa: E402
+from extrapolate.compare import compare_series, load_recording, load_series  # noqa: E402
 
 DEM, EXT, TWIN = "#1f3b73", "#d95f02", "#7f7f7f"
 HOT, COLD = "#c0392b", "#2471a3"
@@ -68,8 +68,8 @@ def cross_section(out, rec, twin, ext, report, to):
 
 def group_means(rec, ext, twin, report, to):
     """Mean temperature of the initially hot and cold particles against time."""
-    hot = np.array([b["dem"]["hot"] for b in report["boundaries"]])
-    cold = np.array([b["dem"]["cold"] for b in report["boundaries"]])
+    hot = np.array([b["full_dem"]["hot"] for b in report["boundaries"]])
+    cold = np.array([b["full_dem"]["cold"] for b in report["boundaries"]])
     with h5py.File(report["recording"], "r") as f:
         T0 = f["record/t0/temperature"][:]
         t0 = float(f.attrs["t0"])
@@ -103,7 +103,7 @@ def group_means(rec, ext, twin, report, to):
     plt.close(fig)
 
 
-def errors(report, out, to):
+def errors(report, recording, ref, series, to):
     """epsilon_rel of the paper's Eq. 9 against period, extrapolated and twin;
     and its mean over the reference periods against particles per cell."""
     rows = [b for b in report["boundaries"] if b["k"] > 0]
@@ -132,13 +132,12 @@ def errors(report, out, to):
     ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     ax.grid(alpha=0.3)
     # the same error for other cell counts: how much of it is cell size
-    others = {lab: report["others"][lab] for lab in ("extrapolated", "twin")
-              if lab in report["others"]}
+    others = {lab: series[lab] for lab in ("extrapolated", "twin") if series.get(lab)}
     n = report["particles"]
     counts = [c for c in (5, 10, 20, 40, 100, 200) if c <= n // 2]
     sweep = {lab: [] for lab in others}
     for c in counts:
-        r = compare(report["recording"], others, cells=c, seed=report["seed"])
+        r = compare_series(recording, ref, others, cells=c, seed=report["seed"])
         for lab in others:
             sweep[lab].append(100 * np.mean([b[lab]["eps_rel"] for b in r["boundaries"]
                                              if b["k"] > 0 and lab in b]))
@@ -168,7 +167,7 @@ def timing(report, to):
              ("one_period", "one period"), ("total", f"total, {t['periods']} periods")]
     y = np.arange(len(names))
     fig, ax = plt.subplots(figsize=(7, 3.8))
-    for off, (key, color, label) in zip((-0.2, 0.2), (("dem", DEM, "full DEM"),
+    for off, (key, color, label) in zip((-0.2, 0.2), (("full_dem", DEM, "full DEM"),
                                                       ("extrapolated", EXT, "extrapolated"))):
         v = [max(t[key][n], 1e-4) for n, _ in names]
         ax.barh(y + off, v, height=0.38, color=color)
@@ -178,7 +177,7 @@ def timing(report, to):
     ax.set_yticks(y, [n for _, n in names])
     ax.invert_yaxis()
     ax.set_xscale("log")
-    ax.set_xlim(1e-3, 1e3 * max(t["dem"]["total"], t["extrapolated"]["total"]))
+    ax.set_xlim(1e-3, 1e3 * max(t["full_dem"]["total"], t["extrapolated"]["total"]))
     ax.set_xlabel("wall-clock seconds (one core each)")
     ax.set_title(f"gain {t['gain_per_period']:.0f}x per period, "
                  f"{t['gain_total']:.1f}x over {t['periods']} periods", fontsize=9)
@@ -201,7 +200,8 @@ def main():
     twin = load_series(twin_path) if os.path.exists(twin_path) else None
     cross_section(a.out, rec, twin, ext, report, a.to)
     group_means(rec, ext, twin, report, a.to)
-    sweep = errors(report, a.out, a.to)
+    sweep = errors(report, load_recording(os.path.join(a.out, "recording.h5")), rec,
+                   {"extrapolated": ext, "twin": twin}, a.to)
     print("mean eps_rel (%) over the reference periods by cell count "
           f"({', '.join(report['others'])}):")
     for c, v in sweep.items():

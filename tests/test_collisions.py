@@ -40,11 +40,11 @@ def test_gap_makes_two_collisions_and_order_of_appearance():
 
 def test_sampling_factor_keeps_every_nth_sample():
     s, i, j, h = one_collision(25, start=0)
-    t = build_table(s, i, j, h, keep_every=5)
+    t = build_table(s, i, j, h, sample_factor=5)
     # samples 0,5,...,20 kept: one collision of 5 slots of 5 samples each
     assert list(t["slots"]) == [5] and list(t["start"]) == [0]
     # a contact seen only between kept samples vanishes
-    t = build_table(np.array([1, 2, 3]), np.zeros(3, int), np.ones(3, int), np.ones(3), keep_every=5)
+    t = build_table(np.array([1, 2, 3]), np.zeros(3, int), np.ones(3, int), np.ones(3), sample_factor=5)
     assert len(t["i"]) == 0
 
 
@@ -78,7 +78,7 @@ def test_duration_cdf():
 
 
 @pytest.mark.parametrize("kwargs,match", [
-    (dict(keep_every=0), "keep_every"), (dict(max_slots=0), "max_slots"),
+    (dict(sample_factor=0), "sample_factor"), (dict(max_slots=0), "max_slots"),
 ])
 def test_bad_parameters(kwargs, match):
     with pytest.raises(ValueError, match=match):
@@ -91,12 +91,12 @@ def test_bad_conductance():
         build_table(s, i, j, -h)
 
 
-@pytest.mark.parametrize("keep_every,max_slots,window", [
+@pytest.mark.parametrize("sample_factor,max_slots,window", [
     (1, 1, 1), (1, 4, 1), (1, 4, 7), (2, 3, 5), (5, 10, 50), (3, 1, 2), (1, 50, 30)])
-def test_streamed_table_equals_whole(keep_every, max_slots, window):
+def test_streamed_table_equals_whole(sample_factor, max_slots, window):
     """Window by window, with runs carried across windows, the table is the
     one built in memory, row for row."""
-    rng = np.random.default_rng(keep_every * 100 + max_slots)
+    rng = np.random.default_rng(sample_factor * 100 + max_slots)
     samples, pairs = 120, 40
     on = rng.random((samples, pairs)) < 0.6        # pair p in contact at sample s
     on[:, 0] = True                                # one contact lasting the whole period
@@ -105,10 +105,10 @@ def test_streamed_table_equals_whole(keep_every, max_slots, window):
     s, p = s[order], p[order]
     i, j = p % 7, 7 + p
     h = rng.uniform(0.5, 2.0, len(s))
-    whole = build_table(s, i, j, h, keep_every=keep_every, max_slots=max_slots)
+    whole = build_table(s, i, j, h, sample_factor=sample_factor, max_slots=max_slots)
     off = sample_offsets(s, samples, chunk=17)
     parts = list(stream_table(lambda a, b: (s[a:b], i[a:b], j[a:b], h[a:b]), off,
-                              keep_every=keep_every, max_slots=max_slots, window_rows=window))
+                              sample_factor=sample_factor, max_slots=max_slots, window_rows=window))
     assert len(parts) > 1
     for name in whole:
         got = np.concatenate([t[name] for t in parts])

@@ -64,7 +64,7 @@ def test_identical_fields_have_no_error(ref, tmp_path):
     r = compare.compare(path, {"e": tmp_path / "same.h5"}, cells=20)
     for row in r["boundaries"]:
         assert row["e"]["eps_abs"] == 0.0
-        assert row["e"]["energy_drift"] == row["dem"]["energy_drift"]
+        assert row["e"]["energy_drift"] == row["full_dem"]["energy_drift"]
         assert row["e"].get("exchange_error", 0.0) == 0.0
         assert row["gap"] == pytest.approx(abs(T[row["k"], hot].mean() - T[row["k"], ~hot].mean()))
     assert r["particles_per_cell"]["mean"] == pytest.approx(N / 20)
@@ -96,7 +96,7 @@ def test_relabelled_particles_leave_cell_means_alone(ref, tmp_path):
     r = compare.compare(path, {"e": tmp_path / "perm.h5"}, cells=20)
     for row in r["boundaries"][1:]:
         assert row["e"]["eps_abs"] < 1e-12
-        assert abs(row["e"]["hot"] - row["dem"]["hot"]) > 0.1
+        assert abs(row["e"]["hot"] - row["full_dem"]["hot"]) > 0.1
 
 
 def test_seeded_cells_repeat_and_bad_cells_refused(ref, tmp_path):
@@ -126,8 +126,8 @@ def test_timing_table_adds_up(ref, tmp_path):
     path, (x, T, hot, C) = ref
     _other(tmp_path / "e.h5", x, T)
     t = timing.table(path, tmp_path / "e.h5", periods=100)
-    assert t["dem"]["one_period"] == 22.0                     # median of 20, 24, 22
-    assert t["dem"]["total"] == pytest.approx(100 + 22 + 100 * 22)
+    assert t["full_dem"]["one_period"] == 22.0                     # median of 20, 24, 22
+    assert t["full_dem"]["total"] == pytest.approx(100 + 22 + 100 * 22)
     assert t["extrapolated"]["total"] == pytest.approx(100 + 30 + 2 + 3 + 100 * 0.01)
     assert t["gain_per_period"] == pytest.approx(2200)
 

@@ -8,8 +8,13 @@ import pytest
 
 from extrapolate import motion, synthetic
 from extrapolate.cli import main
-from extrapolate.extrapolation import Settings, run
+from extrapolate.extrapolation import Settings, periods, run
 from extrapolate.recording import RecordingError, read_recording
+
+
+def roles(fext, k):
+    """P_k from the period kernel (motion only)."""
+    return [p for kk, p, _ in periods(None, fext, None, None, k)][k]
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +46,7 @@ def test_periods_conserve_energy_and_follow_the_pairing(recording, tmp_path, sch
     assert T.min() >= 10.0 - 1e-12 and T.max() <= 30.0 + 1e-12
     # at the end of period k, particle P_k[j] stands where j stood at t1
     for k in (1, 3, 6):
-        p = motion.roles(fext, k)
+        p = roles(fext, k)
         np.testing.assert_array_equal(X[k][p], d["x1"])
     # replay by hand: period 1 is the table on the paired temperatures
     with h5py.File(out) as f:
@@ -105,7 +110,7 @@ def test_incomplete_recording_refused(recording, tmp_path):
 
 def test_cli_runs_and_reports(recording, tmp_path, capsys):
     path, _ = recording
-    rc = main(["run", str(path), "--periods", "2", "--sample-every", "2",
+    rc = main(["run", str(path), "--periods", "2", "--sample-factor", "2",
                "--max-duration", "10", "--scheme", "paper", "-o", str(tmp_path / "x.h5"),
                "--quiet"])
     assert rc == 0
@@ -116,14 +121,14 @@ def test_cli_errors_are_clear(tmp_path, capsys):
     assert main(["run", str(tmp_path / "nope.h5"), "-o", str(tmp_path / "x.h5")]) == 2
     assert "not a readable HDF5" in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        main(["run", "r.h5", "-o", "x.h5", "--sample-every", "0"])
+        main(["run", "r.h5", "-o", "x.h5", "--sample-factor", "0"])
     assert ">= 1" in capsys.readouterr().err
 
 
 def test_help_explains_units():
     out = subprocess.run([sys.executable, "-m", "extrapolate", "run", "--help"],
                          capture_output=True, text=True, check=True).stdout
-    for word in ("DEM steps", "seconds", "--periods", "--scheme", "--sample-every"):
+    for word in ("DEM steps", "seconds", "--periods", "--scheme", "--sample-factor"):
         assert word in out
 
 
@@ -138,7 +143,7 @@ def test_positions_inside_a_period_join_the_boundaries(recording, tmp_path):
         fext = f["/pairing/f_ext"][()]
         gap = f["/pairing/distance"][()]
     for k in (1, 2, 4):
-        p = motion.roles(fext, k)
+        p = roles(fext, k)
         start = motion.place(d["x0"], p)            # at t1 + (k - 1) tau, from the recording
         jump = np.empty(len(p))
         jump[p] = gap                                 # by particle: its role's pairing distance
@@ -165,25 +170,3 @@ def test_measured_like_keeps_the_contact_statistics(tmp_path):
     assert coarse.tau == pytest.approx(read_recording(tmp_path / "m.h5").tau)
     assert np.median(synthetic.contact_statistics(tmp_path / "c.h5")["durations"]) == \
         pytest.approx(np.median(st["durations"]) / 4, abs=1)
-
-
-def test_a_shared_table_gives_what_its_own_gives(recording, tmp_path):
-    """An extrapolation replaying another file's table (same sample factor,
-    same longest piece) ends exactly where it ends with its own; a table
-    built for other settings is refused."""
-    path, _ = recording
-    shared = tmp_path / "shared.h5"
-    run(path, shared, Settings(periods=0, scheme="paper", sample_every=2, max_duration=2),
-        progress=False)
-    for scheme in ("exact", "dem"):        # dem rows are one slot: max_duration <= 2 steps
-        own, linked = tmp_path / f"own-{scheme}.h5", tmp_path / f"linked-{scheme}.h5"
-        s = Settings(periods=4, scheme=scheme, sample_every=2, max_duration=1)
-        run(path, own, s, progress=False)
-        attrs = run(path, linked, s, progress=False, table=shared)
-        assert attrs["seconds_table"] == 0 and attrs["table_from"] == str(shared)
-        with h5py.File(own) as a, h5py.File(linked) as b:
-            for name in ("/periods/temperature", "/recorded_period/temperature", "/table/i"):
-                np.testing.assert_array_equal(a[name][()], b[name][()])
-    with pytest.raises(ValueError, match="not the one"):
-        run(path, tmp_path / "bad.h5", Settings(periods=1, sample_every=2, max_duration=10),
-            progress=False, table=shared)

@@ -244,7 +244,7 @@ def test_failed_run_leaves_earlier_output(rec, tmp_path, monkeypatch, capsys, fa
 
     def broken(self, T, chunk):
         raise fault("injected")
-    monkeypatch.setattr("extrapolate.replay.Replayer.apply", broken)
+    monkeypatch.setattr("extrapolate.replay._Pairwise.apply", broken)
     argv = ["run", str(rec), "-o", str(out), "--periods", "5", "--quiet"]
     if status is None:                      # not ours: a traceback is right
         with pytest.raises(RuntimeError):
@@ -258,9 +258,9 @@ def test_failed_run_leaves_earlier_output(rec, tmp_path, monkeypatch, capsys, fa
 
 def test_bad_options_refused_before_any_output(rec, tmp_path, capsys):
     out = tmp_path / "x.h5"
-    assert main(["run", str(rec), "-o", str(out), "--sample-every", "41", "--quiet"]) == 2
+    assert main(["run", str(rec), "-o", str(out), "--sample-factor", "41", "--quiet"]) == 2
     assert "larger than the 40 contact samples" in capsys.readouterr().err
-    assert main(["run", str(rec), "-o", str(out), "--sample-every", "40", "--quiet"]) == 0
+    assert main(["run", str(rec), "-o", str(out), "--sample-factor", "40", "--quiet"]) == 0
     assert not leftovers(tmp_path)
 
 

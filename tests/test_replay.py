@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from extrapolate.collisions import build_table
-from extrapolate.replay import SCHEMES, Replayer, replay
+from extrapolate.replay import SCHEMES, replay, scheme as make_scheme
 
 RHO, CP, K = 2500.0, 840.0, 100.0
 
@@ -42,7 +42,7 @@ def table_for(scheme, table_args, rng):
     return random_table(*table_args, rng=rng, max_slots=1 if scheme == "dem" else None)
 
 
-@pytest.fixture(params=SCHEMES)
+@pytest.fixture(params=list(SCHEMES))
 def scheme(request):
     return request.param
 
@@ -57,7 +57,7 @@ class TestEveryScheme:
         T0 = np.where(np.arange(n) < n // 2, 30.0, 10.0).astype(dtype)
         t = random_table(n, samples, rng, h=h, per_sample=per_sample,
                          max_slots=1 if scheme == "dem" else None)
-        rp = Replayer(C, slot, scheme)
+        rp = make_scheme(scheme, C, slot)
         T = T0.astype(np.float64)
         perm = rng.permutation(n)
         for _ in range(periods):
@@ -179,4 +179,5 @@ def test_dem_needs_one_slot_rows():
 ])
 def test_bad_input(args, match):
     with pytest.raises(ValueError, match=match):
-        Replayer(*args)
+        C, slot, name = args
+        make_scheme(name, C, slot)

@@ -1,6 +1,5 @@
 """The accuracy/cost study's own logic: grid points, Pareto front, advice."""
 import numpy as np
-import pytest
 
 from extrapolate import study
 
@@ -57,7 +56,7 @@ def test_points_grouped_by_table_build_the_same_table(tmp_path):
         tables = []
         for k, (n, d, s) in enumerate(members):
             out = tmp_path / f"{k}.h5"
-            run(rec, out, Settings(periods=0, sample_every=n, max_duration=d, scheme=s),
+            run(rec, out, Settings(periods=0, sample_factor=n, max_duration=d, scheme=s),
                 progress=False)
             with h5py.File(out) as f:
                 tables.append({c: f[f"/table/{c}"][()] for c in ("i", "j", "start", "slots",

@@ -190,7 +190,7 @@ def test_study_on_the_tiny_drum(tiny, tmp_path):
     sampling costs the recorded period accuracy."""
     from extrapolate import study
     from extrapolate.replay import SCHEMES
-    grid = {"sample_factor": (1, 5), "max_duration": (1, 10, None), "scheme": SCHEMES}
+    grid = {"sample_factor": (1, 5), "max_duration": (1, 10, None), "scheme": tuple(SCHEMES)}
     rows = study.study([tiny], grid, cells=10, csv_path=tmp_path / "s.csv", progress=None)
     assert len(rows) == len(study.points(grid))
     for r in rows:
@@ -203,6 +203,18 @@ def test_study_on_the_tiny_drum(tiny, tmp_path):
     assert by[(1, "none", "dem")]["recorded_max_error_K"] < 1e-9
     assert by[(5, 1, "exact")]["recorded_max_error_K"] > 10 * by[(1, 1, "exact")]["recorded_max_error_K"]
     assert (tmp_path / "s.csv").read_text().count("\n") == len(rows) + 1
+    # the study's in-process extrapolation is what `extrapolate run` writes
+    from extrapolate.compare import compare, recorded_period
+    with h5py.File(tiny) as f:
+        count = len(f["reference/time"]) - 1
+    for n, d, s in ((1, 10, "exact"), (5, "none", "paper"), (5, "none", "dem")):
+        out = tmp_path / f"{n}-{d}-{s}.h5"
+        run(tiny, out, Settings(periods=count, sample_factor=n, scheme=s,
+                                max_duration=None if d == "none" else d), progress=False)
+        later = [b["e"]["eps_rel"] for b in compare(tiny, {"e": out}, cells=10)["boundaries"]
+                 if b["k"] > 0]
+        assert by[(n, d, s)]["eps_rel_mean"] == np.mean(later)
+        assert by[(n, d, s)]["recorded_max_error_K"] == recorded_period(tiny, out, 10)["max_error"]
 
 
 CHECK_SCRIPT = """
