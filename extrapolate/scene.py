@@ -14,8 +14,9 @@ import tomllib
 
 import numpy as np
 
+from .conductance import LAWS, conductance
+
 EFFECTS = ("gravity", "rotation", "rolling_resistance", "conduction")
-CONDUCTANCE_LAWS = ("yade", "kern")
 
 #: every key: section -> key -> (type, unit, check or None)
 SCHEMA = {
@@ -51,7 +52,7 @@ SCHEMA = {
     "thermal": {
         "hot_temperature": (float, "K", lambda v: v > 0),
         "cold_temperature": (float, "K", lambda v: v > 0),
-        "conductance_law": (str, "", lambda v: v in CONDUCTANCE_LAWS),
+        "conductance_law": (str, "", lambda v: v in LAWS),
     },
     "time": {
         "dt": (float, "s", lambda v: v > 0),
@@ -260,14 +261,33 @@ def _check_dem_step(scene, derived):
 
 
 def max_conductance(scene):
-    """Upper bound of one contact's conductance, W/K, for the scene's law."""
+    """Upper bound of one contact's conductance, W/K, for the scene's law:
+    two of its spheres at the largest overlap assumed."""
     p = scene["particles"]
     r, k = p["radius"], p["conductivity"]
-    d = 2 * r * (1 - MAX_RELATIVE_OVERLAP)
-    if scene["thermal"]["conductance_law"] == "yade":
-        return 2 * (2 * k) * r * r / d
-    rc2 = r * r - (d / 2) ** 2                # kern: lens radius squared
-    return 2 * (2 * k) * rc2 / d
+    return float(conductance(r, r, k, k, 2 * r * MAX_RELATIVE_OVERLAP,
+                             scene["thermal"]["conductance_law"]))
+
+
+def rolling_stiffness(scene):
+    """Rolling stiffness (N m/rad) of the elastic-plastic rolling model,
+    k_r = 2.25 k_n mu_r^2 R*^2 (Ai et al. 2011), with the Hertz normal
+    stiffness k_n at an overlap of 1e-3 radii between two of the scene's
+    spheres (R* = r / 2, E* = E / (2 (1 - nu^2)))."""
+    p = scene["particles"]
+    r_eff = p["radius"] / 2
+    e_eff = p["young"] / (2 * (1 - p["poisson"] ** 2))
+    kn = 2 * e_eff * math.sqrt(r_eff * 1e-3 * p["radius"])
+    return 2.25 * kn * p["rolling_friction"] ** 2 * r_eff ** 2
+
+
+def outside_drum(x, scene):
+    """(N,) bool: the particles (centres x (N, 3), m) outside the drum's
+    cylinder (radius, 0 <= z <= length) or at a non-finite position."""
+    r = np.hypot(x[:, 0], x[:, 1])
+    z = x[:, 2]
+    return ~(np.isfinite(r) & np.isfinite(z)) | (r > scene["drum"]["radius"]) | (z < 0) | \
+        (z > scene["drum"]["length"])
 
 
 def _check_thermal_step(scene, derived):

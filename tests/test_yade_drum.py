@@ -217,51 +217,13 @@ def test_study_on_the_tiny_drum(tiny, tmp_path):
         assert by[(n, d, s)]["recorded_max_error_K"] == recorded_period(tiny, out, 10)["max_error"]
 
 
-CHECK_SCRIPT = """
-import builtins, json, sys
-sys.path.insert(0, {scripts!r})
-import numpy as np
-import drum
-from extrapolate import scene as scenes
-from yade import O, PyRunner
-sc = scenes.load({scene!r}, {{}})
-fids, sids = drum.build(sc)
-O.run(6000, True)                                   # settle
-O.engines[[e.label for e in O.engines].index("spin")].angularVelocity = 6.0
-rec = drum.Recorder(None, sids, np.full(len(sids), 0.005), np.full(len(sids), 1.0), "yade")
-seen = []
-def every_step():                                   # after the InteractionLoop, like the recorder
-    found = rec.find(drum.positions(sids))
-    rec.check(*found)
-    seen.append(len(found[0]))
-builtins.every_step = every_step
-eng = list(O.engines)
-eng.insert([type(e).__name__ for e in eng].index("InteractionLoop") + 1,
-           PyRunner(iterPeriod=1, command="every_step()"))
-O.engines = eng
-O.run(2000, True)
-i, j, o = rec.find(drum.positions(sids))
-refused = []
-for bad in ((i[1:], j[1:], o[1:]), (i, j, o + 1e-12)):
-    try:
-        rec.check(*bad)
-        refused.append(False)
-    except drum.RecorderMismatch:
-        refused.append(True)
-json.dump({{"steps": len(seen), "contacts": seen, "rebuilds": rec.find.rebuilds,
-           "refused": refused}}, open({out!r}, "w"))
-"""
-
-
 def test_contacts_from_positions_are_yades_interactions(tmp_path):
     """In the turning tiny drum, the contacts the recorder finds from
     positions are YADE's real sphere-sphere interactions at every one of
     2,000 steps (the recorder's check would raise otherwise), and the check
     refuses a missing contact and an overlap off by 1e-12 m."""
     out = tmp_path / "check.json"
-    script = tmp_path / "check.py"
-    script.write_text(CHECK_SCRIPT.format(scripts=os.path.dirname(DRUM), scene=TINY, out=str(out)))
-    yade(script)
+    yade(os.path.join(os.path.dirname(__file__), "yade_check_contacts.py"), TINY, out)
     h = json.load(open(out))
     assert h["steps"] == 2000 and min(h["contacts"]) > 100      # a packed, moving bed
     assert h["rebuilds"] > 1                                    # the Verlet list was renewed

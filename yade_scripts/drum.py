@@ -20,6 +20,7 @@ import signal
 import sys
 import time
 import traceback
+import types
 
 import numpy as np
 from yade import (O, FlowEngine, ForceResetter, FrictMat, InsertionSortCollider, InteractionLoop,
@@ -32,8 +33,10 @@ from yade import (O, FlowEngine, ForceResetter, FrictMat, InsertionSortCollider,
 # project is importable without being installed.
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(sys.argv[0])), ".."))
 from extrapolate import scene as scenes  # noqa: E402
+from extrapolate.conductance import conductance  # noqa: E402
 from extrapolate.contacts import ContactFinder  # noqa: E402
 from extrapolate.outputs import OutputError, refuse_overwrite  # noqa: E402
+from extrapolate.progress import Progress  # noqa: E402
 from extrapolate.recording import RecordingWriter  # noqa: E402
 
 CONTACT = operator.attrgetter("id1", "id2", "geom.penetrationDepth")
@@ -94,7 +97,7 @@ def build(sc):
         frictAngle=match(math.atan(p["friction"]), math.atan(w["friction"])))
     if rolling:
         ip2.eta = p["rolling_friction"]
-        ip2.krot = rolling_stiffness(sc)
+        ip2.krot = scenes.rolling_stiffness(sc)
     engines = [
         ForceResetter(),
         InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()], label="collider"),
@@ -146,17 +149,6 @@ def engine_settings():
 
 THERMAL_SWITCHES = ("conduction", "advection", "fluidConduction", "thermoMech",
                     "solidThermoMech", "fluidThermoMech", "useKernMethod", "useHertzMethod")
-
-
-def rolling_stiffness(sc):
-    """Rolling stiffness (N m/rad) of the elastic-plastic rolling model,
-    k_r = 2.25 k_n mu_r^2 R*^2 (Ai et al. 2011), with the Hertz normal
-    stiffness k_n at an overlap of 1e-3 radii."""
-    p = sc["particles"]
-    r_eff = p["radius"] / 2
-    e_eff = p["young"] / (2 * (1 - p["poisson"] ** 2))
-    kn = 2 * e_eff * math.sqrt(r_eff * 1e-3 * p["radius"])
-    return 2.25 * kn * p["rolling_friction"] ** 2 * r_eff ** 2
 
 
 # ---------------------------------------------------------------- recording
@@ -222,17 +214,6 @@ class Recorder:
         self.last_flush = time.monotonic()
 
 
-def conductance(r1, r2, k1, k2, overlap, law):
-    """The conductance (W/K) YADE's ThermalEngine uses for a sphere-sphere
-    contact, with d = r1 + r2 - overlap the distance between centres (m)."""
-    d = r1 + r2 - overlap
-    if law == "yade":
-        return 2 * (k1 + k2) * r1 * r2 / d
-    # kern: radius of the lens where the spheres intersect
-    x = (d * d - r2 * r2 + r1 * r1) / (2 * d)
-    return 2 * (k1 + k2) * (r1 * r1 - x * x) / d
-
-
 def positions(sids):
     """(N, 3) m, the spheres' centres, from YADE's bulk getter (all bodies in
     id order; the spheres' ids are consecutive)."""
@@ -248,9 +229,7 @@ class BlewUp(RuntimeError):
 
 def inside(x, sc):
     """x (N, 3), m, unchanged if every particle is inside the drum; raises BlewUp."""
-    r = np.hypot(x[:, 0], x[:, 1])
-    L = sc["drum"]["length"]
-    out = (r > sc["drum"]["radius"]) | (x[:, 2] < 0) | (x[:, 2] > L) | ~np.isfinite(r)
+    out = scenes.outside_drum(x, sc)
     if out.any():
         raise BlewUp(f"{out.sum()} particles left the drum at t = {O.time:.4f} s: the DEM is "
                      "unstable (reduce time.dt)")
@@ -272,62 +251,60 @@ def temperatures(sids):
 
 
 # ---------------------------------------------------------------- running
+#
+# PyRunner commands run in this script's namespace (__main__), as in YADE's
+# examples: they call the module-level functions below, which act on the
+# run's live objects in LIVE.
 
-class Progress:
-    def __init__(self):
-        self.phase, self.total, self.start, self.t_start = "", 1, 0, time.monotonic()
-
-    def begin(self, phase, steps):
-        self.phase, self.total, self.start = phase, max(1, steps), O.iter
-        self.t_start = time.monotonic()
-        print(f"[drum] {phase}: {steps} steps of {O.dt:g} s", flush=True)
-
-    def show(self):
-        done = O.iter - self.start
-        el = time.monotonic() - self.t_start
-        eta = el / max(done, 1) * (self.total - done)
-        print(f"[drum] {self.phase}: {100 * done / self.total:5.1f} %  t = {O.time:.4f} s  "
-              f"{el:.0f} s elapsed, ETA {eta:.0f} s", flush=True)
+LIVE = types.SimpleNamespace(bar=None, start=0, recorder=None, writer=None, sids=None)
 
 
-def run_steps(n):
-    if n > 0:
-        O.run(n, True)
+def show_progress():
+    LIVE.bar.update(O.iter - LIVE.start)
 
 
-def main():
-    path, out, overrides = arguments()
+def sample_contacts():
+    LIVE.recorder.sample()
+
+
+def record_position():
+    LIVE.writer.add_position(O.time, positions(LIVE.sids))
+
+
+def run_phase(phase, steps):
+    """Run `steps` DEM steps, with a progress line every PROGRESS_SECONDS."""
+    print(f"[drum] {phase}: {steps} steps of {O.dt:g} s", flush=True)
+    LIVE.bar, LIVE.start = Progress(max(1, steps), f"[drum] {phase}:", every=0,
+                                    lines=True, clock=lambda: f"t = {O.time:.4f} s"), O.iter
+    if steps > 0:
+        O.run(steps, True)
+
+
+def load_scene(path, out, overrides):
+    """The validated scene; exits with status 2 and one line if it is bad."""
     try:
         refuse_overwrite([path], [out])
-        sc = scenes.load(path, overrides)
+        return scenes.load(path, overrides)
     except (scenes.SceneError, OutputError) as e:
         print(f"[drum] error: {e}", file=sys.stderr, flush=True)
         sys.exit(2)
-    der, tm, p, th = sc["derived"], sc["time"], sc["particles"], sc["thermal"]
+
+
+def until_t0(sc, sids):
+    """Settle, spin up, set the hot and cold halves (and perturb a twin):
+    the state at t0.  Returns T(t0) (None without conduction)."""
+    der, tm, th = sc["derived"], sc["time"], sc["thermal"]
     effects = set(sc["scene"]["effects"])
     conduction = "conduction" in effects
-    fids, sids = build(sc)
-    progress = Progress()
-    O.engines = O.engines + [PyRunner(realPeriod=PROGRESS_SECONDS, command="progress.show()",
-                                      label="progress_runner")]
-    import builtins
-    builtins.progress = progress         # PyRunner commands run in __main__/builtins
-
-    wall_start = time.monotonic()
-    progress.begin("settle", der["settle_steps"])
-    run_steps(der["settle_steps"])
+    run_phase("settle", der["settle_steps"])
     if "rotation" in effects:
         O.engines[[e.label for e in O.engines].index("spin")].angularVelocity = der["angular_velocity"]
-    progress.begin("spin-up", der["spin_up_steps"])
-    run_steps(der["spin_up_steps"] - (1 if conduction else 0))
-    n = len(sids)
-    radius = np.full(n, p["radius"])
+    run_phase("spin-up", der["spin_up_steps"] - (1 if conduction else 0))
     if conduction:
         # the engine sets particleT0, K and Cp on its first step: take that
         # step now, then set the hot and cold halves
-        thermal = [e for e in O.engines if e.label == "thermal"][0]
-        thermal.dead = False
-        run_steps(1)
+        [e for e in O.engines if e.label == "thermal"][0].dead = False
+        run_phase("heat engine's first step", 1)
         # hot: the half of the particles on the left (smaller x), cold: the rest
         x = positions(sids)[:, 0]
         hot = x < np.median(x)
@@ -335,82 +312,113 @@ def main():
             O.bodies[i].state.temp = th["hot_temperature"] if is_hot else th["cold_temperature"]
     if tm["perturbation"] > 0:
         perturb(sids, tm["perturbation"], sc["scene"]["seed"])
-    t0 = O.time
-    seconds_until_t0 = time.monotonic() - wall_start
+    return temperatures(sids) if conduction else None
+
+
+def open_recording(out, path, sc, sids, T0, seconds_until_t0):
+    """The recording's writer, with everything known at t0."""
+    der, tm, p = sc["derived"], sc["time"], sc["particles"]
+    conduction = T0 is not None
+    n = len(sids)
     try:
         x0 = inside(positions(sids), sc)
     except BlewUp as e:
         print(f"[drum] error: {e}", file=sys.stderr, flush=True)
         sys.exit(1)
-    particles = {"radius": radius, "mass": np.array([O.bodies[i].state.mass for i in sids]),
+    particles = {"radius": np.full(n, p["radius"]),
+                 "mass": np.array([O.bodies[i].state.mass for i in sids]),
                  "body_id": np.array(sids), "material": np.zeros(n, np.int32)}
-    T0 = None
     if conduction:
         particles["heat_capacity"] = particles["mass"] * p["specific_heat"]
         particles["conductivity"] = np.full(n, p["conductivity"])
-        T0 = temperatures(sids)
-    attrs = {"dt": O.dt, "t0": t0, "t1": t0 + der["tau_steps"] * O.dt,
+    attrs = {"dt": O.dt, "t0": O.time, "t1": O.time + der["tau_steps"] * O.dt,
              "sample_every": tm["sample_every"] if conduction else 1,
              "scene": scenes.to_json(sc), "scene_file": os.path.abspath(path),
              "tau_rotations": tm["tau"], "perturbation": tm["perturbation"],
              "seconds_until_t0": seconds_until_t0,
              "engines": json.dumps(engine_settings())}
-    writer = RecordingWriter(out, particles, attrs, x0, T0,
-                             reference=tm["reference_periods"] > 0)
-    ok = False
-    timing = {}
+    return RecordingWriter(out, particles, attrs, x0, T0, reference=tm["reference_periods"] > 0)
 
-    def stop(signum, frame):
-        raise KeyboardInterrupt(f"signal {signum}")
-    signal.signal(signal.SIGTERM, stop)
-    def snapshot():
-        """Positions (checked inside the drum) and temperatures now."""
-        return inside(positions(sids), sc), temperatures(sids) if conduction else None
 
+def record(sc, sids, writer, timing):
+    """[t0, t1]: contacts every sample_every steps (with conduction) and
+    positions every position_every steps, then the state at t1.
+    Returns (x1, T1): positions (m) and temperatures (K, None without
+    conduction) at t1."""
+    der, tm = sc["derived"], sc["time"]
+    conduction = writer.thermal
+    engines = list(O.engines)
+    at = [type(e).__name__ for e in engines].index("InteractionLoop") + 1
     recorder = None
-    try:
-        engines = list(O.engines)
-        at = [type(e).__name__ for e in engines].index("InteractionLoop") + 1
-        if conduction:
-            recorder = Recorder(writer, sids, radius, particles["conductivity"],
-                                th["conductance_law"])
-            builtins.recorder = recorder
-            engines.insert(at, PyRunner(iterPeriod=tm["sample_every"], initRun=True,
-                                        command="recorder.sample()", label="recorder_runner"))
-        O.engines = engines
-        positions_every = PyRunner(iterPeriod=tm["position_every"], initRun=True,
-                                   command="writer_position()", label="positions_runner")
-        builtins.writer_position = lambda: writer.add_position(O.time, positions(sids))
-        O.engines = O.engines + [positions_every]
-        progress.begin("record [t0, t1]", der["tau_steps"])
+    if conduction:
+        p = sc["particles"]
+        recorder = LIVE.recorder = Recorder(writer, sids, np.full(len(sids), p["radius"]),
+                                            np.full(len(sids), p["conductivity"]),
+                                            sc["thermal"]["conductance_law"])
+        engines.insert(at, PyRunner(iterPeriod=tm["sample_every"], initRun=True,
+                                    command="sample_contacts()", label="recorder_runner"))
+    O.engines = engines + [PyRunner(iterPeriod=tm["position_every"], initRun=True,
+                                    command="record_position()", label="positions_runner")]
+    wall = time.monotonic()
+    run_phase("record [t0, t1]", der["tau_steps"])
+    timing["seconds_record"] = time.monotonic() - wall
+    O.engines = [e for e in O.engines if e.label not in ("recorder_runner", "positions_runner")]
+    if recorder is not None:
+        recorder.flush()
+    x1, T1 = snapshot(sc, sids, conduction)
+    writer.set_t1(x1, T1)
+    return x1, T1
+
+
+def reference_periods(sc, sids, writer, timing, x1, T1):
+    """The full DEM's reference periods after t1, a snapshot at each end."""
+    der, tm = sc["derived"], sc["time"]
+    if tm["reference_periods"]:
+        writer.add_reference(O.time, x1, T1)
+    for k in range(1, tm["reference_periods"] + 1):
         wall = time.monotonic()
-        run_steps(der["tau_steps"])
-        timing["seconds_record"] = time.monotonic() - wall
-        O.engines = [e for e in O.engines if e.label not in ("recorder_runner", "positions_runner")]
-        if recorder is not None:
-            recorder.flush()
-        x1, T1 = snapshot()
-        writer.set_t1(x1, T1)
-        if tm["reference_periods"]:
-            writer.add_reference(O.time, x1, T1)
-        for k in range(1, tm["reference_periods"] + 1):
-            progress.begin(f"reference period {k}/{tm['reference_periods']}", der["tau_steps"])
-            wall = time.monotonic()
-            run_steps(der["tau_steps"])
-            timing.setdefault("seconds_reference_periods", []).append(time.monotonic() - wall)
-            writer.add_reference(O.time, *snapshot())
+        run_phase(f"reference period {k}/{tm['reference_periods']}", der["tau_steps"])
+        timing.setdefault("seconds_reference_periods", []).append(time.monotonic() - wall)
+        writer.add_reference(O.time, *snapshot(sc, sids, writer.thermal))
+
+
+def snapshot(sc, sids, conduction):
+    """Positions (checked inside the drum) and temperatures now."""
+    return inside(positions(sids), sc), temperatures(sids) if conduction else None
+
+
+def stop_on_sigterm(signum, frame):
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def main():
+    path, out, overrides = arguments()
+    sc = load_scene(path, out, overrides)
+    fids, sids = build(sc)
+    LIVE.sids = sids
+    O.engines = O.engines + [PyRunner(realPeriod=PROGRESS_SECONDS, command="show_progress()",
+                                      label="progress_runner")]
+    wall_start = time.monotonic()
+    T0 = until_t0(sc, sids)
+    writer = LIVE.writer = open_recording(out, path, sc, sids, T0, time.monotonic() - wall_start)
+    ok, timing = False, {}
+    signal.signal(signal.SIGTERM, stop_on_sigterm)
+    try:
+        x1, T1 = record(sc, sids, writer, timing)
+        reference_periods(sc, sids, writer, timing, x1, T1)
         ok = True
     except (KeyboardInterrupt, BlewUp, RuntimeError) as e:
         # an error raised in a PyRunner reaches here as YADE's "PyRunner error."
+        recorder = LIVE.recorder
         why = recorder.failure if recorder is not None and recorder.failure else e
         if isinstance(e, RuntimeError) and not isinstance(e, BlewUp) and why is e:
             traceback.print_exc()                # not one of ours: show where
         print(f"[drum] stopped ({why}): {out} keeps every complete sample, complete = false",
               file=sys.stderr, flush=True)
     finally:
-        if recorder is not None and not ok:
+        if LIVE.recorder is not None and not ok:
             try:
-                recorder.flush()
+                LIVE.recorder.flush()
             except Exception:
                 pass
         writer.close(complete=ok, **{k: np.asarray(v) for k, v in timing.items()})
