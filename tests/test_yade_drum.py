@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from extrapolate.collisions import build_table
+from extrapolate.conductance import conductance
 from extrapolate.extrapolation import Settings, run
 from extrapolate.recording import read_recording
 from extrapolate.replay import replay
@@ -32,7 +33,7 @@ def test_two_spheres_follow_the_analytic_solution(tmp_path):
     yade(TWO_SPHERES, out, r1, r2, overlap, steps, dt)
     h = json.load(open(out))
     t, d = np.array(h["time"]), np.array(h["T1"]) - np.array(h["T2"])
-    H = 2 * (2 * h["k"]) * r1 * r2 / (r1 + r2 - overlap)      # YADE's default law, W/K
+    H = conductance(r1, r2, h["k"], h["k"], overlap, "yade")  # the package's law, W/K
     rate = H * (1 / h["C1"] + 1 / h["C2"])                     # 1/s
     assert rate * t[-1] > 0.5                                  # a real decay, not a flat line
     np.testing.assert_allclose(d, 20.0 * np.exp(-rate * t), rtol=1e-3)
@@ -42,13 +43,24 @@ def test_two_spheres_follow_the_analytic_solution(tmp_path):
     np.testing.assert_allclose(E, h["C1"] * 30.0 + h["C2"] * 10.0, rtol=1e-13)
 
 
-def test_recorded_conductances_are_the_engines(tiny):
-    """Replaying [t0, t1] with YADE's own scheme from T(t0) gives YADE's T(t1)."""
-    rec = read_recording(tiny)
+@pytest.fixture(scope="module")
+def tiny_kern(tmp_path_factory):
+    out = tmp_path_factory.mktemp("kern") / "kern.h5"
+    yade(DRUM, TINY, out, 'thermal.conductance_law="kern"', "time.reference_periods=0")
+    return out
+
+
+@pytest.mark.parametrize("law", ["yade", "kern"])
+def test_recorded_conductances_are_the_engines(tiny, tiny_kern, law):
+    """Replaying [t0, t1] with YADE's own scheme from T(t0) gives YADE's
+    T(t1): the package's conductance law (which computed the recorded
+    conductances from the overlaps) is the one YADE's engine used."""
+    rec = read_recording(tiny if law == "yade" else tiny_kern)
+    assert json.loads(rec.scene)["thermal"]["conductance_law"] == law
     assert rec.complete and rec.n_contact_rows > 100 * len(rec.sample_time)
     table = build_table(*rec.contacts(), max_slots=1)
     T, _ = replay(rec.T0, rec.heat_capacity, table, rec.dt, "dem")
-    assert np.ptp(rec.T1 - rec.T0) > 1.0                       # heat really moved
+    assert np.ptp(rec.T1 - rec.T0) > 0.01          # heat really moved (kern: 0.037 K, yade: > 1 K)
     np.testing.assert_allclose(T, rec.T1, rtol=0, atol=1e-9)
 
 

@@ -1,0 +1,79 @@
+"""Conductance laws and the scene's pure-numpy geometry, without YADE
+(tests/test_yade_drum.py checks the laws against YADE's engine)."""
+import math
+import os
+
+import numpy as np
+import pytest
+
+from extrapolate import conductance as laws
+from extrapolate import scene
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def test_lens_is_where_the_spheres_meet():
+    """The circle of radius rc at distance x from centre 1 lies on both
+    spheres: x^2 + rc^2 = r1^2 and (d - x)^2 + rc^2 = r2^2."""
+    rng = np.random.default_rng(0)
+    r1, r2 = rng.uniform(1e-3, 1e-2, 200), rng.uniform(1e-3, 1e-2, 200)
+    overlap = rng.uniform(0, 0.5, 200) * np.minimum(r1, r2)
+    d = r1 + r2 - overlap
+    rc2 = laws.lens_radius_squared(r1, r2, overlap)
+    x = np.sqrt(r1 ** 2 - rc2)
+    np.testing.assert_allclose(x ** 2 + rc2, r1 ** 2, rtol=1e-12)
+    np.testing.assert_allclose((d - x) ** 2 + rc2, r2 ** 2, rtol=1e-9)
+    assert np.all(rc2 > 0)
+
+
+def test_laws_are_symmetric_and_scale_with_conductivity():
+    rng = np.random.default_rng(1)
+    r1, r2 = rng.uniform(1e-3, 1e-2, 50), rng.uniform(1e-3, 1e-2, 50)
+    k1, k2 = rng.uniform(0.1, 100, 50), rng.uniform(0.1, 100, 50)
+    o = 1e-2 * np.minimum(r1, r2)
+    for law in laws.LAWS:
+        h = laws.conductance(r1, r2, k1, k2, o, law)
+        np.testing.assert_allclose(h, laws.conductance(r2, r1, k2, k1, o, law), rtol=1e-12)
+        np.testing.assert_allclose(laws.conductance(r1, r2, 3 * k1, 3 * k2, o, law), 3 * h,
+                                   rtol=1e-12)
+    # touching spheres: the lens closes, the default law does not
+    assert laws.kern(0.005, 0.005, 1.0, 1.0, 0.0) == pytest.approx(0.0, abs=1e-15)
+    assert laws.yade(0.005, 0.005, 1.0, 1.0, 0.0) == pytest.approx(2 * 2 * 0.005 / 2)
+    with pytest.raises(ValueError, match="unknown conductance law"):
+        laws.conductance(1, 1, 1, 1, 0, "hertz")
+
+
+def test_scene_bound_is_the_law_at_the_largest_overlap():
+    s = scene.load(os.path.join(ROOT, "scenes", "tiny.toml"))
+    r, k = s["particles"]["radius"], s["particles"]["conductivity"]
+    overlaps = np.linspace(0, 2 * r * scene.MAX_RELATIVE_OVERLAP, 50)
+    for law in laws.LAWS:
+        s["thermal"]["conductance_law"] = law
+        assert scene.max_conductance(s) == pytest.approx(
+            laws.conductance(r, r, k, k, overlaps, law).max(), rel=1e-12)
+
+
+def test_outside_drum():
+    s = scene.load(os.path.join(ROOT, "scenes", "tiny.toml"))
+    R, L = s["drum"]["radius"], s["drum"]["length"]
+    x = np.array([[0, 0, L / 2], [0.99 * R, 0, L / 2], [0.8 * R, 0.8 * R, L / 2],
+                  [0, 0, -1e-6], [0, 0, L + 1e-6], [np.nan, 0, 0], [0, 0, np.inf]])
+    np.testing.assert_array_equal(scene.outside_drum(x, s),
+                                  [False, False, True, True, True, True, True])
+
+
+def test_rolling_stiffness_follows_its_model():
+    """k_r = 2.25 k_n mu_r^2 R*^2 with Hertz k_n = 2 E* sqrt(R* delta):
+    quadratic in the rolling friction, linear in Young's modulus, with
+    delta = 1e-3 r, R* = r / 2, E* = E / (2 (1 - nu^2))."""
+    s = scene.load(os.path.join(ROOT, "scenes", "tiny.toml"))
+    p = s["particles"]
+    k = scene.rolling_stiffness(s)
+    p["rolling_friction"] *= 3
+    assert scene.rolling_stiffness(s) == pytest.approx(9 * k, rel=1e-12)
+    p["young"] *= 4
+    assert scene.rolling_stiffness(s) == pytest.approx(36 * k, rel=1e-12)
+    r, E, nu, mu = p["radius"], p["young"], p["poisson"], p["rolling_friction"]
+    kn = 2 * E / (2 * (1 - nu ** 2)) * math.sqrt(r / 2 * 1e-3 * r)
+    assert scene.rolling_stiffness(s) == pytest.approx(2.25 * kn * mu ** 2 * (r / 2) ** 2,
+                                                       rel=1e-12)
