@@ -42,7 +42,7 @@ def main():
     a = p.parse_args()
     rec = read_recording(a.recording)
     max_slots = max_slots_for(10, rec.sample_every)
-    checked = recording._check_rows
+    checked = recording.check_rows
     unchecked = lambda *args: None  # noqa: E731
 
     def read_rows():
@@ -66,11 +66,11 @@ def main():
     seconds = {k: [] for k in variants}
     for _ in range(a.repeat):
         for name, (fn, check) in variants.items():
-            recording._check_rows = check
+            recording.check_rows = check
             t = time.perf_counter()
             fn()
             seconds[name].append(time.perf_counter() - t)
-    recording._check_rows = checked
+    recording.check_rows = checked
     med = {k: statistics.median(v) for k, v in seconds.items()}
     print(f"{a.recording}: {rec.n} particles, {rec.n_contact_rows:,} contact rows; "
           f"medians of {a.repeat} rounds")

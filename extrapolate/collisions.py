@@ -54,8 +54,7 @@ def build_table(sample, i, j, conductance, sample_factor=1, max_slots=None):
     h = np.asarray(conductance, np.float64)
     if not (len(sample) == len(i) == len(j) == len(h)):
         raise ValueError("sample, i, j and conductance must have the same length")
-    if len(h) and (not np.all(np.isfinite(h)) or h.min() < 0):
-        raise ValueError("conductances must be finite and >= 0 W/K")
+    check_rows(i, j, h)
     if len(sample) and np.any(np.diff(sample) < 0):
         raise ValueError("rows must be ordered by sample")
     n_samples = int(sample[-1]) + 1 if len(sample) else 0
@@ -65,6 +64,23 @@ def build_table(sample, i, j, conductance, sample_factor=1, max_slots=None):
     if not parts:
         return {k: np.zeros(0, dt) for k, dt in COLUMNS.items()}
     return {k: np.concatenate([p[k] for p in parts]).astype(COLUMNS[k]) for k in COLUMNS}
+
+
+def check_rows(i, j, h, n=None, first=0):
+    """Contact rows: 0 <= i < j (< n if given), conductances h finite and
+    >= 0 W/K; ValueError naming the column and the first bad row (counted
+    from `first`) otherwise.  Reductions first (cheap), the culprit looked
+    for only on failure."""
+    if not len(i):
+        return
+    top = np.iinfo(np.int64).max if n is None else n
+    if not (i.min() >= 0 and j.max() < top and np.all(j > i)):
+        k = int(np.flatnonzero((i < 0) | (j <= i) | (j >= top))[0])
+        raise ValueError(f"i, j: row {first + k}: i = {i[k]}, j = {j[k]}: need 0 <= i < j"
+                         + ("" if n is None else f" < N = {n}"))
+    if not (h.min() >= 0 and np.isfinite(h.max())):           # NaN fails the first
+        k = int(np.flatnonzero(~np.isfinite(h) | (h < 0))[0])
+        raise ValueError(f"conductance: row {first + k}: {h[k]!r} (must be finite and >= 0 W/K)")
 
 
 def sample_offsets(sample_column, n_samples, chunk=1 << 24):

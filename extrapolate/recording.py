@@ -21,7 +21,7 @@ import uuid
 import h5py
 import numpy as np
 
-from .collisions import sample_offsets
+from .collisions import check_rows, sample_offsets
 
 #: required root attributes of a recording
 REQUIRED_ATTRS = ("dt", "t0", "t1", "sample_every")
@@ -125,7 +125,10 @@ class Recording:
         with _open(self.path) as f:
             g = f["/record/contacts"]
             i, j, h = g["i"][start:stop], g["j"][start:stop], g["conductance"][start:stop]
-            _check_rows(self.path, start, i, j, h, self.n)
+            try:
+                check_rows(i, j, h, self.n, first=start)
+            except ValueError as e:
+                raise RecordingError(f"{self.path}: /record/contacts/{e}") from None
             return (g["sample"][start:stop].astype(np.int64), i.astype(np.int64),
                     j.astype(np.int64), h.astype(np.float64))
 
@@ -250,22 +253,6 @@ class _Checker:
         return rows - past, below
 
 
-def _check_rows(path, first, i, j, h, n):
-    """Contact rows first, first + 1, ...: 0 <= i < j < n and conductances
-    h finite and >= 0 W/K, else RecordingError naming the first bad row.
-    Reductions first (cheap), the culprit looked for only on failure."""
-    if not len(i):
-        return
-    if not (i.min() >= 0 and j.max() < n and np.all(j > i)):
-        k = int(np.flatnonzero((i < 0) | (j <= i) | (j >= n))[0])
-        raise RecordingError(f"{path}: /record/contacts/i, j: row {first + k}: i = {i[k]}, "
-                             f"j = {j[k]}: need 0 <= i < j < N = {n}")
-    if not (h.min() >= 0 and np.isfinite(h.max())):           # NaN fails the first
-        k = int(np.flatnonzero(~np.isfinite(h) | (h < 0))[0])
-        raise RecordingError(f"{path}: /record/contacts/conductance: row {first + k}: {h[k]!r} "
-                             "(must be finite and >= 0 W/K)")
-
-
 def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -> Recording:
     """Open and validate a recording; contact rows stay on disk.
 
@@ -275,9 +262,10 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
     memory), which finds the sample offsets on the way.  rows=False skips
     that pass, for callers that do not read the rows.  The particle indices
     and conductances of the rows are checked as they are read
-    (:meth:`Recording.contacts`; all at once: :meth:`Recording.check_rows`).  Raises RecordingError naming the file and
-    the first missing or malformed entry.  Works on an incomplete file (a
-    run that died): only complete samples count.
+    (:meth:`Recording.contacts`; all at once: :meth:`Recording.check_rows`).
+    Raises RecordingError naming the file and the first missing or
+    malformed entry.  Works on an incomplete file (a run that died): only
+    complete samples count.
     """
     try:
         f = _open(path)
