@@ -55,7 +55,7 @@ def main():
 
     def build():
         return sum(len(part["i"]) for part in stream_table(
-            rec.contacts, rec.sample_offsets(), 1, max_slots, n_particles=rec.n))
+            rec.contacts, rec.offsets, 1, max_slots, n_particles=rec.n))
 
     variants = {"header": (lambda: read_recording(a.recording, rows=False), checked),
                 "samples": (lambda: read_recording(a.recording), checked),

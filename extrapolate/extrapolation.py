@@ -76,7 +76,7 @@ def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22):
     writer = TableWriter(group, rec.sample_every * sample_factor * rec.dt,
                          expected_rows=rec.n_contact_rows // sample_factor + 1,
                          sample_factor=sample_factor, max_slots=max_slots)
-    for part in stream_table(rec.contacts, rec.sample_offsets(), sample_factor, max_slots,
+    for part in stream_table(rec.contacts, rec.offsets, sample_factor, max_slots,
                              chunk_rows, n_particles=rec.n):
         writer.append(part)
     return writer.rows
@@ -117,13 +117,6 @@ def _timed(seconds, name):
     seconds[name] = time.perf_counter() - t
 
 
-def _dataset(f, name, shape, units):
-    d = f.create_dataset(name, shape=shape, dtype=np.float64,
-                         chunks=(1,) + tuple(shape[1:]) if len(shape) > 1 else None)
-    d.attrs["units"] = units
-    return d
-
-
 def run(recording_path, out_path, settings: Settings = Settings(), progress=True):
     """Extrapolate a recording; writes out_path and returns its root attributes."""
     s = settings
@@ -148,10 +141,10 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
         _put(f, "/particles/radius", rec.radius, "m")
         f["/periods/k"] = np.array(saved)
         _put(f, "/periods/time", rec.t1 + rec.tau * np.array(saved, float), "s")
-        pos = _dataset(f, "/periods/position", (len(saved), rec.n, 3), "m")
+        pos = _put(f, "/periods/position", None, "m", shape=(len(saved), rec.n, 3))
         store = sch = temp = None
         if rec.thermal:
-            temp = _dataset(f, "/periods/temperature", (len(saved), rec.n), "K")
+            temp = _put(f, "/periods/temperature", None, "K", shape=(len(saved), rec.n))
             sch = scheme(s.scheme, rec.heat_capacity, s.slot(rec))
             with _timed(seconds, "table"):
                 write_table(rec, f.create_group("table"), *s.table_key(rec.sample_every),
@@ -191,8 +184,12 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
     return attrs
 
 
-def _put(f, name, data, units, meaning=None):
-    d = f.create_dataset(name, data=data)
+def _put(f, name, data, units, meaning=None, shape=None):
+    """A dataset with its units: `data`, or an empty one of `shape`
+    (float64, one chunk per period boundary) to fill."""
+    d = (f.create_dataset(name, data=data) if shape is None else
+         f.create_dataset(name, shape=shape, dtype=np.float64, chunks=(1,) + shape[1:]))
     d.attrs["units"] = units
     if meaning:
         d.attrs["meaning"] = meaning
+    return d

@@ -21,7 +21,7 @@ import uuid
 import h5py
 import numpy as np
 
-from .collisions import check_rows, sample_offsets
+from .collisions import check_rows
 
 #: required root attributes of a recording
 REQUIRED_ATTRS = ("dt", "t0", "t1", "sample_every")
@@ -101,7 +101,7 @@ class Recording:
     n_contact_rows: int             # rows of complete samples
     identity: str = ""              # recording_id, or a fingerprint of its content
     scene: str = ""
-    offsets: np.ndarray | None = None   # (S + 1,) int, found by the row check
+    offsets: np.ndarray | None = None   # (S + 1,) int: sample s's rows are [off[s], off[s + 1])
 
     @property
     def n(self) -> int:
@@ -138,19 +138,6 @@ class Recording:
         for a in range(0, self.n_contact_rows, int(chunk_rows)):
             self.contacts(a, a + int(chunk_rows))
 
-    def sample_offsets(self) -> np.ndarray:
-        """(S + 1,) int: the contact rows of sample s are [off[s], off[s + 1])."""
-        if self.offsets is None:
-            with _open(self.path) as f:
-                self.offsets = sample_offsets(f["/record/contacts/sample"][:self.n_contact_rows],
-                                              len(self.sample_time))
-        return self.offsets
-
-    def read(self, name: str) -> np.ndarray:
-        """The whole dataset `name` of the file."""
-        with _open(self.path) as f:
-            return f[name][()]
-
 
 def fingerprint(x0, x1, T0=None, T1=None) -> str:
     """A content fingerprint of a recording (sha256 of its positions and
@@ -184,17 +171,22 @@ class _Checker:
             raise self.error(f"root attribute '{name}'", f"must be finite, got {x}")
         return x
 
-    def array(self, name, shape, kinds="iuf", finite=True, sign=None):
-        """The dataset `name`, checked: shape, dtype kind ('iu' integers,
-        'iuf' numbers), finite values, sign '>0' or '>=0'."""
+    def dataset(self, name, kinds="iuf"):
+        """The h5py dataset `name`, of dtype kind `kinds` ('iu' integers, 'iuf' numbers)."""
         d = self.f[name]
         if not isinstance(d, h5py.Dataset):
             raise self.error(name, "is not a dataset")
-        if d.shape != tuple(shape):
-            raise self.error(name, f"has shape {d.shape}, expected {tuple(shape)}")
         if d.dtype.kind not in kinds:
             raise self.error(name, f"must hold {'integers' if kinds == 'iu' else 'numbers'}, "
                                    f"got dtype {d.dtype}")
+        return d
+
+    def array(self, name, shape, kinds="iuf", finite=True, sign=None):
+        """The dataset `name` read, checked: shape, dtype kind, finite values,
+        sign '>0' or '>=0'."""
+        d = self.dataset(name, kinds)
+        if d.shape != tuple(shape):
+            raise self.error(name, f"has shape {d.shape}, expected {tuple(shape)}")
         a = d[()]
         if finite and a.dtype.kind == "f" and not np.all(np.isfinite(a)):
             raise self.error(name, "holds NaN or inf")
@@ -218,13 +210,8 @@ class _Checker:
         g = self.f["/record/contacts"]
         names = [c for c in ("sample", "i", "j", "conductance", "overlap") if c in g]
         for c in names:
-            d = g[c]
-            integer = c in ("sample", "i", "j")
-            if not isinstance(d, h5py.Dataset) or d.ndim != 1:
+            if self.dataset(f"/record/contacts/{c}", "iu" if c in "sample i j" else "iuf").ndim != 1:
                 raise self.error(f"/record/contacts/{c}", "must be a 1-D dataset")
-            if d.dtype.kind not in ("iu" if integer else "iuf"):
-                raise self.error(f"/record/contacts/{c}", f"must hold "
-                                 f"{'integers' if integer else 'numbers'}, got dtype {d.dtype}")
         lengths = {c: len(g[c]) for c in names}
         if complete and len(set(lengths.values())) > 1:
             raise self.error("/record/contacts", "columns of unequal length in a complete file ("

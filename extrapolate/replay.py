@@ -3,25 +3,8 @@
 Every scheme moves heat between the two particles of a row and nothing else,
 and writes each exchange as "the energy q (J) leaves one particle and enters
 the other", so the sum of C_i T_i is conserved to round-off by construction.
-
-Schemes, by name:
-
-``paper``
-    Eqs. 7-8: explicit, one collision at a time in order of appearance, with
-    a single step equal to the collision's duration m.  Where m H (1/C_i +
-    1/C_j) > 1 the explicit step would overshoot (the paper's CFL condition);
-    such rows are applied with the exact two-body solution instead and counted.
-``exact``
-    one collision at a time, each applied as the exact solution of the
-    isolated pair: the difference decays by exp(-m H (1/C_i + 1/C_j)).  It can
-    neither overshoot nor go unstable, whatever the duration.
-``dem``
-    the DEM engine's own scheme (YADE's ThermalEngine): explicit Euler, all
-    contacts of one sample at once.  Needs a table of one-slot rows (built with
-    ``max_slots=1``).  A sample whose explicit step would break the maximum
-    principle (dt sum_j H_ij / C_i > 1 for some i) is sub-stepped, and counted;
-    one that would need more than MAX_SUBSTEPS sub-steps is applied contact by
-    contact with the exact two-body solution instead (also counted).
+The schemes (``paper``, ``exact``, ``dem``) are the classes below, found by
+name in :data:`SCHEMES`.
 """
 from __future__ import annotations
 
@@ -114,9 +97,11 @@ class Scheme:
     """A replay scheme bound to the particles' heat capacities and the slot.
 
     Each scheme says which table it needs (:meth:`table_slots`), whether its
-    chunks must hold whole slots, prepares chunks once (:meth:`prepare`),
-    replays them (:meth:`apply`) and words what it could not honour
-    (:meth:`warning`).  Choose one by name with :func:`scheme`.
+    chunks must hold whole slots, prepares a chunk of table rows (dict of
+    COLUMNS arrays) once, ``prepare(chunk)``, replays it on T in place,
+    ``apply(T, chunk)`` (T (N,) float64 K by recorded place; a raw chunk is
+    prepared first), and words what it could not honour (:meth:`warning`).
+    Choose one by name with :func:`scheme`.
 
     heat_capacity : (N,) float, J/K, of the particle in each recorded place.
     slot : float, s, duration of one slot.
@@ -141,21 +126,12 @@ class Scheme:
         asked for pieces of at most max_slots (None: whole collisions)."""
         return max_slots
 
-    def prepare(self, chunk):
-        """What the kernel needs of one chunk of table rows (dict of
-        COLUMNS arrays): computed once, replayed every period."""
-        raise NotImplementedError
-
-    def apply(self, T, chunk):
-        """Replay one chunk (prepared, or a dict of COLUMNS arrays) on T in
-        place; T : (N,) float64, K, temperatures of the recorded places."""
-        raise NotImplementedError
-
     def warning(self):
         """What was not taken as given, in words, or None."""
         if not self.unhonoured:
             return None
-        return f"scheme {self.name}: {self.unhonoured} {self.unhonoured_what} (of one pass over the table)"
+        return (f"scheme {self.name}: {self.unhonoured} {self.unhonoured_what} "
+                "(of one pass over the table)")
 
 
 class _Pairwise(Scheme):
@@ -178,7 +154,10 @@ class _Pairwise(Scheme):
 
 
 class Paper(_Pairwise):
-    """Eqs. 7-8; rows past the explicit limit applied exactly, and counted."""
+    """Eqs. 7-8: explicit, one collision at a time in order of appearance,
+    one step of the collision's duration m.  Where m H (1/C_i + 1/C_j) > 1
+    the explicit step would overshoot (the paper's CFL condition): such rows
+    are applied with the exact two-body solution instead, and counted."""
     name = "paper"
     explicit = True
     unhonoured_what = ("collisions broke the explicit limit m H (1/Ci + 1/Cj) <= 1 and were "
@@ -186,13 +165,19 @@ class Paper(_Pairwise):
 
 
 class Exact(_Pairwise):
-    """Each collision as the exact two-body solution."""
+    """One collision at a time, each as the exact solution of the isolated
+    pair: the difference decays by exp(-m H (1/C_i + 1/C_j)); it can neither
+    overshoot nor go unstable, whatever the duration."""
     name = "exact"
 
 
 class Dem(Scheme):
-    """YADE's explicit Euler, all contacts of a slot at once, sub-stepped
-    where needed (counted)."""
+    """The DEM engine's own scheme (YADE's ThermalEngine): explicit Euler,
+    all contacts of one sample at once, on a table of one-slot rows.  A
+    slot whose explicit step would break the maximum principle (dt sum_j
+    H_ij / C_i > 1 for some i) is sub-stepped, and counted; one that would
+    need more than MAX_SUBSTEPS sub-steps is applied contact by contact with
+    the exact two-body solution instead (also counted)."""
     name = "dem"
     whole_slots = True
     uses_max_duration = False

@@ -17,11 +17,9 @@ every point that needs it.  Rows are plain dicts, written as CSV.
 """
 from __future__ import annotations
 
-import contextlib
 import csv
 import itertools
 import multiprocessing
-import os
 import signal
 import tempfile
 import time
@@ -176,57 +174,43 @@ def _ignore_sigint():
 
 
 def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, progress=print):
-    """Every point of `grid` for every recording; rows written to csv_path
-    (under a temporary name, renamed into place when the study is done).
-    Each collision table is built once per recording and shared by the
-    points that need it.  workers > 1 measures tables in parallel processes
+    """Every point of `grid` for every recording; the rows, also written
+    to csv_path when the study is done (whole or not at all).  Each
+    collision table is built once per recording and shared by the points
+    that need it.  workers > 1 measures tables in parallel processes
     (timings then share the cores)."""
     if csv_path is not None:
         refuse_overwrite(recordings, [csv_path])
-    jobs = []
-    for rec in recordings:
-        jobs += [(rec, key, members, cells, seed)
-                 for key, members in by_table(points(grid), _sample_every(rec))]
+    jobs = [(rec, key, members, cells, seed) for rec in recordings
+            for key, members in by_table(points(grid), _sample_every(rec))]
     total = sum(len(j[2]) for j in jobs)
     rows = []
     pool = None
-    with (replacing(csv_path) if csv_path else contextlib.nullcontext()) as tmp:
-        f = open(tmp, "w", newline="") if tmp else None
-        w = csv.DictWriter(f, fieldnames=FIELDS) if f else None
-        if w:
+    try:
+        if workers > 1:
+            # a worker that dies (killed for memory, say) fails the study
+            # with BrokenProcessPool instead of leaving it waiting
+            from concurrent.futures import ProcessPoolExecutor
+            pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                       initializer=_ignore_sigint)
+        for group in (pool.map if pool else map)(_measure, jobs):
+            for row in group:
+                rows.append(row)
+                if progress:
+                    progress(f"[study] {len(rows)}/{total}: tau {row['pairing_period_s']:.3g} s, "
+                             f"n {row['sample_factor']}, max {row['max_duration']}, "
+                             f"{row['scheme']}: eps_rel {100 * row['eps_rel_mean']:.2f} %, "
+                             f"{row['seconds_per_period']:.3g} s/period")
+    finally:
+        if pool:                  # on an error or Ctrl-C: stop the workers now
+            pool.shutdown(wait=False, cancel_futures=True)
+            for child in multiprocessing.active_children():
+                child.terminate()
+    if csv_path is not None:
+        with replacing(csv_path) as tmp, open(tmp, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=FIELDS)
             w.writeheader()
-        try:
-            if workers > 1:
-                # a worker that dies (killed for memory, say) fails the study
-                # with BrokenProcessPool instead of leaving it waiting
-                from concurrent.futures import ProcessPoolExecutor
-                pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                                           initializer=_ignore_sigint)
-                results = pool.map(_measure, jobs)
-            else:
-                results = map(_measure, jobs)
-            for group in results:
-                for row in group:
-                    rows.append(row)
-                    if w:
-                        w.writerow(row)
-                    if progress:
-                        progress(f"[study] {len(rows)}/{total}: tau {row['pairing_period_s']:.3g} s, "
-                                 f"n {row['sample_factor']}, max {row['max_duration']}, "
-                                 f"{row['scheme']}: eps_rel {100 * row['eps_rel_mean']:.2f} %, "
-                                 f"{row['seconds_per_period']:.3g} s/period")
-        except BaseException:
-            if pool:
-                pool.shutdown(wait=False, cancel_futures=True)
-                for child in multiprocessing.active_children():
-                    child.terminate()
-                pool = None
-            raise
-        finally:
-            if pool:
-                pool.shutdown()
-            if f:
-                f.close()
+            w.writerows(rows)
     return rows
 
 

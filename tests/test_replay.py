@@ -38,10 +38,6 @@ def assert_physical(T_before, T_after, C, rtol=1e-12):
     assert abs(e1 - e0) <= rtol * abs(e0)
 
 
-def table_for(scheme, table_args, rng):
-    return random_table(*table_args, rng=rng, max_slots=1 if scheme == "dem" else None)
-
-
 @pytest.fixture(params=list(SCHEMES))
 def scheme(request):
     return request.param

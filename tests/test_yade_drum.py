@@ -67,7 +67,8 @@ def test_recorded_conductances_are_the_engines(tiny, tiny_kern, law):
 def test_energy_conserved_and_bounded_in_the_drum(tiny):
     rec = read_recording(tiny)
     C = rec.heat_capacity
-    ref = rec.read("/reference/temperature")
+    with h5py.File(tiny) as f:
+        ref = f["/reference/temperature"][()]
     E = np.concatenate([[C @ rec.T0, C @ rec.T1], ref @ C])
     np.testing.assert_allclose(E, E[0], rtol=1e-13)
     assert ref.min() >= 10.0 - 1e-12 and ref.max() <= 30.0 + 1e-12
