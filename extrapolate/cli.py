@@ -31,6 +31,7 @@ def _duration(text):
 
 
 def parser():
+    D = Settings()                     # the defaults, stated once
     p = argparse.ArgumentParser(prog="python3 -m extrapolate",
                                 description="Long-time extrapolation of thermal DEM from one "
                                             "recorded period (Haydar, Martin & Bonnefoy 2023).")
@@ -41,29 +42,31 @@ def parser():
                                    "All quantities SI: m, s, K, W/K, J/K.")
     r.add_argument("recording", help="recording HDF5 file (see docs/data-contract.md)")
     r.add_argument("-o", "--output", required=True, help="extrapolation HDF5 file to write")
-    r.add_argument("--periods", type=int, default=100, metavar="K",
-                   help="number of periods tau = t1 - t0 to extrapolate after t1 (default 100)")
+    r.add_argument("--periods", type=int, default=D.periods, metavar="K",
+                   help="number of periods tau = t1 - t0 to extrapolate after t1 "
+                        "(default %(default)s)")
     r.add_argument("--sample-factor", type=_positive_int, default=None, metavar="N",
                    help="sampling factor n: keep every N-th recorded contact sample; a kept "
-                        "contact acts for N x (recording's sample_every) x dt seconds (default 1)")
+                        "contact acts for N x (recording's sample_every) x dt seconds "
+                        f"(default {D.sample_factor})")
     r.add_argument("--sample-every", type=_positive_int, default=None, help=argparse.SUPPRESS)
-    r.add_argument("--max-duration", type=_duration, default=10, metavar="STEPS",
+    r.add_argument("--max-duration", type=_duration, default=D.max_duration, metavar="STEPS",
                    help="maximum collision duration Delta t_c^max, in DEM steps (dt each); "
                         "longer collisions are split into pieces of at most this many steps, "
                         "rounded down to whole kept samples (at least one); 'none' keeps them "
                         "whole, which ignores that a long contact shares its particles with "
-                        "others (default 10, the paper's setting)")
-    r.add_argument("--scheme", choices=SCHEMES, default="exact",
+                        "others (default %(default)s, the paper's setting)")
+    r.add_argument("--scheme", choices=SCHEMES, default=D.scheme,
                    help="paper: explicit Eqs. 7-8, one collision at a time; exact: each "
                         "collision as the exact two-body solution; dem: the DEM's explicit "
                         "scheme, all contacts of a sample at once (ignores --max-duration) "
-                        "(default exact)")
-    r.add_argument("--save-every", type=_positive_int, default=1, metavar="S",
+                        "(default %(default)s)")
+    r.add_argument("--save-every", type=_positive_int, default=D.save_every, metavar="S",
                    help="store temperatures and positions every S-th period boundary "
-                        "(and the last one) (default 1)")
-    r.add_argument("--chunk-rows", type=_positive_int, default=1 << 22, metavar="ROWS",
-                   help="collision-table rows read per chunk during replay (default 4194304, "
-                        "about 100 MB)")
+                        "(and the last one) (default %(default)s)")
+    r.add_argument("--chunk-rows", type=_positive_int, default=D.chunk_rows, metavar="ROWS",
+                   help="collision-table rows read per chunk during replay (default "
+                        "%(default)s, about 100 MB)")
     r.add_argument("--quiet", action="store_true", help="no progress line")
 
     c = sub.add_parser("compare", help="extrapolation (and a twin DEM) against the full DEM",
@@ -226,7 +229,8 @@ def _command(args):
             raise ValueError(f"--sample-factor {factor} and --sample-every {args.sample_every} "
                              "disagree (they are the same option)")
         factor = args.sample_every
-    settings = Settings(periods=args.periods, sample_factor=1 if factor is None else factor,
+    settings = Settings(periods=args.periods,
+                        sample_factor=Settings.sample_factor if factor is None else factor,
                         max_duration=args.max_duration, scheme=args.scheme,
                         save_every=args.save_every, chunk_rows=args.chunk_rows)
     attrs = run(args.recording, args.output, settings, progress=not args.quiet)
