@@ -56,10 +56,6 @@ class Settings:
             raise ValueError(f"--sample-factor {self.sample_factor} is larger than the "
                              f"{len(rec.sample_time)} contact samples of {rec.path}")
 
-    def slot(self, rec):
-        """Seconds between two kept samples: one slot of the table."""
-        return rec.sample_every * self.sample_factor * rec.dt
-
     def table_key(self, recording_sample_every):
         """What fixes the collision table: (sample factor, longest piece in
         slots or None).  Settings with the same key build the same table
@@ -69,11 +65,16 @@ class Settings:
         return self.sample_factor, scheme_class(self.scheme).table_slots(asked)
 
 
+def slot_seconds(rec, sample_factor):
+    """Seconds between two kept samples of `rec`: one slot of its table."""
+    return rec.sample_every * sample_factor * rec.dt
+
+
 def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22):
     """Build the collision table of `rec` into the HDF5 group `group`,
     window by window (memory: one window's rows and the pieces not yet
     handed out); returns the rows written."""
-    writer = TableWriter(group, rec.sample_every * sample_factor * rec.dt,
+    writer = TableWriter(group, slot_seconds(rec, sample_factor),
                          expected_rows=rec.n_contact_rows // sample_factor + 1,
                          sample_factor=sample_factor, max_slots=max_slots)
     for part in stream_table(rec.contacts, rec.offsets, sample_factor, max_slots,
@@ -145,7 +146,7 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
         store = sch = temp = None
         if rec.thermal:
             temp = _put(f, "/periods/temperature", None, "K", shape=(len(saved), rec.n))
-            sch = scheme(s.scheme, rec.heat_capacity, s.slot(rec))
+            sch = scheme(s.scheme, rec.heat_capacity, slot_seconds(rec, s.sample_factor))
             with _timed(seconds, "table"):
                 write_table(rec, f.create_group("table"), *s.table_key(rec.sample_every),
                             s.chunk_rows)

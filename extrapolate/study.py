@@ -31,7 +31,7 @@ import numpy as np
 
 from . import motion
 from .compare import Series, compare_series, load_series, recorded_period_error
-from .extrapolation import Settings, periods, replay_table, write_table
+from .extrapolation import Settings, periods, replay_table, slot_seconds, write_table
 from .outputs import refuse_overwrite, replacing
 from .pairing import groups_of, pair
 from .recording import RecordingError, read_recording
@@ -124,7 +124,7 @@ def measure_table(recording, key, members, cells=40, seed=0, workdir=None):
         for _, d, name in members:
             if name in measured:
                 continue
-            sch = scheme(name, rec.heat_capacity, Settings(sample_factor=n).slot(rec))
+            sch = scheme(name, rec.heat_capacity, slot_seconds(rec, n))
             store = TableStore(f["table"], whole_slots=sch.whole_slots, prepare=sch.prepare)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
