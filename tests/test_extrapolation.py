@@ -117,6 +117,19 @@ def test_cli_runs_and_reports(recording, tmp_path, capsys):
     assert '"table_rows"' in capsys.readouterr().out
 
 
+def test_sample_every_is_a_deprecated_alias(recording, tmp_path, capsys):
+    path, _ = recording
+    out = tmp_path / "x.h5"
+    assert main(["run", str(path), "--periods", "1", "--sample-every", "3", "-o", str(out),
+                 "--quiet"]) == 0
+    assert "deprecated" in capsys.readouterr().err
+    with h5py.File(out) as f:
+        assert f.attrs["sample_factor"] == 3 and f["/table"].attrs["sample_factor"] == 3
+    assert main(["run", str(path), "--sample-every", "3", "--sample-factor", "2", "-o",
+                 str(tmp_path / "y.h5"), "--quiet"]) == 2
+    assert "disagree" in capsys.readouterr().err and not (tmp_path / "y.h5").exists()
+
+
 def test_cli_errors_are_clear(tmp_path, capsys):
     assert main(["run", str(tmp_path / "nope.h5"), "-o", str(tmp_path / "x.h5")]) == 2
     assert "not a readable HDF5" in capsys.readouterr().err
