@@ -155,6 +155,12 @@ def summary(r):
                      f"{e.get('exchange_error', float('nan')):>8.2%} "
                      f"{e['group_error']:>7.2%}") if e else " " * 48
         lines.append(line)
+    ft = r.get("fall_times", {})
+    for name, what in (("gap", "hot-cold gap"), ("spread", "std(T)")):
+        show = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
+        lines.append(f"time (s) for the {what} to fall to 50 % / 25 % of its start: " + ", ".join(
+            f"{lab} {show(ft[lab][name]['0.5'])} / {show(ft[lab][name]['0.25'])}"
+            for lab in ft))
     t = r.get("timing")
     if t:
         d, e = t["full_dem"], t["extrapolated"]
@@ -235,6 +241,7 @@ def _command(args):
                         save_every=args.save_every, chunk_rows=args.chunk_rows)
     attrs = run(args.recording, args.output, settings, progress=not args.quiet)
     shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
-             if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured"))}
+             if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured",
+                              "pairing_"))}
     print(json.dumps(shown, indent=1))
     return 0

@@ -1,7 +1,9 @@
 """Extrapolation against the full DEM, through fields and statistics.
 
 At every period boundary present in both files: the mean temperature of the
-initially hot and initially cold particles (the paper's Fig. 7), the
+initially hot and initially cold particles (the paper's Fig. 7), the bed's
+temperature spread std(T) and Lacey's mixing index of the initial labels
+(over the same Voronoi cells), the
 Voronoi-cell errors of its Eq. 9 and the error on the energy exchanged
 between consecutive boundaries (its Eq. 10), and the drift of total energy.
 The same measures applied to a twin DEM (a second full DEM whose particles
@@ -16,6 +18,7 @@ import h5py
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .observables import fall_times, lacey, spread
 from .recording import RecordingError, read_recording
 
 
@@ -169,9 +172,11 @@ def compare_series(rec, ref, others, cells=200, seed=0):
     for a, t in enumerate(ref.time):
         h, c = group_means(ref.temperature[a], hot)
         drift = abs(float(C @ ref.temperature[a]) - energy0) / abs(energy0)
-        row = {"k": a, "time": float(t), "full_dem": {"hot": h, "cold": c, "energy_drift": drift},
-               "gap": abs(h - c)}
         tree = cKDTree(seeds(ref.position[a], cells, np.random.default_rng([seed, a])))
+        row = {"k": a, "time": float(t), "gap": abs(h - c),
+               "full_dem": {"hot": h, "cold": c, "energy_drift": drift,
+                            "spread": spread(ref.temperature[a]),
+                            "lacey": lacey(ref.position[a], hot, tree)}}
         ref_means, n_ref = cell_means(ref.position[a], ref.temperature[a], tree, cells)
         counts.append(n_ref)
         for label, s in others.items():
@@ -184,7 +189,8 @@ def compare_series(rec, ref, others, cells=200, seed=0):
             out = {"hot": hh, "cold": cc, "eps_abs": e_abs, "eps_rel": e_abs / row["gap"],
                    "group_error": max(abs(hh - h), abs(cc - c)) / row["gap"],
                    "cells_used": used,
-                   "energy_drift": abs(float(C @ T) - energy0) / abs(energy0)}
+                   "energy_drift": abs(float(C @ T) - energy0) / abs(energy0),
+                   "spread": spread(T), "lacey": lacey(x, hot, tree)}
             prev = pairs[label].get(a - 1)
             if a > 0 and prev is not None:
                 e_dem = exchanged(ref.temperature[a - 1], ref.temperature[a], C)
@@ -198,7 +204,25 @@ def compare_series(rec, ref, others, cells=200, seed=0):
             "particles_per_cell": {"mean": float(counts.mean()), "min": int(counts.min()),
                                    "max": int(counts.max())},
             "gap_t0": float(gap0), "gap_last_over_t0": rows[-1]["gap"] / gap0,
+            "fall_times": _fall_times(rows, ["full_dem", *others]),
             "boundaries": rows}
+
+
+def _fall_times(rows, labels):
+    """{label: {"gap": {fraction: s}, "spread": {...}}}: when the hot/cold
+    gap and std(T) of each series fall to 75, 50, 25 and 10 % of their value
+    at the first boundary, over the boundaries it has (s; NaN: not within
+    them: None).  JSON keys are the fractions as text."""
+    out = {}
+    for label in labels:
+        have = [r for r in rows if label in r]
+        t = [r["time"] for r in have]
+        gap = [abs(r[label]["hot"] - r[label]["cold"]) for r in have]
+        out[label] = {name: {str(f): None if np.isnan(v) else v
+                             for f, v in fall_times(t, values).items()}
+                      for name, values in (("gap", gap),
+                                           ("spread", [r[label]["spread"] for r in have]))}
+    return out
 
 
 def load_recording(path):

@@ -19,6 +19,7 @@ import numpy as np
 
 from . import motion
 from .collisions import max_slots_for, stream_table
+from .observables import cycles
 from .outputs import refuse_overwrite, replacing
 from .pairing import groups_of, pair
 from .progress import Progress
@@ -139,6 +140,8 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
             "f_ext[j] = i: particle i, at t1, takes the place particle j had at t0 and "
             "plays j's recorded role in the next period"))
         _put(f, "/pairing/distance", np.linalg.norm(rec.x1[f_ext] - rec.x0, axis=1), "m")
+        loops = cycles(f_ext)        # the pairing, repeated, moves particles along these only
+        f.attrs.update(pairing_cycles=len(loops), pairing_longest_cycle=loops[0])
         _put(f, "/particles/radius", rec.radius, "m")
         f["/periods/k"] = np.array(saved)
         _put(f, "/periods/time", rec.t1 + rec.tau * np.array(saved, float), "s")

@@ -70,6 +70,32 @@ def test_identical_fields_have_no_error(ref, tmp_path):
     assert r["particles_per_cell"]["mean"] == pytest.approx(N / 20)
 
 
+def test_chaos_free_observables(ref, tmp_path):
+    """Identical fields: the same spread, mixing index and fall times as the
+    DEM; a uniform offset leaves std(T) alone; relabelled particles (each
+    with its temperature) keep spread but not the mixing of the labels."""
+    path, (x, T, hot, C) = ref
+    _other(tmp_path / "same.h5", x, T)
+    r = compare.compare(path, {"e": tmp_path / "same.h5"}, cells=20)
+    assert r["fall_times"]["e"] == r["fall_times"]["full_dem"]
+    assert r["fall_times"]["full_dem"]["spread"]["0.75"] is not None
+    for row in r["boundaries"]:
+        assert row["e"]["spread"] == row["full_dem"]["spread"] == pytest.approx(T[row["k"]].std())
+        assert row["e"]["lacey"] == row["full_dem"]["lacey"]
+    _other(tmp_path / "off.h5", x, T + 5.0)
+    for row in compare.compare(path, {"e": tmp_path / "off.h5"}, cells=20)["boundaries"]:
+        assert row["e"]["spread"] == pytest.approx(row["full_dem"]["spread"], rel=1e-12)
+    # hot particles moved to the left half, cold ones to the right: segregated
+    order = np.argsort(x[:, :, 0], axis=1)
+    ranks = np.argsort(np.argsort(~hot, kind="stable"), kind="stable")
+    seg = np.take_along_axis(x, order[:, ranks, None], axis=1)
+    _other(tmp_path / "seg.h5", seg, T)
+    for row in compare.compare(path, {"e": tmp_path / "seg.h5"}, cells=20)["boundaries"][1:]:
+        assert row["full_dem"]["lacey"] > 0.7                 # the DEM's beds are mixed
+        assert row["e"]["lacey"] < 0.4
+        assert row["e"]["spread"] == pytest.approx(row["full_dem"]["spread"], rel=1e-12)
+
+
 def test_uniform_offset_gives_its_size_and_exchange(ref, tmp_path):
     path, (x, T, hot, C) = ref
     c = 0.25 * np.arange(P + 1)[:, None]       # K, grows by 0.25 K per period

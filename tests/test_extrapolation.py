@@ -40,6 +40,17 @@ def test_periods_conserve_energy_and_follow_the_pairing(recording, tmp_path, sch
         fext = f["/pairing/f_ext"][()]
         np.testing.assert_allclose(f["/periods/time"][()], 1.012 + 0.012 * np.arange(7))
         assert f.attrs["complete"]
+        # the cycles reported are the pairing's: P_k returns to the identity
+        # after the least common multiple of the cycle lengths, not before
+        cycles, longest = f.attrs["pairing_cycles"], f.attrs["pairing_longest_cycle"]
+    # each particle's orbit length (the first k with f^k(i) = i), found by
+    # applying f: a cycle of length L holds L particles of orbit L
+    orbit, p = np.zeros(len(fext), int), fext.copy()
+    for k in range(1, len(fext) + 1):
+        orbit[(p == np.arange(len(p))) & (orbit == 0)] = k
+        p = p[fext]
+    lengths, counts = np.unique(orbit, return_counts=True)
+    assert cycles == int((counts / lengths).sum()) and longest == orbit.max()
     E = T @ d["C"]
     np.testing.assert_allclose(E, E[0], rtol=1e-12)
     np.testing.assert_array_equal(T[0], d["T1"])

@@ -1,0 +1,78 @@
+"""Observables of a bed's heating that the flow's chaos does not scramble.
+
+Functions of arrays: temperatures T (N,) in K, positions x (N, 3) in m,
+the initially hot particles (N,) bool, times in s.  Two DEM runs that
+differ by 1e-7 m part ways particle by particle, but not in these: the hot
+and cold group means and their gap, the bed's temperature spread, how well
+the initial labels are mixed, and when the gap and the spread fall to given
+fractions of their start.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+
+def spread(T):
+    """std(T) (K): the bed's temperature spread (particles counted alike)."""
+    return float(np.std(T))
+
+
+def lacey(x, hot, seeds):
+    """Lacey's mixing index of the labels `hot` over the Voronoi cells of
+    `seeds` ((M, 3) m, or their cKDTree): (s0^2 - s^2) / (s0^2 - sr^2), with s^2 the
+    particle-weighted variance of the hot fraction over the cells, s0^2 =
+    p (1 - p) that of a fully segregated bed and sr^2 = p (1 - p) / n that
+    of a random one (n: mean particles per occupied cell).  0: segregated,
+    about 1: randomly mixed."""
+    tree = seeds if isinstance(seeds, cKDTree) else cKDTree(seeds)
+    cell = tree.query(x)[1]
+    count = np.bincount(cell, minlength=tree.n)
+    used = count > 0
+    frac = np.bincount(cell, weights=hot.astype(float), minlength=tree.n)[used] / count[used]
+    p = hot.mean()
+    w = count[used] / count.sum()
+    s2 = float(w @ (frac - p) ** 2)
+    s0 = p * (1 - p)
+    sr = s0 / count[used].mean()
+    return (s0 - s2) / (s0 - sr)
+
+
+def fall_times(t, values, fractions=(0.75, 0.5, 0.25, 0.1)):
+    """{fraction: the first time (s) at which `values` (a decaying
+    observable at times t) falls to fraction x values[0]}, interpolated
+    linearly between the two boundaries around it; NaN if it never does."""
+    t, v = np.asarray(t, float), np.asarray(values, float)
+    out = {}
+    for f in fractions:
+        level = f * v[0]
+        below = np.flatnonzero(v <= level)
+        if not len(below):
+            out[f] = float("nan")
+            continue
+        k = int(below[0])
+        if k == 0:
+            out[f] = float(t[0])
+            continue
+        a, b = v[k - 1], v[k]
+        out[f] = float(t[k - 1] + (t[k] - t[k - 1]) * (a - level) / (a - b))
+    return out
+
+
+def cycles(f):
+    """Cycle lengths (descending) of the permutation f (N,) int: the
+    pairing applied period after period moves the particles along these
+    cycles only."""
+    f = np.asarray(f)
+    seen = np.zeros(len(f), bool)
+    out = []
+    for start in range(len(f)):
+        if seen[start]:
+            continue
+        n, j = 0, start
+        while not seen[j]:
+            seen[j] = True
+            j = f[j]
+            n += 1
+        out.append(n)
+    return sorted(out, reverse=True)

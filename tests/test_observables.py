@@ -1,0 +1,61 @@
+"""Observables chaos does not scramble: Lacey's index, fall times, cycles."""
+import numpy as np
+import pytest
+
+from extrapolate import observables as ob
+
+
+def grid(n):
+    """n x n x 1 particles on a unit-spaced grid, m."""
+    g = np.arange(n) - (n - 1) / 2
+    X, Y = np.meshgrid(g, g, indexing="ij")
+    return np.column_stack([X.ravel(), Y.ravel(), np.zeros(n * n)])
+
+
+def test_lacey_is_zero_for_a_segregated_bed():
+    x = grid(20)
+    hot = x[:, 0] < 0
+    # cells of 5 x 5 particles, none straddling x = 0
+    seeds = grid(4) * 5
+    assert ob.lacey(x, hot, seeds) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_lacey_of_an_evenly_mixed_bed():
+    """Every cell holds exactly the bed's hot fraction: s^2 = 0, so the
+    index is s0 / (s0 - sr) = 1 / (1 - 1 / n) for n particles per cell."""
+    x = grid(20)
+    hot = ((x[:, 0] + x[:, 1]) % 2 == 0)             # a checkerboard
+    seeds = grid(5) * 4                               # 4 x 4 cells: 8 hot, 8 cold each
+    assert ob.lacey(x, hot, seeds) == pytest.approx(1 / (1 - 1 / 16), rel=1e-12)
+
+
+def test_lacey_of_random_labels_is_near_one():
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0, 1, (20000, 3))
+    hot = rng.random(20000) < 0.5
+    seeds = x[rng.choice(len(x), 100, replace=False)]
+    assert ob.lacey(x, hot, seeds) == pytest.approx(1.0, abs=0.1)
+    assert ob.lacey(x, x[:, 0] < 0.5, seeds) < 0.3      # the same cells, segregated
+
+
+def test_fall_times_of_an_exponential():
+    tau = 3.0
+    t = np.linspace(0, 20, 20001)
+    got = ob.fall_times(t, 7.0 * np.exp(-t / tau))
+    for f, when in got.items():
+        assert when == pytest.approx(tau * np.log(1 / f), rel=1e-6)
+    assert np.isnan(ob.fall_times(t[:10], np.ones(10), (0.5,))[0.5])
+
+
+def test_cycles_of_a_permutation():
+    rng = np.random.default_rng(0)
+    lengths = [7, 5, 5, 2, 1]
+    labels = rng.permutation(sum(lengths))
+    f = np.empty(sum(lengths), int)
+    a = 0
+    for n in lengths:                                  # each cycle a -> a+1 -> ... -> a
+        c = labels[a:a + n]
+        f[c] = np.roll(c, -1)
+        a += n
+    assert ob.cycles(f) == lengths
+    assert ob.cycles(np.arange(4)) == [1, 1, 1, 1]
