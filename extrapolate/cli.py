@@ -76,8 +76,10 @@ def parser():
                                    "recorded period's own error; the timing table.")
     c.add_argument("recording", help="recording with reference periods (the full DEM)")
     c.add_argument("extrapolation", help="extrapolation of that recording")
-    c.add_argument("--twin", metavar="TWIN.h5",
-                   help="recording of a twin DEM (same scene, time.perturbation > 0): "
+    c.add_argument("--twin", metavar="TWIN.h5", action="append", default=[],
+                   help="recording of a twin DEM (same scene, time.perturbation > 0; "
+                        "repeat for several, perturbed at t1 with time.perturb_at=\"t1\" and "
+                        "time.twin = 1, 2, ...): "
                         "its errors are the yardstick")
     c.add_argument("--cells", type=_positive_int, default=200,
                    help="Voronoi cells, seeds drawn among the DEM's particles (default 200)")
@@ -114,10 +116,10 @@ def parser():
 
 def report(args):
     """The compare subcommand's report: errors, recorded period, timing."""
-    others = {"extrapolated": args.extrapolation}
-    if args.twin:
-        others["twin"] = args.twin
+    others = {"extrapolated": args.extrapolation,
+              **dict(zip(compare.twin_labels(len(args.twin)), args.twin))}
     out = compare.compare(args.recording, others, cells=args.cells, seed=args.seed)
+    out["envelope"] = compare.envelope(out)
     out["recorded_period"] = compare.recorded_period(args.recording, args.extrapolation,
                                                      cells=args.cells, seed=args.seed)
     try:
@@ -139,7 +141,7 @@ def summary(r):
     if rp:
         lines.append(f"recorded period replayed from t0 (sampling + splitting): eps_rel "
                      f"{rp['eps_rel']:.2%} at t1, max |dT| {rp['max_error']:.3g} K")
-    labels = [k for k in ("extrapolated", "twin") if k in r["others"]]
+    labels = [k for k in r["others"] if k == "extrapolated" or k.startswith("twin")][:3]
     head = f"{'k':>4} {'time s':>8} {'gap K':>7}" + "".join(
         f" {lab + ' eps_rel':>20} {'eps_abs K':>10} {'Eq.10':>8} {'groups':>7}" for lab in labels)
     lines.append(head)
@@ -161,6 +163,21 @@ def summary(r):
         lines.append(f"time (s) for the {what} to fall to 50 % / 25 % of its start: " + ", ".join(
             f"{lab} {show(ft[lab][name]['0.5'])} / {show(ft[lab][name]['0.25'])}"
             for lab in ft))
+    env = r.get("envelope")
+    if env:
+        rows = env["boundaries"]
+        lines.append(f"against the DEM and its {len(env['twins'])} twin(s), over {len(rows)} "
+                     "boundaries: " + "; ".join(
+                         f"{name} inside the envelope at {sum(b[name]['inside'] for b in rows)}"
+                         for name in ("gap", "spread", "lacey"))
+                     + f"; eps_rel at or below the twins' median at "
+                     f"{sum(b['eps_rel']['at_or_below'] for b in rows if 'eps_rel' in b)} of "
+                     f"{sum('eps_rel' in b for b in rows)}")
+        for key, v in env["fall_times"].items():
+            if v["inside"] is not None:
+                lines.append(f"  time for the {key} fraction: {v['value']:.3g} s, DEM and twins "
+                             f"{v['lo']:.3g}-{v['hi']:.3g} s: "
+                             + ("inside" if v["inside"] else "OUTSIDE"))
     t = r.get("timing")
     if t:
         d, e = t["full_dem"], t["extrapolated"]
@@ -198,7 +215,7 @@ def main(argv=None):
 
 def _command(args):
     if args.command == "compare":
-        outputs.refuse_overwrite([args.recording, args.extrapolation, args.twin], [args.report])
+        outputs.refuse_overwrite([args.recording, args.extrapolation, *args.twin], [args.report])
         out = report(args)
         if args.report:
             outputs.write_text(args.report, json.dumps(out, indent=1))

@@ -258,3 +258,70 @@ def recorded_period_error(rec, T, cells=200, seed=0):
     e_abs = cell_error(cell_means(rec.x1, rec.T1, tree, cells)[0], rec.x1, T, tree)[0]
     gap = abs(np.subtract(*group_means(rec.T1, hot)))
     return {"eps_abs": e_abs, "eps_rel": e_abs / gap, "max_error": float(np.abs(T - rec.T1).max())}
+
+
+def twin_labels(count):
+    """Report labels of `count` twin DEMs: "twin" for one, else twin1, twin2, ..."""
+    return ["twin"] if count == 1 else [f"twin{k + 1}" for k in range(count)]
+
+
+def _observable(b, label, name):
+    if name == "gap":
+        return b["gap"] if label == "full_dem" else abs(b[label]["hot"] - b[label]["cold"])
+    return b[label][name]
+
+
+def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02):
+    """Where `label` stands against the DEM's own spread, measured by the
+    report's twins (labels starting with "twin"); None without twins.
+
+    Per boundary that every twin and `label` have, for the gap, std(T) and
+    Lacey's index: `label`'s value, the envelope [lo, hi] of the full DEM
+    and the twins, whether the value is inside it, and its deviation from
+    the DEM in twin spreads (the standard deviation of the twins' own
+    deviations from the DEM; the one twin's |deviation| if there is one);
+    for eps_rel (Eq. 9), whether `label` is at or below the twins' median.
+    For the times the gap and std(T) take to fall to `fractions` of their
+    start: `label`'s, the envelope of the DEM's and the twins', inside or
+    not, and (where that envelope is narrower than `tolerance` of the
+    DEM's time) whether it is within `tolerance` of the DEM's."""
+    twins = [k for k in report["others"] if k.startswith("twin")]
+    if not twins:
+        return None
+    rows = []
+    for b in report["boundaries"]:
+        if label not in b or not all(t in b for t in twins):
+            continue
+        row = {"k": b["k"], "time": b["time"]}
+        for name in ("gap", "spread", "lacey"):
+            dem = _observable(b, "full_dem", name)
+            x = _observable(b, label, name)
+            tw = np.array([_observable(b, t, name) for t in twins])
+            dev = tw - dem
+            unit = float(np.std(dev, ddof=1)) if len(tw) > 1 else float(abs(dev[0]))
+            lo, hi = float(min(tw.min(), dem)), float(max(tw.max(), dem))
+            row[name] = {"value": x, "full_dem": dem, "lo": lo, "hi": hi,
+                         "inside": bool(lo <= x <= hi),
+                         "spreads": (x - dem) / unit if unit else (0.0 if x == dem else None)}
+        if b["k"] > 0:
+            median = float(np.median([b[t]["eps_rel"] for t in twins]))
+            row["eps_rel"] = {"value": b[label]["eps_rel"], "twins_median": median,
+                              "at_or_below": bool(b[label]["eps_rel"] <= median)}
+        rows.append(row)
+    times = {}
+    ft = report["fall_times"]
+    for name in ("gap", "spread"):
+        for f in fractions:
+            key = str(f)
+            dem, x = ft["full_dem"][name][key], ft[label][name][key]
+            tw = [ft[t][name][key] for t in twins]
+            if dem is None or x is None or None in tw:
+                times[f"{name} {key}"] = {"value": x, "full_dem": dem, "twins": tw, "inside": None}
+                continue
+            lo, hi = min(tw + [dem]), max(tw + [dem])
+            narrow = hi - lo < tolerance * dem
+            times[f"{name} {key}"] = {
+                "value": x, "full_dem": dem, "lo": lo, "hi": hi, "inside": bool(lo <= x <= hi),
+                "within_tolerance_of_dem": bool(abs(x - dem) <= tolerance * dem) if narrow else None}
+    return {"label": label, "twins": twins, "boundaries": rows, "fall_times": times}
+

@@ -63,13 +63,18 @@ SCHEMA = {
         "position_every": (int, "DEM steps", lambda v: v >= 1),
         "reference_periods": (int, "", lambda v: v >= 0),
         "perturbation": (float, "m", lambda v: v >= 0),
+        "perturb_at": (str, "", lambda v: v in ("t0", "t1")),
+        "twin": (int, "", lambda v: v >= 0),
     },
 }
 #: keys a scene may leave out, with the value they then take.
 #: time.perturbation: every particle is moved by a random vector of this
 #: length at t0, after the hot and cold halves are set (a twin run, the
 #: yardstick of chaos; 0: none)
-DEFAULTS = {"time.perturbation": 0.0}
+#: time.perturb_at: when ("t0", or "t1": after the recorded period, so that
+#: the twin's reference periods start where the extrapolation starts);
+#: time.twin: which of independent perturbation vectors (0, 1, 2, ...)
+DEFAULTS = {"time.perturbation": 0.0, "time.perturb_at": "t0", "time.twin": 0}
 
 #: DEM step as a fraction of the Rayleigh time, above which a scene is refused.
 #: Measured: the paper's drum (Hertz-Mindlin, restitution 0.2, r = 5 mm)

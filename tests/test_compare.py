@@ -187,3 +187,39 @@ def test_vtk_files_hold_the_boundaries(ref, tmp_path):
     np.testing.assert_allclose(arrays["temperature"], T[2], rtol=1e-8)
     np.testing.assert_array_equal(arrays["radius"], 0.005)
     assert int(piece.get("NumberOfPoints")) == N
+
+
+def _fake_report(values, times):
+    """A compare report with one boundary k = 1 whose gap, spread and lacey
+    per label are `values[label]`, and fall times `times[label]` (s)."""
+    b = {"k": 1, "time": 1.0, "gap": values["full_dem"]}
+    for label, v in values.items():
+        b[label] = {"hot": 20.0 + v / 2, "cold": 20.0 - v / 2, "spread": v, "lacey": v,
+                    "eps_rel": v}
+    ft = {label: {name: {"0.5": t, "0.25": 2 * t} for name in ("gap", "spread")}
+          for label, t in times.items()}
+    return {"others": {k: "" for k in values if k != "full_dem"}, "boundaries": [b],
+            "fall_times": ft}
+
+
+def test_envelope_of_the_twins():
+    vals = {"full_dem": 10.0, "twin1": 9.0, "twin2": 11.0, "twin3": 10.5}
+    times = {"full_dem": 100.0, "twin1": 99.9, "twin2": 100.1, "twin3": 100.05}
+    inside = compare.envelope(_fake_report({**vals, "extrapolated": 10.8},
+                                           {**times, "extrapolated": 101.0}))
+    b = inside["boundaries"][0]
+    sd = np.std([-1.0, 1.0, 0.5], ddof=1)
+    for name in ("gap", "spread", "lacey"):
+        assert b[name]["inside"] and (b[name]["lo"], b[name]["hi"]) == (9.0, 11.0)
+        assert b[name]["spreads"] == pytest.approx(0.8 / sd)
+    assert not b["eps_rel"]["at_or_below"]                  # 10.8 > median 10.5
+    t = inside["fall_times"]["gap 0.5"]
+    # 101 s is outside 99.9-100.1 s, which is narrower than 2 % of 100 s; 1 % off the DEM
+    assert t["inside"] is False and t["within_tolerance_of_dem"] is True
+    outside = compare.envelope(_fake_report({**vals, "extrapolated": 8.0},
+                                            {**times, "extrapolated": 100.0}))
+    b = outside["boundaries"][0]
+    assert not b["gap"]["inside"] and b["eps_rel"]["at_or_below"]
+    assert outside["fall_times"]["spread 0.25"]["inside"]
+    assert compare.envelope(_fake_report({"full_dem": 1.0, "extrapolated": 1.0},
+                                         {"full_dem": 1.0, "extrapolated": 1.0})) is None

@@ -236,10 +236,11 @@ def inside(x, sc):
     return x
 
 
-def perturb(sids, size, seed):
+def perturb(sids, size, seed, twin=0):
     """Move every sphere by a random vector of length `size` (m): a twin run
-    that differs from the original only by this, the yardstick of chaos."""
-    rng = np.random.default_rng([seed, 1])
+    that differs from the original only by this, the yardstick of chaos.
+    twin: which of independent vectors (0 is the first twin's, as before)."""
+    rng = np.random.default_rng([seed, 1] + ([twin] if twin else []))
     u = rng.normal(size=(len(sids), 3))
     u *= size / np.linalg.norm(u, axis=1)[:, None]
     for i, d in zip(sids, u):
@@ -310,8 +311,8 @@ def until_t0(sc, sids):
         hot = x < np.median(x)
         for i, is_hot in zip(sids, hot):
             O.bodies[i].state.temp = th["hot_temperature"] if is_hot else th["cold_temperature"]
-    if tm["perturbation"] > 0:
-        perturb(sids, tm["perturbation"], sc["scene"]["seed"])
+    if tm["perturbation"] > 0 and tm["perturb_at"] == "t0":
+        perturb(sids, tm["perturbation"], sc["scene"]["seed"], tm["twin"])
     return temperatures(sids) if conduction else None
 
 
@@ -335,6 +336,7 @@ def open_recording(out, path, sc, sids, T0, seconds_until_t0):
              "sample_every": tm["sample_every"] if conduction else 1,
              "scene": scenes.to_json(sc), "scene_file": os.path.abspath(path),
              "tau_rotations": tm["tau"], "perturbation": tm["perturbation"],
+             "perturb_at": tm["perturb_at"], "twin": tm["twin"],
              "seconds_until_t0": seconds_until_t0,
              "engines": json.dumps(engine_settings())}
     return RecordingWriter(out, particles, attrs, x0, T0, reference=tm["reference_periods"] > 0)
@@ -405,6 +407,11 @@ def main():
     signal.signal(signal.SIGTERM, stop_on_sigterm)
     try:
         x1, T1 = record(sc, sids, writer, timing)
+        tm = sc["time"]
+        if tm["perturbation"] > 0 and tm["perturb_at"] == "t1":
+            # the reference periods start from t1 moved: where the extrapolation starts
+            perturb(sids, tm["perturbation"], sc["scene"]["seed"], tm["twin"])
+            x1 = inside(positions(sids), sc)
         reference_periods(sc, sids, writer, timing, x1, T1)
         ok = True
     except (KeyboardInterrupt, BlewUp, RuntimeError) as e:
