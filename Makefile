@@ -19,7 +19,14 @@ STUDY_REFS  ?= 0.25:12 0.5:6 1.0:3
 STUDY_WORKERS ?= 1
 STUDY_NAME  ?= study
 
-.PHONY: deps install test demo report study bench-record bench-extrapolate
+VALIDATE_SCENE   ?= scenes/tiny.toml
+VALIDATE_OUT     ?= out/validate
+VALIDATE_SET     ?= particles.conductivity=10.0 time.tau=0.5
+VALIDATE_PERIODS ?= 60
+VALIDATE_TWINS   ?= 1 2 3 4
+VALIDATE_CELLS   ?= 10
+
+.PHONY: deps install test demo report study validate bench-record bench-extrapolate
 
 # Installs only the Debian packages that are missing: safe to run twice.
 deps:
@@ -78,3 +85,23 @@ bench-record: install
 
 bench-extrapolate: install
 	$(PY) benchmarks/bench_extrapolate.py
+
+# How far to trust long extrapolations: the full DEM over $(VALIDATE_PERIODS)
+# periods and its twins perturbed at t1 by 1e-7 m (independent vectors), two
+# runs at a time; then the extrapolation over as many periods, compared with
+# the DEM and the twins' envelope; the figure.
+validate: install
+	mkdir -p $(VALIDATE_OUT)
+	printf '%s\n' 0 $(VALIDATE_TWINS) | xargs -P 2 -I{} sh -c '\
+	  if [ {} = 0 ]; then f=recording; extra=""; \
+	  else f=twin{}; extra="time.perturbation=1e-7 time.perturb_at=\"t1\" time.twin={}"; fi; \
+	  $(YADE) yade_scripts/drum.py $(VALIDATE_SCENE) $(VALIDATE_OUT)/$$f.h5 $(VALIDATE_SET) \
+	    time.reference_periods=$(VALIDATE_PERIODS) $$extra > $(VALIDATE_OUT)/$$f.log 2>&1 \
+	  || { echo "DEM run $$f failed: see $(VALIDATE_OUT)/$$f.log"; exit 255; }'
+	$(PY) -m extrapolate run $(VALIDATE_OUT)/recording.h5 --periods $(VALIDATE_PERIODS) \
+	  -o $(VALIDATE_OUT)/extrapolation.h5 --quiet
+	$(PY) -m extrapolate compare $(VALIDATE_OUT)/recording.h5 $(VALIDATE_OUT)/extrapolation.h5 \
+	  $(foreach k,$(VALIDATE_TWINS),--twin $(VALIDATE_OUT)/twin$(k).h5) --cells $(VALIDATE_CELLS) \
+	  --report $(VALIDATE_OUT)/report.json
+	$(PY) figures/validate.py $(VALIDATE_OUT)
+

@@ -1,0 +1,74 @@
+"""Figures of the long-horizon validation, from its output folder alone:
+
+    /usr/bin/python3 figures/validate.py out/validate [--to figures]
+
+reads report.json (written by ``make validate``: the full DEM, its twins
+perturbed at t1 and the extrapolation, compared at every boundary) and
+writes validate_observables.png: the hot/cold gap, std(T) and Lacey's
+mixing index against time, the twins as a band around the DEM, and Eq. 9
+of the extrapolation against the twins'.
+"""
+import argparse
+import json
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from extrapolate.outputs import save_figure  # noqa: E402
+
+DEM, EXT, TWIN = "#1f3b73", "#d95f02", "#7f7f7f"
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("out", help="the validation's output folder")
+    p.add_argument("--to", default=os.path.dirname(os.path.abspath(__file__)),
+                   help="folder for the figure (default: this one)")
+    a = p.parse_args()
+    with open(os.path.join(a.out, "report.json")) as f:
+        report = json.load(f)
+    env = report["envelope"]
+    rows = env["boundaries"]
+    t = np.array([r["time"] for r in rows])
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
+    for ax, (name, what) in zip(axes.flat, (("gap", "hot-cold gap (K)"),
+                                            ("spread", "std(T) (K)"),
+                                            ("lacey", "Lacey mixing index of the t0 labels"))):
+        ax.fill_between(t, [r[name]["lo"] for r in rows], [r[name]["hi"] for r in rows],
+                        color=TWIN, alpha=0.35, lw=0, label=f"DEM and {len(env['twins'])} twins")
+        ax.plot(t, [r[name]["full_dem"] for r in rows], color=DEM, lw=1.2, label="full DEM")
+        ax.plot(t, [r[name]["value"] for r in rows], color=EXT, lw=1.2, ls="--",
+                label="extrapolated")
+        inside = sum(r[name]["inside"] for r in rows)
+        ax.set_title(f"{what}: extrapolation inside the band at {inside} of {len(rows)}",
+                     fontsize=9)
+        ax.set_xlabel("time (s)")
+        ax.grid(alpha=0.3)
+        if name == "spread":
+            ax.set_yscale("log")
+    axes[0, 0].legend(fontsize=8)
+    ax = axes[1, 1]
+    k = [b for b in report["boundaries"] if b["k"] > 0]
+    tk = [b["time"] for b in k]
+    for lab in env["twins"]:
+        ax.plot(tk, [100 * b[lab]["eps_rel"] for b in k], color=TWIN, lw=0.8)
+    ax.plot(tk, [100 * b["extrapolated"]["eps_rel"] for b in k], color=EXT, lw=1.4,
+            label="extrapolated")
+    ax.plot([], [], color=TWIN, lw=0.8, label="twins")
+    ax.set_title(f"Eq. 9, {report['cells']} Voronoi cells", fontsize=9)
+    ax.set_ylabel(r"$\varepsilon_{rel}$ (%)")
+    ax.set_xlabel("time (s)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    save_figure(fig, os.path.join(a.to, "validate_observables.png"), dpi=110)
+    plt.close(fig)
+    print(f"wrote validate_observables.png in {a.to}")
+
+
+if __name__ == "__main__":
+    main()
