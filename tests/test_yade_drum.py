@@ -196,6 +196,34 @@ def test_twin_differs_only_by_the_perturbation(tiny, tmp_path):
         assert f.attrs["perturbation"] == 1e-7 and f.attrs["seconds_until_t0"] > 0
 
 
+def test_twins_at_t1_start_where_the_extrapolation_starts(tiny, tmp_path):
+    """Twins perturbed at t1 record the same period as the DEM (bit for
+    bit) and start their reference periods from its state at t1, every
+    particle moved by exactly 1e-7 m, temperatures untouched; two twins get
+    independent vectors."""
+    a = read_recording(tiny)
+    with h5py.File(tiny) as f:
+        ref_x = f["/reference/position"][0]
+    starts = []
+    for k in (1, 2):
+        out = tmp_path / f"twin{k}.h5"
+        yade(DRUM, TINY, out, "time.perturbation=1e-7", 'time.perturb_at="t1"', f"time.twin={k}",
+             "time.reference_periods=1")
+        b = read_recording(out)
+        np.testing.assert_array_equal(b.x1, a.x1)
+        np.testing.assert_array_equal(b.T1, a.T1)
+        assert b.n_contact_rows == a.n_contact_rows
+        with h5py.File(out) as f:
+            x, T = f["/reference/position"][0], f["/reference/temperature"][0]
+            assert f.attrs["perturb_at"] == "t1" and f.attrs["twin"] == k
+        np.testing.assert_allclose(np.linalg.norm(x - a.x1, axis=1), 1e-7, rtol=1e-6)
+        np.testing.assert_array_equal(T, a.T1)
+        starts.append(x - a.x1)
+    np.testing.assert_array_equal(ref_x, a.x1)          # the DEM's own reference is not moved
+    u, v = (d / np.linalg.norm(d, axis=1)[:, None] for d in starts)
+    assert np.abs(np.sum(u * v, axis=1)).mean() < 0.8      # independent directions
+
+
 def test_study_on_the_tiny_drum(tiny, tmp_path):
     """A small sweep on a real recording: every figure of every point is
     finite and positive where it must be; the DEM's own scheme at n = 1
