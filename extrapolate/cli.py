@@ -259,6 +259,6 @@ def _command(args):
     attrs = run(args.recording, args.output, settings, progress=not args.quiet)
     shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
              if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured",
-                              "pairing_"))}
+                              "pairing_", "spread_decay", "period_map"))}
     print(json.dumps(shown, indent=1))
     return 0

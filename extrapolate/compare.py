@@ -18,7 +18,7 @@ import h5py
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .observables import fall_times, lacey, spread
+from .observables import decay_per_period, fall_times, lacey, spread
 from .recording import RecordingError, read_recording
 
 
@@ -205,7 +205,15 @@ def compare_series(rec, ref, others, cells=200, seed=0):
                                    "max": int(counts.max())},
             "gap_t0": float(gap0), "gap_last_over_t0": rows[-1]["gap"] / gap0,
             "fall_times": _fall_times(rows, ["full_dem", *others]),
+            "decay_per_period": {label: _json(decay_per_period([r[label]["spread"] for r in rows
+                                                                if label in r]))
+                                 for label in ["full_dem", *others]},
             "boundaries": rows}
+
+
+def _json(v):
+    """NaN as None (JSON has no NaN)."""
+    return None if np.isnan(v) else v
 
 
 def _fall_times(rows, labels):
@@ -218,8 +226,7 @@ def _fall_times(rows, labels):
         have = [r for r in rows if label in r]
         t = [r["time"] for r in have]
         gap = [abs(r[label]["hot"] - r[label]["cold"]) for r in have]
-        out[label] = {name: {str(f): None if np.isnan(v) else v
-                             for f, v in fall_times(t, values).items()}
+        out[label] = {name: {str(f): _json(v) for f, v in fall_times(t, values).items()}
                       for name, values in (("gap", gap),
                                            ("spread", [r[label]["spread"] for r in have]))}
     return out

@@ -19,13 +19,17 @@ import numpy as np
 
 from . import motion
 from .collisions import max_slots_for, stream_table
-from .observables import cycles
+from .observables import cycles, decay_per_period, second_eigenvalue
 from .outputs import refuse_overwrite, replacing
 from .pairing import groups_of, pair
 from .progress import Progress
 from .recording import RecordingError, read_recording
 from .replay import scheme, scheme_class
 from .table_store import TableStore, TableWriter
+
+
+#: beds up to this size get their period map's spectrum (one replay per particle)
+SPECTRUM_PARTICLES = 500
 
 
 @dataclasses.dataclass
@@ -164,10 +168,12 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
                 "the recorded period [t0, t1] replayed from the DEM's T(t0): compared with the "
                 "DEM's T(t1), what sampling and collision splitting cost"))
         bar = Progress(s.periods, "periods", enabled=progress)
-        row = 0
+        row, spreads = 0, []
         with _timed(seconds, "replay"):
             for k, p, T in periods(rec.T1, f_ext, store, sch, s.periods):
                 bar.update(k)
+                if T is not None:
+                    spreads.append(np.std(T))
                 if k == saved[row]:
                     pos[row] = motion.place(rec.x1, p)
                     if temp is not None:
@@ -183,6 +189,12 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
         if rec.thermal:
             e0, e1 = float(rec.heat_capacity @ rec.T1), float(rec.heat_capacity @ T)
             f.attrs["energy_relative_drift"] = abs(e1 - e0) / abs(e0) if e0 else abs(e1 - e0)
+            # the slowest decay of the repeated period: seen in the late periods and,
+            # for small beds, the period map's second eigenvalue
+            f.attrs["spread_decay_per_period"] = decay_per_period(spreads)
+            if rec.n <= SPECTRUM_PARTICLES:
+                f.attrs["period_map_second_eigenvalue"] = second_eigenvalue(
+                    lambda T: list(periods(T, f_ext, store, sch, 1))[-1][2], rec.n)
         f.attrs["complete"] = True
         attrs = dict(f.attrs)
     return attrs

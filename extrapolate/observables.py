@@ -59,6 +59,33 @@ def fall_times(t, values, fractions=(0.75, 0.5, 0.25, 0.1)):
     return out
 
 
+def decay_per_period(values, last=0.5):
+    """The ratio by which a decaying observable (std(T), say, one value per
+    period boundary) shrinks per period over the `last` fraction of the
+    boundaries: the geometric mean of values[k + 1] / values[k] there, the
+    slowest mode's eigenvalue once the others have died out.  NaN with
+    fewer than three boundaries or a non-positive value."""
+    v = np.asarray(values, float)
+    if len(v) < 3 or np.any(v <= 0):
+        return float("nan")
+    tail = v[-max(2, int(round(last * len(v)))):]
+    return float(np.exp(np.mean(np.diff(np.log(tail)))))
+
+
+def second_eigenvalue(period, n):
+    """|lambda_2| of a linear period map on n particles: `period(T)` (n,) ->
+    (n,) is applied to the n unit vectors to form its matrix (n replays: for
+    small beds).  The map keeps a uniform field uniform (lambda_1 = 1);
+    lambda_2 is the per-period factor of its slowest decaying mode."""
+    columns = []
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = 1.0
+        columns.append(period(e))
+    modulus = np.sort(np.abs(np.linalg.eigvals(np.column_stack(columns))))[::-1]
+    return float(modulus[1])
+
+
 def cycles(f):
     """Cycle lengths (descending) of the permutation f (N,) int: the
     pairing applied period after period moves the particles along these

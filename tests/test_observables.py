@@ -59,3 +59,18 @@ def test_cycles_of_a_permutation():
         a += n
     assert ob.cycles(f) == lengths
     assert ob.cycles(np.arange(4)) == [1, 1, 1, 1]
+
+
+def test_decay_per_period_of_a_two_mode_field():
+    k = np.arange(40)
+    v = 5.0 * 0.5 ** k + 2.0 * 0.9 ** k          # the fast mode dies out, the slow one stays
+    assert ob.decay_per_period(v) == pytest.approx(0.9, rel=1e-4)
+    assert np.isnan(ob.decay_per_period([1.0, 0.5]))
+
+
+def test_second_eigenvalue_of_a_known_map():
+    """Relaxation towards the mean at rate a, then a cyclic shift: the
+    eigenvalues are 1 (the uniform field) and (1 - a) for every other mode."""
+    n, a = 12, 0.3
+    period = lambda T: np.roll(T.mean() + (1 - a) * (T - T.mean()), 1)  # noqa: E731
+    assert ob.second_eigenvalue(period, n) == pytest.approx(1 - a, rel=1e-10)
