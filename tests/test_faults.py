@@ -359,7 +359,10 @@ def test_killed_run_leaves_earlier_output(pristine, tmp_path, sig, status):
     out, before = _earlier(rec, tmp_path)
     p = subprocess.Popen([sys.executable, "-m", "extrapolate", "run", str(rec), "-o", str(out),
                           "--periods", "100000000", "--save-every", "10000000"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT,
+                         # a shell's background job ignores SIGINT, and Python then
+                         # leaves it ignored: give the child the default disposition
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     os.set_blocking(p.stderr.fileno(), False)
     seen, deadline = b"", time.monotonic() + 60
     while b"periods" not in seen and time.monotonic() < deadline:   # the replay has started
