@@ -169,17 +169,19 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
                 "DEM's T(t1), what sampling and collision splitting cost"))
         bar = Progress(s.periods, "periods", enabled=progress)
         row, spreads = 0, []
-        with _timed(seconds, "replay"):
-            for k, p, T in periods(rec.T1, f_ext, store, sch, s.periods):
-                bar.update(k)
-                if T is not None:
-                    spreads.append(np.std(T))
-                if k == saved[row]:
-                    pos[row] = motion.place(rec.x1, p)
-                    if temp is not None:
-                        temp[row] = T
-                    row += 1
-        bar.close()
+        try:
+            with _timed(seconds, "replay"):
+                for k, p, T in periods(rec.T1, f_ext, store, sch, s.periods):
+                    bar.update(k)
+                    if T is not None:
+                        spreads.append(np.std(T))
+                    if k == saved[row]:
+                        pos[row] = motion.place(rec.x1, p)
+                        if temp is not None:
+                            temp[row] = T
+                        row += 1
+        finally:
+            bar.close()              # ends the progress line, also when interrupted
         if sch is not None and warning:
             warnings.warn(warning, stacklevel=2)
             f.attrs["unhonoured"] = unhonoured
