@@ -102,6 +102,7 @@ validate: install
 	  -o $(VALIDATE_OUT)/extrapolation.h5 --quiet
 	$(PY) -m extrapolate compare $(VALIDATE_OUT)/recording.h5 $(VALIDATE_OUT)/extrapolation.h5 \
 	  $(foreach k,$(VALIDATE_TWINS),--twin $(VALIDATE_OUT)/twin$(k).h5) --cells $(VALIDATE_CELLS) \
+	  --cell-counts 5 10 20 40 \
 	  --report $(VALIDATE_OUT)/report.json
 	$(PY) figures/validate.py $(VALIDATE_OUT)
 

@@ -84,6 +84,9 @@ def parser():
     c.add_argument("--cells", type=_positive_int, default=200,
                    help="Voronoi cells, seeds drawn among the DEM's particles (default 200)")
     c.add_argument("--seed", type=int, default=0, help="seed of the Voronoi seeds (default 0)")
+    c.add_argument("--cell-counts", type=_positive_int, nargs="+", default=(), metavar="C",
+                   help="also the mean eps_rel over the boundaries for each of these cell "
+                        "counts (against the twins' median with --twin)")
     c.add_argument("--timing-periods", type=_positive_int, default=100, metavar="P",
                    help="periods in the timing table's totals (default 100)")
     c.add_argument("--json", action="store_true", help="print the report as JSON")
@@ -118,7 +121,8 @@ def report(args):
     """The compare subcommand's report: errors, recorded period, timing."""
     others = {"extrapolated": args.extrapolation,
               **dict(zip(compare.twin_labels(len(args.twin)), args.twin))}
-    out = compare.compare(args.recording, others, cells=args.cells, seed=args.seed)
+    out = compare.compare(args.recording, others, cells=args.cells, seed=args.seed,
+                          cell_counts=args.cell_counts)
     out["envelope"] = compare.envelope(out)
     out["recorded_period"] = compare.recorded_period(args.recording, args.extrapolation,
                                                      cells=args.cells, seed=args.seed)
@@ -173,6 +177,10 @@ def summary(r):
                      + f"; eps_rel at or below the twins' median at "
                      f"{sum(b['eps_rel']['at_or_below'] for b in rows if 'eps_rel' in b)} of "
                      f"{sum('eps_rel' in b for b in rows)}")
+        for c, v in env["eps_rel_by_cells"].items():
+            lines.append(f"  Eq. 9 with {c} cells, mean over the boundaries: {v['value']:.2%}, the "
+                         f"twins' median {v['twins_median']:.2%}"
+                         + ("" if v["at_or_below"] else " (ABOVE)"))
         for key, v in env["fall_times"].items():
             if v["inside"] is not None:
                 lines.append(f"  time for the {key} fraction: {v['value']:.3g} s, DEM and twins "

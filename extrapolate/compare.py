@@ -136,14 +136,28 @@ def hot_particles(rec):
     return hot
 
 
-def compare(recording, others, cells=200, seed=0):
+def compare(recording, others, cells=200, seed=0, cell_counts=()):
     """:func:`compare_series` from files: the recording (with reference
     periods) and {label: path} of extrapolations (complete, made from that
-    recording) or twin recordings."""
+    recording) or twin recordings.  cell_counts: also the mean eps_rel of
+    every series over the boundaries after t1 for each of these Voronoi cell
+    counts (``eps_rel_by_cells``)."""
     rec = load_recording(recording)
+    ref = load_series(recording)
     series = {label: load_series(p, made_from=rec) for label, p in others.items()}
-    return {"recording": str(recording), "others": {k: str(v) for k, v in others.items()},
-            **compare_series(rec, load_series(recording), series, cells, seed)}
+    out = {"recording": str(recording), "others": {k: str(v) for k, v in others.items()},
+           **compare_series(rec, ref, series, cells, seed)}
+    if cell_counts:
+        out["eps_rel_by_cells"] = {str(c): mean_eps_rel(compare_series(rec, ref, series, c, seed))
+                                   for c in cell_counts}
+    return out
+
+
+def mean_eps_rel(report):
+    """{label: mean eps_rel over the report's boundaries after t1 (k > 0)}."""
+    rows = [b for b in report["boundaries"] if b["k"] > 0]
+    return {label: float(np.mean([b[label]["eps_rel"] for b in rows if label in b]))
+            for label in rows[0] if isinstance(rows[0][label], dict) and "eps_rel" in rows[0][label]}
 
 
 def compare_series(rec, ref, others, cells=200, seed=0):
@@ -287,7 +301,9 @@ def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02
     and the twins, whether the value is inside it, and its deviation from
     the DEM in twin spreads (the standard deviation of the twins' own
     deviations from the DEM; the one twin's |deviation| if there is one);
-    for eps_rel (Eq. 9), whether `label` is at or below the twins' median.
+    for eps_rel (Eq. 9), whether `label` is at or below the twins' median
+    (and, per cell count of ``eps_rel_by_cells``, its mean over the
+    boundaries against the twins' median mean).
     For the times the gap and std(T) take to fall to `fractions` of their
     start: `label`'s, the envelope of the DEM's and the twins', inside or
     not, and (where that envelope is narrower than `tolerance` of the
@@ -330,5 +346,9 @@ def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02
             times[f"{name} {key}"] = {
                 "value": x, "full_dem": dem, "lo": lo, "hi": hi, "inside": bool(lo <= x <= hi),
                 "within_tolerance_of_dem": bool(abs(x - dem) <= tolerance * dem) if narrow else None}
-    return {"label": label, "twins": twins, "boundaries": rows, "fall_times": times}
+    by_cells = {c: {"value": v[label], "twins_median": float(np.median([v[t] for t in twins])),
+                    "at_or_below": bool(v[label] <= np.median([v[t] for t in twins]))}
+                for c, v in report.get("eps_rel_by_cells", {}).items()}
+    return {"label": label, "twins": twins, "boundaries": rows, "fall_times": times,
+            "eps_rel_by_cells": by_cells}
 

@@ -223,3 +223,21 @@ def test_envelope_of_the_twins():
     assert outside["fall_times"]["spread 0.25"]["inside"]
     assert compare.envelope(_fake_report({"full_dem": 1.0, "extrapolated": 1.0},
                                          {"full_dem": 1.0, "extrapolated": 1.0})) is None
+
+
+def test_eps_rel_by_cell_count_is_each_counts_own_report(ref, tmp_path):
+    path, (x, T, hot, C) = ref
+    noisy = T + np.random.default_rng(2).normal(0, 0.3, T.shape)
+    _other(tmp_path / "n.h5", x, noisy)
+    r = compare.compare(path, {"e": tmp_path / "n.h5"}, cells=20, cell_counts=(5, 20))
+    for c in (5, 20):
+        alone = compare.compare(path, {"e": tmp_path / "n.h5"}, cells=c)
+        mean = np.mean([b["e"]["eps_rel"] for b in alone["boundaries"] if b["k"] > 0])
+        assert r["eps_rel_by_cells"][str(c)] == {"e": pytest.approx(mean, rel=1e-12)}
+    fake = _fake_report({"full_dem": 1.0, "twin1": 1.0, "twin2": 1.0, "extrapolated": 1.0},
+                        {"full_dem": 1.0, "twin1": 1.0, "twin2": 1.0, "extrapolated": 1.0})
+    fake["eps_rel_by_cells"] = {"5": {"extrapolated": 0.2, "twin1": 0.1, "twin2": 0.3},
+                                "10": {"extrapolated": 0.4, "twin1": 0.1, "twin2": 0.3}}
+    by = compare.envelope(fake)["eps_rel_by_cells"]
+    assert by["5"]["at_or_below"] and by["5"]["twins_median"] == pytest.approx(0.2)
+    assert not by["10"]["at_or_below"]
