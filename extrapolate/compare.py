@@ -148,16 +148,17 @@ def compare(recording, others, cells=200, seed=0, cell_counts=()):
     out = {"recording": str(recording), "others": {k: str(v) for k, v in others.items()},
            **compare_series(rec, ref, series, cells, seed)}
     if cell_counts:
-        out["eps_rel_by_cells"] = {str(c): mean_eps_rel(compare_series(rec, ref, series, c, seed))
+        out["eps_rel_by_cells"] = {str(c): mean_eps_rel(compare_series(rec, ref, series, c, seed),
+                                                        others)
                                    for c in cell_counts}
     return out
 
 
-def mean_eps_rel(report):
+def mean_eps_rel(report, labels):
     """{label: mean eps_rel over the report's boundaries after t1 (k > 0)}."""
     rows = [b for b in report["boundaries"] if b["k"] > 0]
     return {label: float(np.mean([b[label]["eps_rel"] for b in rows if label in b]))
-            for label in rows[0] if isinstance(rows[0][label], dict) and "eps_rel" in rows[0][label]}
+            for label in labels}
 
 
 def compare_series(rec, ref, others, cells=200, seed=0):
@@ -239,10 +240,9 @@ def _fall_times(rows, labels):
     for label in labels:
         have = [r for r in rows if label in r]
         t = [r["time"] for r in have]
-        gap = [abs(r[label]["hot"] - r[label]["cold"]) for r in have]
-        out[label] = {name: {str(f): _json(v) for f, v in fall_times(t, values).items()}
-                      for name, values in (("gap", gap),
-                                           ("spread", [r[label]["spread"] for r in have]))}
+        out[label] = {name: {str(f): _json(v) for f, v in
+                             fall_times(t, [_observable(r, label, name) for r in have]).items()}
+                      for name in ("gap", "spread")}
     return out
 
 
@@ -287,9 +287,8 @@ def twin_labels(count):
 
 
 def _observable(b, label, name):
-    if name == "gap":
-        return b["gap"] if label == "full_dem" else abs(b[label]["hot"] - b[label]["cold"])
-    return b[label][name]
+    """Boundary b's value of `name` (gap, spread, lacey) for the series `label`."""
+    return abs(b[label]["hot"] - b[label]["cold"]) if name == "gap" else b[label][name]
 
 
 def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02):
