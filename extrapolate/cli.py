@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 
-from . import compare, outputs, study, timing, vtk
+from . import chain as chains, compare, outputs, study, timing, vtk
 from .extrapolation import Settings, run
 from .recording import RecordingError
 from .replay import SCHEMES
@@ -61,6 +61,13 @@ def parser():
                         "collision as the exact two-body solution; dem: the DEM's explicit "
                         "scheme, all contacts of a sample at once (ignores --max-duration) "
                         "(default %(default)s)")
+    r.add_argument("--chain", choices=("auto",) + chains.MODES, default=D.chain,
+                   help="a recording of R >= 2 periods (time.recorded_periods): random: "
+                        "each period replays one of them drawn at random (seeded); cycle: "
+                        "them in their recorded order; none: the last one alone, with its "
+                        "own pairing; auto: random with R >= 2 (default %(default)s)")
+    r.add_argument("--chain-seed", type=int, default=D.seed, metavar="SEED",
+                   help="seed of the random chain (default %(default)s)")
     r.add_argument("--save-every", type=_positive_int, default=D.save_every, metavar="S",
                    help="store temperatures and positions every S-th period boundary "
                         "(and the last one) (default %(default)s)")
@@ -263,10 +270,11 @@ def _command(args):
     settings = Settings(periods=args.periods,
                         sample_factor=Settings.sample_factor if factor is None else factor,
                         max_duration=args.max_duration, scheme=args.scheme,
-                        save_every=args.save_every, chunk_rows=args.chunk_rows)
+                        save_every=args.save_every, chunk_rows=args.chunk_rows,
+                        chain=args.chain, seed=args.chain_seed)
     attrs = run(args.recording, args.output, settings, progress=not args.quiet)
     shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
              if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured",
-                              "pairing_", "spread_decay", "period_map"))}
+                              "pairing_", "spread_decay", "period_map", "chain"))}
     print(json.dumps(shown, indent=1))
     return 0

@@ -17,11 +17,10 @@ import warnings
 import h5py
 import numpy as np
 
-from . import motion
+from . import chain as chains, motion
 from .collisions import max_slots_for, stream_table
 from .observables import cycles, decay_per_period, second_eigenvalue
 from .outputs import refuse_overwrite, replacing
-from .pairing import groups_of, pair
 from .progress import Progress
 from .recording import RecordingError, read_recording
 from .replay import scheme, scheme_class
@@ -41,7 +40,9 @@ class Settings:
     scheme: str = "exact"
     save_every: int = 1           # store every s-th period boundary (and the last)
     chunk_rows: int = 1 << 22     # table rows per chunk in the replay
-    cache_bytes: int = 1 << 30    # keep the table in memory if no larger
+    cache_bytes: int = 1 << 30    # keep the tables in memory if no larger (all together)
+    chain: str = "auto"           # chains.MODES, or auto: random with R >= 2 recorded periods
+    seed: int = 0                 # of the random chain
 
     def check(self):
         for name in ("sample_factor", "save_every", "chunk_rows"):
@@ -51,6 +52,7 @@ class Settings:
             raise ValueError(f"periods must be >= 0, got {self.periods}")
         max_slots_for(self.max_duration, 1)       # refuses a maximum <= 0
         scheme_class(self.scheme)                 # refuses an unknown scheme
+        chains.mode_for(self.chain, 1)            # refuses an unknown chain
 
     def check_for(self, rec):
         """Refuse a recording these settings cannot extrapolate."""
@@ -75,14 +77,24 @@ def slot_seconds(rec, sample_factor):
     return rec.sample_every * sample_factor * rec.dt
 
 
-def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22):
+def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22, period=None):
     """Build the collision table of `rec` into the HDF5 group `group`,
     window by window (memory: one window's rows and the pieces not yet
-    handed out); returns the rows written."""
+    handed out); returns the rows written.  period: the recorded period
+    r = 0..R-1 whose contacts make the table (None: all of [t0, t1])."""
+    a, b = (0, len(rec.offsets) - 1) if period is None else rec.period_samples(period)
+    offsets = rec.offsets[a:b + 1]
+
+    def contacts(start, stop):               # the period's rows, its samples from 0
+        sample, i, j, h = rec.contacts(start, stop)
+        return sample - a, i, j, h
+
     writer = TableWriter(group, slot_seconds(rec, sample_factor),
-                         expected_rows=rec.n_contact_rows // sample_factor + 1,
+                         expected_rows=(offsets[-1] - offsets[0]) // sample_factor + 1,
                          sample_factor=sample_factor, max_slots=max_slots)
-    for part in stream_table(rec.contacts, rec.offsets, sample_factor, max_slots,
+    if period is not None:
+        group.attrs["recorded_period"] = period
+    for part in stream_table(contacts, offsets, sample_factor, max_slots,
                              chunk_rows, n_particles=rec.n):
         writer.append(part)
     return writer.rows
@@ -96,24 +108,29 @@ def replay_table(T, store, scheme):
     return T
 
 
-def periods(T1, f_ext, store, scheme, count):
-    """The period kernel: yields (k, p, T) for k = 0, 1, ..., count.
+def periods(T1, chain, stores, scheme):
+    """The period kernel: yields (k, b, p, T) for k = 0, 1, ..., K.
 
     T1 : (N,) K, temperatures at t1 by particle (None: motion only).
-    f_ext : (N,) int, the pairing (f_ext[j] = i: particle i takes j's place).
-    store : iterable of table chunks (a TableStore), scheme : its Scheme.
-    p : (N,) int, P_k: p[j] plays recorded role j in period k.
+    chain : a chains.Chain (one table: ``Chain.single(f_ext, K)``).
+    stores : the chain's tables, each an iterable of table chunks (a
+        TableStore; None: motion only); scheme : their Scheme.
+    b : the table replayed in period k (for k = 0, the last one: the
+        extrapolation starts at its end).
+    p : (N,) int, P_k: p[j] plays role j of table b in period k.
     T : (N,) K, temperatures by particle at t1 + k tau (the same array,
     updated in place: copy it to keep it), or None.
     """
     T = None if T1 is None else np.array(T1, np.float64)
-    p = np.arange(len(f_ext))
-    yield 0, p, T
-    for k in range(1, count + 1):
-        p = p[f_ext]
+    a = len(chain.recorded) - 1
+    p = np.arange(len(chain.first_map))
+    yield 0, a, p, T
+    for k, b in enumerate(chain.sequence.tolist(), 1):
+        p = p[chain.pairing[a, b]]
         if T is not None:
-            T[p] = replay_table(T[p], store, scheme)
-        yield k, p, T
+            T[p] = replay_table(T[p], stores[b], scheme)
+        yield k, b, p, T
+        a = b
 
 
 @contextlib.contextmanager
@@ -130,6 +147,7 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
     refuse_overwrite([recording_path], [out_path])
     rec = read_recording(recording_path)
     s.check_for(rec)
+    mode = chains.mode_for(s.chain, rec.recorded_periods)
     saved = sorted(set(range(0, s.periods + 1, s.save_every)) | {s.periods})
     seconds = {}
     with replacing(out_path) as tmp, h5py.File(tmp, "w") as f:
@@ -137,46 +155,45 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
                         "periods": s.periods, "sample_factor": s.sample_factor,
                         "scheme": s.scheme, "pairing_period": rec.tau, "t1": rec.t1,
                         "max_duration_steps": -1 if s.max_duration is None else s.max_duration,
-                        "complete": False})
+                        "recorded_periods": rec.recorded_periods, "chain": mode,
+                        "seed": s.seed, "complete": False})
         with _timed(seconds, "pairing"):
-            f_ext = pair(rec.x1, rec.x0, groups_of(rec.radius, rec.material))
-        _put(f, "/pairing/f_ext", f_ext, "1", meaning=(
-            "f_ext[j] = i: particle i, at t1, takes the place particle j had at t0 and "
-            "plays j's recorded role in the next period"))
-        _put(f, "/pairing/distance", np.linalg.norm(rec.x1[f_ext] - rec.x0, axis=1), "m")
-        loops = cycles(f_ext)        # the pairing, repeated, moves particles along these only
-        f.attrs.update(pairing_cycles=len(loops), pairing_longest_cycle=loops[0])
+            chain = chains.build(rec, mode, s.periods, s.seed)
+        _write_chain(f, rec, chain)
         _put(f, "/particles/radius", rec.radius, "m")
         f["/periods/k"] = np.array(saved)
         _put(f, "/periods/time", rec.t1 + rec.tau * np.array(saved, float), "s")
         pos = _put(f, "/periods/position", None, "m", shape=(len(saved), rec.n, 3))
-        store = sch = temp = None
+        ends = [rec.boundary_position(r + 1) for r in chain.recorded]
+        stores = [None] * len(chain.recorded)
+        sch = temp = None
         if rec.thermal:
             temp = _put(f, "/periods/temperature", None, "K", shape=(len(saved), rec.n))
             sch = scheme(s.scheme, rec.heat_capacity, slot_seconds(rec, s.sample_factor))
             with _timed(seconds, "table"):
-                write_table(rec, f.create_group("table"), *s.table_key(rec.sample_every),
-                            s.chunk_rows)
-                store = TableStore(f["table"], s.chunk_rows, whole_slots=sch.whole_slots,
-                                   cache_bytes=s.cache_bytes, prepare=sch.prepare)
-            f.attrs["table_rows"] = store.rows
+                stores = _write_tables(f, rec, chain, s, sch)
+            f.attrs["table_rows"] = sum(t.rows for t in stores)
             with _timed(seconds, "recorded_period"):
-                T = replay_table(rec.T0, store, sch)
-            unhonoured, warning = sch.unhonoured, sch.warning()   # of one pass over the table
+                # the recorded periods of the tables, in order, from the DEM's T at their start
+                T = rec.boundary_temperature(chain.recorded[0])
+                for store in stores:
+                    T = replay_table(T, store, sch)
+            unhonoured, warning = sch.unhonoured, sch.warning()   # of one pass over the tables
             f.attrs["recorded_period_max_error"] = float(np.abs(T - rec.T1).max())
             _put(f, "/recorded_period/temperature", T, "K", meaning=(
-                "the recorded period [t0, t1] replayed from the DEM's T(t0): compared with the "
-                "DEM's T(t1), what sampling and collision splitting cost"))
+                "the recorded periods of the tables replayed in order from the DEM's "
+                "temperatures at their start: compared with the DEM's T(t1), what sampling "
+                "and collision splitting cost"))
         bar = Progress(s.periods, "periods", enabled=progress)
         row, spreads = 0, []
         try:
             with _timed(seconds, "replay"):
-                for k, p, T in periods(rec.T1, f_ext, store, sch, s.periods):
+                for k, b, p, T in periods(rec.T1, chain, stores, sch):
                     bar.update(k)
                     if T is not None:
                         spreads.append(np.std(T))
                     if k == saved[row]:
-                        pos[row] = motion.place(rec.x1, p)
+                        pos[row] = motion.place(ends[b], p)
                         if temp is not None:
                             temp[row] = T
                         row += 1
@@ -191,15 +208,49 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
         if rec.thermal:
             e0, e1 = float(rec.heat_capacity @ rec.T1), float(rec.heat_capacity @ T)
             f.attrs["energy_relative_drift"] = abs(e1 - e0) / abs(e0) if e0 else abs(e1 - e0)
-            # the slowest decay of the repeated period: seen in the late periods and,
-            # for small beds, the period map's second eigenvalue
+            # the slowest decay: seen in the late periods and, for small beds
+            # repeating one map, the map's second eigenvalue
             f.attrs["spread_decay_per_period"] = decay_per_period(spreads)
-            if rec.n <= SPECTRUM_PARTICLES:
-                f.attrs["period_map_second_eigenvalue"] = second_eigenvalue(
-                    lambda T: list(periods(T, f_ext, store, sch, 1))[-1][2], rec.n)
+            L = len(chain.recorded)
+            if rec.n <= SPECTRUM_PARTICLES and mode != "random":
+                one_map = chains.Chain(chain.recorded, np.arange(L), chain.pairing)
+                lam = second_eigenvalue(
+                    lambda T: list(periods(T, one_map, stores, sch))[-1][3], rec.n)
+                f.attrs["period_map_second_eigenvalue"] = lam ** (1 / L)
         f.attrs["complete"] = True
         attrs = dict(f.attrs)
     return attrs
+
+
+def _write_chain(f, rec, chain):
+    """The pairings (and, for a chain of several tables, its plan)."""
+    f_ext = chain.first_map
+    _put(f, "/pairing/f_ext", f_ext, "1", meaning=(
+        "f_ext[j] = i: particle i, at t1, takes the place particle j had at the start of the "
+        "first table and plays j's recorded role in the next period"))
+    start = rec.boundary_position(chain.recorded[0])
+    _put(f, "/pairing/distance", np.linalg.norm(rec.x1[f_ext] - start, axis=1), "m")
+    loops = cycles(f_ext)        # one map, repeated, moves particles along these only
+    f.attrs.update(pairing_cycles=len(loops), pairing_longest_cycle=loops[0])
+    if len(chain.recorded) > 1:
+        f["/chain/recorded"] = chain.recorded
+        f["/chain/sequence"] = chain.sequence
+        moves = sorted(chain.pairing)
+        f["/chain/transitions"] = np.array(moves, np.int64).reshape(-1, 2)
+        f["/chain/pairing"] = np.array([chain.pairing[m] for m in moves])
+
+
+def _write_tables(f, rec, chain, s, sch):
+    """The chain's collision tables, in /table (one) or /tables/<r>;
+    returns their TableStores (the memory cache shared among them)."""
+    stores, L = [], len(chain.recorded)
+    for r in chain.recorded.tolist():
+        g = f.create_group("table" if L == 1 else f"tables/{r}")
+        write_table(rec, g, *s.table_key(rec.sample_every), s.chunk_rows,
+                    period=None if rec.recorded_periods == 1 else r)
+        stores.append(TableStore(g, s.chunk_rows, whole_slots=sch.whole_slots,
+                                 cache_bytes=s.cache_bytes // L, prepare=sch.prepare))
+    return stores
 
 
 def _put(f, name, data, units, meaning=None, shape=None):

@@ -48,6 +48,8 @@ UNITS = {
     "/record/t0/position": "m", "/record/t0/temperature": "K",
     "/record/t1/position": "m", "/record/t1/temperature": "K",
     "/record/positions/time": "s", "/record/positions/position": "m",
+    "/record/boundaries/time": "s", "/record/boundaries/position": "m",
+    "/record/boundaries/temperature": "K",
     "/reference/time": "s", "/reference/temperature": "K",
     "/reference/position": "m",
 }
@@ -77,10 +79,12 @@ TIME_TOLERANCE = 1e-3
 
 @dataclasses.dataclass
 class Recording:
-    """One recorded period, in memory except for the contact rows.
+    """A recording of R >= 1 consecutive periods [t0, t1], in memory
+    except for the contact rows.
 
     Shapes: N particles, S contact samples.  Temperatures are None for a
-    motion-only file.
+    motion-only file.  Boundary r (0..R) is t0 + r tau: boundary 0 is t0,
+    boundary R is t1.
     """
     path: str
     dt: float                       # s, DEM time step
@@ -102,6 +106,9 @@ class Recording:
     identity: str = ""              # recording_id, or a fingerprint of its content
     scene: str = ""
     offsets: np.ndarray | None = None   # (S + 1,) int: sample s's rows are [off[s], off[s + 1])
+    recorded_periods: int = 1       # R
+    inner_x: np.ndarray | None = None   # (R - 1, N, 3) m, positions at boundaries 1..R-1
+    inner_T: np.ndarray | None = None   # (R - 1, N) K
 
     @property
     def n(self) -> int:
@@ -113,8 +120,26 @@ class Recording:
 
     @property
     def tau(self) -> float:
-        """Length of the recorded period, s."""
-        return self.t1 - self.t0
+        """Length of one recorded period, s: (t1 - t0) / R."""
+        return (self.t1 - self.t0) / self.recorded_periods
+
+    def boundary_position(self, r):
+        """(N, 3) m, the positions at boundary r = 0..R."""
+        return self.x0 if r == 0 else self.x1 if r == self.recorded_periods else self.inner_x[r - 1]
+
+    def boundary_temperature(self, r):
+        """(N,) K, the temperatures at boundary r = 0..R (None: motion only)."""
+        if not self.thermal:
+            return None
+        return self.T0 if r == 0 else self.T1 if r == self.recorded_periods else self.inner_T[r - 1]
+
+    def period_samples(self, r):
+        """(a, b): the contact samples [a, b) of recorded period r = 0..R-1,
+        those taken in [t0 + r tau, t0 + (r + 1) tau)."""
+        spacing = self.sample_every * self.dt
+        edge = [math.ceil(q * self.tau / spacing - TIME_TOLERANCE) for q in (r, r + 1)]
+        last = len(self.sample_time)
+        return min(edge[0], last), last if r == self.recorded_periods - 1 else min(edge[1], last)
 
     def contacts(self, start: int = 0, stop: int | None = None):
         """Contact rows [start, stop) as (sample, i, j, conductance) arrays,
@@ -324,7 +349,38 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
                 rec.n_contact_rows = min(lengths)
         rid = f.attrs.get("recording_id")
         rec.identity = str(rid) if rid is not None else fingerprint(x0, x1, rec.T0, rec.T1)
+        _check_boundaries(c, rec)
         return rec
+
+
+def _check_boundaries(c, rec):
+    """attr recorded_periods R (default 1) and, for R >= 2, the state at
+    the R - 1 inner boundaries t0 + r tau."""
+    if "recorded_periods" not in c.f.attrs:
+        return
+    R = c.number("recorded_periods", integer=True)
+    if R < 1:
+        raise c.error("root attribute 'recorded_periods'", f"must be >= 1, got {R}")
+    rec.recorded_periods = R
+    if R == 1:
+        return
+    names = ["/record/boundaries/time", "/record/boundaries/position"] + (
+        ["/record/boundaries/temperature"] if rec.thermal else [])
+    for name in names:
+        if name not in c.f:
+            raise RecordingError(f"{rec.path}: missing dataset '{name}' (a recording of "
+                                 f"recorded_periods = {R} periods needs the inner boundaries)")
+    want = R - 1 if rec.complete else min(R - 1, len(c.f[names[0]]))
+    t = c.array(names[0], (want,)).astype(float)
+    expected = rec.t0 + rec.tau * np.arange(1, want + 1)
+    off = np.abs(t - expected) > TIME_TOLERANCE * rec.tau
+    if off.any():
+        k = int(np.flatnonzero(off)[0])
+        raise c.error(names[0], f"boundary {k + 1} at {t[k]} s, not t0 + {k + 1} tau = "
+                                f"{expected[k]} s (tau = (t1 - t0) / recorded_periods)")
+    rec.inner_x = c.array(names[1], (want, rec.n, 3)).astype(float)
+    if rec.thermal:
+        rec.inner_T = c.array(names[2], (want, rec.n)).astype(float)
 
 
 def _check_samples(c, rec):
@@ -383,9 +439,12 @@ class RecordingWriter:
         self._put("/record/t1/position", np.full((n, 3), np.nan))
         self._grow("/record/positions/time", (), float)
         self._grow("/record/positions/position", (n, 3), float)
+        self._grow("/record/boundaries/time", (), float)
+        self._grow("/record/boundaries/position", (n, 3), float)
         if self.thermal:
             self._put("/record/t0/temperature", np.asarray(T0, float))
             self._put("/record/t1/temperature", nan)
+            self._grow("/record/boundaries/temperature", (n,), float)
             self._grow("/record/sample_time", (), float)
             for k, dt in (("sample", np.int32), ("i", np.int32), ("j", np.int32),
                           ("conductance", float), ("overlap", float)):
@@ -429,6 +488,13 @@ class RecordingWriter:
     def add_position(self, t, x):
         self._append("/record/positions/position", np.asarray(x, float)[None])
         self._append("/record/positions/time", [t])
+
+    def add_boundary(self, t, x, T=None):
+        """The state at an inner boundary t0 + r tau (r = 1..R-1)."""
+        self._append("/record/boundaries/position", np.asarray(x, float)[None])
+        if self.thermal:
+            self._append("/record/boundaries/temperature", np.asarray(T, float)[None])
+        self._append("/record/boundaries/time", [t])
 
     def set_t1(self, x1, T1=None):
         self.f["/record/t1/position"][...] = x1

@@ -59,6 +59,7 @@ SCHEMA = {
         "settle": (float, "s", lambda v: v >= 0),
         "spin_up": (float, "rotations", lambda v: v >= 0),
         "tau": (float, "rotations", lambda v: v > 0),
+        "recorded_periods": (int, "", lambda v: v >= 1),
         "sample_every": (int, "DEM steps", lambda v: v >= 1),
         "position_every": (int, "DEM steps", lambda v: v >= 1),
         "reference_periods": (int, "", lambda v: v >= 0),
@@ -73,8 +74,12 @@ SCHEMA = {
 #: yardstick of chaos; 0: none)
 #: time.perturb_at: when ("t0", or "t1": after the recorded period, so that
 #: the twin's reference periods start where the extrapolation starts);
-#: time.twin: which of independent perturbation vectors (0, 1, 2, ...)
-DEFAULTS = {"time.perturbation": 0.0, "time.perturb_at": "t0", "time.twin": 0}
+#: time.twin: which of independent perturbation vectors (0, 1, 2, ...);
+#: time.recorded_periods: R consecutive periods of length tau recorded in
+#: [t0, t1] (t1 = t0 + R tau), each with its boundary state, for an
+#: extrapolation that chains them
+DEFAULTS = {"time.perturbation": 0.0, "time.perturb_at": "t0", "time.twin": 0,
+            "time.recorded_periods": 1}
 
 #: DEM step as a fraction of the Rayleigh time, above which a scene is refused.
 #: Measured: the paper's drum (Hertz-Mindlin, restitution 0.2, r = 5 mm)
@@ -197,6 +202,7 @@ def _derive(scene):
         "spin_up_steps": _steps(t["spin_up"] * period, dt),
         "tau_steps": tau_steps,
         "tau": tau_steps * dt,                               # s
+        "record_steps": tau_steps * t["recorded_periods"],   # [t0, t1]
         "fill_fraction": p["count"] * volume / 0.6 / (math.pi * d["radius"] ** 2 * d["length"]),
     }
 

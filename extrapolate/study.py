@@ -30,6 +30,7 @@ import h5py
 import numpy as np
 
 from . import motion
+from .chain import Chain
 from .compare import Series, compare_series, load_series, recorded_period_error
 from .extrapolation import Settings, periods, replay_table, slot_seconds, write_table
 from .outputs import refuse_overwrite, replacing
@@ -94,7 +95,7 @@ def _extrapolate(rec, f_ext, store, sch, count):
     recorded = replay_table(rec.T0, store, sch)
     T, x = [], []
     t = time.perf_counter()
-    for _, p, Tk in periods(rec.T1, f_ext, store, sch, count):
+    for _, _, p, Tk in periods(rec.T1, Chain.single(f_ext, count), [store], sch):
         T.append(Tk.copy())
         x.append(motion.place(rec.x1, p))
     seconds = time.perf_counter() - t

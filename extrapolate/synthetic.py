@@ -37,7 +37,7 @@ def drum_bed(n, radius=0.005, rng=None, fill=0.4, length_over_radius=10.0):
 def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
               density=2500.0, specific_heat=840.0, conductivity=100.0,
               mean_duration=15.0, coordination=4.0, jitter=0.3,
-              conductance=None, thermal=True, rng=0, dtype=np.float64):
+              conductance=None, thermal=True, rng=0, dtype=np.float64, periods=1):
     """Write a synthetic recording to path and return the written arrays.
 
     n particles, samples contact samples of sample_every DEM steps of dt (s);
@@ -45,7 +45,11 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
     2 (k1 + k2) r1 r2 / (r1 + r2) = 2 k r); jitter: random displacement at t1,
     in radii, on top of a random exchange of places.
     dtype: float type of the stored arrays (float32 to test conversion).
+    periods: R recorded periods of samples / R samples each, the bed
+    exchanging places (and jittering) again at every boundary.
     """
+    if samples % periods:
+        raise ValueError(f"samples ({samples}) must be a multiple of periods ({periods})")
     rng = np.random.default_rng(rng)
     x0, R = drum_bed(n, radius, rng)
     mass = np.full(n, density * 4 / 3 * np.pi * radius**3)
@@ -79,7 +83,11 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
     t0 = 1.0
     t1 = t0 + samples * sample_every * dt
     attrs = {"dt": dt, "t0": t0, "t1": t1, "sample_every": sample_every,
-             "scene": '{"synthetic": true}'}
+             "scene": '{"synthetic": true}', "recorded_periods": periods}
+    xb = [x0, x1]          # the state at boundaries 0..R
+    for _ in range(periods - 1):
+        xb.append(xb[-1][rng.permutation(n)] + jitter * radius * rng.standard_normal((n, 3)))
+    x1 = xb[-1]
     particles = {"radius": np.full(n, radius, dtype), "mass": mass.astype(dtype),
                  "body_id": np.arange(n) + 1}
     if thermal:
@@ -87,20 +95,28 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
         from .replay import replay
         particles["heat_capacity"] = C.astype(dtype)
         particles["conductivity"] = np.full(n, conductivity, dtype)
-        table = build_table(sample, ci, cj, ch, max_slots=1)
-        T1, _ = replay(T0, C, table, sample_every * dt, "dem")
+        Tb = [T0]
+        for r in range(1, periods + 1):
+            rows = sample < r * samples // periods
+            table = build_table(sample[rows], ci[rows], cj[rows], ch[rows], max_slots=1)
+            Tb.append(replay(T0, C, table, sample_every * dt, "dem")[0])
+        T1 = Tb[-1]
     w = RecordingWriter(path, particles, attrs, x0.astype(dtype),
                         T0.astype(dtype) if thermal else None)
     if thermal:
         w.add_samples(t0 + np.arange(samples) * sample_every * dt, sample, ci, cj, ch,
                       np.zeros(len(ch)))
+    for r in range(1, periods):
+        w.add_boundary(t0 + r * (t1 - t0) / periods, xb[r].astype(dtype),
+                       Tb[r].astype(dtype) if thermal else None)
+    if thermal:
         w.set_t1(x1.astype(dtype), T1.astype(dtype))
     else:
         w.set_t1(x1.astype(dtype))
     w.close()
-    out = dict(x0=x0, x1=x1, C=C, sample=sample, i=ci, j=cj, H=ch, T0=T0)
+    out = dict(x0=x0, x1=x1, C=C, sample=sample, i=ci, j=cj, H=ch, T0=T0, xb=xb)
     if thermal:
-        out["T1"] = T1
+        out["T1"], out["Tb"] = T1, Tb
     return out
 
 

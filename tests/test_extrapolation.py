@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from extrapolate import motion, synthetic
+from extrapolate.chain import Chain
 from extrapolate.cli import main
 from extrapolate.extrapolation import Settings, periods, run
 from extrapolate.recording import RecordingError, read_recording
@@ -14,7 +15,7 @@ from extrapolate.recording import RecordingError, read_recording
 
 def roles(fext, k):
     """P_k from the period kernel (motion only)."""
-    return [p for kk, p, _ in periods(None, fext, None, None, k)][k]
+    return [p for kk, _, p, _ in periods(None, Chain.single(fext, k), [None], None)][k]
 
 
 @pytest.fixture(scope="module")

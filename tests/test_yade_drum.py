@@ -269,3 +269,22 @@ def test_contacts_from_positions_are_yades_interactions(tmp_path):
     assert h["steps"] == 2000 and min(h["contacts"]) > 100      # a packed, moving bed
     assert h["rebuilds"] > 1                                    # the Verlet list was renewed
     assert h["refused"] == [True, True]
+
+
+def test_recorded_periods_are_the_dems_consecutive_periods(tiny, tmp_path):
+    """time.recorded_periods = 2 records the same trajectory (bit for bit)
+    over two periods: its inner boundary is the single recording's t1, its
+    t1 the single recording's first reference period; its two tables
+    replayed in order with the DEM's scheme give its T(t1) to round-off."""
+    out = tmp_path / "r2.h5"
+    yade(DRUM, TINY, out, "time.recorded_periods=2", "time.reference_periods=1")
+    a, b = read_recording(tiny), read_recording(out)
+    assert b.recorded_periods == 2 and np.isclose(b.tau, a.tau) and np.isclose(b.t1, a.t1 + a.tau)
+    np.testing.assert_array_equal(b.boundary_position(1), a.x1)
+    np.testing.assert_array_equal(b.boundary_temperature(1), a.T1)
+    with h5py.File(tiny) as f:
+        np.testing.assert_array_equal(b.x1, f["/reference/position"][1])
+        np.testing.assert_array_equal(b.T1, f["/reference/temperature"][1])
+    assert b.period_samples(0) == (0, len(a.sample_time))
+    attrs = run(out, tmp_path / "x.h5", Settings(periods=2, scheme="dem"), progress=False)
+    assert attrs["chain"] == "random" and attrs["recorded_period_max_error"] < 1e-9

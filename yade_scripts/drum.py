@@ -332,7 +332,8 @@ def open_recording(out, path, sc, sids, T0, seconds_until_t0):
     if conduction:
         particles["heat_capacity"] = particles["mass"] * p["specific_heat"]
         particles["conductivity"] = np.full(n, p["conductivity"])
-    attrs = {"dt": O.dt, "t0": O.time, "t1": O.time + der["tau_steps"] * O.dt,
+    attrs = {"dt": O.dt, "t0": O.time, "t1": O.time + der["record_steps"] * O.dt,
+             "recorded_periods": tm["recorded_periods"],
              "sample_every": tm["sample_every"] if conduction else 1,
              "scene": scenes.to_json(sc), "scene_file": os.path.abspath(path),
              "tau_rotations": tm["tau"], "perturbation": tm["perturbation"],
@@ -344,7 +345,8 @@ def open_recording(out, path, sc, sids, T0, seconds_until_t0):
 
 def record(sc, sids, writer, timing):
     """[t0, t1]: contacts every sample_every steps (with conduction) and
-    positions every position_every steps, then the state at t1.
+    positions every position_every steps, over R = time.recorded_periods
+    periods, the state at each inner boundary t0 + r tau, then at t1.
     Returns (x1, T1): positions (m) and temperatures (K, None without
     conduction) at t1."""
     der, tm = sc["derived"], sc["time"]
@@ -362,7 +364,11 @@ def record(sc, sids, writer, timing):
     O.engines = engines + [PyRunner(iterPeriod=tm["position_every"], initRun=True,
                                     command="record_position()", label="positions_runner")]
     wall = time.monotonic()
-    run_phase("record [t0, t1]", der["tau_steps"])
+    R = tm["recorded_periods"]
+    for r in range(1, R + 1):
+        run_phase("record [t0, t1]" if R == 1 else f"record period {r}/{R}", der["tau_steps"])
+        if r < R:
+            writer.add_boundary(O.time, *snapshot(sc, sids, conduction))
     timing["seconds_record"] = time.monotonic() - wall
     O.engines = [e for e in O.engines if e.label not in ("recorder_runner", "positions_runner")]
     if recorder is not None:
