@@ -21,7 +21,8 @@ STUDY_NAME  ?= study
 
 VALIDATE_SCENE   ?= scenes/tiny.toml
 VALIDATE_OUT     ?= out/validate
-VALIDATE_SET     ?= particles.conductivity=10.0 time.tau=0.5
+VALIDATE_SET     ?= particles.conductivity=10.0 time.tau=0.5 time.recorded_periods=4
+VALIDATE_CHAINS  ?= random cycle none
 VALIDATE_PERIODS ?= 60
 VALIDATE_TWINS   ?= 1 2 3 4
 VALIDATE_CELLS   ?= 10
@@ -86,10 +87,11 @@ bench-record: install
 bench-extrapolate: install
 	$(PY) benchmarks/bench_extrapolate.py
 
-# How far to trust long extrapolations: the full DEM over $(VALIDATE_PERIODS)
-# periods and its twins perturbed at t1 by 1e-7 m (independent vectors), two
-# runs at a time; then the extrapolation over as many periods, compared with
-# the DEM and the twins' envelope; the figure.
+# How far to trust long extrapolations: the full DEM (recording 4 periods) over
+# $(VALIDATE_PERIODS) periods and its twins perturbed at t1 by 1e-7 m
+# (independent vectors), two runs at a time; then one extrapolation per chain
+# mode over as many periods, each compared with the DEM and the twins'
+# envelope; the figure.
 validate: install
 	mkdir -p $(VALIDATE_OUT)
 	printf '%s\n' 0 $(VALIDATE_TWINS) | xargs -P 2 -I{} sh -c '\
@@ -98,11 +100,12 @@ validate: install
 	  $(YADE) yade_scripts/drum.py $(VALIDATE_SCENE) $(VALIDATE_OUT)/$$f.h5 $(VALIDATE_SET) \
 	    time.reference_periods=$(VALIDATE_PERIODS) $$extra > $(VALIDATE_OUT)/$$f.log 2>&1 \
 	  || { echo "DEM run $$f failed: see $(VALIDATE_OUT)/$$f.log"; exit 255; }'
-	$(PY) -m extrapolate run $(VALIDATE_OUT)/recording.h5 --periods $(VALIDATE_PERIODS) \
-	  -o $(VALIDATE_OUT)/extrapolation.h5 --quiet
-	$(PY) -m extrapolate compare $(VALIDATE_OUT)/recording.h5 $(VALIDATE_OUT)/extrapolation.h5 \
-	  $(foreach k,$(VALIDATE_TWINS),--twin $(VALIDATE_OUT)/twin$(k).h5) --cells $(VALIDATE_CELLS) \
-	  --cell-counts 5 10 20 40 \
-	  --report $(VALIDATE_OUT)/report.json
-	$(PY) figures/validate.py $(VALIDATE_OUT)
+	for c in $(VALIDATE_CHAINS); do \
+	  $(PY) -m extrapolate run $(VALIDATE_OUT)/recording.h5 --periods $(VALIDATE_PERIODS) \
+	    --chain $$c -o $(VALIDATE_OUT)/extrapolation-$$c.h5 --quiet > $(VALIDATE_OUT)/run-$$c.json && \
+	  $(PY) -m extrapolate compare $(VALIDATE_OUT)/recording.h5 $(VALIDATE_OUT)/extrapolation-$$c.h5 \
+	    $(foreach k,$(VALIDATE_TWINS),--twin $(VALIDATE_OUT)/twin$(k).h5) --cells $(VALIDATE_CELLS) \
+	    --cell-counts 5 10 20 40 --report $(VALIDATE_OUT)/report-$$c.json > /dev/null || exit 1; \
+	done
+	$(PY) figures/validate.py $(VALIDATE_OUT) $(VALIDATE_CHAINS)
 

@@ -1,20 +1,20 @@
 """Chaining recorded periods: which table each extrapolated period replays.
 
-A recording of R consecutive periods (scene key ``time.recorded_periods``)
-gives R collision tables, one per recorded period r (its contacts in
-[t0 + r tau, t0 + (r + 1) tau]).  An extrapolation replays L of them
-(``recorded``, the recorded period of each table) in an order
-(``sequence``), moving from the end of the table a just replayed to the start
-of the next one b by an optimal pairing of the positions there.  Where b is
-the period the DEM itself recorded after a, the pairing is the identity:
-the chain goes on as the DEM went on.
+A recording of R consecutive periods of length tau (scene key
+``time.recorded_periods``) is cut, from its end, into tables of `group`
+recorded periods each (an extrapolated period of group x tau): table q
+holds the contacts of its span [s_q, e_q) of recorded periods.  An
+extrapolation replays them in an order (``sequence``), moving from the end
+of the table a just replayed to the start of the next one b by an optimal
+pairing of the positions there.  Where b starts where a ends, the pairing
+is the identity: the chain goes on as the DEM went on.
 
 Modes:
 
-- ``none``: the last recorded period alone, repeated (its own pairing, from
-  its end at t1 to its start): one map, applied every period, as with R = 1;
-- ``cycle``: the R periods in their recorded order, again and again: the
-  one map of the whole recording, seen at every tau;
+- ``none``: the last table alone, repeated (its own pairing, from its end
+  at t1 to its start): one map, applied every period, as with R = 1;
+- ``cycle``: the tables in their recorded order, again and again: the one
+  map of the whole recording, seen at every period;
 - ``random``: each period a table drawn at random (seeded), so that the
   particles are not moved along the cycles of one permutation only.
 """
@@ -31,30 +31,30 @@ MODES = ("random", "cycle", "none")
 
 @dataclasses.dataclass
 class Chain:
-    """recorded : (L,) int, the recorded period of each table.
+    """spans : (L, 2) int, the recorded periods [s, e) of each table.
     sequence : (K,) int, the table (0..L-1) replayed in period k = 1..K.
     pairing : {(a, b): (N,) int}, from the end of table a to the start of
         table b (f[j] = i: the particle at place i takes place j); present
         for every transition of the sequence, and for (L - 1, 0).
     The extrapolation starts at t1, the end of table L - 1."""
-    recorded: np.ndarray
+    spans: np.ndarray
     sequence: np.ndarray
     pairing: dict
 
     @classmethod
     def single(cls, f_ext, count):
         """One table, repeated `count` times with the pairing f_ext."""
-        return cls(np.array([0]), np.zeros(count, np.int64), {(0, 0): np.asarray(f_ext)})
+        return cls(np.array([[0, 1]]), np.zeros(count, np.int64), {(0, 0): np.asarray(f_ext)})
 
     @property
     def first_map(self):
         """The pairing from the end of the last table to the start of the
         first: with one table, the map applied every period."""
-        return self.pairing[len(self.recorded) - 1, 0]
+        return self.pairing[len(self.spans) - 1, 0]
 
     def transitions(self):
         """(a, b) of each period k = 1..K."""
-        prev = np.concatenate([[len(self.recorded) - 1], self.sequence[:-1]])
+        prev = np.concatenate([[len(self.spans) - 1], self.sequence[:-1]])
         return list(zip(prev.tolist(), self.sequence.tolist()))
 
 
@@ -76,18 +76,29 @@ def sequence(mode, tables, count, seed=0):
     return np.zeros(count, np.int64)
 
 
-def build(rec, mode, count, seed=0):
-    """The Chain of `count` periods over the recording `rec` (a
-    Recording) in `mode`, with every pairing it needs (optimal, within
-    radius and material groups)."""
-    R = rec.recorded_periods
-    recorded = np.arange(R) if mode != "none" else np.array([R - 1])
-    chain = Chain(recorded, sequence(mode, len(recorded), count, seed), {})
+def spans(recorded_periods, group, mode):
+    """(L, 2) int: the tables' spans [s, e) of `group` recorded periods,
+    cut from the end of a recording of `recorded_periods` (the first
+    R mod group periods left out); mode none keeps the last alone."""
+    if not 1 <= group <= recorded_periods:
+        raise ValueError(f"a period of {group} recorded periods does not fit a recording "
+                         f"of {recorded_periods}")
+    ends = recorded_periods - group * np.arange(recorded_periods // group)[::-1]
+    out = np.column_stack([ends - group, ends])
+    return out[-1:] if mode == "none" else out
+
+
+def build(rec, mode, count, seed=0, group=1):
+    """The Chain of `count` periods of `group` recorded periods over the
+    recording `rec` (a Recording) in `mode`, with every pairing it needs
+    (optimal, within radius and material groups)."""
+    sp = spans(rec.recorded_periods, group, mode)
+    chain = Chain(sp, sequence(mode, len(sp), count, seed), {})
     groups = groups_of(rec.radius, rec.material)
-    for a, b in sorted(set(chain.transitions()) | {(len(recorded) - 1, 0)}):
-        if recorded[b] == recorded[a] + 1:
+    for a, b in sorted(set(chain.transitions()) | {(len(sp) - 1, 0)}):
+        if sp[b, 0] == sp[a, 1]:
             chain.pairing[a, b] = np.arange(rec.n)
         else:
-            chain.pairing[a, b] = pair(rec.boundary_position(recorded[a] + 1),
-                                       rec.boundary_position(recorded[b]), groups)
+            chain.pairing[a, b] = pair(rec.boundary_position(sp[a, 1]),
+                                       rec.boundary_position(sp[b, 0]), groups)
     return chain

@@ -66,6 +66,10 @@ def parser():
                         "each period replays one of them drawn at random (seeded); cycle: "
                         "them in their recorded order; none: the last one alone, with its "
                         "own pairing; auto: random with R >= 2 (default %(default)s)")
+    r.add_argument("--group", type=_positive_int, default=D.group, metavar="M",
+                   help="extrapolated period (pairing period) of M recorded periods: tables "
+                        "of M consecutive recorded periods each, cut from the recording's "
+                        "end (default %(default)s)")
     r.add_argument("--chain-seed", type=int, default=D.seed, metavar="SEED",
                    help="seed of the random chain (default %(default)s)")
     r.add_argument("--save-every", type=_positive_int, default=D.save_every, metavar="S",
@@ -99,13 +103,24 @@ def parser():
     c.add_argument("--json", action="store_true", help="print the report as JSON")
     c.add_argument("--report", metavar="FILE", help="also write the report as JSON to FILE")
 
-    st = sub.add_parser("study", help="what accuracy costs: sweep n, maximum duration, scheme",
-                        description="For each recording (one per pairing period, with "
-                                    "reference periods; recorded finely, e.g. time.sample_every=1) "
-                                    "and each grid point, extrapolate over the reference periods "
-                                    "and compare with the DEM. Writes a CSV, prints the Pareto "
-                                    "points and a recommendation.")
-    st.add_argument("recordings", nargs="+", help="recordings, one per pairing period")
+    st = sub.add_parser("study", help="what accuracy costs: sweep pairing period, chain, n, "
+                                      "maximum duration, scheme",
+                        description="For each recording (with reference periods; recorded "
+                                    "finely, e.g. time.sample_every=1; several recorded periods "
+                                    "serve longer pairing periods and chains) and each grid "
+                                    "point, extrapolate over the reference periods and compare "
+                                    "with the DEM and, given twins, with the DEM's own spread. "
+                                    "Writes a CSV, prints the Pareto points and a "
+                                    "recommendation.")
+    st.add_argument("recordings", nargs="+", help="recordings (one, with --twin)")
+    st.add_argument("--twin", metavar="TWIN.h5", action="append", default=[],
+                    help="a twin DEM of the recording perturbed at t1 (repeat for several): "
+                         "observables against the DEM's own spread, and the recommendation")
+    st.add_argument("--groups", type=_positive_int, nargs="+", default=None, metavar="M",
+                    help="pairing periods of M recorded periods (default 1 2 4, those the "
+                         "recording holds)")
+    st.add_argument("--chains", nargs="+", choices=chains.MODES, default=None,
+                    help="chain modes (default none random)")
     st.add_argument("--csv", required=True, help="CSV file to write (one row per point)")
     st.add_argument("--grid", choices=("full", "small"), default="full",
                     help="full: n 1 2 5 10 20, maximum duration 1 5 10 20 50 100 none steps, "
@@ -240,20 +255,26 @@ def _command(args):
                   f"average: cell means are noise; use fewer --cells", file=sys.stderr)
         return 0
     if args.command == "study":
-        grid = study.GRID if args.grid == "full" else {
-            "sample_factor": (1, 5), "max_duration": (1, 10, None), "scheme": tuple(SCHEMES)}
+        grid = dict(study.GRID) if args.grid == "full" else dict(
+            study.GRID, sample_factor=(1, 5), max_duration=(1, 10, None))
+        if args.groups:
+            grid["group"] = tuple(args.groups)
+        if args.chains:
+            grid["chain"] = tuple(args.chains)
         rows = study.study(args.recordings, grid, args.cells, args.seed, args.csv,
-                           args.workers, progress=lambda m: print(m, file=sys.stderr))
+                           args.workers, progress=lambda m: print(m, file=sys.stderr),
+                           twins=args.twin)
         cost = "seconds_per_rotation" if all(np.isfinite(r["seconds_per_rotation"])
                                              for r in rows) else "seconds_per_period"
         front = study.pareto([r[cost] for r in rows], [r["eps_rel_mean"] for r in rows])
         print(f"Pareto points ({cost} against mean eps_rel):")
         for r in sorted((r for r, k in zip(rows, front) if k), key=lambda r: r[cost]):
-            print(f"  tau {r['pairing_period_s']:.3g} s, n {r['sample_factor']}, max "
-                  f"{r['max_duration']}, {r['scheme']}: {r[cost]:.3g} s, "
+            print(f"  {study.setting(r)}: {r[cost]:.3g} s, "
                   f"eps_rel {r['eps_rel_mean']:.2%} (worst {r['eps_rel_worst']:.2%}), "
                   f"recorded period {r['recorded_max_error_K']:.3g} K")
         print("\n".join(study.recommend(rows, cost=cost)))
+        if args.twin:
+            print(study.recommend_within_spread(rows))
         return 0
     if args.command == "vtk":
         name = args.name or os.path.splitext(os.path.basename(args.file))[0]
@@ -271,7 +292,7 @@ def _command(args):
                         sample_factor=Settings.sample_factor if factor is None else factor,
                         max_duration=args.max_duration, scheme=args.scheme,
                         save_every=args.save_every, chunk_rows=args.chunk_rows,
-                        chain=args.chain, seed=args.chain_seed)
+                        chain=args.chain, seed=args.chain_seed, group=args.group)
     attrs = run(args.recording, args.output, settings, progress=not args.quiet)
     shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
              if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured",

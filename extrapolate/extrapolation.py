@@ -41,11 +41,12 @@ class Settings:
     save_every: int = 1           # store every s-th period boundary (and the last)
     chunk_rows: int = 1 << 22     # table rows per chunk in the replay
     cache_bytes: int = 1 << 30    # keep the tables in memory if no larger (all together)
-    chain: str = "auto"           # chains.MODES, or auto: random with R >= 2 recorded periods
+    chain: str = "auto"           # chains.MODES, or auto: random with R >= 2 tables
+    group: int = 1                # recorded periods per extrapolated period (and table)
     seed: int = 0                 # of the random chain
 
     def check(self):
-        for name in ("sample_factor", "save_every", "chunk_rows"):
+        for name in ("sample_factor", "save_every", "chunk_rows", "group"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.periods < 0:
@@ -59,6 +60,9 @@ class Settings:
         if not rec.complete:
             raise RecordingError(f"{rec.path}: the recording is incomplete "
                                  "(the run stopped before t1); nothing to extrapolate")
+        if self.group > rec.recorded_periods:
+            raise ValueError(f"--group {self.group} is longer than the {rec.recorded_periods} "
+                             f"recorded periods of {rec.path}")
         if rec.thermal and self.sample_factor > len(rec.sample_time):
             raise ValueError(f"--sample-factor {self.sample_factor} is larger than the "
                              f"{len(rec.sample_time)} contact samples of {rec.path}")
@@ -77,12 +81,13 @@ def slot_seconds(rec, sample_factor):
     return rec.sample_every * sample_factor * rec.dt
 
 
-def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22, period=None):
+def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22, span=None):
     """Build the collision table of `rec` into the HDF5 group `group`,
     window by window (memory: one window's rows and the pieces not yet
-    handed out); returns the rows written.  period: the recorded period
-    r = 0..R-1 whose contacts make the table (None: all of [t0, t1])."""
-    a, b = (0, len(rec.offsets) - 1) if period is None else rec.period_samples(period)
+    handed out); returns the rows written.  span: the recorded periods
+    [s, e) whose contacts make the table (None: all of [t0, t1])."""
+    a, b = ((0, len(rec.offsets) - 1) if span is None else
+            (rec.period_samples(span[0])[0], rec.period_samples(span[1] - 1)[1]))
     offsets = rec.offsets[a:b + 1]
 
     def contacts(start, stop):               # the period's rows, its samples from 0
@@ -92,8 +97,8 @@ def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22, period
     writer = TableWriter(group, slot_seconds(rec, sample_factor),
                          expected_rows=(offsets[-1] - offsets[0]) // sample_factor + 1,
                          sample_factor=sample_factor, max_slots=max_slots)
-    if period is not None:
-        group.attrs["recorded_period"] = period
+    if span is not None:
+        group.attrs["recorded_periods"] = np.asarray(span)
     for part in stream_table(contacts, offsets, sample_factor, max_slots,
                              chunk_rows, n_particles=rec.n):
         writer.append(part)
@@ -122,7 +127,7 @@ def periods(T1, chain, stores, scheme):
     updated in place: copy it to keep it), or None.
     """
     T = None if T1 is None else np.array(T1, np.float64)
-    a = len(chain.recorded) - 1
+    a = len(chain.spans) - 1
     p = np.arange(len(chain.first_map))
     yield 0, a, p, T
     for k, b in enumerate(chain.sequence.tolist(), 1):
@@ -147,25 +152,27 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
     refuse_overwrite([recording_path], [out_path])
     rec = read_recording(recording_path)
     s.check_for(rec)
-    mode = chains.mode_for(s.chain, rec.recorded_periods)
+    mode = chains.mode_for(s.chain, rec.recorded_periods // s.group)
+    tau = s.group * rec.tau
     saved = sorted(set(range(0, s.periods + 1, s.save_every)) | {s.periods})
     seconds = {}
     with replacing(out_path) as tmp, h5py.File(tmp, "w") as f:
         f.attrs.update({"recording": str(recording_path), "recording_id": rec.identity,
                         "periods": s.periods, "sample_factor": s.sample_factor,
-                        "scheme": s.scheme, "pairing_period": rec.tau, "t1": rec.t1,
+                        "scheme": s.scheme, "pairing_period": tau, "t1": rec.t1,
                         "max_duration_steps": -1 if s.max_duration is None else s.max_duration,
-                        "recorded_periods": rec.recorded_periods, "chain": mode,
+                        "recorded_periods": rec.recorded_periods, "group": s.group,
+                        "chain": mode,
                         "seed": s.seed, "complete": False})
         with _timed(seconds, "pairing"):
-            chain = chains.build(rec, mode, s.periods, s.seed)
+            chain = chains.build(rec, mode, s.periods, s.seed, s.group)
         _write_chain(f, rec, chain)
         _put(f, "/particles/radius", rec.radius, "m")
         f["/periods/k"] = np.array(saved)
-        _put(f, "/periods/time", rec.t1 + rec.tau * np.array(saved, float), "s")
+        _put(f, "/periods/time", rec.t1 + tau * np.array(saved, float), "s")
         pos = _put(f, "/periods/position", None, "m", shape=(len(saved), rec.n, 3))
-        ends = [rec.boundary_position(r + 1) for r in chain.recorded]
-        stores = [None] * len(chain.recorded)
+        ends = [rec.boundary_position(e) for _, e in chain.spans]
+        stores = [None] * len(chain.spans)
         sch = temp = None
         if rec.thermal:
             temp = _put(f, "/periods/temperature", None, "K", shape=(len(saved), rec.n))
@@ -175,7 +182,7 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
             f.attrs["table_rows"] = sum(t.rows for t in stores)
             with _timed(seconds, "recorded_period"):
                 # the recorded periods of the tables, in order, from the DEM's T at their start
-                T = rec.boundary_temperature(chain.recorded[0])
+                T = rec.boundary_temperature(chain.spans[0, 0])
                 for store in stores:
                     T = replay_table(T, store, sch)
             unhonoured, warning = sch.unhonoured, sch.warning()   # of one pass over the tables
@@ -211,9 +218,9 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
             # the slowest decay: seen in the late periods and, for small beds
             # repeating one map, the map's second eigenvalue
             f.attrs["spread_decay_per_period"] = decay_per_period(spreads)
-            L = len(chain.recorded)
+            L = len(chain.spans)
             if rec.n <= SPECTRUM_PARTICLES and mode != "random":
-                one_map = chains.Chain(chain.recorded, np.arange(L), chain.pairing)
+                one_map = chains.Chain(chain.spans, np.arange(L), chain.pairing)
                 lam = second_eigenvalue(
                     lambda T: list(periods(T, one_map, stores, sch))[-1][3], rec.n)
                 f.attrs["period_map_second_eigenvalue"] = lam ** (1 / L)
@@ -228,12 +235,12 @@ def _write_chain(f, rec, chain):
     _put(f, "/pairing/f_ext", f_ext, "1", meaning=(
         "f_ext[j] = i: particle i, at t1, takes the place particle j had at the start of the "
         "first table and plays j's recorded role in the next period"))
-    start = rec.boundary_position(chain.recorded[0])
+    start = rec.boundary_position(chain.spans[0, 0])
     _put(f, "/pairing/distance", np.linalg.norm(rec.x1[f_ext] - start, axis=1), "m")
     loops = cycles(f_ext)        # one map, repeated, moves particles along these only
     f.attrs.update(pairing_cycles=len(loops), pairing_longest_cycle=loops[0])
-    if len(chain.recorded) > 1:
-        f["/chain/recorded"] = chain.recorded
+    if len(chain.spans) > 1:
+        f["/chain/spans"] = chain.spans
         f["/chain/sequence"] = chain.sequence
         moves = sorted(chain.pairing)
         f["/chain/transitions"] = np.array(moves, np.int64).reshape(-1, 2)
@@ -243,11 +250,11 @@ def _write_chain(f, rec, chain):
 def _write_tables(f, rec, chain, s, sch):
     """The chain's collision tables, in /table (one) or /tables/<r>;
     returns their TableStores (the memory cache shared among them)."""
-    stores, L = [], len(chain.recorded)
-    for r in chain.recorded.tolist():
-        g = f.create_group("table" if L == 1 else f"tables/{r}")
+    stores, L = [], len(chain.spans)
+    for q, span in enumerate(chain.spans.tolist()):
+        g = f.create_group("table" if L == 1 else f"tables/{q}")
         write_table(rec, g, *s.table_key(rec.sample_every), s.chunk_rows,
-                    period=None if rec.recorded_periods == 1 else r)
+                    span=None if span == [0, rec.recorded_periods] else span)
         stores.append(TableStore(g, s.chunk_rows, whole_slots=sch.whole_slots,
                                  cache_bytes=s.cache_bytes // L, prepare=sch.prepare))
     return stores

@@ -1,19 +1,29 @@
 """What accuracy costs in time: a sweep of the extrapolation's settings.
 
-For each recording (one per pairing period, recorded at every DEM step or
-as finely as wanted: keeping every n-th sample serves every coarser n) and
-each point of the grid (sampling factor n, maximum collision duration,
-scheme), one extrapolation over the recording's reference periods, measured
-in the same process: the errors against the full DEM (Eq. 9 cells, mean and
-worst over the reference periods; Eq. 10), the recorded period's own error
-(replayed from T(t0) against the DEM at t1: what sampling and splitting
-cost, free of the pairing and of chaos), the table's rows and bytes on disk,
-the peak Python-heap memory (tracemalloc) of the replay and of the table's
-build, and the seconds of the build and of the replay per period and per drum
-rotation (the fair cost across pairing periods; give each recording reference
-periods covering the same drum time, so that the errors are over the same
-horizon too).  Each table is built once and replayed by every scheme and
-every point that needs it.  Rows are plain dicts, written as CSV.
+For each recording (recorded at every DEM step or as finely as wanted:
+keeping every n-th sample serves every coarser n) and each point of the grid
+(pairing period as a group of M recorded periods, chain mode among the
+recording's tables, sampling factor n, maximum collision duration, scheme),
+one extrapolation over the recording's reference periods, measured in the
+same process.
+
+Accuracy: the errors against the full DEM (Eq. 9 cells, mean and worst over
+the reference periods; Eq. 10), the recorded periods' own error (replayed
+from the DEM's T at their start against the DEM at t1: what sampling and
+splitting cost, free of the pairing and of chaos), and, given twin DEMs
+(perturbed at t1 by 1e-7 m: the DEM's own spread), observables chaos does
+not scramble: the times the hot/cold gap and std(T) take to fall to 50 and
+25 % of their start, inside the DEM's and the twins' range or not, and
+std(T) at every boundary in twin spreads against the twins' own.
+
+Cost: the table's rows and bytes, the peak Python-heap memory (tracemalloc)
+of the replay and of the table's build, the seconds of the pairing, the
+build and the replay (per period and per drum rotation), and the cost as the
+user pays it: the DEM seconds to make the recording the setting needs
+(until t0, then plain DEM up to the first recorded period it uses, then
+recorded periods) plus the extrapolation's, against the full DEM's to the
+same horizon.  Each table is built once and replayed by every scheme and
+chain that needs it.  Rows are plain dicts, written as CSV.
 """
 from __future__ import annotations
 
@@ -29,50 +39,65 @@ import warnings
 import h5py
 import numpy as np
 
-from . import motion
-from .chain import Chain
-from .compare import Series, compare_series, load_series, recorded_period_error
+from . import chain as chains, motion
+from .compare import Series, compare_series, load_series, recorded_period_error, twin_labels
 from .extrapolation import Settings, periods, replay_table, slot_seconds, write_table
 from .outputs import refuse_overwrite, replacing
-from .pairing import groups_of, pair
 from .recording import RecordingError, read_recording
 from .replay import SCHEMES, scheme
 from .table_store import TableStore, storage_bytes
 
 #: the issue's grid: sampling factors, maximum durations (DEM steps; None:
-#: collisions kept whole) and schemes
+#: collisions kept whole), schemes, groups of recorded periods per pairing
+#: period and chain modes (those a recording cannot give are left out)
 GRID = {"sample_factor": (1, 2, 5, 10, 20), "max_duration": (1, 5, 10, 20, 50, 100, None),
-        "scheme": tuple(SCHEMES)}
+        "scheme": tuple(SCHEMES), "group": (1, 2, 4), "chain": ("none", "random")}
 #: the paper's reference settings
 PAPER = {"sample_factor": 10, "max_duration": 10}
-FIELDS = ("recording", "pairing_period_s", "tau_rotations", "sample_factor", "max_duration",
-          "scheme", "max_slots",
+#: times to these fractions of the start, of the gap and of std(T)
+FALLS = (("gap", 0.5), ("gap", 0.25), ("spread", 0.5), ("spread", 0.25))
+FIELDS = ("recording", "pairing_period_s", "tau_rotations", "group", "chain", "tables",
+          "sample_factor", "max_duration", "scheme", "max_slots",
           "eps_rel_mean", "eps_rel_worst", "exchange_error_mean", "recorded_eps_rel",
           "recorded_max_error_K", "rows", "table_bytes", "peak_memory_bytes",
           "peak_memory_table_bytes", "seconds_per_period", "seconds_per_rotation",
-          "seconds_table")
+          "seconds_table", "seconds_pairing",
+          "dem_seconds_recording", "seconds_user", "seconds_full_dem", "gain_user",
+          *(f"{name}_t{int(100 * f)}_{what}" for name, f in FALLS
+            for what in ("s", "dem_s", "error", "inside")),
+          "spread_inside_fraction", "spread_mean_spreads", "spread_twins_mean_spreads",
+          "eps_rel_twins_median", "within_spread")
 
 
-def points(grid=GRID):
-    """(n, max_duration, scheme) of a grid; ``dem`` ignores the maximum
-    duration (one-slot rows), so it gets one point per n."""
+def points(grid=GRID, recorded_periods=None):
+    """(group, chain, n, max_duration, scheme) of a grid.  ``dem``
+    ignores the maximum duration (one-slot rows), so it gets one point per
+    n; given the recording's R, groups longer than R are left out, and a
+    chain where the recording gives one table of the group is ``none``."""
     out = []
-    for n, d, s in itertools.product(grid["sample_factor"], grid["max_duration"], grid["scheme"]):
+    for g, c, n, d, s in itertools.product(grid.get("group", (1,)), grid.get("chain", ("none",)),
+                                           grid["sample_factor"], grid["max_duration"],
+                                           grid["scheme"]):
+        if recorded_periods is not None:
+            if g > recorded_periods:
+                continue
+            if recorded_periods // g < 2:
+                c = "none"
         if not SCHEMES[s].uses_max_duration:
             d = None
-        if (n, d, s) not in out:
-            out.append((n, d, s))
+        if (g, c, n, d, s) not in out:
+            out.append((g, c, n, d, s))
     return out
 
 
 def by_table(points, recording_sample_every):
-    """The points grouped by the collision table they need
-    (:meth:`Settings.table_key`), in first-seen order:
-    [(key, [(n, max_duration, scheme), ...]), ...]."""
+    """The points grouped by the collision tables they need (their group
+    and :meth:`Settings.table_key`), in first-seen order:
+    [((group, key), [(chain, n, max_duration, scheme), ...]), ...]."""
     groups = {}
-    for n, d, s in points:
+    for g, c, n, d, s in points:
         key = Settings(sample_factor=n, max_duration=d, scheme=s).table_key(recording_sample_every)
-        groups.setdefault(key, []).append((n, d, s))
+        groups.setdefault((g, key), []).append((c, n, d, s))
     return list(groups.items())
 
 
@@ -88,75 +113,180 @@ def _traced(fn, *args, **kwargs):
         tracemalloc.stop()
 
 
-def _extrapolate(rec, f_ext, store, sch, count):
-    """The recorded period replayed from T(t0), then temperatures and
-    positions by particle at t1 + k tau, k = 0..count (a Series), and the
-    seconds of those count periods."""
-    recorded = replay_table(rec.T0, store, sch)
+def _extrapolate(rec, chain, stores, sch, tau):
+    """The chain's recorded periods replayed in order from the DEM's T at
+    their start, then temperatures and positions by particle at t1 + k
+    tau, k = 0..K (a Series), and the seconds of those K periods."""
+    recorded = rec.boundary_temperature(chain.spans[0, 0])
+    for store in stores:
+        recorded = replay_table(recorded, store, sch)
+    ends = [rec.boundary_position(e) for _, e in chain.spans]
     T, x = [], []
     t = time.perf_counter()
-    for _, _, p, Tk in periods(rec.T1, Chain.single(f_ext, count), [store], sch):
+    for _, b, p, Tk in periods(rec.T1, chain, stores, sch):
         T.append(Tk.copy())
-        x.append(motion.place(rec.x1, p))
+        x.append(motion.place(ends[b], p))
     seconds = time.perf_counter() - t
-    times = rec.t1 + rec.tau * np.arange(count + 1)
+    times = rec.t1 + tau * np.arange(len(chain.sequence) + 1)
     return Series("extrapolated", times, np.array(T), np.array(x)), recorded, seconds
 
 
-def measure_table(recording, key, members, cells=40, seed=0, workdir=None):
-    """The points `members` that share the table `key`: the table is built
-    once (its seconds and peak memory are every member's), then each scheme
-    extrapolates the recording over its reference periods from it, in this
-    process, and is compared with the full DEM.  Members that differ only by
-    a maximum duration giving the same table are the same computation,
-    measured once.  Returns one row (FIELDS) per member."""
+def every(series, m):
+    """Every m-th boundary of a Series (from t1)."""
+    return Series(series.path, series.time[::m], series.temperature[::m], series.position[::m])
+
+
+def dem_seconds(path):
+    """Wall-clock seconds of the DEM that made a recording (written by
+    drum.py): until t0, one recorded period (with its recorder), one plain
+    period (the median reference period); NaN where not recorded."""
+    with h5py.File(path, "r") as f:
+        a = f.attrs
+        R = int(a.get("recorded_periods", 1))
+        get = (lambda k: float(np.median(a[k])) if k in a else float("nan"))
+        return get("seconds_until_t0"), get("seconds_record") / R, \
+            get("seconds_reference_periods")
+
+
+def spread_in_twin_spreads(report, label, twins):
+    """std(T) of `label` (and of each twin, against the others) at every
+    boundary after t1, as its deviation from the full DEM's in units of
+    the twins' root-mean-square deviation from it.  Returns (mean |.| of
+    `label`, the largest of the twins' own means (each twin against the
+    other twins), the fraction of boundaries where `label` is inside the
+    DEM-and-twins envelope)."""
+    rows = [b for b in report["boundaries"] if b["k"] > 0 and label in b
+            and all(t in b for t in twins)]
+    dem = np.array([b["full_dem"]["spread"] for b in rows])
+    x = np.array([b[label]["spread"] for b in rows])
+    tw = np.array([[b[t]["spread"] for t in twins] for b in rows]).reshape(len(rows), -1)
+    dev = tw - dem[:, None]
+    rms = np.sqrt(np.mean(dev ** 2, axis=1))
+    inside = (x >= np.minimum(tw.min(axis=1), dem)) & (x <= np.maximum(tw.max(axis=1), dem))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        own = float(np.mean(np.abs(x - dem) / rms))
+        if tw.shape[1] < 2:
+            return own, float("nan"), float(inside.mean())
+        others = [float(np.mean(np.abs(dev[:, k]) /
+                                np.sqrt(np.mean(np.delete(dev, k, axis=1) ** 2, axis=1))))
+                  for k in range(tw.shape[1])]
+    return own, max(others), float(inside.mean())
+
+
+def _observables(report, twins):
+    """The row's fields on fall times, std(T) and Eq. 9 against the twins."""
+    ft = report["fall_times"]
+    out = {}
+    for name, f in FALLS:
+        key, col = str(f), f"{name}_t{int(100 * f)}"
+        x, dem = ft["e"][name][key], ft["full_dem"][name][key]
+        tw = [ft[t][name][key] for t in twins]
+        out[f"{col}_s"], out[f"{col}_dem_s"] = _num(x), _num(dem)
+        out[f"{col}_error"] = (x - dem) / dem if x is not None and dem else float("nan")
+        known = twins and x is not None and dem is not None and None not in tw
+        out[f"{col}_inside"] = (min(tw + [dem]) <= x <= max(tw + [dem])) if known else ""
+    if twins:
+        own, theirs, inside = spread_in_twin_spreads(report, "e", twins)
+        later = [b for b in report["boundaries"] if b["k"] > 0]
+        out.update(spread_mean_spreads=own, spread_twins_mean_spreads=theirs,
+                   spread_inside_fraction=inside,
+                   eps_rel_twins_median=float(np.median([np.mean([b[t]["eps_rel"] for b in later])
+                                                         for t in twins])))
+        out["within_spread"] = bool(all(out[f"{n}_t{int(100 * f)}_inside"] is True
+                                        for n, f in FALLS) and own <= theirs)
+    else:
+        out.update(spread_mean_spreads=float("nan"), spread_twins_mean_spreads=float("nan"),
+                   spread_inside_fraction=float("nan"), eps_rel_twins_median=float("nan"),
+                   within_spread="")
+    return out
+
+
+def _num(v):
+    return float("nan") if v is None else float(v)
+
+
+def measure_table(recording, table, members, twins=(), cells=40, seed=0, workdir=None):
+    """The points `members` that share the tables `table` = (group, key):
+    the tables of every span of `group` recorded periods are built once
+    (their seconds and peak memory are every member's that uses them),
+    then each chain and scheme extrapolates the recording over its
+    reference periods from them, in this process, and is compared with the
+    full DEM (and the twins, whose boundaries must be the recording's).
+    Members that differ only by a maximum duration giving the same table
+    are the same computation, measured once.  Returns one row (FIELDS) per
+    member."""
+    group, (n, max_slots) = table
     rec = read_recording(recording)
     ref = load_series(recording)
-    count = len(ref.time) - 1
+    count = (len(ref.time) - 1) // group
+    ref = every(ref, group)
+    labels = twin_labels(len(twins)) if twins else []
+    others = {lab: every(load_series(p), group) for lab, p in zip(labels, twins)}
     with h5py.File(recording, "r") as f:
-        rotations = float(f.attrs.get("tau_rotations", np.nan))   # written by drum.py
-    f_ext = pair(rec.x1, rec.x0, groups_of(rec.radius, rec.material))
-    n, max_slots = key
+        rotations = group * float(f.attrs.get("tau_rotations", np.nan))   # written by drum.py
+    until_t0, recorded_s, plain_s = dem_seconds(recording)
+    R = rec.recorded_periods
+    spans = chains.spans(R, group, "random")
+    tau = group * rec.tau
     with tempfile.TemporaryDirectory(dir=workdir) as tmp, h5py.File(f"{tmp}/table.h5", "w") as f:
-        rows, seconds_table, peak_table = _traced(write_table, rec, f.create_group("table"),
-                                                  n, max_slots)
-        table_bytes = storage_bytes(f["table"])
+        built = []          # per span: (seconds, peak bytes, bytes on disk, rows)
+        for q, span in enumerate(spans.tolist()):
+            g = f.create_group(f"t{q}")
+            rows, sec, peak = _traced(write_table, rec, g, n, max_slots,
+                                      span=None if span == [0, R] else span)
+            built.append((sec, peak, storage_bytes(g), rows))
         measured = {}
-        for _, d, name in members:
-            if name in measured:
+        for c, _, d, name in members:
+            if (c, name) in measured:
                 continue
+            chain, seconds_pairing, _ = _traced(chains.build, rec, c, count, seed, group)
+            use = list(range(len(spans)))[-len(chain.spans):]
             sch = scheme(name, rec.heat_capacity, slot_seconds(rec, n))
-            store = TableStore(f["table"], whole_slots=sch.whole_slots, prepare=sch.prepare)
+            stores = [TableStore(f[f"t{q}"], whole_slots=sch.whole_slots, prepare=sch.prepare)
+                      for q in use]
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                (series, recorded, seconds), _, peak = _traced(_extrapolate, rec, f_ext, store,
-                                                               sch, count)
-            r = compare_series(rec, ref, {"e": series}, cells=cells, seed=seed)
+                (series, recorded, seconds), _, peak = _traced(_extrapolate, rec, chain, stores,
+                                                               sch, tau)
+            r = compare_series(rec, ref, {"e": series, **others}, cells=cells, seed=seed)
             rp = recorded_period_error(rec, recorded, cells=cells, seed=seed)
             later = [b["e"] for b in r["boundaries"] if b["k"] > 0 and "e" in b]
-            measured[name] = {
-                "recording": str(recording), "pairing_period_s": r["tau"],
-                "tau_rotations": rotations, "sample_factor": n, "scheme": name,
+            seconds_table = sum(built[q][0] for q in use)
+            first = int(chain.spans[0, 0])          # the DEM runs plain until here
+            dem_recording = until_t0 + first * plain_s + (R - first) * recorded_s
+            user = dem_recording + seconds_pairing + seconds_table + seconds
+            full = until_t0 + R * plain_s + count * group * plain_s
+            measured[c, name] = {
+                "recording": str(recording), "pairing_period_s": tau,
+                "tau_rotations": rotations, "group": group, "chain": c, "tables": len(use),
+                "sample_factor": n, "scheme": name,
                 "max_slots": "none" if max_slots is None else max_slots,
                 "eps_rel_mean": float(np.mean([e["eps_rel"] for e in later])),
                 "eps_rel_worst": float(np.max([e["eps_rel"] for e in later])),
                 "exchange_error_mean": float(np.mean([abs(e["exchange_error"]) for e in later])),
                 "recorded_eps_rel": rp["eps_rel"], "recorded_max_error_K": rp["max_error"],
-                "rows": int(rows), "table_bytes": int(table_bytes),
-                "peak_memory_bytes": int(peak), "peak_memory_table_bytes": int(peak_table),
+                "rows": int(sum(built[q][3] for q in use)),
+                "table_bytes": int(sum(built[q][2] for q in use)),
+                "peak_memory_bytes": int(peak),
+                "peak_memory_table_bytes": int(max(built[q][1] for q in use)),
                 "seconds_per_period": seconds / count,
                 "seconds_per_rotation": seconds / count / rotations,
-                "seconds_table": seconds_table}
-    return [dict(measured[s], max_duration="none" if d is None else d) for _, d, s in members]
+                "seconds_table": seconds_table, "seconds_pairing": seconds_pairing,
+                "dem_seconds_recording": dem_recording, "seconds_user": user,
+                "seconds_full_dem": full, "gain_user": full / user,
+                **_observables(r, labels)}
+    return [dict(measured[c, s], max_duration="none" if d is None else d)
+            for c, _, d, s in members]
 
 
 def _measure(args):
     return measure_table(*args)
 
 
-def _sample_every(path):
-    """DEM steps between the samples of a recording the study can use:
-    complete, thermal, with reference periods to compare with."""
+def _studied(path):
+    """(DEM steps between samples, recorded periods R) of a recording the
+    study can use: complete, thermal, with reference periods to compare
+    with."""
     rec = read_recording(path, rows=False)
     why = ("it is incomplete (the run stopped before t1)" if not rec.complete else
            "it has no temperatures (a scene without conduction)" if not rec.thermal else None)
@@ -167,23 +297,48 @@ def _sample_every(path):
                        "time.reference_periods >= 1)")
     if why:
         raise RecordingError(f"{path}: cannot be studied: {why}")
-    return rec.sample_every
+    return rec.sample_every, rec.recorded_periods
+
+
+def _check_twins(recording, twins):
+    """Twins must have the recording's reference boundaries (perturbed at t1)."""
+    with h5py.File(recording, "r") as f:
+        t = f["reference/time"][()]
+    for p in twins:
+        try:
+            with h5py.File(p, "r") as f:
+                tt = f["reference/time"][()] if "reference/time" in f else np.zeros(0)
+        except OSError as e:
+            raise RecordingError(f"{p}: not a readable HDF5 file ({e})") from None
+        if len(tt) != len(t) or not np.allclose(tt, t, rtol=0, atol=1e-9):
+            raise RecordingError(f"{p}: its reference boundaries are not those of {recording} "
+                                 "(a twin for the study is the same scene perturbed at t1, "
+                                 "time.perturb_at = \"t1\", with as many reference periods)")
 
 
 def _ignore_sigint():
     signal.signal(signal.SIGINT, signal.SIG_IGN)     # Ctrl-C is the parent's to handle
 
 
-def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, progress=print):
+def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, progress=print,
+          twins=()):
     """Every point of `grid` for every recording; the rows, also written
     to csv_path when the study is done (whole or not at all).  Each
     collision table is built once per recording and shared by the points
-    that need it.  workers > 1 measures tables in parallel processes
-    (timings then share the cores)."""
+    that need it.  twins: twin DEMs of the one recording (perturbed at
+    t1), for the observables against the DEM's own spread.  workers > 1
+    measures tables in parallel processes (timings then share the cores)."""
+    twins = [str(t) for t in twins]
+    if twins and len(recordings) != 1:
+        raise ValueError("twins are those of one recording: give one recording with --twin")
     if csv_path is not None:
-        refuse_overwrite(recordings, [csv_path])
-    jobs = [(rec, key, members, cells, seed) for rec in recordings
-            for key, members in by_table(points(grid), _sample_every(rec))]
+        refuse_overwrite([*recordings, *twins], [csv_path])
+    jobs = []
+    for rec in recordings:
+        sample_every, R = _studied(rec)
+        _check_twins(rec, twins)
+        jobs += [(rec, table, members, twins, cells, seed)
+                 for table, members in by_table(points(grid, R), sample_every)]
     total = sum(len(j[2]) for j in jobs)
     rows = []
     pool = None
@@ -199,6 +354,7 @@ def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, pro
                 rows.append(row)
                 if progress:
                     progress(f"[study] {len(rows)}/{total}: tau {row['pairing_period_s']:.3g} s, "
+                             f"chain {row['chain']}, "
                              f"n {row['sample_factor']}, max {row['max_duration']}, "
                              f"{row['scheme']}: eps_rel {100 * row['eps_rel_mean']:.2f} %, "
                              f"{row['seconds_per_period']:.3g} s/period")
@@ -233,9 +389,8 @@ def recommend(rows, levels=(0.01, 0.03), error="eps_rel_mean", cost="seconds_per
     show = (lambda v: f"{v:.2%}") if error.startswith("eps") else (lambda v: f"{v:.3g} K")
 
     def what(r):
-        return (f"n = {int(r['sample_factor'])}, maximum duration {r['max_duration']} steps, "
-                f"scheme {r['scheme']}, pairing period {r['pairing_period_s']:.3g} s "
-                f"({r[cost]:.3g} {cost.replace('_', ' ')}, {error} {show(r[error])})")
+        return (f"{setting(r)} ({r[cost]:.3g} {cost.replace('_', ' ')}, "
+                f"{error} {show(r[error])})")
     lines = []
     for level in levels:
         ok = [r for r in rows if r[error] <= level]
@@ -245,3 +400,34 @@ def recommend(rows, levels=(0.01, 0.03), error="eps_rel_mean", cost="seconds_per
             lines.append(f"{error} <= {show(level)}: no measured point reaches it; the lowest: "
                          f"{what(min(rows, key=lambda r: r[error]))}")
     return lines
+
+
+def setting(r):
+    """A row's setting in words."""
+    chained = f", chain {r['chain']} of {r['tables']} tables" if r.get("chain", "none") != "none" else ""
+    return (f"n = {int(r['sample_factor'])}, maximum duration {r['max_duration']} steps, "
+            f"scheme {r['scheme']}, pairing period {float(r['pairing_period_s']):.3g} s{chained}")
+
+
+def recommend_within_spread(rows, cost="seconds_user"):
+    """Plain words: the cheapest point (by `cost`) whose times to 50 and
+    25 % of the gap and of std(T) are inside the DEM's and twins' range and
+    whose std(T) is no further from the DEM, in twin spreads, than the
+    twins' own (``within_spread``); or, if none is, the point with the
+    smallest largest time error."""
+    ok = [r for r in rows if r.get("within_spread") in (True, "True")]
+    errors = [f"{n}_t{int(100 * f)}_error" for n, f in FALLS]
+
+    def worst(r):
+        return max(abs(float(r[e])) for e in errors)
+    if ok:
+        r = min(ok, key=lambda r: float(r[cost]))
+        return (f"cheapest inside the DEM's own spread: {setting(r)}: {float(r[cost]):.4g} s "
+                f"as the user pays it (DEM {float(r['dem_seconds_recording']):.4g} s + "
+                f"extrapolation), against {float(r['seconds_full_dem']):.4g} s of full DEM; "
+                f"times to 50 and 25 % within {worst(r):.1%} of the DEM's")
+    r = min(rows, key=worst)
+    return (f"no point is inside the DEM's own spread; the closest: {setting(r)} (times to "
+            f"50 and 25 % within {worst(r):.1%} of the DEM's, std(T) "
+            f"{float(r['spread_mean_spreads']):.2f} twin spreads from it on average against "
+            f"the twins' {float(r['spread_twins_mean_spreads']):.2f})")

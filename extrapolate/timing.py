@@ -23,16 +23,19 @@ def _attrs(path, names):
 def table(recording, extrapolation, periods=100):
     """Seconds of each stage, both ways, and the totals for `periods` periods.
 
-    Full DEM: until t1 = until t0 + one plain period (the median of the
-    reference periods), then `periods` plain periods.  Extrapolation: until
-    t1 = until t0 + the recorded period (with the recorder's overhead), then
-    pairing, the collision table and `periods` replayed periods.
+    Full DEM: until t1 = until t0 + R plain periods (the median of the
+    reference periods; R recorded periods, 1 unless the recording says),
+    then `periods` plain periods.  Extrapolation: until t1 = until t0 + the
+    recorded periods (with the recorder's overhead), then pairing, the
+    collision tables and `periods` replayed periods.
     """
+    with h5py.File(recording, "r") as f:
+        R = int(f.attrs.get("recorded_periods", 1))
     r = _attrs(recording, ["seconds_until_t0", "seconds_record", "seconds_reference_periods"])
     e = _attrs(extrapolation, ["seconds_pairing", "seconds_table", "seconds_per_period"])
     dem_period = float(np.median(r["seconds_reference_periods"]))
     until = float(r["seconds_until_t0"])
-    dem = {"until_t1": until + dem_period, "pairing": 0.0, "table": 0.0,
+    dem = {"until_t1": until + R * dem_period, "pairing": 0.0, "table": 0.0,
            "one_period": dem_period}
     ext = {"until_t1": until + float(r["seconds_record"]), "pairing": float(e["seconds_pairing"]),
            "table": float(e["seconds_table"]), "one_period": float(e["seconds_per_period"])}

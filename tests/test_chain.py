@@ -80,7 +80,7 @@ def test_none_repeats_the_last_period_with_its_own_optimal_pairing(chained, tmp_
                       rtol=1e-12)
     with h5py.File(tmp_path / "n.h5") as f:
         assert "table" in f and "tables" not in f and "chain" not in f
-        assert f["table"].attrs["recorded_period"] == R - 1
+        assert list(f["table"].attrs["recorded_periods"]) == [R - 1, R]
     assert attrs["period_map_second_eigenvalue"] <= 1 + 1e-9      # a mixing map: |lambda| <= 1
 
 
@@ -146,3 +146,28 @@ def test_bad_boundaries_refused(chained, tmp_path, mutate, match):
         mutate(f)
     with pytest.raises(RecordingError, match=match):
         read_recording(bad)
+
+
+def test_group_merges_recorded_periods_into_longer_ones(tmp_path):
+    """--group M: tables of M recorded periods, cut from the end; with the
+    DEM's scheme, group 2 of a 4-period recording cycled equals group 1
+    cycled at every other boundary, and group 4 is the whole recording."""
+    path = tmp_path / "r4.h5"
+    synthetic.recording(path, n=120, samples=80, rng=2, periods=4)
+    assert chains.spans(4, 2, "random").tolist() == [[0, 2], [2, 4]]
+    assert chains.spans(5, 2, "cycle").tolist() == [[1, 3], [3, 5]]
+    assert chains.spans(5, 2, "none").tolist() == [[3, 5]]
+    with pytest.raises(ValueError, match="does not fit"):
+        chains.spans(3, 4, "none")
+    out = {}
+    for g in (1, 2, 4):
+        attrs = run(path, tmp_path / f"g{g}.h5", Settings(periods=8 // g, scheme="dem",
+                                                          chain="cycle", group=g), progress=False)
+        assert np.isclose(attrs["pairing_period"], g * read_recording(path).tau)
+        assert attrs["recorded_period_max_error"] < 1e-12
+        out[g] = _read(tmp_path / f"g{g}.h5", "/periods/temperature", "/periods/time")
+    for g in (2, 4):
+        np.testing.assert_allclose(out[g][0], out[1][0][::g], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(out[g][1], out[1][1][::g], rtol=1e-12)
+    with pytest.raises(ValueError, match="--group 5 is longer"):
+        run(path, tmp_path / "g5.h5", Settings(group=5), progress=False)

@@ -8,7 +8,18 @@ def test_points_give_dem_one_point_per_sampling_factor():
     pts = study.points({"sample_factor": (1, 5), "max_duration": (1, 10, None),
                         "scheme": ("exact", "dem")})
     assert len(pts) == len(set(pts)) == 2 * 3 + 2
-    assert {(n, d) for n, d, s in pts if s == "dem"} == {(1, None), (5, None)}
+    assert {(n, d) for g, c, n, d, s in pts if s == "dem"} == {(1, None), (5, None)}
+    assert {(g, c) for g, c, *_ in pts} == {(1, "none")}
+
+
+def test_points_keep_what_the_recording_can_give():
+    """Groups longer than the recording are left out; a chain over one
+    table of the group is the single-table extrapolation."""
+    grid = {"sample_factor": (1,), "max_duration": (10,), "scheme": ("exact",),
+            "group": (1, 2, 4), "chain": ("none", "random")}
+    assert {(g, c) for g, c, *_ in study.points(grid, recorded_periods=4)} == {
+        (1, "none"), (1, "random"), (2, "none"), (2, "random"), (4, "none")}
+    assert {(g, c) for g, c, *_ in study.points(grid, recorded_periods=1)} == {(1, "none")}
 
 
 def test_pareto_front_against_brute_force():
@@ -49,12 +60,12 @@ def test_points_grouped_by_table_build_the_same_table(tmp_path):
     grid = {"sample_factor": (1, 2, 5), "max_duration": (1, 2, 5, 10, None),
             "scheme": ("exact", "dem")}
     groups = study.by_table(study.points(grid), every)
-    flat = [p for _, m in groups for p in m]
+    flat = [(g, c, n, d, s) for (g, _), m in groups for c, n, d, s in m]
     assert len(flat) == len(set(flat)) and set(flat) == set(study.points(grid))
     assert len({key for key, _ in groups}) == len(groups) < len(study.points(grid))
     for key, members in groups:
         tables = []
-        for k, (n, d, s) in enumerate(members):
+        for k, (c, n, d, s) in enumerate(members):
             out = tmp_path / f"{k}.h5"
             run(rec, out, Settings(periods=0, sample_factor=n, max_duration=d, scheme=s),
                 progress=False)
@@ -71,3 +82,57 @@ def test_points_grouped_by_table_build_the_same_table(tmp_path):
         for t in tables[1:]:
             for c in t:
                 np.testing.assert_array_equal(t[c], tables[0][c])
+
+
+def _report(dem, ext, twins):
+    """A compare_series-like report with std(T) per boundary (k = 0..K)."""
+    rows = []
+    for k in range(len(dem)):
+        b = {"k": k, "full_dem": {"spread": dem[k]}, "e": {"spread": ext[k]}}
+        for t, v in twins.items():
+            b[t] = {"spread": v[k]}
+        rows.append(b)
+    return {"boundaries": rows}
+
+
+def test_spread_in_twin_spreads_against_a_direct_count():
+    """Deviations from the DEM in units of the twins' RMS deviation, the
+    twins each measured against the others; inside = within the envelope."""
+    rng = np.random.default_rng(1)
+    K = 30
+    dem = np.linspace(2, 0.2, K + 1)
+    twins = {f"twin{k}": dem * (1 + 0.05 * rng.standard_normal(K + 1)) for k in range(1, 5)}
+    ext = dem * 1.08
+    own, theirs, inside = study.spread_in_twin_spreads(_report(dem, ext, twins), "e",
+                                                       list(twins))
+    tw = np.array(list(twins.values())).T[1:]
+    dev = tw - dem[1:, None]
+    assert np.isclose(own, np.mean(np.abs(ext[1:] - dem[1:]) / np.sqrt((dev ** 2).mean(1))))
+    loo = [np.mean(np.abs(dev[:, k]) / np.sqrt((np.delete(dev, k, 1) ** 2).mean(1)))
+           for k in range(4)]
+    assert np.isclose(theirs, max(loo))
+    lo, hi = np.minimum(tw.min(1), dem[1:]), np.maximum(tw.max(1), dem[1:])
+    assert inside == np.mean((ext[1:] >= lo) & (ext[1:] <= hi))
+    assert own > theirs                       # 8 % off, twins 5 % spread
+    same, _, _ = study.spread_in_twin_spreads(_report(dem, twins["twin1"], twins), "e",
+                                              list(twins))
+    assert same < own
+
+
+def test_recommendation_within_the_dems_spread_is_the_cheapest_inside():
+    base = {"sample_factor": 1, "max_duration": 10, "scheme": "exact", "pairing_period_s": 0.5,
+            "chain": "random", "tables": 4, "dem_seconds_recording": 20.0,
+            "seconds_full_dem": 300.0, "spread_mean_spreads": 0.5,
+            "spread_twins_mean_spreads": 0.9}
+    errors = {f"{n}_t{int(100 * f)}_error": 0.01 for n, f in study.FALLS}
+    rows = [dict(base, **errors, seconds_user=30.0, within_spread=True, sample_factor=1),
+            dict(base, **errors, seconds_user=25.0, within_spread=True, sample_factor=2),
+            dict(base, **errors, seconds_user=21.0, within_spread=False, sample_factor=5)]
+    line = study.recommend_within_spread(rows)
+    assert line.startswith("cheapest inside") and "n = 2," in line and "chain random" in line
+    for r in rows:
+        r["within_spread"] = False
+    rows[2]["gap_t50_error"] = 0.001
+    rows[0]["gap_t25_error"] = rows[1]["gap_t25_error"] = 0.05
+    line = study.recommend_within_spread(rows)
+    assert line.startswith("no point") and "n = 5," in line
