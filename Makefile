@@ -10,24 +10,26 @@ PERIODS ?= 100
 CELLS   ?= 40
 TWIN    ?= 1e-7
 
-STUDY_SCENE ?= scenes/tiny.toml
-STUDY_OUT   ?= out/study
-STUDY_CELLS ?= 10
-STUDY_SET   ?= particles.conductivity=10.0
-# reference periods per pairing period: 3 rotations of full DEM for each
-STUDY_REFS  ?= 0.25:12 0.5:6 1.0:3
+STUDY_OUT     ?= out/study
+STUDY_CELLS   ?= 10
+STUDY_GROUPS  ?= 1 2 4
+STUDY_CHAINS  ?= none random
+STUDY_GRID    ?= full
 STUDY_WORKERS ?= 1
 STUDY_NAME  ?= study
 
 VALIDATE_SCENE   ?= scenes/tiny.toml
 VALIDATE_OUT     ?= out/validate
-VALIDATE_SET     ?= particles.conductivity=10.0 time.tau=0.5 time.recorded_periods=4
+# a quarter rotation recorded 8 times (two rotations): pairing periods of a
+# quarter, half and whole rotation (groups 1, 2, 4) and chains of their tables
+VALIDATE_SET     ?= particles.conductivity=10.0 time.tau=0.25 time.recorded_periods=8
+VALIDATE_REFS    ?= 120
+VALIDATE_GROUP   ?= 2
 VALIDATE_CHAINS  ?= random cycle none
-VALIDATE_PERIODS ?= 60
 VALIDATE_TWINS   ?= 1 2 3 4
 VALIDATE_CELLS   ?= 10
 
-.PHONY: deps install test demo report study validate bench-record bench-extrapolate
+.PHONY: deps install test demo report study validate validate-dem bench-record bench-extrapolate
 
 # Installs only the Debian packages that are missing: safe to run twice.
 deps:
@@ -67,16 +69,15 @@ report: install
 	  --cells $(CELLS) --report $(OUT)/report.json
 	$(PY) figures/demo.py $(OUT)
 
-# What accuracy costs: one recording per pairing period (a quarter, half and
-# full rotation), every DEM step sampled, then the sweep and its figures.
-study: install
+# What accuracy costs: every setting (pairing period of 1, 2 or 4 recorded
+# quarter rotations, chain or not, n, maximum duration, scheme) on the DEM of
+# `make validate` (run first if missing), against it and its twins; the
+# figures and the summary.
+study: install validate-dem
 	mkdir -p $(STUDY_OUT)
-	pids=""; for tr in $(STUDY_REFS); do tau=$${tr%:*}; \
-	  $(YADE) yade_scripts/drum.py $(STUDY_SCENE) $(STUDY_OUT)/tau$$tau.h5 time.tau=$$tau \
-	    time.reference_periods=$${tr#*:} time.sample_every=1 time.position_every=100000 $(STUDY_SET) \
-	    > $(STUDY_OUT)/tau$$tau.log 2>&1 & pids="$$pids $$!"; \
-	done; for p in $$pids; do wait $$p || { echo "a DEM run failed: see $(STUDY_OUT)/*.log"; exit 1; }; done
-	$(PY) -m extrapolate study $(foreach tr,$(STUDY_REFS),$(STUDY_OUT)/tau$(firstword $(subst :, ,$(tr))).h5) \
+	$(PY) -m extrapolate study $(VALIDATE_OUT)/recording.h5 \
+	  $(foreach k,$(VALIDATE_TWINS),--twin $(VALIDATE_OUT)/twin$(k).h5) \
+	  --groups $(STUDY_GROUPS) --chains $(STUDY_CHAINS) --grid $(STUDY_GRID) \
 	  --csv $(STUDY_OUT)/study.csv --cells $(STUDY_CELLS) --workers $(STUDY_WORKERS)
 	cp $(STUDY_OUT)/study.csv figures/$(STUDY_NAME).csv
 	$(PY) figures/study.py figures/$(STUDY_NAME).csv --name $(STUDY_NAME)
@@ -87,25 +88,39 @@ bench-record: install
 bench-extrapolate: install
 	$(PY) benchmarks/bench_extrapolate.py
 
-# How far to trust long extrapolations: the full DEM (recording 4 periods) over
-# $(VALIDATE_PERIODS) periods and its twins perturbed at t1 by 1e-7 m
-# (independent vectors), two runs at a time; then one extrapolation per chain
-# mode over as many periods, each compared with the DEM and the twins'
-# envelope; the figure.
-validate: install
-	mkdir -p $(VALIDATE_OUT)
-	printf '%s\n' 0 $(VALIDATE_TWINS) | xargs -P 2 -I{} sh -c '\
-	  if [ {} = 0 ]; then f=recording; extra=""; \
-	  else f=twin{}; extra="time.perturbation=1e-7 time.perturb_at=\"t1\" time.twin={}"; fi; \
-	  $(YADE) yade_scripts/drum.py $(VALIDATE_SCENE) $(VALIDATE_OUT)/$$f.h5 $(VALIDATE_SET) \
-	    time.reference_periods=$(VALIDATE_PERIODS) $$extra > $(VALIDATE_OUT)/$$f.log 2>&1 \
-	  || { echo "DEM run $$f failed: see $(VALIDATE_OUT)/$$f.log"; exit 255; }'
+# How far to trust long extrapolations: the full DEM (recording 8 quarter
+# rotations) over $(VALIDATE_REFS) quarter rotations and its twins perturbed at
+# t1 by 1e-7 m (independent vectors), two runs at a time; then one
+# extrapolation per chain mode with a half-rotation pairing period over as
+# long, each compared with the DEM and the twins' envelope; the figure.
+validate: install validate-dem
 	for c in $(VALIDATE_CHAINS); do \
-	  $(PY) -m extrapolate run $(VALIDATE_OUT)/recording.h5 --periods $(VALIDATE_PERIODS) \
-	    --chain $$c -o $(VALIDATE_OUT)/extrapolation-$$c.h5 --quiet > $(VALIDATE_OUT)/run-$$c.json && \
+	  $(PY) -m extrapolate run $(VALIDATE_OUT)/recording.h5 --group $(VALIDATE_GROUP) \
+	    --periods $$(( $(VALIDATE_REFS) / $(VALIDATE_GROUP) )) --chain $$c \
+	    -o $(VALIDATE_OUT)/extrapolation-$$c.h5 --quiet > $(VALIDATE_OUT)/run-$$c.json && \
 	  $(PY) -m extrapolate compare $(VALIDATE_OUT)/recording.h5 $(VALIDATE_OUT)/extrapolation-$$c.h5 \
 	    $(foreach k,$(VALIDATE_TWINS),--twin $(VALIDATE_OUT)/twin$(k).h5) --cells $(VALIDATE_CELLS) \
 	    --cell-counts 5 10 20 40 --report $(VALIDATE_OUT)/report-$$c.json > /dev/null || exit 1; \
 	done
 	$(PY) figures/validate.py $(VALIDATE_OUT) $(VALIDATE_CHAINS)
+
+# The DEM and its twins of `make validate` (and `make study`), two runs at a
+# time; skipped when $(VALIDATE_OUT)/dem.key shows they were made, complete,
+# from the same scene file and settings.
+VALIDATE_KEY = $(VALIDATE_SET) refs=$(VALIDATE_REFS) twins=$(VALIDATE_TWINS) $$(md5sum < $(VALIDATE_SCENE))
+validate-dem: install
+	@mkdir -p $(VALIDATE_OUT)
+	@if [ "$$(cat $(VALIDATE_OUT)/dem.key 2>/dev/null)" = "$(VALIDATE_KEY)" ]; then \
+	  echo "the DEM runs in $(VALIDATE_OUT) are those of these settings (dem.key): not run again"; \
+	else \
+	  rm -f $(VALIDATE_OUT)/dem.key; \
+	  printf '%s\n' 0 $(VALIDATE_TWINS) | xargs -P 2 -I{} sh -c '\
+	    if [ {} = 0 ]; then f=recording; extra=""; \
+	    else f=twin{}; extra="time.perturbation=1e-7 time.perturb_at=\"t1\" time.twin={}"; fi; \
+	    echo "DEM run $$f, log in $(VALIDATE_OUT)/$$f.log"; \
+	    $(YADE) yade_scripts/drum.py $(VALIDATE_SCENE) $(VALIDATE_OUT)/$$f.h5 $(VALIDATE_SET) \
+	      time.reference_periods=$(VALIDATE_REFS) $$extra > $(VALIDATE_OUT)/$$f.log 2>&1 \
+	    || { echo "DEM run $$f failed: see $(VALIDATE_OUT)/$$f.log"; exit 255; }' && \
+	  echo "$(VALIDATE_KEY)" > $(VALIDATE_OUT)/dem.key; \
+	fi
 

@@ -183,7 +183,7 @@ def compare_series(rec, ref, others, cells=200, seed=0):
     tol = 1e-6 * rec.tau
     pairs = {label: dict(matched(ref.time, s.time, tol)) for label, s in others.items()}
     energy0 = float(C @ ref.temperature[0])
-    rows, counts = [], []
+    rows, counts, last = [], [], {}
     for a, t in enumerate(ref.time):
         h, c = group_means(ref.temperature[a], hot)
         drift = abs(float(C @ ref.temperature[a]) - energy0) / abs(energy0)
@@ -206,23 +206,30 @@ def compare_series(rec, ref, others, cells=200, seed=0):
                    "cells_used": used,
                    "energy_drift": abs(float(C @ T) - energy0) / abs(energy0),
                    "spread": spread(T), "lacey": lacey(x, hot, tree)}
-            prev = pairs[label].get(a - 1)
-            if a > 0 and prev is not None:
-                e_dem = exchanged(ref.temperature[a - 1], ref.temperature[a], C)
-                e_other = exchanged(s.temperature[prev], T, C)
+            if label in last:           # Eq. 10 since this series' previous boundary
+                pa, pb = last[label]
+                e_dem = exchanged(ref.temperature[pa], ref.temperature[a], C)
+                e_other = exchanged(s.temperature[pb], T, C)
                 out["exchange_error"] = (e_dem - e_other) / e_dem if e_dem else 0.0
+            last[label] = a, b
             row[label] = out
         rows.append(row)
     counts = np.concatenate(counts)
     gap0 = abs(np.subtract(*group_means(rec.T0, hot)))
+    # fall times and decay over the boundaries every series has: all are
+    # interpolated alike (an extrapolation with a longer pairing period has
+    # fewer); the decay is then given per period tau of the recording
+    labels = ["full_dem", *others]
+    common = [r for r in rows if all(label in r for label in labels)]
+    step = float(np.median(np.diff([r["time"] for r in common]))) if len(common) > 1 else 0.0
     return {"particles": rec.n, "cells": cells, "seed": seed, "tau": rec.tau,
             "particles_per_cell": {"mean": float(counts.mean()), "min": int(counts.min()),
                                    "max": int(counts.max())},
             "gap_t0": float(gap0), "gap_last_over_t0": rows[-1]["gap"] / gap0,
-            "fall_times": _fall_times(rows, ["full_dem", *others]),
-            "decay_per_period": {label: _json(decay_per_period([r[label]["spread"] for r in rows
-                                                                if label in r]))
-                                 for label in ["full_dem", *others]},
+            "fall_times": _fall_times(common, labels),
+            "decay_per_period": {label: _json(decay ** (rec.tau / step) if step else decay)
+                                 for label, decay in ((label, decay_per_period(
+                                     [r[label]["spread"] for r in common])) for label in labels)},
             "boundaries": rows}
 
 
@@ -234,16 +241,13 @@ def _json(v):
 def _fall_times(rows, labels):
     """{label: {"gap": {fraction: s}, "spread": {...}}}: when the hot/cold
     gap and std(T) of each series fall to 75, 50, 25 and 10 % of their value
-    at the first boundary, over the boundaries it has (s; NaN: not within
+    at the first boundary, over the boundaries `rows` (s; NaN: not within
     them: None).  JSON keys are the fractions as text."""
-    out = {}
-    for label in labels:
-        have = [r for r in rows if label in r]
-        t = [r["time"] for r in have]
-        out[label] = {name: {str(f): _json(v) for f, v in
-                             fall_times(t, [_observable(r, label, name) for r in have]).items()}
-                      for name in ("gap", "spread")}
-    return out
+    t = [r["time"] for r in rows]
+    return {label: {name: {str(f): _json(v) for f, v in
+                           fall_times(t, [_observable(r, label, name) for r in rows]).items()}
+                    for name in ("gap", "spread")}
+            for label in labels}
 
 
 def load_recording(path):

@@ -66,7 +66,7 @@ FIELDS = ("recording", "pairing_period_s", "tau_rotations", "group", "chain", "t
           *(f"{name}_t{int(100 * f)}_{what}" for name, f in FALLS
             for what in ("s", "dem_s", "error", "inside")),
           "spread_inside_fraction", "spread_mean_spreads", "spread_twins_mean_spreads",
-          "eps_rel_twins_median", "within_spread")
+          "twins_worst_time_error", "eps_rel_twins_median", "within_spread")
 
 
 def points(grid=GRID, recorded_periods=None):
@@ -131,11 +131,6 @@ def _extrapolate(rec, chain, stores, sch, tau):
     return Series("extrapolated", times, np.array(T), np.array(x)), recorded, seconds
 
 
-def every(series, m):
-    """Every m-th boundary of a Series (from t1)."""
-    return Series(series.path, series.time[::m], series.temperature[::m], series.position[::m])
-
-
 def dem_seconds(path):
     """Wall-clock seconds of the DEM that made a recording (written by
     drum.py): until t0, one recorded period (with its recorder), one plain
@@ -176,7 +171,7 @@ def spread_in_twin_spreads(report, label, twins):
 def _observables(report, twins):
     """The row's fields on fall times, std(T) and Eq. 9 against the twins."""
     ft = report["fall_times"]
-    out = {}
+    out = {"twins_worst_time_error": float("nan")}
     for name, f in FALLS:
         key, col = str(f), f"{name}_t{int(100 * f)}"
         x, dem = ft["e"][name][key], ft["full_dem"][name][key]
@@ -185,9 +180,12 @@ def _observables(report, twins):
         out[f"{col}_error"] = (x - dem) / dem if x is not None and dem else float("nan")
         known = twins and x is not None and dem is not None and None not in tw
         out[f"{col}_inside"] = (min(tw + [dem]) <= x <= max(tw + [dem])) if known else ""
+        if known:        # the largest relative distance of a twin's time from the DEM's
+            out["twins_worst_time_error"] = np.nanmax(
+                [out["twins_worst_time_error"], *(abs(v - dem) / dem for v in tw)])
     if twins:
         own, theirs, inside = spread_in_twin_spreads(report, "e", twins)
-        later = [b for b in report["boundaries"] if b["k"] > 0]
+        later = [b for b in report["boundaries"] if b["k"] > 0 and "e" in b]
         out.update(spread_mean_spreads=own, spread_twins_mean_spreads=theirs,
                    spread_inside_fraction=inside,
                    eps_rel_twins_median=float(np.median([np.mean([b[t]["eps_rel"] for b in later])
@@ -219,9 +217,8 @@ def measure_table(recording, table, members, twins=(), cells=40, seed=0, workdir
     rec = read_recording(recording)
     ref = load_series(recording)
     count = (len(ref.time) - 1) // group
-    ref = every(ref, group)
     labels = twin_labels(len(twins)) if twins else []
-    others = {lab: every(load_series(p), group) for lab, p in zip(labels, twins)}
+    others = {lab: load_series(p) for lab, p in zip(labels, twins)}
     with h5py.File(recording, "r") as f:
         rotations = group * float(f.attrs.get("tau_rotations", np.nan))   # written by drum.py
     until_t0, recorded_s, plain_s = dem_seconds(recording)

@@ -7,7 +7,11 @@ writes NAME_time.png (errors against replay seconds per drum rotation, the
 Pareto fronts drawn, the paper's settings n = 10, maximum 10 steps ringed)
 and NAME_size.png (the same errors against the table's size on disk); the
 errors: mean eps_rel against the full DEM, and the recorded period's own
-error (sampling and splitting alone).
+error (sampling and splitting alone).  A study with twins also gets
+NAME_spread.png: against the seconds the user pays (DEM for the recording
+plus extrapolation), the largest error in the times to 50 and 25 % of the
+gap and of std(T), and std(T)'s distance from the DEM in twin spreads, each
+beside the twins' own.
 """
 import argparse
 import csv
@@ -20,9 +24,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from extrapolate.outputs import save_figure, write_text  # noqa: E402
-from extrapolate.study import PAPER, pareto  # noqa: E402
+from extrapolate.study import FALLS, PAPER, pareto  # noqa: E402
 
 MARKERS = {"paper": "o", "exact": "s", "dem": "^"}
+CHAIN_MARKERS = {"none": "o", "random": "*", "cycle": "D"}
+NUMBERS = ("seconds_user", "dem_seconds_recording", "seconds_full_dem", "gain_user",
+           "spread_mean_spreads", "spread_twins_mean_spreads", "twins_worst_time_error",
+           *(f"{n}_t{int(100 * f)}_error" for n, f in FALLS))
 
 
 def load(path):
@@ -33,7 +41,54 @@ def load(path):
                   "recorded_max_error_K", "seconds_per_period", "seconds_per_rotation",
                   "table_bytes", "sample_factor"):
             r[k] = float(r[k])
+        for k in NUMBERS:
+            if k in r:
+                r[k] = float(r[k]) if r[k] != "" else float("nan")
+        r.setdefault("chain", "none")
+        r["worst_time_error"] = max((abs(r.get(f"{n}_t{int(100 * f)}_error", float("nan")))
+                                     for n, f in FALLS), default=float("nan"))
     return rows
+
+
+def spread_figure(rows, path):
+    """Against the seconds the user pays: the largest time error and
+    std(T)'s distance in twin spreads; the twins' own as dashed lines, one
+    per pairing period (its colour); filled markers inside the DEM's spread."""
+    taus = sorted({r["pairing_period_s"] for r in rows})
+    colors = dict(zip(taus, plt.cm.viridis(np.linspace(0.1, 0.85, len(taus)))))
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8))
+    panels = (("worst_time_error", 100, "twins_worst_time_error",
+               "largest error in the times to 50 and 25 % of gap and std(T) (%)"),
+              ("spread_mean_spreads", 1, "spread_twins_mean_spreads",
+               "std(T) from the DEM's, mean over boundaries (twin spreads)"))
+    for ax, (key, scale, twin_key, label) in zip(axes, panels):
+        for r in rows:
+            inside = r.get("within_spread") == "True"
+            ax.scatter(r["seconds_user"], scale * r[key], s=40 if inside else 28,
+                       marker=CHAIN_MARKERS.get(r["chain"], "x"), alpha=0.8,
+                       color=colors[r["pairing_period_s"]] if inside else "none",
+                       edgecolors=colors[r["pairing_period_s"]], linewidths=0.8)
+        for t in taus:
+            v = [r[twin_key] for r in rows if r["pairing_period_s"] == t]
+            ax.axhline(scale * np.nanmax(v), color=colors[t], ls="--", lw=1)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("seconds the user pays: DEM to make the recording + extrapolation")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3, which="both")
+    full = np.nanmedian([r["seconds_full_dem"] for r in rows])
+    axes[0].set_title(f"full DEM to the same horizon: {full:.0f} s; dashed: the twins' own",
+                      fontsize=9)
+    handles = [plt.Line2D([], [], ls="", marker=m, color="0.4", label=f"chain {c}")
+               for c, m in CHAIN_MARKERS.items() if any(r["chain"] == c for r in rows)]
+    handles += [plt.Line2D([], [], ls="", marker="o", color=c, label=f"pairing period {t:.3g} s")
+                for t, c in colors.items()]
+    handles += [plt.Line2D([], [], ls="", marker="o", mfc="none", mec="0.4",
+                           label="hollow: outside the DEM's spread")]
+    axes[1].legend(handles=handles, fontsize=7, loc="best")
+    fig.tight_layout()
+    save_figure(fig, path, dpi=110)
+    plt.close(fig)
 
 
 ERRORS = (("eps_rel_mean", 100, r"mean $\varepsilon_{rel}$ over the reference periods (%)",
@@ -84,7 +139,7 @@ def summary(rows, cost):
     """Markdown: the Pareto points, the recommendation, and the paper's
     Table 8 question (table size and time per rotation against the pairing
     period, at the paper's settings), all from the measured rows."""
-    from extrapolate.study import recommend
+    from extrapolate.study import recommend, recommend_within_spread, setting
     x = np.array([r[cost] for r in rows])
     lines = ["| pairing period s | n | max duration (steps) | scheme | replay s per "
              + ("rotation" if cost == "seconds_per_rotation" else "period")
@@ -110,6 +165,27 @@ def summary(rows, cost):
         lines.append(f"| {r['pairing_period_s']:.3g} | {r['tau_rotations']:.3g} | {r['rows']} | "
                      f"{r['table_bytes'] / 2**20:.1f} | {r['seconds_per_rotation']:.3g} | "
                      f"{r['eps_rel_mean']:.2%} |")
+    if any(r.get("within_spread") in ("True", "False") for r in rows):
+        lines += ["", "Against the DEM's own spread (its twins): per pairing period and chain, "
+                  "the cheapest point inside it, or the closest:", "",
+                  "| pairing period s | chain | setting | user s | DEM s of it | full DEM s | "
+                  "worst time error | twins' worst | std(T) in twin spreads | twins' |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for t in sorted({r["pairing_period_s"] for r in rows}):
+            for c in sorted({r["chain"] for r in rows}):
+                group = [r for r in rows if r["pairing_period_s"] == t and r["chain"] == c]
+                if not group:
+                    continue
+                ok = [r for r in group if r["within_spread"] == "True"]
+                r = (min(ok, key=lambda r: r["seconds_user"]) if ok else
+                     min(group, key=lambda r: r["worst_time_error"]))
+                lines.append(f"| {t:.3g} | {c} | {setting(r)}{'' if ok else ' (outside)'} | "
+                             f"{r['seconds_user']:.4g} | {r['dem_seconds_recording']:.4g} | "
+                             f"{r['seconds_full_dem']:.4g} | {r['worst_time_error']:.2%} | "
+                             f"{r['twins_worst_time_error']:.2%} | "
+                             f"{r['spread_mean_spreads']:.2f} | "
+                             f"{r['spread_twins_mean_spreads']:.2f} |")
+        lines += ["", "- " + recommend_within_spread(rows)]
     return "\n".join(lines) + "\n"
 
 
@@ -128,9 +204,13 @@ def main():
         r["table_mib"] = r["table_bytes"] / 2**20
     figure(rows, "table_mib", "collision table on disk (MiB)",
            os.path.join(a.to, f"{a.name}_size.png"))
+    made = [f"{a.name}_time.png", f"{a.name}_size.png"]
+    if any(r.get("within_spread") in ("True", "False") for r in rows):
+        spread_figure(rows, os.path.join(a.to, f"{a.name}_spread.png"))
+        made.append(f"{a.name}_spread.png")
     write_text(os.path.join(a.to, f"{a.name}_summary.md"),
                summary(rows, "seconds_per_rotation" if per_rotation else "seconds_per_period"))
-    print(f"wrote {a.name}_time.png, {a.name}_size.png and {a.name}_summary.md in {a.to}")
+    print(f"wrote {', '.join(made)} and {a.name}_summary.md in {a.to}")
 
 
 if __name__ == "__main__":

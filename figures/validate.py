@@ -66,8 +66,8 @@ def main():
     for lab in env["twins"]:
         ax.plot(tk, [100 * b[lab]["eps_rel"] for b in k], color=TWIN, lw=0.8)
     for c, rep in reports.items():
-        kb = [b for b in rep["boundaries"] if b["k"] > 0]
-        ax.plot(tk, [100 * b["extrapolated"]["eps_rel"] for b in kb], lw=1.2,
+        kb = [b for b in rep["boundaries"] if b["k"] > 0 and "extrapolated" in b]
+        ax.plot([b["time"] for b in kb], [100 * b["extrapolated"]["eps_rel"] for b in kb], lw=1.2,
                 color=STYLE.get(c, ("k", "-"))[0], ls=STYLE.get(c, ("k", "-"))[1],
                 label=f"chain {c}")
     ax.plot([], [], color=TWIN, lw=0.8, label="twins")

@@ -141,11 +141,20 @@ def test_seeded_cells_repeat_and_bad_cells_refused(ref, tmp_path):
 
 def test_only_common_boundaries_compared(ref, tmp_path):
     path, (x, T, hot, C) = ref
-    _other(tmp_path / "few.h5", x[::2], T[::2], times=1.0 + TAU * (np.arange(0, P + 1, 2) + 1))
+    Tf = T[::2] * 1.01
+    _other(tmp_path / "few.h5", x[::2], Tf, times=1.0 + TAU * (np.arange(0, P + 1, 2) + 1))
     r = compare.compare(path, {"e": tmp_path / "few.h5"}, cells=10)
     have = [row["k"] for row in r["boundaries"] if "e" in row]
     assert have == list(range(0, P + 1, 2))
-    assert all("exchange_error" not in row["e"] for row in r["boundaries"] if "e" in row)
+    # Eq. 10 over each of its own intervals (two periods), against the DEM's
+    # exchange over the same interval
+    rows = [row for row in r["boundaries"] if "e" in row]
+    assert "exchange_error" not in rows[0]["e"]
+    for m, row in enumerate(rows[1:], 1):
+        k = row["k"]
+        dem = compare.exchanged(T[k - 2], T[k], C)
+        assert np.isclose(row["e"]["exchange_error"],
+                          (dem - compare.exchanged(Tf[m - 1], Tf[m], C)) / dem, rtol=1e-12)
 
 
 def test_timing_table_adds_up(ref, tmp_path):

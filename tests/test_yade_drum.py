@@ -13,7 +13,7 @@ import pytest
 from extrapolate.collisions import build_table
 from extrapolate.conductance import conductance
 from extrapolate.extrapolation import Settings, run
-from extrapolate.recording import read_recording
+from extrapolate.recording import RecordingError, read_recording
 from extrapolate.replay import replay
 from yade_run import DRUM, TINY, TWO_SPHERES, needs_yade, yade
 
@@ -271,13 +271,24 @@ def test_contacts_from_positions_are_yades_interactions(tmp_path):
     assert h["refused"] == [True, True]
 
 
-def test_recorded_periods_are_the_dems_consecutive_periods(tiny, tmp_path):
+@pytest.fixture(scope="module")
+def tiny_r2(tmp_path_factory):
+    """The tiny drum recording two periods, its reference periods and two
+    twins perturbed at t1."""
+    d = tmp_path_factory.mktemp("r2")
+    yade(DRUM, TINY, d / "r2.h5", "time.recorded_periods=2", "time.reference_periods=4")
+    for k in (1, 2):
+        yade(DRUM, TINY, d / f"twin{k}.h5", "time.recorded_periods=2", "time.reference_periods=4",
+             "time.perturbation=1e-7", 'time.perturb_at="t1"', f"time.twin={k}")
+    return d / "r2.h5", [d / "twin1.h5", d / "twin2.h5"]
+
+
+def test_recorded_periods_are_the_dems_consecutive_periods(tiny, tiny_r2, tmp_path):
     """time.recorded_periods = 2 records the same trajectory (bit for bit)
     over two periods: its inner boundary is the single recording's t1, its
     t1 the single recording's first reference period; its two tables
     replayed in order with the DEM's scheme give its T(t1) to round-off."""
-    out = tmp_path / "r2.h5"
-    yade(DRUM, TINY, out, "time.recorded_periods=2", "time.reference_periods=1")
+    out = tiny_r2[0]
     a, b = read_recording(tiny), read_recording(out)
     assert b.recorded_periods == 2 and np.isclose(b.tau, a.tau) and np.isclose(b.t1, a.t1 + a.tau)
     np.testing.assert_array_equal(b.boundary_position(1), a.x1)
@@ -288,3 +299,37 @@ def test_recorded_periods_are_the_dems_consecutive_periods(tiny, tmp_path):
     assert b.period_samples(0) == (0, len(a.sample_time))
     attrs = run(out, tmp_path / "x.h5", Settings(periods=2, scheme="dem"), progress=False)
     assert attrs["chain"] == "random" and attrs["recorded_period_max_error"] < 1e-9
+
+
+def test_study_with_twins_and_chains(tiny, tiny_r2, tmp_path):
+    """The study on a two-period recording with twins: the points it can
+    give (group 2 only unchained); each row what `extrapolate run` and
+    `compare` give for its setting; the DEM's fall times those of compare;
+    the user's DEM seconds from the recording's own timings."""
+    from extrapolate import study
+    from extrapolate.compare import compare
+    rec, twins = tiny_r2
+    grid = {"sample_factor": (1,), "max_duration": (10,), "scheme": ("exact",),
+            "group": (1, 2), "chain": ("none", "random")}
+    rows = study.study([rec], grid, cells=10, twins=twins, progress=None)
+    by = {(r["group"], r["chain"]): r for r in rows}
+    assert set(by) == {(1, "none"), (1, "random"), (2, "none")}
+    with h5py.File(rec) as f:
+        until, record = f.attrs["seconds_until_t0"], f.attrs["seconds_record"] / 2
+        plain = np.median(f.attrs["seconds_reference_periods"])
+    for (g, c), r in by.items():
+        out = tmp_path / f"{g}-{c}.h5"
+        run(rec, out, Settings(periods=4 // g, group=g, chain=c), progress=False)
+        rep = compare(rec, {"e": out, "twin1": twins[0], "twin2": twins[1]}, cells=10)
+        later = [b["e"]["eps_rel"] for b in rep["boundaries"] if "e" in b and b["k"] > 0]
+        assert np.isclose(r["eps_rel_mean"], np.mean(later), rtol=1e-12)
+        first = 2 - g if c == "none" else 0
+        assert np.isclose(r["dem_seconds_recording"], until + first * plain + (2 - first) * record)
+        assert np.isclose(r["seconds_full_dem"], until + 2 * plain + 4 * plain)
+        assert r["within_spread"] in (True, False)
+        if g == 1:
+            dem = rep["fall_times"]["full_dem"]["gap"]["0.5"]
+            assert (np.isnan(r["gap_t50_dem_s"]) if dem is None else
+                    np.isclose(r["gap_t50_dem_s"], dem))
+    with pytest.raises(RecordingError, match="reference boundaries"):
+        study.study([rec], grid, cells=10, twins=[tiny], progress=None)
