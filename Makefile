@@ -28,6 +28,7 @@ VALIDATE_GROUP   ?= 2
 VALIDATE_CHAINS  ?= random cycle none
 VALIDATE_TWINS   ?= 1 2 3 4
 VALIDATE_CELLS   ?= 10
+VALIDATE_NAME    ?= validate
 
 .PHONY: deps install test demo report study validate validate-dem bench-record bench-extrapolate
 
@@ -102,7 +103,7 @@ validate: install validate-dem
 	    $(foreach k,$(VALIDATE_TWINS),--twin $(VALIDATE_OUT)/twin$(k).h5) --cells $(VALIDATE_CELLS) \
 	    --cell-counts 5 10 20 40 --report $(VALIDATE_OUT)/report-$$c.json > /dev/null || exit 1; \
 	done
-	$(PY) figures/validate.py $(VALIDATE_OUT) $(VALIDATE_CHAINS)
+	$(PY) figures/validate.py $(VALIDATE_OUT) $(VALIDATE_CHAINS) --name $(VALIDATE_NAME)
 
 # The DEM and its twins of `make validate` (and `make study`), two runs at a
 # time; skipped when $(VALIDATE_OUT)/dem.key shows they were made, complete,

@@ -58,10 +58,10 @@ class Chain:
         return list(zip(prev.tolist(), self.sequence.tolist()))
 
 
-def mode_for(asked, recorded_periods):
-    """The chain mode: `asked`, or for "auto" random with R >= 2, none with R = 1."""
+def mode_for(asked, tables):
+    """The chain mode: `asked`, or for "auto" random with 2 tables or more, none with one."""
     if asked == "auto":
-        return "random" if recorded_periods >= 2 else "none"
+        return "random" if tables >= 2 else "none"
     if asked not in MODES:
         raise ValueError(f"unknown chain {asked!r}; known: auto, {', '.join(MODES)}")
     return asked
@@ -76,23 +76,29 @@ def sequence(mode, tables, count, seed=0):
     return np.zeros(count, np.int64)
 
 
-def spans(recorded_periods, group, mode):
+def spans(recorded_periods, group, mode, tables=None):
     """(L, 2) int: the tables' spans [s, e) of `group` recorded periods,
-    cut from the end of a recording of `recorded_periods` (the first
-    R mod group periods left out); mode none keeps the last alone."""
+    cut from the end of a recording of `recorded_periods`: the last
+    `tables` of them (None: as many as fit, the first R mod group periods
+    left out); mode none keeps the last alone."""
     if not 1 <= group <= recorded_periods:
         raise ValueError(f"a period of {group} recorded periods does not fit a recording "
                          f"of {recorded_periods}")
-    ends = recorded_periods - group * np.arange(recorded_periods // group)[::-1]
-    out = np.column_stack([ends - group, ends])
-    return out[-1:] if mode == "none" else out
+    fit = recorded_periods // group
+    L = 1 if mode == "none" else fit if tables is None else tables
+    if not 1 <= L <= fit:
+        raise ValueError(f"{L} tables of {group} recorded periods do not fit a recording of "
+                         f"{recorded_periods}")
+    ends = recorded_periods - group * np.arange(L)[::-1]
+    return np.column_stack([ends - group, ends])
 
 
-def build(rec, mode, count, seed=0, group=1):
+def build(rec, mode, count, seed=0, group=1, tables=None):
     """The Chain of `count` periods of `group` recorded periods over the
-    recording `rec` (a Recording) in `mode`, with every pairing it needs
-    (optimal, within radius and material groups)."""
-    sp = spans(rec.recorded_periods, group, mode)
+    recording `rec` (a Recording) in `mode`, among its last `tables` tables
+    (None: all), with every pairing it needs (optimal, within radius and
+    material groups)."""
+    sp = spans(rec.recorded_periods, group, mode, tables)
     chain = Chain(sp, sequence(mode, len(sp), count, seed), {})
     groups = groups_of(rec.radius, rec.material)
     for a, b in sorted(set(chain.transitions()) | {(len(sp) - 1, 0)}):

@@ -70,6 +70,8 @@ def parser():
                    help="extrapolated period (pairing period) of M recorded periods: tables "
                         "of M consecutive recorded periods each, cut from the recording's "
                         "end (default %(default)s)")
+    r.add_argument("--tables", type=_positive_int, default=None, metavar="L",
+                   help="chain the last L tables only (default: all the recording holds)")
     r.add_argument("--chain-seed", type=int, default=D.seed, metavar="SEED",
                    help="seed of the random chain (default %(default)s)")
     r.add_argument("--save-every", type=_positive_int, default=D.save_every, metavar="S",
@@ -121,6 +123,8 @@ def parser():
                          "recording holds)")
     st.add_argument("--chains", nargs="+", choices=chains.MODES, default=None,
                     help="chain modes (default none random)")
+    st.add_argument("--tables", type=_positive_int, nargs="+", default=None, metavar="L",
+                    help="chains of the last L tables (default 2 4 8, those that fit)")
     st.add_argument("--csv", required=True, help="CSV file to write (one row per point)")
     st.add_argument("--grid", choices=("full", "small"), default="full",
                     help="full: n 1 2 5 10 20, maximum duration 1 5 10 20 50 100 none steps, "
@@ -261,6 +265,8 @@ def _command(args):
             grid["group"] = tuple(args.groups)
         if args.chains:
             grid["chain"] = tuple(args.chains)
+        if args.tables:
+            grid["tables"] = tuple(args.tables)
         rows = study.study(args.recordings, grid, args.cells, args.seed, args.csv,
                            args.workers, progress=lambda m: print(m, file=sys.stderr),
                            twins=args.twin)
@@ -292,7 +298,8 @@ def _command(args):
                         sample_factor=Settings.sample_factor if factor is None else factor,
                         max_duration=args.max_duration, scheme=args.scheme,
                         save_every=args.save_every, chunk_rows=args.chunk_rows,
-                        chain=args.chain, seed=args.chain_seed, group=args.group)
+                        chain=args.chain, seed=args.chain_seed, group=args.group,
+                        tables=args.tables)
     attrs = run(args.recording, args.output, settings, progress=not args.quiet)
     shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
              if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured",

@@ -43,6 +43,7 @@ class Settings:
     cache_bytes: int = 1 << 30    # keep the tables in memory if no larger (all together)
     chain: str = "auto"           # chains.MODES, or auto: random with R >= 2 tables
     group: int = 1                # recorded periods per extrapolated period (and table)
+    tables: int | None = None     # the chain's tables: the last ones (None: all that fit)
     seed: int = 0                 # of the random chain
 
     def check(self):
@@ -63,6 +64,10 @@ class Settings:
         if self.group > rec.recorded_periods:
             raise ValueError(f"--group {self.group} is longer than the {rec.recorded_periods} "
                              f"recorded periods of {rec.path}")
+        if self.tables is not None and not 1 <= self.tables <= rec.recorded_periods // self.group:
+            raise ValueError(f"--tables {self.tables}: {rec.path} holds "
+                             f"{rec.recorded_periods // self.group} tables of {self.group} "
+                             "recorded periods")
         if rec.thermal and self.sample_factor > len(rec.sample_time):
             raise ValueError(f"--sample-factor {self.sample_factor} is larger than the "
                              f"{len(rec.sample_time)} contact samples of {rec.path}")
@@ -152,7 +157,7 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
     refuse_overwrite([recording_path], [out_path])
     rec = read_recording(recording_path)
     s.check_for(rec)
-    mode = chains.mode_for(s.chain, rec.recorded_periods // s.group)
+    mode = chains.mode_for(s.chain, s.tables or rec.recorded_periods // s.group)
     tau = s.group * rec.tau
     saved = sorted(set(range(0, s.periods + 1, s.save_every)) | {s.periods})
     seconds = {}
@@ -165,7 +170,7 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
                         "chain": mode,
                         "seed": s.seed, "complete": False})
         with _timed(seconds, "pairing"):
-            chain = chains.build(rec, mode, s.periods, s.seed, s.group)
+            chain = chains.build(rec, mode, s.periods, s.seed, s.group, s.tables)
         _write_chain(f, rec, chain)
         _put(f, "/particles/radius", rec.radius, "m")
         f["/periods/k"] = np.array(saved)

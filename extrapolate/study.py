@@ -51,7 +51,8 @@ from .table_store import TableStore, storage_bytes
 #: collisions kept whole), schemes, groups of recorded periods per pairing
 #: period and chain modes (those a recording cannot give are left out)
 GRID = {"sample_factor": (1, 2, 5, 10, 20), "max_duration": (1, 5, 10, 20, 50, 100, None),
-        "scheme": tuple(SCHEMES), "group": (1, 2, 4), "chain": ("none", "random")}
+        "scheme": tuple(SCHEMES), "group": (1, 2, 4), "chain": ("none", "random"),
+        "tables": (2, 4, 8)}
 #: the paper's reference settings
 PAPER = {"sample_factor": 10, "max_duration": 10}
 #: times to these fractions of the start, of the gap and of std(T)
@@ -70,34 +71,39 @@ FIELDS = ("recording", "pairing_period_s", "tau_rotations", "group", "chain", "t
 
 
 def points(grid=GRID, recorded_periods=None):
-    """(group, chain, n, max_duration, scheme) of a grid.  ``dem``
+    """(group, chain, tables, n, max_duration, scheme) of a grid.  ``dem``
     ignores the maximum duration (one-slot rows), so it gets one point per
-    n; given the recording's R, groups longer than R are left out, and a
-    chain where the recording gives one table of the group is ``none``."""
+    n; a chain ``none`` has one table; given the recording's R, groups
+    longer than R and chains of more tables than fit are left out (a chain
+    of one table is ``none``); without R, chains take every table (None)."""
     out = []
-    for g, c, n, d, s in itertools.product(grid.get("group", (1,)), grid.get("chain", ("none",)),
-                                           grid["sample_factor"], grid["max_duration"],
-                                           grid["scheme"]):
-        if recorded_periods is not None:
+    for g, c, L, n, d, s in itertools.product(
+            grid.get("group", (1,)), grid.get("chain", ("none",)), grid.get("tables", (None,)),
+            grid["sample_factor"], grid["max_duration"], grid["scheme"]):
+        if recorded_periods is None:
+            L = 1 if c == "none" else None
+        else:
             if g > recorded_periods:
                 continue
-            if recorded_periods // g < 2:
-                c = "none"
+            L = 1 if c == "none" else recorded_periods // g if L is None else L
+            if L > recorded_periods // g:
+                continue
+            c = "none" if L == 1 else c
         if not SCHEMES[s].uses_max_duration:
             d = None
-        if (g, c, n, d, s) not in out:
-            out.append((g, c, n, d, s))
+        if (g, c, L, n, d, s) not in out:
+            out.append((g, c, L, n, d, s))
     return out
 
 
 def by_table(points, recording_sample_every):
     """The points grouped by the collision tables they need (their group
     and :meth:`Settings.table_key`), in first-seen order:
-    [((group, key), [(chain, n, max_duration, scheme), ...]), ...]."""
+    [((group, key), [(chain, tables, n, max_duration, scheme), ...]), ...]."""
     groups = {}
-    for g, c, n, d, s in points:
+    for g, c, L, n, d, s in points:
         key = Settings(sample_factor=n, max_duration=d, scheme=s).table_key(recording_sample_every)
-        groups.setdefault((g, key), []).append((c, n, d, s))
+        groups.setdefault((g, key), []).append((c, L, n, d, s))
     return list(groups.items())
 
 
@@ -203,7 +209,23 @@ def _num(v):
     return float("nan") if v is None else float(v)
 
 
-def measure_table(recording, table, members, twins=(), cells=40, seed=0, workdir=None):
+def build_chains(recording, group, modes, seed=0):
+    """{(mode, tables): (Chain, seconds to build it)} for the recording's
+    reference horizon at pairing periods of `group` recorded periods: the
+    pairings a study's points share, made once."""
+    rec = read_recording(recording, rows=False)
+    with h5py.File(recording, "r") as f:
+        count = (len(f["reference/time"]) - 1) // group
+    out = {}
+    for mode, tables in modes:
+        t = time.perf_counter()
+        chain = chains.build(rec, mode, count, seed, group, tables)
+        out[mode, tables] = chain, time.perf_counter() - t
+    return out
+
+
+def measure_table(recording, table, members, chain_of, twins=(), cells=40, seed=0,
+                  workdir=None):
     """The points `members` that share the tables `table` = (group, key):
     the tables of every span of `group` recorded periods are built once
     (their seconds and peak memory are every member's that uses them),
@@ -211,8 +233,9 @@ def measure_table(recording, table, members, twins=(), cells=40, seed=0, workdir
     reference periods from them, in this process, and is compared with the
     full DEM (and the twins, whose boundaries must be the recording's).
     Members that differ only by a maximum duration giving the same table
-    are the same computation, measured once.  Returns one row (FIELDS) per
-    member."""
+    are the same computation, measured once.  chain_of: {(chain mode,
+    tables): (Chain, its seconds)} (:func:`build_chains`).  Returns one row (FIELDS)
+    per member."""
     group, (n, max_slots) = table
     rec = read_recording(recording)
     ref = load_series(recording)
@@ -233,10 +256,10 @@ def measure_table(recording, table, members, twins=(), cells=40, seed=0, workdir
                                       span=None if span == [0, R] else span)
             built.append((sec, peak, storage_bytes(g), rows))
         measured = {}
-        for c, _, d, name in members:
-            if (c, name) in measured:
+        for c, L, _, d, name in members:
+            if (c, L, name) in measured:
                 continue
-            chain, seconds_pairing, _ = _traced(chains.build, rec, c, count, seed, group)
+            chain, seconds_pairing = chain_of[c, L]
             use = list(range(len(spans)))[-len(chain.spans):]
             sch = scheme(name, rec.heat_capacity, slot_seconds(rec, n))
             stores = [TableStore(f[f"t{q}"], whole_slots=sch.whole_slots, prepare=sch.prepare)
@@ -253,7 +276,7 @@ def measure_table(recording, table, members, twins=(), cells=40, seed=0, workdir
             dem_recording = until_t0 + first * plain_s + (R - first) * recorded_s
             user = dem_recording + seconds_pairing + seconds_table + seconds
             full = until_t0 + R * plain_s + count * group * plain_s
-            measured[c, name] = {
+            measured[c, L, name] = {
                 "recording": str(recording), "pairing_period_s": tau,
                 "tau_rotations": rotations, "group": group, "chain": c, "tables": len(use),
                 "sample_factor": n, "scheme": name,
@@ -272,8 +295,8 @@ def measure_table(recording, table, members, twins=(), cells=40, seed=0, workdir
                 "dem_seconds_recording": dem_recording, "seconds_user": user,
                 "seconds_full_dem": full, "gain_user": full / user,
                 **_observables(r, labels)}
-    return [dict(measured[c, s], max_duration="none" if d is None else d)
-            for c, _, d, s in members]
+    return [dict(measured[c, L, s], max_duration="none" if d is None else d)
+            for c, L, _, d, s in members]
 
 
 def _measure(args):
@@ -334,8 +357,13 @@ def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, pro
     for rec in recordings:
         sample_every, R = _studied(rec)
         _check_twins(rec, twins)
-        jobs += [(rec, table, members, twins, cells, seed)
-                 for table, members in by_table(points(grid, R), sample_every)]
+        tables = by_table(points(grid, R), sample_every)
+        for g in sorted({group for (group, _), _ in tables}):
+            modes = sorted({(c, L) for (group, _), members in tables if group == g
+                            for c, L, *_ in members}, key=str)
+            chain_of = build_chains(rec, g, modes, seed)
+            jobs += [(rec, table, members, chain_of, twins, cells, seed)
+                     for table, members in tables if table[0] == g]
     total = sum(len(j[2]) for j in jobs)
     rows = []
     pool = None

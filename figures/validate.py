@@ -1,11 +1,11 @@
 """Figures of the long-horizon validation, from its output folder alone:
 
-    /usr/bin/python3 figures/validate.py out/validate random cycle none [--to figures]
+    /usr/bin/python3 figures/validate.py out/validate random cycle none [--to figures] [--name validate]
 
 reads report-<chain>.json for each chain mode named (written by ``make
 validate``: the full DEM, its twins perturbed at t1 and the extrapolation
 in that mode, compared at every boundary) and writes
-validate_observables.png: the hot/cold gap, std(T) and Lacey's mixing
+NAME_observables.png: the hot/cold gap, std(T) and Lacey's mixing
 index against time, the twins as a band around the DEM, one line per
 chain mode, and Eq. 9 of the extrapolations against the twins'.
 """
@@ -31,6 +31,7 @@ def main():
     p.add_argument("chains", nargs="+", help="chain modes whose reports to draw")
     p.add_argument("--to", default=os.path.dirname(os.path.abspath(__file__)),
                    help="folder for the figure (default: this one)")
+    p.add_argument("--name", default="validate", help="file name prefix (default validate)")
     a = p.parse_args()
     reports = {}
     for c in a.chains:
@@ -77,9 +78,9 @@ def main():
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    save_figure(fig, os.path.join(a.to, "validate_observables.png"), dpi=110)
+    save_figure(fig, os.path.join(a.to, f"{a.name}_observables.png"), dpi=110)
     plt.close(fig)
-    print(f"wrote validate_observables.png in {a.to}")
+    print(f"wrote {a.name}_observables.png in {a.to}")
 
 
 if __name__ == "__main__":

@@ -171,3 +171,16 @@ def test_group_merges_recorded_periods_into_longer_ones(tmp_path):
         np.testing.assert_allclose(out[g][1], out[1][1][::g], rtol=1e-12)
     with pytest.raises(ValueError, match="--group 5 is longer"):
         run(path, tmp_path / "g5.h5", Settings(group=5), progress=False)
+
+
+def test_tables_chains_the_last_ones_only(chained, tmp_path):
+    """--tables 2: the last two recorded periods, the first left out."""
+    path, d = chained
+    assert chains.spans(R, 1, "random", tables=2).tolist() == [[1, 2], [2, 3]]
+    attrs = run(path, tmp_path / "t.h5", Settings(periods=6, scheme="dem", tables=2, chain="cycle"),
+                progress=False)
+    spans, seq = _read(tmp_path / "t.h5", "/chain/spans", "/chain/sequence")
+    assert spans.tolist() == [[1, 2], [2, 3]] and seq.tolist() == [0, 1] * 3
+    assert attrs["recorded_period_max_error"] < 1e-12       # from T at boundary 1 to T(t1)
+    with pytest.raises(ValueError, match="--tables 4"):
+        run(path, tmp_path / "u.h5", Settings(tables=4), progress=False)

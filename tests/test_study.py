@@ -8,18 +8,24 @@ def test_points_give_dem_one_point_per_sampling_factor():
     pts = study.points({"sample_factor": (1, 5), "max_duration": (1, 10, None),
                         "scheme": ("exact", "dem")})
     assert len(pts) == len(set(pts)) == 2 * 3 + 2
-    assert {(n, d) for g, c, n, d, s in pts if s == "dem"} == {(1, None), (5, None)}
-    assert {(g, c) for g, c, *_ in pts} == {(1, "none")}
+    assert {(n, d) for g, c, L, n, d, s in pts if s == "dem"} == {(1, None), (5, None)}
+    assert {(g, c, L) for g, c, L, *_ in pts} == {(1, "none", 1)}
 
 
 def test_points_keep_what_the_recording_can_give():
-    """Groups longer than the recording are left out; a chain over one
-    table of the group is the single-table extrapolation."""
+    """Groups longer than the recording, and chains of more tables than
+    fit, are left out; a chain over one table is the single-table
+    extrapolation."""
     grid = {"sample_factor": (1,), "max_duration": (10,), "scheme": ("exact",),
-            "group": (1, 2, 4), "chain": ("none", "random")}
-    assert {(g, c) for g, c, *_ in study.points(grid, recorded_periods=4)} == {
-        (1, "none"), (1, "random"), (2, "none"), (2, "random"), (4, "none")}
-    assert {(g, c) for g, c, *_ in study.points(grid, recorded_periods=1)} == {(1, "none")}
+            "group": (1, 2, 4), "chain": ("none", "random"), "tables": (2, 4)}
+    assert {(g, c, L) for g, c, L, *_ in study.points(grid, recorded_periods=4)} == {
+        (1, "none", 1), (1, "random", 2), (1, "random", 4), (2, "none", 1), (2, "random", 2),
+        (4, "none", 1)}
+    assert {(g, c, L) for g, c, L, *_ in study.points(grid, recorded_periods=1)} == {
+        (1, "none", 1)}
+    del grid["tables"]                 # chains take every table that fits
+    assert {(g, c, L) for g, c, L, *_ in study.points(grid, recorded_periods=4)} == {
+        (1, "none", 1), (1, "random", 4), (2, "none", 1), (2, "random", 2), (4, "none", 1)}
 
 
 def test_pareto_front_against_brute_force():
@@ -60,12 +66,12 @@ def test_points_grouped_by_table_build_the_same_table(tmp_path):
     grid = {"sample_factor": (1, 2, 5), "max_duration": (1, 2, 5, 10, None),
             "scheme": ("exact", "dem")}
     groups = study.by_table(study.points(grid), every)
-    flat = [(g, c, n, d, s) for (g, _), m in groups for c, n, d, s in m]
+    flat = [(g, c, L, n, d, s) for (g, _), m in groups for c, L, n, d, s in m]
     assert len(flat) == len(set(flat)) and set(flat) == set(study.points(grid))
     assert len({key for key, _ in groups}) == len(groups) < len(study.points(grid))
     for key, members in groups:
         tables = []
-        for k, (c, n, d, s) in enumerate(members):
+        for k, (c, L, n, d, s) in enumerate(members):
             out = tmp_path / f"{k}.h5"
             run(rec, out, Settings(periods=0, sample_factor=n, max_duration=d, scheme=s),
                 progress=False)
