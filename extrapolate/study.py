@@ -435,24 +435,45 @@ def setting(r):
 
 
 def recommend_within_spread(rows, cost="seconds_user"):
-    """Plain words: the cheapest point (by `cost`) whose times to 50 and
-    25 % of the gap and of std(T) are inside the DEM's and twins' range and
-    whose std(T) is no further from the DEM, in twin spreads, than the
-    twins' own (``within_spread``); or, if none is, the point with the
+    """Plain words: the cheapest point (by `cost`) of the cheapest
+    recording-and-chain (pairing period, chain, tables) whose every point
+    (every n, maximum duration and scheme) is inside the DEM's own spread
+    (``within_spread``: times to 50 and 25 % of the gap and of std(T) in
+    the DEM's and twins' range, std(T) no further from the DEM, in twin
+    spreads, than the twins' own); a cheaper point inside whose neighbours
+    are not is named as borderline.  If none is inside, the point with the
     smallest largest time error."""
-    ok = [r for r in rows if r.get("within_spread") in (True, "True")]
+    def inside(r):
+        return r.get("within_spread") in (True, "True")
+
     errors = [f"{n}_t{int(100 * f)}_error" for n, f in FALLS]
 
     def worst(r):
         return max(abs(float(r[e])) for e in errors)
-    if ok:
-        r = min(ok, key=lambda r: float(r[cost]))
-        return (f"cheapest inside the DEM's own spread: {setting(r)}: {float(r[cost]):.4g} s "
-                f"as the user pays it (DEM {float(r['dem_seconds_recording']):.4g} s + "
-                f"extrapolation), against {float(r['seconds_full_dem']):.4g} s of full DEM; "
-                f"times to 50 and 25 % within {worst(r):.1%} of the DEM's")
-    r = min(rows, key=worst)
-    return (f"no point is inside the DEM's own spread; the closest: {setting(r)} (times to "
-            f"50 and 25 % within {worst(r):.1%} of the DEM's, std(T) "
-            f"{float(r['spread_mean_spreads']):.2f} twin spreads from it on average against "
-            f"the twins' {float(r['spread_twins_mean_spreads']):.2f})")
+
+    configs = {}
+    for r in rows:
+        configs.setdefault((float(r["pairing_period_s"]), r.get("chain", "none"),
+                            int(r.get("tables", 1))), []).append(r)
+    robust = [r for group in configs.values() if all(map(inside, group)) for r in group]
+    if not robust and not any(map(inside, rows)):
+        r = min(rows, key=worst)
+        return (f"no point is inside the DEM's own spread; the closest: {setting(r)} (times to "
+                f"50 and 25 % within {worst(r):.1%} of the DEM's, std(T) "
+                f"{float(r['spread_mean_spreads']):.2f} twin spreads from it on average against "
+                f"the twins' {float(r['spread_twins_mean_spreads']):.2f})")
+    lines = []
+    if robust:
+        r = min(robust, key=lambda r: float(r[cost]))
+        lines.append(f"cheapest inside the DEM's own spread (with every n, maximum duration "
+                     f"and scheme): {setting(r)}: {float(r[cost]):.4g} s as the user pays it "
+                     f"(DEM {float(r['dem_seconds_recording']):.4g} s + extrapolation), against "
+                     f"{float(r['seconds_full_dem']):.4g} s of full DEM; times to 50 and 25 % "
+                     f"within {worst(r):.1%} of the DEM's")
+    edge = [r for r in rows if inside(r) and (not robust or float(r[cost]) <
+                                              min(float(q[cost]) for q in robust))]
+    if edge:
+        r = min(edge, key=lambda r: float(r[cost]))
+        lines.append(f"borderline (inside, but not with every n, maximum duration and scheme "
+                     f"of its recording and chain): {setting(r)}: {float(r[cost]):.4g} s")
+    return "; ".join(lines)

@@ -139,7 +139,7 @@ def summary(rows, cost):
     """Markdown: the Pareto points, the recommendation, and the paper's
     Table 8 question (table size and time per rotation against the pairing
     period, at the paper's settings), all from the measured rows."""
-    from extrapolate.study import recommend, recommend_within_spread, setting
+    from extrapolate.study import recommend, recommend_within_spread
     x = np.array([r[cost] for r in rows])
     lines = ["| pairing period s | n | max duration (steps) | scheme | replay s per "
              + ("rotation" if cost == "seconds_per_rotation" else "period")
@@ -166,25 +166,26 @@ def summary(rows, cost):
                      f"{r['table_bytes'] / 2**20:.1f} | {r['seconds_per_rotation']:.3g} | "
                      f"{r['eps_rel_mean']:.2%} |")
     if any(r.get("within_spread") in ("True", "False") for r in rows):
-        lines += ["", "Against the DEM's own spread (its twins): per pairing period and chain, "
-                  "the cheapest point inside it, or the closest:", "",
-                  "| pairing period s | chain | setting | user s | DEM s of it | full DEM s | "
-                  "worst time error | twins' worst | std(T) in twin spreads | twins' |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
-        for t in sorted({r["pairing_period_s"] for r in rows}):
-            for c in sorted({r["chain"] for r in rows}):
-                group = [r for r in rows if r["pairing_period_s"] == t and r["chain"] == c]
-                if not group:
-                    continue
-                ok = [r for r in group if r["within_spread"] == "True"]
-                r = (min(ok, key=lambda r: r["seconds_user"]) if ok else
-                     min(group, key=lambda r: r["worst_time_error"]))
-                lines.append(f"| {t:.3g} | {c} | {setting(r)}{'' if ok else ' (outside)'} | "
-                             f"{r['seconds_user']:.4g} | {r['dem_seconds_recording']:.4g} | "
-                             f"{r['seconds_full_dem']:.4g} | {r['worst_time_error']:.2%} | "
-                             f"{r['twins_worst_time_error']:.2%} | "
-                             f"{r['spread_mean_spreads']:.2f} | "
-                             f"{r['spread_twins_mean_spreads']:.2f} |")
+        lines += ["", "Against the DEM's own spread (its twins), per recording and chain "
+                  "(pairing period, chain, tables; medians over its n, maximum durations and "
+                  "schemes):", "",
+                  "| pairing period s | chain | tables | points inside | DEM s of the recording "
+                  "| user s | full DEM s | worst time error | twins' worst | std(T) in twin "
+                  "spreads | twins' | mean eps_rel | twins' median |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        configs = {}
+        for r in rows:
+            configs.setdefault((r["pairing_period_s"], r["chain"], int(r.get("tables", 1))),
+                               []).append(r)
+        for (t, c, L), group in sorted(configs.items()):
+            med = (lambda k: np.median([r[k] for r in group]))
+            lines.append(f"| {t:.3g} | {c} | {L} | "
+                         f"{sum(r['within_spread'] == 'True' for r in group)} of {len(group)} | "
+                         f"{med('dem_seconds_recording'):.4g} | {med('seconds_user'):.4g} | "
+                         f"{med('seconds_full_dem'):.4g} | {med('worst_time_error'):.2%} | "
+                         f"{med('twins_worst_time_error'):.2%} | {med('spread_mean_spreads'):.2f} | "
+                         f"{med('spread_twins_mean_spreads'):.2f} | {med('eps_rel_mean'):.2%} | "
+                         f"{float(group[0]['eps_rel_twins_median']):.2%} |")
         lines += ["", "- " + recommend_within_spread(rows)]
     return "\n".join(lines) + "\n"
 

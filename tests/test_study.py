@@ -126,19 +126,27 @@ def test_spread_in_twin_spreads_against_a_direct_count():
 
 
 def test_recommendation_within_the_dems_spread_is_the_cheapest_inside():
-    base = {"sample_factor": 1, "max_duration": 10, "scheme": "exact", "pairing_period_s": 0.5,
-            "chain": "random", "tables": 4, "dem_seconds_recording": 20.0,
+    """The cheapest point of a recording-and-chain inside the spread for
+    all its points; a cheaper point inside alone is named as borderline;
+    with none inside, the smallest time error."""
+    base = {"sample_factor": 1, "max_duration": 10, "scheme": "exact", "dem_seconds_recording": 20.0,
             "seconds_full_dem": 300.0, "spread_mean_spreads": 0.5,
             "spread_twins_mean_spreads": 0.9}
     errors = {f"{n}_t{int(100 * f)}_error": 0.01 for n, f in study.FALLS}
-    rows = [dict(base, **errors, seconds_user=30.0, within_spread=True, sample_factor=1),
-            dict(base, **errors, seconds_user=25.0, within_spread=True, sample_factor=2),
-            dict(base, **errors, seconds_user=21.0, within_spread=False, sample_factor=5)]
+    rows = [dict(base, **errors, pairing_period_s=0.5, chain="random", tables=4, seconds_user=30.0,
+                 within_spread=True, sample_factor=1),
+            dict(base, **errors, pairing_period_s=0.5, chain="random", tables=4, seconds_user=29.0,
+                 within_spread=True, sample_factor=2),
+            dict(base, **errors, pairing_period_s=0.25, chain="random", tables=2,
+                 seconds_user=21.0, within_spread=True, sample_factor=5),
+            dict(base, **errors, pairing_period_s=0.25, chain="random", tables=2,
+                 seconds_user=22.0, within_spread=False, sample_factor=10)]
     line = study.recommend_within_spread(rows)
     assert line.startswith("cheapest inside") and "n = 2," in line and "chain random" in line
+    assert "borderline" in line and "n = 5," in line
     for r in rows:
         r["within_spread"] = False
-    rows[2]["gap_t50_error"] = 0.001
-    rows[0]["gap_t25_error"] = rows[1]["gap_t25_error"] = 0.05
+    rows[3]["gap_t50_error"] = 0.001
+    rows[0]["gap_t25_error"] = rows[1]["gap_t25_error"] = rows[2]["gap_t25_error"] = 0.05
     line = study.recommend_within_spread(rows)
-    assert line.startswith("no point") and "n = 5," in line
+    assert line.startswith("no point") and "n = 10," in line
