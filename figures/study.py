@@ -135,21 +135,25 @@ def figure(rows, x_key, x_label, path):
     plt.close(fig)
 
 
+def chain(r):
+    return f"{r['chain']} ({r.get('tables', 1)})"
+
+
 def summary(rows, cost):
     """Markdown: the Pareto points, the recommendation, and the paper's
     Table 8 question (table size and time per rotation against the pairing
     period, at the paper's settings), all from the measured rows."""
     from extrapolate.study import recommend, recommend_within_spread
     x = np.array([r[cost] for r in rows])
-    lines = ["| pairing period s | n | max duration (steps) | scheme | replay s per "
+    lines = ["| pairing period s | chain (tables) | n | max duration (steps) | scheme | replay s per "
              + ("rotation" if cost == "seconds_per_rotation" else "period")
              + " | mean eps_rel | worst eps_rel | recorded period max error K | table MiB |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for key in ("eps_rel_mean", "recorded_max_error_K"):
         front = pareto(x, [r[key] for r in rows])
-        lines.append(f"| **Pareto on {key}** | | | | | | | | |")
+        lines.append(f"| **Pareto on {key}** | | | | | | | | | |")
         for r in sorted((r for r, k in zip(rows, front) if k), key=lambda r: r[cost]):
-            lines.append(f"| {r['pairing_period_s']:.3g} | {int(r['sample_factor'])} | "
+            lines.append(f"| {r['pairing_period_s']:.3g} | {chain(r)} | {int(r['sample_factor'])} | "
                          f"{r['max_duration']} | {r['scheme']} | {r[cost]:.3g} | "
                          f"{r['eps_rel_mean']:.2%} | {r['eps_rel_worst']:.2%} | "
                          f"{r['recorded_max_error_K']:.3g} | {r['table_bytes'] / 2**20:.1f} |")
@@ -157,12 +161,13 @@ def summary(rows, cost):
               *("- " + t for t in recommend(rows, levels=(1e-3, 1e-2), error="recorded_max_error_K",
                                             cost=cost)), ""]
     lines += ["Table 8's question, at the paper's settings (n = 10, maximum 10 steps, exact):", "",
-              "| pairing period s | rotations | table rows | table MiB | replay s per rotation | "
-              "mean eps_rel |", "|---|---|---|---|---|---|"]
+              "| pairing period s | chain (tables) | rotations | table rows | table MiB | "
+              "replay s per rotation | mean eps_rel |", "|---|---|---|---|---|---|---|"]
     for r in sorted((r for r in rows if r["sample_factor"] == PAPER["sample_factor"]
                      and r["max_duration"] == str(PAPER["max_duration"])
                      and r["scheme"] == "exact"), key=lambda r: r["pairing_period_s"]):
-        lines.append(f"| {r['pairing_period_s']:.3g} | {r['tau_rotations']:.3g} | {r['rows']} | "
+        lines.append(f"| {r['pairing_period_s']:.3g} | {chain(r)} | {r['tau_rotations']:.3g} | "
+                     f"{r['rows']} | "
                      f"{r['table_bytes'] / 2**20:.1f} | {r['seconds_per_rotation']:.3g} | "
                      f"{r['eps_rel_mean']:.2%} |")
     if any(r.get("within_spread") in ("True", "False") for r in rows):
