@@ -11,7 +11,9 @@ import numpy as np
 from . import chain as chains, compare, outputs, study, timing, vtk
 from .extrapolation import Settings, run
 from .recording import RecordingError
+from .conductance import LAWS
 from .replay import SCHEMES
+from .thermal_case import ThermalCase
 
 #: fewer particles than this per Voronoi cell on average, and a cell mean is noise
 MIN_PER_CELL = 10
@@ -74,6 +76,22 @@ def parser():
                    help="chain the last L tables only (default: all the recording holds)")
     r.add_argument("--chain-seed", type=int, default=D.seed, metavar="SEED",
                    help="seed of the random chain (default %(default)s)")
+    case = r.add_argument_group(
+        "another thermal case", "the same recorded flow with other thermal properties (no new "
+        "DEM): conductances computed from the recorded overlaps; T(t1) is the recorded periods "
+        "replayed from the case's T(t0); `compare` refuses the result (the DEM is not its "
+        "reference)")
+    case.add_argument("--conductivity", type=float, metavar="K",
+                      help="W/(m K), every particle (default: the recording's)")
+    case.add_argument("--specific-heat", type=float, metavar="CP",
+                      help="J/(kg K): heat capacity = mass x CP (default: the recording's)")
+    case.add_argument("--law", choices=tuple(LAWS),
+                      help="conductance law (default: the recording's)")
+    case.add_argument("--initial", metavar="SPEC",
+                      help="T(t0): halves:AXIS (the half with the smaller coordinate along x, y "
+                           "or z hot, at the scene's hot and cold temperatures), "
+                           "layers:AXIS[:COUNT] (COUNT layers, default 4, hot first) or a .npy "
+                           "file of N temperatures in K (default: the recording's)")
     r.add_argument("--save-every", type=_positive_int, default=D.save_every, metavar="S",
                    help="store temperatures and positions every S-th period boundary "
                         "(and the last one) (default %(default)s)")
@@ -299,7 +317,9 @@ def _command(args):
                         max_duration=args.max_duration, scheme=args.scheme,
                         save_every=args.save_every, chunk_rows=args.chunk_rows,
                         chain=args.chain, seed=args.chain_seed, group=args.group,
-                        tables=args.tables)
+                        tables=args.tables,
+                        case=ThermalCase(args.conductivity, args.specific_heat, args.law,
+                                         args.initial))
     attrs = run(args.recording, args.output, settings, progress=not args.quiet)
     shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
              if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured",

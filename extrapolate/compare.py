@@ -67,6 +67,10 @@ def check_extrapolation(f, path, made_from=None):
     if not (isinstance(complete, (bool, np.bool_)) and complete):
         raise CompareError(f"{path}: the extrapolation is incomplete (its run stopped before "
                            "the end): nothing to compare or export")
+    case = str(f.attrs.get("thermal_case", "{}"))
+    if case not in ("", "{}"):
+        raise CompareError(f"{path}: extrapolated for another thermal case than the "
+                           f"recording's DEM ({case}): the DEM's reference is not its reference")
     if made_from is not None:
         theirs = f.attrs.get("recording_id")
         if theirs is None:

@@ -17,7 +17,7 @@ import warnings
 import h5py
 import numpy as np
 
-from . import chain as chains, motion
+from . import chain as chains, motion, thermal_case
 from .collisions import max_slots_for, stream_table
 from .observables import cycles, decay_per_period, second_eigenvalue
 from .outputs import refuse_overwrite, replacing
@@ -45,6 +45,7 @@ class Settings:
     group: int = 1                # recorded periods per extrapolated period (and table)
     tables: int | None = None     # the chain's tables: the last ones (None: all that fit)
     seed: int = 0                 # of the random chain
+    case: thermal_case.ThermalCase = dataclasses.field(default_factory=thermal_case.ThermalCase)
 
     def check(self):
         for name in ("sample_factor", "save_every", "chunk_rows", "group"):
@@ -55,6 +56,7 @@ class Settings:
         max_slots_for(self.max_duration, 1)       # refuses a maximum <= 0
         scheme_class(self.scheme)                 # refuses an unknown scheme
         chains.mode_for(self.chain, 1)            # refuses an unknown chain
+        self.case.check()
 
     def check_for(self, rec):
         """Refuse a recording these settings cannot extrapolate."""
@@ -157,6 +159,8 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
     refuse_overwrite([recording_path], [out_path])
     rec = read_recording(recording_path)
     s.check_for(rec)
+    if s.case.given:
+        rec = thermal_case.apply(rec, s.case)
     mode = chains.mode_for(s.chain, s.tables or rec.recorded_periods // s.group)
     tau = s.group * rec.tau
     saved = sorted(set(range(0, s.periods + 1, s.save_every)) | {s.periods})
@@ -168,7 +172,7 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
                         "max_duration_steps": -1 if s.max_duration is None else s.max_duration,
                         "recorded_periods": rec.recorded_periods, "group": s.group,
                         "chain": mode,
-                        "seed": s.seed, "complete": False})
+                        "seed": s.seed, "thermal_case": s.case.describe(), "complete": False})
         with _timed(seconds, "pairing"):
             chain = chains.build(rec, mode, s.periods, s.seed, s.group, s.tables)
         _write_chain(f, rec, chain)
@@ -188,14 +192,19 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
             with _timed(seconds, "recorded_period"):
                 # the recorded periods of the tables, in order, from the DEM's T at their start
                 T = rec.boundary_temperature(chain.spans[0, 0])
+                if T is None:       # another thermal case: from its T(t0), through the periods before
+                    T = _lead_in(f, rec, chain, s, sch)
                 for store in stores:
                     T = replay_table(T, store, sch)
             unhonoured, warning = sch.unhonoured, sch.warning()   # of one pass over the tables
-            f.attrs["recorded_period_max_error"] = float(np.abs(T - rec.T1).max())
+            if s.case.given:
+                rec.T1 = T          # T(t1) of this case: where its extrapolation starts
+            else:
+                f.attrs["recorded_period_max_error"] = float(np.abs(T - rec.T1).max())
             _put(f, "/recorded_period/temperature", T, "K", meaning=(
                 "the recorded periods of the tables replayed in order from the DEM's "
-                "temperatures at their start: compared with the DEM's T(t1), what sampling "
-                "and collision splitting cost"))
+                "temperatures at their start (for another thermal case, from its T(t0)): "
+                "compared with the DEM's T(t1), what sampling and collision splitting cost"))
         bar = Progress(s.periods, "periods", enabled=progress)
         row, spreads = 0, []
         try:
@@ -250,6 +259,18 @@ def _write_chain(f, rec, chain):
         moves = sorted(chain.pairing)
         f["/chain/transitions"] = np.array(moves, np.int64).reshape(-1, 2)
         f["/chain/pairing"] = np.array([chain.pairing[m] for m in moves])
+
+
+def _lead_in(f, rec, chain, s, sch):
+    """T at the chain's first boundary, replayed from T(t0) through the
+    recorded periods before it (their table kept in /lead_in)."""
+    first = int(chain.spans[0, 0])
+    if first == 0:
+        return rec.T0
+    g = f.create_group("lead_in")
+    write_table(rec, g, *s.table_key(rec.sample_every), s.chunk_rows, span=(0, first))
+    return replay_table(rec.T0, TableStore(g, s.chunk_rows, whole_slots=sch.whole_slots,
+                                           prepare=sch.prepare), sch)
 
 
 def _write_tables(f, rec, chain, s, sch):

@@ -22,6 +22,7 @@ import h5py
 import numpy as np
 
 from .collisions import check_rows
+from .conductance import conductance
 
 #: required root attributes of a recording
 REQUIRED_ATTRS = ("dt", "t0", "t1", "sample_every")
@@ -109,6 +110,10 @@ class Recording:
     recorded_periods: int = 1       # R
     inner_x: np.ndarray | None = None   # (R - 1, N, 3) m, positions at boundaries 1..R-1
     inner_T: np.ndarray | None = None   # (R - 1, N) K
+    has_overlap: bool = False       # /record/contacts/overlap present
+    # None: the recorded conductances; a law's name: computed from the
+    # overlaps, radii and conductivities as the rows are read (thermal_case)
+    conductance_law: str | None = None
 
     @property
     def n(self) -> int:
@@ -128,10 +133,14 @@ class Recording:
         return self.x0 if r == 0 else self.x1 if r == self.recorded_periods else self.inner_x[r - 1]
 
     def boundary_temperature(self, r):
-        """(N,) K, the temperatures at boundary r = 0..R (None: motion only)."""
+        """(N,) K, the temperatures at boundary r = 0..R (None: motion only,
+        or not known: a thermal case other than the DEM's)."""
         if not self.thermal:
             return None
-        return self.T0 if r == 0 else self.T1 if r == self.recorded_periods else self.inner_T[r - 1]
+        if r == 0:
+            return self.T0
+        return self.T1 if r == self.recorded_periods else (
+            None if self.inner_T is None else self.inner_T[r - 1])
 
     def period_samples(self, r):
         """(a, b): the contact samples [a, b) of recorded period r = 0..R-1,
@@ -145,12 +154,21 @@ class Recording:
         """Contact rows [start, stop) as (sample, i, j, conductance) arrays,
         checked on the way (0 <= i < j < N, conductances finite and >= 0;
         the sample indices were checked by :func:`read_recording`): no row
-        reaches a kernel unchecked.  Raises RecordingError naming the row."""
+        reaches a kernel unchecked.  With a conductance_law, the conductances
+        are that law's of the recorded overlaps, radii and conductivities.
+        Raises RecordingError naming the row."""
         stop = self.n_contact_rows if stop is None else min(stop, self.n_contact_rows)
         with _open(self.path) as f:
             g = f["/record/contacts"]
-            i, j, h = g["i"][start:stop], g["j"][start:stop], g["conductance"][start:stop]
+            i, j = g["i"][start:stop], g["j"][start:stop]
             try:
+                if self.conductance_law is None:
+                    h = g["conductance"][start:stop]
+                else:                   # indices first: they index the radii
+                    check_rows(i, j, np.zeros(len(i)), self.n, first=start)
+                    h = conductance(self.radius[i], self.radius[j], self.conductivity[i],
+                                    self.conductivity[j], g["overlap"][start:stop],
+                                    self.conductance_law)
                 check_rows(i, j, h, self.n, first=start)
             except ValueError as e:
                 raise RecordingError(f"{self.path}: /record/contacts/{e}") from None
@@ -340,6 +358,7 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
             rec.T0 = c.array("/record/t0/temperature", (n,)).astype(float)
             rec.T1 = c.array("/record/t1/temperature", (n,), finite=complete).astype(float)
             _check_samples(c, rec)
+            rec.has_overlap = "overlap" in f["/record/contacts"]
             if rows:
                 rec.n_contact_rows, rec.offsets = c.samples(len(rec.sample_time), complete,
                                                             int(chunk_rows))

@@ -50,6 +50,31 @@ def tiny_kern(tmp_path_factory):
     return out
 
 
+@pytest.mark.parametrize("case", ["conductivity", "law", "specific_heat"])
+def test_another_thermal_case_is_yades_own_run(tiny, tiny_kern, tmp_path, case):
+    """One recording (100 W/(m K), YADE's law), re-conducted at extrapolation
+    time at another conductivity, law or specific heat, with the hot and
+    cold halves set as drum.py sets them: the recorded period replayed with
+    YADE's scheme is YADE's own run of that case, to 1e-9 K."""
+    from extrapolate.thermal_case import ThermalCase
+    if case == "law":
+        other, given = tiny_kern, ThermalCase(law="kern", initial="halves:x")
+    else:
+        other = tmp_path / "other.h5"
+        key = {"conductivity": "particles.conductivity=37.0",
+               "specific_heat": "particles.specific_heat=420.0"}[case]
+        yade(DRUM, TINY, other, key, "time.reference_periods=0")
+        given = (ThermalCase(conductivity=37.0, initial="halves:x") if case == "conductivity"
+                 else ThermalCase(specific_heat=420.0, initial="halves:x"))
+    theirs = read_recording(other)
+    np.testing.assert_array_equal(theirs.x1, read_recording(tiny).x1)   # the same flow
+    run(tiny, tmp_path / "x.h5", Settings(periods=1, scheme="dem", case=given), progress=False)
+    with h5py.File(tmp_path / "x.h5") as f:
+        T1 = f["/recorded_period/temperature"][()]
+    assert np.ptp(theirs.T1 - theirs.T0) > 0.01
+    np.testing.assert_allclose(T1, theirs.T1, rtol=0, atol=1e-9)
+
+
 @pytest.mark.parametrize("law", ["yade", "kern"])
 def test_recorded_conductances_are_the_engines(tiny, tiny_kern, law):
     """Replaying [t0, t1] with YADE's own scheme from T(t0) gives YADE's

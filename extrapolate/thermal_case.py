@@ -1,0 +1,137 @@
+"""Thermal cases chosen at extrapolation time, on a recording made for another.
+
+Without thermo-mechanical coupling (switched off in the DEM here) the flow
+does not depend on temperatures, so one recording's contacts serve every
+thermal case of the same flow: another conductivity, heat capacity,
+conductance law or initial temperature field.  The conductances are then
+computed from the recorded overlaps (``/record/contacts/overlap``) and radii
+with the law (:mod:`extrapolate.conductance`), and T(t1) is not the DEM's
+but the recorded periods replayed from the case's T(t0).
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+
+from .conductance import LAWS
+from .recording import RecordingError
+
+AXES = {"x": 0, "y": 1, "z": 2}
+#: layers of `layers:AXIS` when no count is given
+LAYERS = 4
+
+
+@dataclasses.dataclass
+class ThermalCase:
+    """What differs from the recording's own thermal case (None: the recording's)."""
+    conductivity: float | None = None    # W/(m K), every particle
+    specific_heat: float | None = None   # J/(kg K): heat capacity = mass x this
+    law: str | None = None               # a name of conductance.LAWS
+    initial: str | None = None           # halves:AXIS, layers:AXIS[:COUNT], or FILE.npy
+
+    @property
+    def given(self):
+        return any(v is not None for v in dataclasses.astuple(self))
+
+    def describe(self):
+        """The case as JSON text (only what was given)."""
+        return json.dumps({k: v for k, v in dataclasses.asdict(self).items() if v is not None})
+
+    def check(self):
+        """Refuse values no thermal case can have (before anything is read)."""
+        for name, low in (("conductivity", 0.0), ("specific_heat", None)):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            if not math.isfinite(v) or (v < low if low is not None else v <= 0):
+                raise ValueError(f"--{name.replace('_', '-')} must be finite and "
+                                 f"{'>= 0' if low is not None else '> 0'}, got {v}")
+        if self.law is not None and self.law not in LAWS:
+            raise ValueError(f"unknown conductance law {self.law!r}; choose one of "
+                             f"{', '.join(LAWS)}")
+        if self.initial is not None:
+            _parse(self.initial)
+
+
+def _parse(spec):
+    """(kind, axis, count) of an initial field's SPEC."""
+    if spec.endswith(".npy"):
+        return "file", None, None
+    kind, _, rest = spec.partition(":")
+    axis, _, count = rest.partition(":")
+    if kind not in ("halves", "layers") or axis not in AXES or (count and kind == "halves"):
+        raise ValueError(f"--initial {spec!r}: expected halves:AXIS, layers:AXIS[:COUNT] "
+                         "(AXIS x, y or z) or a .npy file of temperatures")
+    if count and not (count.isdigit() and int(count) >= 2):
+        raise ValueError(f"--initial {spec!r}: the count of layers must be a whole number >= 2")
+    return kind, AXES[axis], int(count) if count else LAYERS
+
+
+def hot_and_cold(rec):
+    """(hot, cold), K: the scene's temperatures if the recording names them
+    (drum.py's scene), else the largest and smallest of T(t0)."""
+    try:
+        th = json.loads(rec.scene)["thermal"]
+        return float(th["hot_temperature"]), float(th["cold_temperature"])
+    except (ValueError, KeyError, TypeError):
+        return float(rec.T0.max()), float(rec.T0.min())
+
+
+def initial_field(spec, x0, hot, cold):
+    """(N,) K, the temperatures at t0 that `spec` asks for.
+
+    x0 : (N, 3) m, positions at t0.  halves:AXIS: the half of the particles
+    with the smaller coordinate along AXIS hot, the rest cold (as drum.py
+    sets them); layers:AXIS:COUNT: COUNT layers of equal counts along AXIS,
+    hot first, alternating; FILE.npy: N temperatures in particle order."""
+    kind, axis, count = _parse(spec)
+    n = len(x0)
+    if kind == "file":
+        try:
+            T = np.load(spec)
+        except (OSError, ValueError) as e:
+            raise ValueError(f"--initial {spec}: cannot be read ({e})") from None
+        if T.shape != (n,) or T.dtype.kind not in "iuf" or not np.all(np.isfinite(T)):
+            raise ValueError(f"--initial {spec}: expected {n} finite temperatures (K), got "
+                             f"shape {T.shape}, dtype {T.dtype}")
+        return T.astype(np.float64)
+    c = x0[:, axis]
+    if kind == "halves":
+        return np.where(c < np.median(c), hot, cold).astype(np.float64)
+    layer = np.empty(n, np.int64)
+    layer[np.argsort(c, kind="stable")] = np.arange(n) * count // n
+    return np.where(layer % 2 == 0, hot, cold).astype(np.float64)
+
+
+def apply(rec, case):
+    """A copy of the Recording `rec` carrying the thermal case `case`: its
+    conductivities, heat capacities, law (conductances then computed from
+    the overlaps as the rows are read) and T(t0); its temperatures after
+    t0 unknown (None) until replayed."""
+    if not rec.thermal:
+        raise RecordingError(f"{rec.path}: no contacts recorded (a scene without conduction): "
+                             "no thermal case can be extrapolated from it")
+    if not rec.has_overlap:
+        raise RecordingError(f"{rec.path}: no /record/contacts/overlap: the conductances "
+                             "cannot be computed for another thermal case")
+    out = dataclasses.replace(rec)
+    out.conductance_law = case.law or _recorded_law(rec)
+    if case.conductivity is not None:
+        out.conductivity = np.full(rec.n, float(case.conductivity))
+    if case.specific_heat is not None:
+        out.heat_capacity = rec.mass * float(case.specific_heat)
+    if case.initial is not None:
+        out.T0 = initial_field(case.initial, rec.x0, *hot_and_cold(rec))
+    out.T1, out.inner_T = None, None
+    return out
+
+
+def _recorded_law(rec):
+    """The law the recording's DEM used (drum.py's scene), else YADE's default."""
+    try:
+        return json.loads(rec.scene)["thermal"]["conductance_law"]
+    except (ValueError, KeyError, TypeError):
+        return "yade"

@@ -1,0 +1,134 @@
+"""Thermal cases chosen at extrapolation time on one recording: the laws'
+conductances from the recorded overlaps, initial fields, hard cases far
+beyond the explicit limit, refusals."""
+import warnings
+
+import h5py
+import numpy as np
+import pytest
+
+from extrapolate import compare, synthetic
+from extrapolate.cli import main
+from extrapolate.collisions import build_table
+from extrapolate.conductance import conductance
+from extrapolate.extrapolation import Settings, run
+from extrapolate.recording import RecordingError, read_recording
+from extrapolate.replay import replay
+from extrapolate.thermal_case import ThermalCase, initial_field
+
+N = 240
+
+
+@pytest.fixture(scope="module")
+def rec(tmp_path_factory):
+    path = tmp_path_factory.mktemp("case") / "rec.h5"
+    synthetic.recording(path, n=N, samples=80, rng=3)
+    with h5py.File(path, "r+") as f:          # overlaps of real contacts: 0 to 1e-4 m
+        ov = f["/record/contacts/overlap"]
+        ov[...] = np.random.default_rng(0).uniform(0, 1e-4, ov.shape)
+    return path
+
+
+def _temps(path):
+    with h5py.File(path) as f:
+        return f["/periods/temperature"][()], f["/recorded_period/temperature"][()]
+
+
+def test_conductances_are_the_laws_of_the_recorded_overlaps(rec, tmp_path):
+    """Another conductivity, heat capacity, law and T(t0): the recorded
+    period replayed with the DEM's scheme equals the table built from the
+    raw rows with the law's conductances, replayed the same way."""
+    case = ThermalCase(conductivity=40.0, specific_heat=500.0, law="kern", initial="layers:y:3")
+    attrs = run(rec, tmp_path / "x.h5", Settings(periods=2, scheme="dem", case=case),
+                progress=False)
+    assert "recorded_period_max_error" not in attrs and "kern" in attrs["thermal_case"]
+    r = read_recording(rec)
+    with h5py.File(rec) as f:
+        c = f["/record/contacts"]
+        s, i, j, ov = (c[k][()] for k in ("sample", "i", "j", "overlap"))
+    h = conductance(r.radius[i], r.radius[j], 40.0, 40.0, ov, "kern")
+    T0 = initial_field("layers:y:3", r.x0, r.T0.max(), r.T0.min())
+    C = r.mass * 500.0
+    T1, _ = replay(T0, C, build_table(s, i, j, h, max_slots=1), r.sample_every * r.dt, "dem")
+    T, recorded = _temps(tmp_path / "x.h5")
+    np.testing.assert_allclose(recorded, T1, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(T[0], T1)                 # the extrapolation starts there
+    np.testing.assert_allclose(T @ C, T1 @ C, rtol=1e-12)
+
+
+def test_no_conductivity_keeps_every_temperature(rec, tmp_path):
+    run(rec, tmp_path / "z.h5", Settings(periods=5, case=ThermalCase(conductivity=0.0)),
+        progress=False)
+    T, _ = _temps(tmp_path / "z.h5")
+    np.testing.assert_array_equal(T, np.broadcast_to(read_recording(rec).T0, T.shape))
+
+
+@pytest.mark.parametrize("name", ["exact", "paper", "dem"])
+def test_hundred_times_the_explicit_limit_stays_bounded_and_conservative(rec, tmp_path, name):
+    """H dt / C = 100 (re-conducted far beyond what the DEM could run):
+    every scheme keeps sum C T to round-off and T within [Tmin, Tmax] of
+    T(t0); the explicit ones say how often they could not step as asked."""
+    r = read_recording(rec)
+    h_unit = conductance(r.radius[:1], r.radius[:1], 1.0, 1.0, np.zeros(1))[0]   # W/K per W/(m K)
+    k = 100 * r.heat_capacity.min() / (h_unit * r.sample_every * r.dt)
+    case = ThermalCase(conductivity=float(k))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        attrs = run(rec, tmp_path / f"{name}.h5", Settings(periods=20, scheme=name, case=case,
+                                                           max_duration=1), progress=False)
+    T, _ = _temps(tmp_path / f"{name}.h5")
+    E = T @ r.heat_capacity
+    np.testing.assert_allclose(E, r.heat_capacity @ r.T0, rtol=1e-12)
+    assert T.min() >= r.T0.min() - 1e-9 and T.max() <= r.T0.max() + 1e-9
+    assert T[-1].std() < 0.5 * r.T0.std()
+    if name == "exact":
+        assert "unhonoured" not in attrs
+    else:
+        assert attrs["unhonoured"] > 0 and caught
+
+
+def test_initial_fields():
+    x = np.random.default_rng(2).uniform(-1, 1, (101, 3))
+    T = initial_field("halves:x", x, 30.0, 10.0)
+    assert set(T) == {30.0, 10.0} and x[T == 30, 0].max() < x[T == 10, 0].min()
+    assert abs((T == 30).sum() - 50.5) <= 0.5
+    T = initial_field("layers:z:3", x, 30.0, 10.0)
+    order = np.argsort(x[:, 2])
+    runs = np.flatnonzero(np.diff(T[order])) + 1
+    assert len(runs) == 2 and np.all(np.abs(np.diff(np.r_[0, runs, 101]) - 101 / 3) <= 1)
+    assert T[order][0] == 30.0 and T[order][-1] == 30.0
+    for bad in ("halves:w", "layers:x:1", "halves:x:2", "stripes:x", "cold.txt"):
+        with pytest.raises(ValueError, match="--initial"):
+            ThermalCase(initial=bad).check()
+
+
+def test_initial_from_a_file(rec, tmp_path):
+    T0 = np.linspace(0.0, 50.0, N)
+    np.save(tmp_path / "t0.npy", T0)
+    run(rec, tmp_path / "f.h5", Settings(periods=1, case=ThermalCase(
+        initial=str(tmp_path / "t0.npy"), conductivity=0.0)), progress=False)
+    np.testing.assert_array_equal(_temps(tmp_path / "f.h5")[0][0], T0)
+    np.save(tmp_path / "short.npy", T0[:-1])
+    with pytest.raises(ValueError, match="expected 240 finite temperatures"):
+        run(rec, tmp_path / "g.h5", Settings(case=ThermalCase(initial=str(tmp_path / "short.npy"))),
+            progress=False)
+    assert not (tmp_path / "g.h5").exists()
+
+
+def test_refusals(rec, tmp_path, capsys):
+    out = tmp_path / "x.h5"
+    for args, match in ((["--conductivity", "-1"], "conductivity must be finite and >= 0"),
+                        (["--specific-heat", "0"], "specific-heat must be finite and > 0"),
+                        (["--conductivity", "nan"], "conductivity")):
+        assert main(["run", str(rec), "-o", str(out), "--quiet", *args]) == 2
+        assert match in capsys.readouterr().err and not out.exists()
+    bare = tmp_path / "bare.h5"
+    bare.write_bytes(rec.read_bytes())
+    with h5py.File(bare, "r+") as f:
+        del f["/record/contacts/overlap"]
+    with pytest.raises(RecordingError, match="no /record/contacts/overlap"):
+        run(bare, out, Settings(case=ThermalCase(conductivity=1.0)), progress=False)
+    # the recording's own case is a plain extrapolation; another is refused by compare
+    run(rec, out, Settings(periods=1, case=ThermalCase(conductivity=3.0)), progress=False)
+    with h5py.File(out) as f, pytest.raises(compare.CompareError, match="another thermal case"):
+        compare.check_extrapolation(f, out)
