@@ -67,7 +67,7 @@ def parser():
                    help="a recording of R >= 2 periods (time.recorded_periods): random: "
                         "each period replays one of them drawn at random (seeded); cycle: "
                         "them in their recorded order; none: the last one alone, with its "
-                        "own pairing; auto: random with R >= 2 (default %(default)s)")
+                        "own pairing; auto: random with two tables or more (default %(default)s)")
     r.add_argument("--group", type=_positive_int, default=D.group, metavar="M",
                    help="extrapolated period (pairing period) of M recorded periods: tables "
                         "of M consecutive recorded periods each, cut from the recording's "

@@ -50,6 +50,17 @@ def tiny_kern(tmp_path_factory):
     return out
 
 
+@pytest.mark.parametrize("law", ["yade", "kern"])
+def test_conductances_from_the_recorded_geometry(tiny, tiny_kern, law):
+    """The package's law on the recorded overlaps, radii and conductivities
+    gives the conductances the recording holds (those the heat engine used,
+    as the replay test below shows) to 1e-12 relative."""
+    rec = read_recording(tiny if law == "yade" else tiny_kern)
+    recorded = rec.contacts()[3]
+    rec.conductance_law = law
+    np.testing.assert_allclose(rec.contacts()[3], recorded, rtol=1e-12, atol=0)
+
+
 @pytest.mark.parametrize("case", ["conductivity", "law", "specific_heat"])
 def test_another_thermal_case_is_yades_own_run(tiny, tiny_kern, tmp_path, case):
     """One recording (100 W/(m K), YADE's law), re-conducted at extrapolation
