@@ -159,7 +159,10 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
     refuse_overwrite([recording_path], [out_path])
     rec = read_recording(recording_path)
     s.check_for(rec)
-    if s.case.given:
+    # another thermal case, or a DEM that conducted nothing (contacts
+    # without temperatures after t0): T(t1) is replayed from T(t0)
+    replayed_t1 = s.case.given or (rec.thermal and rec.T1 is None)
+    if replayed_t1:
         rec = thermal_case.apply(rec, s.case)
     mode = chains.mode_for(s.chain, s.tables or rec.recorded_periods // s.group)
     tau = s.group * rec.tau
@@ -197,7 +200,7 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
                 for store in stores:
                     T = replay_table(T, store, sch)
             unhonoured, warning = sch.unhonoured, sch.warning()   # of one pass over the tables
-            if s.case.given:
+            if replayed_t1:
                 rec.T1 = T          # T(t1) of this case: where its extrapolation starts
             else:
                 f.attrs["recorded_period_max_error"] = float(np.abs(T - rec.T1).max())

@@ -33,11 +33,13 @@ REQUIRED_MOTION = ("/particles/radius", "/particles/mass",
 REQUIRED_THERMAL = ("/particles/heat_capacity", "/particles/conductivity",
                     "/record/sample_time", "/record/contacts/sample",
                     "/record/contacts/i", "/record/contacts/j",
-                    "/record/contacts/conductance",
-                    "/record/t0/temperature", "/record/t1/temperature")
+                    "/record/contacts/conductance", "/record/t0/temperature")
+#: the DEM's temperatures at t1: absent from a recording whose DEM ran
+#: without a heat engine (its contacts recorded all the same)
+T1_TEMPERATURE = "/record/t1/temperature"
 
 PER_PARTICLE_THERMAL = ("/particles/heat_capacity", "/particles/conductivity",
-                        "/record/t0/temperature", "/record/t1/temperature")
+                        "/record/t0/temperature")
 
 UNITS = {
     "/particles/radius": "m", "/particles/mass": "kg",
@@ -331,6 +333,7 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
         per_particle = ["/particles/radius", "/particles/mass", "/record/t0/position",
                         "/record/t1/position"] + [
             d for d in PER_PARTICLE_THERMAL if thermal] + [
+            d for d in (T1_TEMPERATURE,) if thermal and d in f] + [
             d for d in ("/particles/material", "/particles/body_id") if d in f]
         n = c.particle_count(per_particle)
         radius = c.array("/particles/radius", (n,), sign=">0").astype(float)
@@ -356,7 +359,8 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
             rec.heat_capacity = c.array("/particles/heat_capacity", (n,), sign=">0").astype(float)
             rec.conductivity = c.array("/particles/conductivity", (n,), sign=">=0").astype(float)
             rec.T0 = c.array("/record/t0/temperature", (n,)).astype(float)
-            rec.T1 = c.array("/record/t1/temperature", (n,), finite=complete).astype(float)
+            if T1_TEMPERATURE in f:
+                rec.T1 = c.array(T1_TEMPERATURE, (n,), finite=complete).astype(float)
             _check_samples(c, rec)
             rec.has_overlap = "overlap" in f["/record/contacts"]
             if rows:
@@ -383,8 +387,9 @@ def _check_boundaries(c, rec):
     rec.recorded_periods = R
     if R == 1:
         return
+    with_T = rec.T1 is not None
     names = ["/record/boundaries/time", "/record/boundaries/position"] + (
-        ["/record/boundaries/temperature"] if rec.thermal else [])
+        ["/record/boundaries/temperature"] if with_T else [])
     for name in names:
         if name not in c.f:
             raise RecordingError(f"{rec.path}: missing dataset '{name}' (a recording of "
@@ -398,7 +403,7 @@ def _check_boundaries(c, rec):
         raise c.error(names[0], f"boundary {k + 1} at {t[k]} s, not t0 + {k + 1} tau = "
                                 f"{expected[k]} s (tau = (t1 - t0) / recorded_periods)")
     rec.inner_x = c.array(names[1], (want, rec.n, 3)).astype(float)
-    if rec.thermal:
+    if with_T:
         rec.inner_T = c.array(names[2], (want, rec.n)).astype(float)
 
 
@@ -440,11 +445,15 @@ class RecordingWriter:
     attrs : dict of root attributes (dt, t0, t1, sample_every, scene, ...).
     x0 : (N, 3) float, m; T0 : (N,) float, K or None (motion only).
     reference : bool, whether reference datasets are to be written.
+    dem_temperatures : False for a DEM without a heat engine: contacts and
+        T0 recorded, no temperatures after t0.
     """
 
-    def __init__(self, path, particles, attrs, x0, T0=None, reference=False):
+    def __init__(self, path, particles, attrs, x0, T0=None, reference=False,
+                 dem_temperatures=True):
         n = len(particles["radius"])
         self.n, self.thermal = n, T0 is not None
+        self.dem_temperatures = self.thermal and dem_temperatures
         self.f = f = h5py.File(path, "w", libver="latest")
         # what an extrapolation copies, so that compare knows it was made from this file
         f.attrs["recording_id"] = uuid.uuid4().hex
@@ -454,16 +463,16 @@ class RecordingWriter:
         for k, v in particles.items():
             self._put(f"/particles/{k}", np.asarray(v))
         self._put("/record/t0/position", np.asarray(x0, float))
-        nan = np.full(n, np.nan)
         self._put("/record/t1/position", np.full((n, 3), np.nan))
         self._grow("/record/positions/time", (), float)
         self._grow("/record/positions/position", (n, 3), float)
         self._grow("/record/boundaries/time", (), float)
         self._grow("/record/boundaries/position", (n, 3), float)
+        if self.dem_temperatures:
+            self._put("/record/t1/temperature", np.full(n, np.nan))
+            self._grow("/record/boundaries/temperature", (n,), float)
         if self.thermal:
             self._put("/record/t0/temperature", np.asarray(T0, float))
-            self._put("/record/t1/temperature", nan)
-            self._grow("/record/boundaries/temperature", (n,), float)
             self._grow("/record/sample_time", (), float)
             for k, dt in (("sample", np.int32), ("i", np.int32), ("j", np.int32),
                           ("conductance", float), ("overlap", float)):
@@ -471,7 +480,7 @@ class RecordingWriter:
         if reference:
             self._grow("/reference/time", (), float)
             self._grow("/reference/position", (n, 3), float)
-            if self.thermal:
+            if self.dem_temperatures:
                 self._grow("/reference/temperature", (n,), float)
         f.swmr_mode = True
         self.n_samples = 0
@@ -511,20 +520,20 @@ class RecordingWriter:
     def add_boundary(self, t, x, T=None):
         """The state at an inner boundary t0 + r tau (r = 1..R-1)."""
         self._append("/record/boundaries/position", np.asarray(x, float)[None])
-        if self.thermal:
+        if self.dem_temperatures:
             self._append("/record/boundaries/temperature", np.asarray(T, float)[None])
         self._append("/record/boundaries/time", [t])
 
     def set_t1(self, x1, T1=None):
         self.f["/record/t1/position"][...] = x1
         self.f["/record/t1/position"].flush()
-        if self.thermal:
+        if self.dem_temperatures:
             self.f["/record/t1/temperature"][...] = T1
             self.f["/record/t1/temperature"].flush()
 
     def add_reference(self, t, x, T=None):
         self._append("/reference/position", np.asarray(x, float)[None])
-        if self.thermal:
+        if self.dem_temperatures:
             self._append("/reference/temperature", np.asarray(T, float)[None])
         self._append("/reference/time", [t])
 

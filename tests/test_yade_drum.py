@@ -50,6 +50,27 @@ def tiny_kern(tmp_path_factory):
     return out
 
 
+def test_a_dem_without_heat_engine_records_what_conduction_needs(tiny, tmp_path):
+    """The tiny drum without `conduction` (no ThermalEngine, no FlowEngine)
+    moves exactly as with it and records the same contacts; extrapolated
+    thermally (its T(t1) replayed with YADE's scheme from the halves it
+    recorded at t0), it gives the heat engine's own T(t1) to 1e-9 K."""
+    out = tmp_path / "mech.h5"
+    yade(DRUM, TINY, out, 'scene.effects=["gravity","rotation","rolling_resistance"]')
+    a, b = read_recording(tiny), read_recording(out)
+    np.testing.assert_array_equal(b.x1, a.x1)
+    np.testing.assert_array_equal(b.T0, a.T0)
+    assert b.T1 is None and b.n_contact_rows == a.n_contact_rows
+    np.testing.assert_array_equal(b.contacts()[3], a.contacts()[3])
+    with h5py.File(out) as f:
+        assert "ThermalEngine" not in json.loads(f.attrs["engines"])["engines"]
+        assert "temperature" not in f["reference"]
+    attrs = run(out, tmp_path / "x.h5", Settings(periods=2, scheme="dem"), progress=False)
+    assert "recorded_period_max_error" not in attrs
+    with h5py.File(tmp_path / "x.h5") as f:
+        np.testing.assert_allclose(f["/recorded_period/temperature"][()], a.T1, rtol=0, atol=1e-9)
+
+
 @pytest.mark.parametrize("law", ["yade", "kern"])
 def test_conductances_from_the_recorded_geometry(tiny, tiny_kern, law):
     """The package's law on the recorded overlaps, radii and conductivities
@@ -150,10 +171,12 @@ def test_each_effect_gets_exactly_its_engines(tmp_path, case):
     with h5py.File(out) as f:
         got = json.loads(f.attrs["engines"])
         has_contacts = "/record/contacts/i" in f
+        has_T1 = "/record/t1/temperature" in f
     engines = set(got["engines"]) - {"PyRunner"}
     core = {"ForceResetter", "InsertionSortCollider", "InteractionLoop", "NewtonIntegrator"}
     assert core <= engines
-    assert ("ThermalEngine" in engines) == ("conduction" in effects) == has_contacts
+    assert ("ThermalEngine" in engines) == ("conduction" in effects) == has_T1
+    assert has_contacts                     # recorded with or without the heat engine
     assert "FlowEngine" not in engines                          # present only as a dead stub
     assert ("RotationEngine" in engines) == ("rotation" in effects)
     assert got["gravity"] == ([0, -9.81, 0] if "gravity" in effects else [0, 0, 0])

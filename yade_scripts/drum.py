@@ -293,7 +293,9 @@ def load_scene(path, out, overrides):
 
 def until_t0(sc, sids):
     """Settle, spin up, set the hot and cold halves (and perturb a twin):
-    the state at t0.  Returns T(t0) (None without conduction)."""
+    the state at t0.  Returns T(t0), K: the halves, given to the heat
+    engine with conduction, and recorded without it (for extrapolations
+    that conduct what the DEM did not)."""
     der, tm, th = sc["derived"], sc["time"], sc["thermal"]
     effects = set(sc["scene"]["effects"])
     conduction = "conduction" in effects
@@ -306,20 +308,23 @@ def until_t0(sc, sids):
         # step now, then set the hot and cold halves
         [e for e in O.engines if e.label == "thermal"][0].dead = False
         run_phase("heat engine's first step", 1)
-        # hot: the half of the particles on the left (smaller x), cold: the rest
-        x = positions(sids)[:, 0]
-        hot = x < np.median(x)
-        for i, is_hot in zip(sids, hot):
-            O.bodies[i].state.temp = th["hot_temperature"] if is_hot else th["cold_temperature"]
+    # hot: the half of the particles on the left (smaller x), cold: the rest
+    x = positions(sids)[:, 0]
+    T0 = np.where(x < np.median(x), th["hot_temperature"], th["cold_temperature"])
+    if conduction:
+        for i, t in zip(sids, T0):
+            O.bodies[i].state.temp = float(t)
     if tm["perturbation"] > 0 and tm["perturb_at"] == "t0":
         perturb(sids, tm["perturbation"], sc["scene"]["seed"], tm["twin"])
-    return temperatures(sids) if conduction else None
+    return temperatures(sids) if conduction else T0
 
 
 def open_recording(out, path, sc, sids, T0, seconds_until_t0):
-    """The recording's writer, with everything known at t0."""
+    """The recording's writer, with everything known at t0.  Without
+    conduction the contacts are recorded all the same (no heat engine:
+    their conductances are the scene's law's), with no temperatures after t0."""
     der, tm, p = sc["derived"], sc["time"], sc["particles"]
-    conduction = T0 is not None
+    conduction = "conduction" in sc["scene"]["effects"]
     n = len(sids)
     try:
         x0 = inside(positions(sids), sc)
@@ -328,39 +333,37 @@ def open_recording(out, path, sc, sids, T0, seconds_until_t0):
         sys.exit(1)
     particles = {"radius": np.full(n, p["radius"]),
                  "mass": np.array([O.bodies[i].state.mass for i in sids]),
-                 "body_id": np.array(sids), "material": np.zeros(n, np.int32)}
-    if conduction:
-        particles["heat_capacity"] = particles["mass"] * p["specific_heat"]
-        particles["conductivity"] = np.full(n, p["conductivity"])
+                 "body_id": np.array(sids), "material": np.zeros(n, np.int32),
+                 "heat_capacity": np.array([O.bodies[i].state.mass for i in sids]) * p["specific_heat"],
+                 "conductivity": np.full(n, p["conductivity"])}
     attrs = {"dt": O.dt, "t0": O.time, "t1": O.time + der["record_steps"] * O.dt,
              "recorded_periods": tm["recorded_periods"],
-             "sample_every": tm["sample_every"] if conduction else 1,
+             "sample_every": tm["sample_every"],
              "scene": scenes.to_json(sc), "scene_file": os.path.abspath(path),
              "tau_rotations": tm["tau"], "perturbation": tm["perturbation"],
              "perturb_at": tm["perturb_at"], "twin": tm["twin"],
              "seconds_until_t0": seconds_until_t0,
              "engines": json.dumps(engine_settings())}
-    return RecordingWriter(out, particles, attrs, x0, T0, reference=tm["reference_periods"] > 0)
+    return RecordingWriter(out, particles, attrs, x0, T0, reference=tm["reference_periods"] > 0,
+                           dem_temperatures=conduction)
 
 
 def record(sc, sids, writer, timing):
-    """[t0, t1]: contacts every sample_every steps (with conduction) and
-    positions every position_every steps, over R = time.recorded_periods
+    """[t0, t1]: contacts every sample_every steps and positions every
+    position_every steps, over R = time.recorded_periods
     periods, the state at each inner boundary t0 + r tau, then at t1.
     Returns (x1, T1): positions (m) and temperatures (K, None without
     conduction) at t1."""
     der, tm = sc["derived"], sc["time"]
-    conduction = writer.thermal
+    conduction = writer.dem_temperatures
     engines = list(O.engines)
     at = [type(e).__name__ for e in engines].index("InteractionLoop") + 1
-    recorder = None
-    if conduction:
-        p = sc["particles"]
-        recorder = LIVE.recorder = Recorder(writer, sids, np.full(len(sids), p["radius"]),
-                                            np.full(len(sids), p["conductivity"]),
-                                            sc["thermal"]["conductance_law"])
-        engines.insert(at, PyRunner(iterPeriod=tm["sample_every"], initRun=True,
-                                    command="sample_contacts()", label="recorder_runner"))
+    p = sc["particles"]
+    recorder = LIVE.recorder = Recorder(writer, sids, np.full(len(sids), p["radius"]),
+                                        np.full(len(sids), p["conductivity"]),
+                                        sc["thermal"]["conductance_law"])
+    engines.insert(at, PyRunner(iterPeriod=tm["sample_every"], initRun=True,
+                                command="sample_contacts()", label="recorder_runner"))
     O.engines = engines + [PyRunner(iterPeriod=tm["position_every"], initRun=True,
                                     command="record_position()", label="positions_runner")]
     wall = time.monotonic()
@@ -371,8 +374,7 @@ def record(sc, sids, writer, timing):
             writer.add_boundary(O.time, *snapshot(sc, sids, conduction))
     timing["seconds_record"] = time.monotonic() - wall
     O.engines = [e for e in O.engines if e.label not in ("recorder_runner", "positions_runner")]
-    if recorder is not None:
-        recorder.flush()
+    recorder.flush()
     x1, T1 = snapshot(sc, sids, conduction)
     writer.set_t1(x1, T1)
     return x1, T1
@@ -387,7 +389,7 @@ def reference_periods(sc, sids, writer, timing, x1, T1):
         wall = time.monotonic()
         run_phase(f"reference period {k}/{tm['reference_periods']}", der["tau_steps"])
         timing.setdefault("seconds_reference_periods", []).append(time.monotonic() - wall)
-        writer.add_reference(O.time, *snapshot(sc, sids, writer.thermal))
+        writer.add_reference(O.time, *snapshot(sc, sids, writer.dem_temperatures))
 
 
 def snapshot(sc, sids, conduction):
