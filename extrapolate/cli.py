@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 
-from . import chain as chains, compare, outputs, study, timing, vtk
+from . import chain as chains, compare, outputs, study, sweep, timing, vtk
 from .extrapolation import Settings, run
 from .recording import RecordingError
 from .conductance import LAWS
@@ -151,6 +151,28 @@ def parser():
     st.add_argument("--seed", type=int, default=0)
     st.add_argument("--workers", type=_positive_int, default=1,
                     help="points measured in parallel (default 1: timings alone on a core)")
+
+    sw = sub.add_parser("sweep", help="one recording, many thermal cases (no new DEM)",
+                        description="Extrapolate one recording once per thermal case (every "
+                                    "combination of the values given), each into OUTDIR/"
+                                    "NAME.h5, on a process pool; OUTDIR/sweep.csv lists each "
+                                    "case's times for the gap and std(T) to fall to 50 and "
+                                    "25 %% and its seconds.")
+    sw.add_argument("recording", help="recording HDF5 file (with contact overlaps)")
+    sw.add_argument("-o", "--outdir", required=True, help="folder for the files and sweep.csv")
+    sw.add_argument("--conductivity", type=float, nargs="+", default=(), metavar="K",
+                    help="W/(m K), one case per value")
+    sw.add_argument("--specific-heat", type=float, nargs="+", default=(), metavar="CP",
+                    help="J/(kg K), one case per value")
+    sw.add_argument("--law", choices=tuple(LAWS), nargs="+", default=())
+    sw.add_argument("--initial", nargs="+", default=(), metavar="SPEC",
+                    help="as for run --initial, one case per value")
+    sw.add_argument("--periods", type=int, default=D.periods, metavar="K",
+                    help="periods after t1 (default %(default)s)")
+    sw.add_argument("--scheme", choices=SCHEMES, default=D.scheme,
+                    help="replay scheme (default %(default)s)")
+    sw.add_argument("--workers", type=_positive_int, default=1,
+                    help="cases extrapolated at once (default 1)")
 
     v = sub.add_parser("vtk", help="ParaView files of every period boundary",
                        description="Write one .vtp per period boundary (positions in m, "
@@ -299,6 +321,14 @@ def _command(args):
         print("\n".join(study.recommend(rows, cost=cost)))
         if args.twin:
             print(study.recommend_within_spread(rows))
+        return 0
+    if args.command == "sweep":
+        rows = sweep.sweep(args.recording, args.outdir,
+                           Settings(periods=args.periods, scheme=args.scheme),
+                           sweep.cases(args.conductivity, args.specific_heat, args.law,
+                                       args.initial),
+                           args.workers, progress=lambda m: print(m, file=sys.stderr))
+        print(f"wrote {len(rows)} extrapolations and sweep.csv in {args.outdir}")
         return 0
     if args.command == "vtk":
         name = args.name or os.path.splitext(os.path.basename(args.file))[0]

@@ -132,3 +132,26 @@ def test_refusals(rec, tmp_path, capsys):
     run(rec, out, Settings(periods=1, case=ThermalCase(conductivity=3.0)), progress=False)
     with h5py.File(out) as f, pytest.raises(compare.CompareError, match="another thermal case"):
         compare.check_extrapolation(f, out)
+
+
+def test_sweep_is_one_run_per_case(rec, tmp_path):
+    """extrapolate sweep: one file per combination, each what `run` writes
+    for that case; the CSV's fall times ordered as conduction says (more
+    conductive: faster)."""
+    from extrapolate import sweep
+    out = tmp_path / "sw"
+    assert main(["sweep", str(rec), "-o", str(out), "--conductivity", "2000", "8000",
+                 "--initial", "halves:x", "layers:y", "--periods", "30", "--workers", "2"]) == 0
+    import csv
+    rows = list(csv.DictReader(open(out / "sweep.csv")))
+    assert len(rows) == 4 and {r["file"] for r in rows} == {
+        f"conductivity={k}_initial={i}.h5" for k in ("2000.0", "8000.0")
+        for i in ("halves-x", "layers-y")}
+    for init in ("halves:x", "layers:y"):
+        slow, fast = (next(r for r in rows if r["conductivity"] == k and r["initial"] == init)
+                      for k in ("2000.0", "8000.0"))
+        assert float(fast["gap_t50_s"]) < float(slow["gap_t50_s"])
+    case = ThermalCase(conductivity=8000.0, initial="layers:y")
+    run(rec, tmp_path / "one.h5", Settings(periods=30, case=case), progress=False)
+    np.testing.assert_array_equal(_temps(out / sweep.file_name(case))[0],
+                                  _temps(tmp_path / "one.h5")[0])

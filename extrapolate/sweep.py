@@ -1,0 +1,104 @@
+"""One recording, many thermal cases: a sweep of extrapolations.
+
+Each case (a conductivity, specific heat, conductance law or initial field,
+and their combinations) is one ``extrapolate run`` of the same recording
+into its own file in the output folder, on a process pool; a CSV then
+lists, per case, its file, the times the hot/cold gap and std(T) take to
+fall to 50 and 25 % of their value at t1, and the seconds it took.  No DEM
+is run: the flow is the recording's (see :mod:`extrapolate.thermal_case`).
+"""
+from __future__ import annotations
+
+import csv
+import dataclasses
+import itertools
+import multiprocessing
+import os
+import signal
+import time
+
+import h5py
+import numpy as np
+
+from .extrapolation import run
+from .observables import fall_times
+from .outputs import refuse_overwrite, replacing
+from .recording import read_recording
+from .thermal_case import ThermalCase, apply
+
+FIELDS = ("file", "conductivity", "specific_heat", "law", "initial", "gap_t1_K",
+          "gap_t50_s", "gap_t25_s", "spread_t50_s", "spread_t25_s", "seconds")
+
+
+def cases(conductivity=(), specific_heat=(), law=(), initial=()):
+    """Every combination of the values given (an empty list: the recording's)."""
+    return [ThermalCase(*c) for c in itertools.product(*(v or (None,) for v in (
+        conductivity, specific_heat, law, initial)))]
+
+
+def file_name(case):
+    """A file name for a case: its given values, e.g. conductivity=2_law=kern.h5."""
+    parts = [f"{k}={os.path.basename(str(v)).replace(':', '-')}"
+             for k, v in dataclasses.asdict(case).items() if v is not None]
+    return ("_".join(parts) or "recorded") + ".h5"
+
+
+def summary(recording, path, case):
+    """One CSV row of a case's extrapolation file."""
+    rec = apply(read_recording(recording, rows=False), case)
+    hot = rec.T0 > 0.5 * (rec.T0.max() + rec.T0.min())
+    with h5py.File(path, "r") as f:
+        t, T = f["/periods/time"][()], f["/periods/temperature"][()]
+        seconds = sum(float(v) for k, v in f.attrs.items()
+                      if k.startswith("seconds_") and k != "seconds_per_period")
+    gap = np.abs(T[:, hot].mean(axis=1) - T[:, ~hot].mean(axis=1))
+    g, s = fall_times(t, gap, (0.5, 0.25)), fall_times(t, T.std(axis=1), (0.5, 0.25))
+    return {"file": os.path.basename(path), **dataclasses.asdict(case), "gap_t1_K": gap[0],
+            "gap_t50_s": g[0.5], "gap_t25_s": g[0.25], "spread_t50_s": s[0.5],
+            "spread_t25_s": s[0.25], "seconds": seconds}
+
+
+def _one(job):
+    recording, out, settings = job
+    run(recording, out, settings, progress=False)
+    return summary(recording, out, settings.case)
+
+
+def _ignore_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_IGN)     # Ctrl-C is the parent's to handle
+
+
+def sweep(recording, outdir, settings, case_list, workers=1, progress=print):
+    """Extrapolate `recording` once per case of `case_list` with `settings`
+    (an extrapolation.Settings; its case replaced), into outdir/NAME.h5,
+    `workers` at a time; writes outdir/sweep.csv last and returns its rows."""
+    for c in case_list:
+        c.check()
+    settings.check()
+    os.makedirs(outdir, exist_ok=True)
+    outs = [os.path.join(outdir, file_name(c)) for c in case_list]
+    table = os.path.join(outdir, "sweep.csv")
+    refuse_overwrite([recording], outs + [table])
+    jobs = [(recording, out, dataclasses.replace(settings, case=c))
+            for out, c in zip(outs, case_list)]
+    rows, pool, t = [], None, time.perf_counter()
+    try:
+        if workers > 1:
+            from concurrent.futures import ProcessPoolExecutor
+            pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                       initializer=_ignore_sigint)
+        for row in (pool.map if pool else map)(_one, jobs):
+            rows.append(row)
+            if progress:
+                progress(f"[sweep] {len(rows)}/{len(jobs)} {row['file']}: gap to 50 % at "
+                         f"{row['gap_t50_s']:.4g} s ({time.perf_counter() - t:.1f} s so far)")
+    finally:
+        if pool:
+            pool.shutdown(wait=False, cancel_futures=True)
+            for child in multiprocessing.active_children():
+                child.terminate()
+    with replacing(table) as tmp, open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=FIELDS)
+        w.writeheader()
+        w.writerows(rows)
+    return rows
