@@ -45,23 +45,28 @@ PROGRESS_SECONDS = 5.0
 
 
 def arguments():
-    """(scene path, output path, overrides) from yade-batch's table or argv."""
-    utils.readParamsFromTable(noTableOk=True, unknownOk=True, scene="", out="")
+    """(scene path, output path, overrides, bed path or "") from yade-batch's
+    table or argv (``bed=FILE``: the spun-up bed, saved or loaded)."""
+    utils.readParamsFromTable(noTableOk=True, unknownOk=True, scene="", out="", bed="")
     from yade.params import table
     params = {k: v for k, v in vars(table).items() if not k.startswith("_")}
-    path, out = params.pop("scene", ""), params.pop("out", "")
+    path, out, bed = params.pop("scene", ""), params.pop("out", ""), params.pop("bed", "")
     overrides = {k: v for k, v in params.items() if "." in k}
     argv = sys.argv[1:]
     if not path:
         if len(argv) < 2:
-            sys.exit("usage: yade -n -x yade_scripts/drum.py SCENE.toml OUT.h5 [section.key=value ...]")
+            sys.exit("usage: yade -n -x yade_scripts/drum.py SCENE.toml OUT.h5 [section.key=value ...] "
+                     "[bed=BED.xml.bz2]")
         path, out, argv = argv[0], argv[1], argv[2:]
     for a in argv:
         if "=" not in a:
             sys.exit(f"bad override {a!r}: expected section.key=value")
         k, v = a.split("=", 1)
-        overrides[k] = scenes.parse_value(v)
-    return path, out, overrides
+        if k == "bed":
+            bed = v
+        else:
+            overrides[k] = scenes.parse_value(v)
+    return path, out, overrides, bed
 
 
 # ---------------------------------------------------------------- the scene
@@ -281,28 +286,77 @@ def run_phase(phase, steps):
         O.run(steps, True)
 
 
-def load_scene(path, out, overrides):
-    """The validated scene; exits with status 2 and one line if it is bad."""
+def load_scene(path, out, overrides, bed=""):
+    """The validated scene; exits with status 2 and one line if it is bad
+    (or if the output or the bed file is the scene file, or each other)."""
     try:
-        refuse_overwrite([path], [out])
+        refuse_overwrite([path], [out] + ([bed] if bed else []))
+        refuse_overwrite([bed] if bed else [], [out])
         return scenes.load(path, overrides)
     except (scenes.SceneError, OutputError) as e:
         print(f"[drum] error: {e}", file=sys.stderr, flush=True)
         sys.exit(2)
 
 
-def until_t0(sc, sids):
-    """Settle, spin up, set the hot and cold halves (and perturb a twin):
-    the state at t0.  Returns T(t0), K: the halves, given to the heat
-    engine with conduction, and recorded without it (for extrapolations
-    that conduct what the DEM did not)."""
-    der, tm, th = sc["derived"], sc["time"], sc["thermal"]
+#: time keys that change nothing before t0: runs that differ only by these
+#: share a saved bed
+AFTER_T0 = ("tau", "recorded_periods", "reference_periods", "sample_every", "position_every",
+            "perturbation", "perturb_at", "twin")
+
+
+def bed_key(sc):
+    """What fixes the spun-up bed: the scene but its derived values and AFTER_T0."""
+    s = {k: v for k, v in sc.items() if k not in ("derived", "time")}
+    s["time"] = {k: v for k, v in sc["time"].items() if k not in AFTER_T0}
+    return json.dumps(s, sort_keys=True)
+
+
+def spun_up(sc, bed=""):
+    """The filled, settled and spun-up bed; returns (sphere ids, loaded).
+
+    bed: a file of it.  If it exists it is loaded (and must have been made
+    from a scene with the same bed_key); else the bed is made, saved there
+    (under a temporary name, then renamed) and loaded back, so that every
+    run of the scene, the one that made it included, goes on from the same
+    state (a loaded bed is reproducible to the bit, but is not the state
+    the run held in memory: 3.5e-4 m apart after 3,000 tiny-drum steps)."""
+    if bed and os.path.exists(bed):
+        O.load(bed)
+        try:
+            key = O.tags["bed_key"]
+        except KeyError:                      # a scene file saved otherwise
+            key = None
+        if key != bed_key(sc):
+            print(f"[drum] error: {bed} holds the bed of another scene (delete it to make this "
+                  "scene's)", file=sys.stderr, flush=True)
+            sys.exit(2)
+        return json.loads(O.tags["sphere_ids"]), True
+    der = sc["derived"]
     effects = set(sc["scene"]["effects"])
-    conduction = "conduction" in effects
+    _, sids = build(sc)
+    O.engines = O.engines + [PyRunner(realPeriod=PROGRESS_SECONDS, command="show_progress()",
+                                      label="progress_runner")]
     run_phase("settle", der["settle_steps"])
     if "rotation" in effects:
         O.engines[[e.label for e in O.engines].index("spin")].angularVelocity = der["angular_velocity"]
-    run_phase("spin-up", der["spin_up_steps"] - (1 if conduction else 0))
+    run_phase("spin-up", der["spin_up_steps"] - (1 if "conduction" in effects else 0))
+    if bed:
+        O.tags["bed_key"], O.tags["sphere_ids"] = bed_key(sc), json.dumps(sids)
+        tmp = os.path.join(os.path.dirname(os.path.abspath(bed)),
+                           f".{os.getpid()}.{os.path.basename(bed)}")
+        O.save(tmp)
+        os.replace(tmp, bed)
+        O.load(bed)
+    return sids, False
+
+
+def until_t0(sc, sids):
+    """From the spun-up bed: set the hot and cold halves (and perturb a
+    twin): the state at t0.  Returns T(t0), K: the halves, given to the heat
+    engine with conduction, and recorded without it (for extrapolations
+    that conduct what the DEM did not)."""
+    tm, th = sc["time"], sc["thermal"]
+    conduction = "conduction" in sc["scene"]["effects"]
     if conduction:
         # the engine sets particleT0, K and Cp on its first step: take that
         # step now, then set the hot and cold halves
@@ -319,7 +373,7 @@ def until_t0(sc, sids):
     return temperatures(sids) if conduction else T0
 
 
-def open_recording(out, path, sc, sids, T0, seconds_until_t0):
+def open_recording(out, path, sc, sids, T0, seconds_until_t0, bed="", loaded=False):
     """The recording's writer, with everything known at t0.  Without
     conduction the contacts are recorded all the same (no heat engine:
     their conductances are the scene's law's), with no temperatures after t0."""
@@ -343,6 +397,7 @@ def open_recording(out, path, sc, sids, T0, seconds_until_t0):
              "tau_rotations": tm["tau"], "perturbation": tm["perturbation"],
              "perturb_at": tm["perturb_at"], "twin": tm["twin"],
              "seconds_until_t0": seconds_until_t0,
+             "bed": os.path.abspath(bed) if bed else "", "bed_loaded": loaded,
              "engines": json.dumps(engine_settings())}
     return RecordingWriter(out, particles, attrs, x0, T0, reference=tm["reference_periods"] > 0,
                            dem_temperatures=conduction)
@@ -402,15 +457,14 @@ def stop_on_sigterm(signum, frame):
 
 
 def main():
-    path, out, overrides = arguments()
-    sc = load_scene(path, out, overrides)
-    fids, sids = build(sc)
-    LIVE.sids = sids
-    O.engines = O.engines + [PyRunner(realPeriod=PROGRESS_SECONDS, command="show_progress()",
-                                      label="progress_runner")]
+    path, out, overrides, bed = arguments()
+    sc = load_scene(path, out, overrides, bed)
     wall_start = time.monotonic()
+    sids, loaded = spun_up(sc, bed)
+    LIVE.sids = sids
     T0 = until_t0(sc, sids)
-    writer = LIVE.writer = open_recording(out, path, sc, sids, T0, time.monotonic() - wall_start)
+    writer = LIVE.writer = open_recording(out, path, sc, sids, T0, time.monotonic() - wall_start,
+                                          bed, loaded)
     ok, timing = False, {}
     signal.signal(signal.SIGTERM, stop_on_sigterm)
     try:
