@@ -106,23 +106,23 @@ validate: install validate-dem
 	$(PY) figures/validate.py $(VALIDATE_OUT) $(VALIDATE_CHAINS) --name $(VALIDATE_NAME)
 
 # The DEM and its twins of `make validate` (and `make study`), two runs at a
-# time, all from one spun-up bed (bed.xml.bz2: made by the first two, loaded
-# by the others); skipped when $(VALIDATE_OUT)/dem.key shows they were made,
-# complete, from the same scene file and settings.
+# time; skipped when $(VALIDATE_OUT)/dem.key shows they were made, complete,
+# from the same scene file and settings.  (Each fills and spins up its own
+# bed, as the documented results were made; drum.py's bed=FILE would share
+# one, and give another realisation of the same flow.)
 VALIDATE_KEY = $(VALIDATE_SET) refs=$(VALIDATE_REFS) twins=$(VALIDATE_TWINS) $$(md5sum < $(VALIDATE_SCENE))
 validate-dem: install
 	@mkdir -p $(VALIDATE_OUT)
 	@if [ "$$(cat $(VALIDATE_OUT)/dem.key 2>/dev/null)" = "$(VALIDATE_KEY)" ]; then \
 	  echo "the DEM runs in $(VALIDATE_OUT) are those of these settings (dem.key): not run again"; \
 	else \
-	  rm -f $(VALIDATE_OUT)/dem.key $(VALIDATE_OUT)/bed.xml.bz2; \
+	  rm -f $(VALIDATE_OUT)/dem.key; \
 	  printf '%s\n' 0 $(VALIDATE_TWINS) | xargs -P 2 -I{} sh -c '\
 	    if [ {} = 0 ]; then f=recording; extra=""; \
 	    else f=twin{}; extra="time.perturbation=1e-7 time.perturb_at=\"t1\" time.twin={}"; fi; \
 	    echo "DEM run $$f, log in $(VALIDATE_OUT)/$$f.log"; \
 	    $(YADE) yade_scripts/drum.py $(VALIDATE_SCENE) $(VALIDATE_OUT)/$$f.h5 $(VALIDATE_SET) \
-	      time.reference_periods=$(VALIDATE_REFS) $$extra bed=$(VALIDATE_OUT)/bed.xml.bz2 \
-	      > $(VALIDATE_OUT)/$$f.log 2>&1 \
+	      time.reference_periods=$(VALIDATE_REFS) $$extra > $(VALIDATE_OUT)/$$f.log 2>&1 \
 	    || { echo "DEM run $$f failed: see $(VALIDATE_OUT)/$$f.log"; exit 255; }' && \
 	  echo "$(VALIDATE_KEY)" > $(VALIDATE_OUT)/dem.key; \
 	fi
