@@ -59,9 +59,13 @@ class Chain:
 
 
 def mode_for(asked, tables):
-    """The chain mode: `asked`, or for "auto" random with 2 tables or more, none with one."""
+    """The chain mode: `asked`, or for "auto" cycle with 2 tables or more,
+    none with one.  (Measured on the tiny and the demo drums: cycling four
+    recorded periods kept every heating time inside the DEM's own spread on
+    both; a random chain did on the tiny drum only, and heated the demo
+    drum's bed 2-2.4 % early.)"""
     if asked == "auto":
-        return "random" if tables >= 2 else "none"
+        return "cycle" if tables >= 2 else "none"
     if asked not in MODES:
         raise ValueError(f"unknown chain {asked!r}; known: auto, {', '.join(MODES)}")
     return asked

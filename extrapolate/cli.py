@@ -67,7 +67,7 @@ def parser():
                    help="a recording of R >= 2 periods (time.recorded_periods): random: "
                         "each period replays one of them drawn at random (seeded); cycle: "
                         "them in their recorded order; none: the last one alone, with its "
-                        "own pairing; auto: random with two tables or more (default %(default)s)")
+                        "own pairing; auto: cycle with two tables or more (default %(default)s)")
     r.add_argument("--group", type=_positive_int, default=D.group, metavar="M",
                    help="extrapolated period (pairing period) of M recorded periods: tables "
                         "of M consecutive recorded periods each, cut from the recording's "
@@ -140,7 +140,7 @@ def parser():
                     help="pairing periods of M recorded periods (default 1 2 4, those the "
                          "recording holds)")
     st.add_argument("--chains", nargs="+", choices=chains.MODES, default=None,
-                    help="chain modes (default none random)")
+                    help="chain modes (default none cycle random)")
     st.add_argument("--tables", type=_positive_int, nargs="+", default=None, metavar="L",
                     help="chains of the last L tables (default 2 4 8, those that fit)")
     st.add_argument("--csv", required=True, help="CSV file to write (one row per point)")

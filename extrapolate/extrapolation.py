@@ -41,7 +41,7 @@ class Settings:
     save_every: int = 1           # store every s-th period boundary (and the last)
     chunk_rows: int = 1 << 22     # table rows per chunk in the replay
     cache_bytes: int = 1 << 30    # keep the tables in memory if no larger (all together)
-    chain: str = "auto"           # chains.MODES, or auto: random with R >= 2 tables
+    chain: str = "auto"           # chains.MODES, or auto: cycle with 2 tables or more
     group: int = 1                # recorded periods per extrapolated period (and table)
     tables: int | None = None     # the chain's tables: the last ones (None: all that fit)
     seed: int = 0                 # of the random chain

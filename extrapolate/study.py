@@ -51,7 +51,7 @@ from .table_store import TableStore, storage_bytes
 #: collisions kept whole), schemes, groups of recorded periods per pairing
 #: period and chain modes (those a recording cannot give are left out)
 GRID = {"sample_factor": (1, 2, 5, 10, 20), "max_duration": (1, 5, 10, 20, 50, 100, None),
-        "scheme": tuple(SCHEMES), "group": (1, 2, 4), "chain": ("none", "random"),
+        "scheme": tuple(SCHEMES), "group": (1, 2, 4), "chain": ("none", "cycle", "random"),
         "tables": (2, 4, 8)}
 #: the paper's reference settings
 PAPER = {"sample_factor": 10, "max_duration": 10}

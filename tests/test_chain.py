@@ -116,7 +116,7 @@ def test_random_chain_conserves_energy_and_stays_bounded(chained, tmp_path):
 
 def test_auto_chains_only_several_periods(chained, tmp_path):
     path, _ = chained
-    assert run(path, tmp_path / "a.h5", Settings(periods=1), progress=False)["chain"] == "random"
+    assert run(path, tmp_path / "a.h5", Settings(periods=1), progress=False)["chain"] == "cycle"
     one = tmp_path / "one.h5"
     synthetic.recording(one, n=50, samples=20, rng=1)
     assert run(one, tmp_path / "b.h5", Settings(periods=1), progress=False)["chain"] == "none"

@@ -379,7 +379,7 @@ def test_recorded_periods_are_the_dems_consecutive_periods(tiny, tiny_r2, tmp_pa
         np.testing.assert_array_equal(b.T1, f["/reference/temperature"][1])
     assert b.period_samples(0) == (0, len(a.sample_time))
     attrs = run(out, tmp_path / "x.h5", Settings(periods=2, scheme="dem"), progress=False)
-    assert attrs["chain"] == "random" and attrs["recorded_period_max_error"] < 1e-9
+    assert attrs["chain"] == "cycle" and attrs["recorded_period_max_error"] < 1e-9
 
 
 def test_study_with_twins_and_chains(tiny, tiny_r2, tmp_path):
