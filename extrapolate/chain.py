@@ -35,7 +35,8 @@ class Chain:
     sequence : (K,) int, the table (0..L-1) replayed in period k = 1..K.
     pairing : {(a, b): (N,) int}, from the end of table a to the start of
         table b (f[j] = i: the particle at place i takes place j); present
-        for every transition of the sequence, and for (L - 1, 0).
+        for every transition of the sequence, for (L - 1, 0) and, in a
+        cycle, for every (a, a + 1).
     The extrapolation starts at t1, the end of table L - 1."""
     spans: np.ndarray
     sequence: np.ndarray
@@ -105,7 +106,10 @@ def build(rec, mode, count, seed=0, group=1, tables=None):
     sp = spans(rec.recorded_periods, group, mode, tables)
     chain = Chain(sp, sequence(mode, len(sp), count, seed), {})
     groups = groups_of(rec.radius, rec.material)
-    for a, b in sorted(set(chain.transitions()) | {(len(sp) - 1, 0)}):
+    moves = set(chain.transitions()) | {(len(sp) - 1, 0)}
+    if mode == "cycle":             # the whole cycle, whatever K: the map of one round
+        moves |= {(a, a + 1) for a in range(len(sp) - 1)}
+    for a, b in sorted(moves):
         if sp[b, 0] == sp[a, 1]:
             chain.pairing[a, b] = np.arange(rec.n)
         else:
