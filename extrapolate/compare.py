@@ -18,7 +18,7 @@ import h5py
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .observables import decay_per_period, fall_times, lacey, spread
+from .observables import decay_per_period, fall_times, hot_labels, lacey, spread
 from .recording import RecordingError, read_recording
 
 
@@ -134,7 +134,7 @@ def exchanged(T_a, T_b, C):
 def hot_particles(rec):
     """(N,) bool: the initially hot particles of the recording `rec`, above
     the middle of T(t0)'s range (K); CompareError if T(t0) is uniform."""
-    hot = rec.T0 > 0.5 * (rec.T0.max() + rec.T0.min())
+    hot = hot_labels(rec.T0)
     if hot.all() or not hot.any():
         raise CompareError(f"{rec.path}: T(t0) is uniform: no hot and cold particles")
     return hot

@@ -92,7 +92,10 @@ def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22, span=N
     """Build the collision table of `rec` into the HDF5 group `group`,
     window by window (memory: one window's rows and the pieces not yet
     handed out); returns the rows written.  span: the recorded periods
-    [s, e) whose contacts make the table (None: all of [t0, t1])."""
+    [s, e) whose contacts make the table (None: all of [t0, t1]; a span
+    that is the whole recording is written as None)."""
+    if span is not None and tuple(span) == (0, rec.recorded_periods):
+        span = None
     a, b = ((0, len(rec.offsets) - 1) if span is None else
             (rec.period_samples(span[0])[0], rec.period_samples(span[1] - 1)[1]))
     offsets = rec.offsets[a:b + 1]
@@ -264,29 +267,28 @@ def _write_chain(f, rec, chain):
         f["/chain/pairing"] = np.array([chain.pairing[m] for m in moves])
 
 
+def _table(f, name, rec, s, sch, span, cache_bytes):
+    """The collision table of the recorded periods `span` written to the
+    group `name` of f, as a TableStore for the scheme sch."""
+    g = f.create_group(name)
+    write_table(rec, g, *s.table_key(rec.sample_every), s.chunk_rows, span=span)
+    return TableStore(g, s.chunk_rows, whole_slots=sch.whole_slots, cache_bytes=cache_bytes,
+                      prepare=sch.prepare)
+
+
 def _lead_in(f, rec, chain, s, sch):
-    """T at the chain's first boundary, replayed from T(t0) through the
-    recorded periods before it (their table kept in /lead_in)."""
-    first = int(chain.spans[0, 0])
-    if first == 0:
-        return rec.T0
-    g = f.create_group("lead_in")
-    write_table(rec, g, *s.table_key(rec.sample_every), s.chunk_rows, span=(0, first))
-    return replay_table(rec.T0, TableStore(g, s.chunk_rows, whole_slots=sch.whole_slots,
-                                           prepare=sch.prepare), sch)
+    """T at the chain's first boundary (after t0), replayed from T(t0)
+    through the recorded periods before it (their table kept in /lead_in)."""
+    store = _table(f, "lead_in", rec, s, sch, (0, int(chain.spans[0, 0])), s.cache_bytes)
+    return replay_table(rec.T0, store, sch)
 
 
 def _write_tables(f, rec, chain, s, sch):
-    """The chain's collision tables, in /table (one) or /tables/<r>;
+    """The chain's collision tables, in /table (one) or /tables/<q>;
     returns their TableStores (the memory cache shared among them)."""
-    stores, L = [], len(chain.spans)
-    for q, span in enumerate(chain.spans.tolist()):
-        g = f.create_group("table" if L == 1 else f"tables/{q}")
-        write_table(rec, g, *s.table_key(rec.sample_every), s.chunk_rows,
-                    span=None if span == [0, rec.recorded_periods] else span)
-        stores.append(TableStore(g, s.chunk_rows, whole_slots=sch.whole_slots,
-                                 cache_bytes=s.cache_bytes // L, prepare=sch.prepare))
-    return stores
+    L = len(chain.spans)
+    return [_table(f, "table" if L == 1 else f"tables/{q}", rec, s, sch, span, s.cache_bytes // L)
+            for q, span in enumerate(chain.spans.tolist())]
 
 
 def _put(f, name, data, units, meaning=None, shape=None):

@@ -13,6 +13,13 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 
+def hot_labels(T0):
+    """(N,) bool: the initially hot particles, above the middle of T(t0)'s
+    range (K)."""
+    T0 = np.asarray(T0)
+    return T0 > 0.5 * (T0.max() + T0.min())
+
+
 def spread(T):
     """std(T) (K): the bed's temperature spread (particles counted alike)."""
     return float(np.std(T))

@@ -252,8 +252,7 @@ def measure_table(recording, table, members, chain_of, twins=(), cells=40, seed=
         built = []          # per span: (seconds, peak bytes, bytes on disk, rows)
         for q, span in enumerate(spans.tolist()):
             g = f.create_group(f"t{q}")
-            rows, sec, peak = _traced(write_table, rec, g, n, max_slots,
-                                      span=None if span == [0, R] else span)
+            rows, sec, peak = _traced(write_table, rec, g, n, max_slots, span=span)
             built.append((sec, peak, storage_bytes(g), rows))
         measured = {}
         for c, L, _, d, name in members:

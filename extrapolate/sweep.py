@@ -21,7 +21,7 @@ import h5py
 import numpy as np
 
 from .extrapolation import run
-from .observables import fall_times
+from .observables import fall_times, hot_labels
 from .outputs import refuse_overwrite, replacing
 from .recording import read_recording
 from .thermal_case import ThermalCase, apply
@@ -46,7 +46,7 @@ def file_name(case):
 def summary(recording, path, case):
     """One CSV row of a case's extrapolation file."""
     rec = apply(read_recording(recording, rows=False), case)
-    hot = rec.T0 > 0.5 * (rec.T0.max() + rec.T0.min())
+    hot = hot_labels(rec.T0)
     with h5py.File(path, "r") as f:
         t, T = f["/periods/time"][()], f["/periods/temperature"][()]
         seconds = sum(float(v) for k, v in f.attrs.items()

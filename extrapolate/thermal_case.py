@@ -70,14 +70,21 @@ def _parse(spec):
     return kind, AXES[axis], int(count) if count else LAYERS
 
 
+def _scene_thermal(rec):
+    """The [thermal] section of the scene the recording names (drum.py's), or {}."""
+    try:
+        return dict(json.loads(rec.scene)["thermal"])
+    except (ValueError, KeyError, TypeError):
+        return {}
+
+
 def hot_and_cold(rec):
     """(hot, cold), K: the scene's temperatures if the recording names them
     (drum.py's scene), else the largest and smallest of T(t0)."""
-    try:
-        th = json.loads(rec.scene)["thermal"]
+    th = _scene_thermal(rec)
+    if "hot_temperature" in th and "cold_temperature" in th:
         return float(th["hot_temperature"]), float(th["cold_temperature"])
-    except (ValueError, KeyError, TypeError):
-        return float(rec.T0.max()), float(rec.T0.min())
+    return float(rec.T0.max()), float(rec.T0.min())
 
 
 def initial_field(spec, x0, hot, cold):
@@ -118,7 +125,8 @@ def apply(rec, case):
         raise RecordingError(f"{rec.path}: no /record/contacts/overlap: the conductances "
                              "cannot be computed for another thermal case")
     out = dataclasses.replace(rec)
-    out.conductance_law = case.law or _recorded_law(rec)
+    # the law asked for, else the one the recording's DEM used, else YADE's default
+    out.conductance_law = case.law or _scene_thermal(rec).get("conductance_law", "yade")
     if case.conductivity is not None:
         out.conductivity = np.full(rec.n, float(case.conductivity))
     if case.specific_heat is not None:
@@ -128,10 +136,3 @@ def apply(rec, case):
     out.T1, out.inner_T = None, None
     return out
 
-
-def _recorded_law(rec):
-    """The law the recording's DEM used (drum.py's scene), else YADE's default."""
-    try:
-        return json.loads(rec.scene)["thermal"]["conductance_law"]
-    except (ValueError, KeyError, TypeError):
-        return "yade"

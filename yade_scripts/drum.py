@@ -385,10 +385,10 @@ def open_recording(out, path, sc, sids, T0, seconds_until_t0, bed="", loaded=Fal
     except BlewUp as e:
         print(f"[drum] error: {e}", file=sys.stderr, flush=True)
         sys.exit(1)
-    particles = {"radius": np.full(n, p["radius"]),
-                 "mass": np.array([O.bodies[i].state.mass for i in sids]),
+    mass = np.array([O.bodies[i].state.mass for i in sids])
+    particles = {"radius": np.full(n, p["radius"]), "mass": mass,
                  "body_id": np.array(sids), "material": np.zeros(n, np.int32),
-                 "heat_capacity": np.array([O.bodies[i].state.mass for i in sids]) * p["specific_heat"],
+                 "heat_capacity": mass * p["specific_heat"],
                  "conductivity": np.full(n, p["conductivity"])}
     attrs = {"dt": O.dt, "t0": O.time, "t1": O.time + der["record_steps"] * O.dt,
              "recorded_periods": tm["recorded_periods"],
