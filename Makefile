@@ -3,7 +3,7 @@ PY      := /usr/bin/python3
 YADE    := yade -n -x
 SUDO    := $(shell [ "$$(id -u)" -eq 0 ] || echo sudo)
 APT     := yade python3-h5py python3-numpy python3-scipy python3-matplotlib \
-           python3-numba python3-pytest python3-pip python3-setuptools
+           python3-numba python3-pytest python3-pip python3-setuptools python3-distributed
 SCENE   ?= scenes/drum.toml
 OUT     ?= out/demo
 PERIODS ?= 100
@@ -51,14 +51,18 @@ install: deps
 test: install
 	$(PY) -m pytest -q
 
-# The whole pipeline: the DEM and its twin (moved by $(TWIN) m at t0) run side
-# by side, one per core; then extrapolation, comparison, ParaView files, figures.
+# The whole pipeline: the filled, settled and spun-up bed made once (kept in
+# $(OUT)/bed.xml.bz2, loaded if already there); from it the DEM and its twin
+# (moved by $(TWIN) m at t0) side by side, one per core; then extrapolation,
+# comparison, ParaView files, figures.
 demo: install
 	mkdir -p $(OUT)
+	$(YADE) yade_scripts/drum.py $(SCENE) bed=$(OUT)/bed.xml.bz2
 	@echo "twin DEM running beside it, log in $(OUT)/twin.log"
-	$(YADE) yade_scripts/drum.py $(SCENE) $(OUT)/twin.h5 time.perturbation=$(TWIN) \
-	  > $(OUT)/twin.log 2>&1 & twin=$$!; \
-	$(YADE) yade_scripts/drum.py $(SCENE) $(OUT)/recording.h5 || { kill $$twin; exit 1; }; \
+	$(YADE) yade_scripts/drum.py $(SCENE) $(OUT)/twin.h5 bed=$(OUT)/bed.xml.bz2 \
+	  time.perturbation=$(TWIN) > $(OUT)/twin.log 2>&1 & twin=$$!; \
+	$(YADE) yade_scripts/drum.py $(SCENE) $(OUT)/recording.h5 bed=$(OUT)/bed.xml.bz2 \
+	  || { kill $$twin; exit 1; }; \
 	wait $$twin || { echo "the twin DEM failed: see $(OUT)/twin.log"; exit 1; }
 	$(MAKE) --no-print-directory report
 

@@ -26,6 +26,13 @@ def _positive_int(text):
     return v
 
 
+def _gib(text):
+    v = float(text)
+    if not v >= 0:
+        raise argparse.ArgumentTypeError(f"must be a size in GiB >= 0, got {text}")
+    return int(v * 2**30)
+
+
 def _duration(text):
     if text.lower() in ("none", "unlimited", "inf"):
         return None
@@ -98,6 +105,10 @@ def parser():
     r.add_argument("--chunk-rows", type=_positive_int, default=D.chunk_rows, metavar="ROWS",
                    help="collision-table rows read per chunk during replay (default "
                         "%(default)s, about 100 MB)")
+    r.add_argument("--cache", type=_gib, default=None, metavar="GIB",
+                   help="memory the replay may keep its prepared tables in, GiB; tables larger "
+                        "than this are read from disk every period (default: half the memory "
+                        "available when it starts)")
     r.add_argument("--quiet", action="store_true", help="no progress line")
 
     c = sub.add_parser("compare", help="extrapolation (and a twin DEM) against the full DEM",
@@ -155,7 +166,8 @@ def parser():
     sw = sub.add_parser("sweep", help="one recording, many thermal cases (no new DEM)",
                         description="Extrapolate one recording once per thermal case (every "
                                     "combination of the values given), each into OUTDIR/"
-                                    "NAME.h5, on a process pool; OUTDIR/sweep.csv lists each "
+                                    "NAME.h5, on a process pool or a Dask cluster; "
+                                    "OUTDIR/sweep.csv lists each "
                                     "case's times for the gap and std(T) to fall to 50 and "
                                     "25 %% and its seconds.")
     sw.add_argument("recording", help="recording HDF5 file (with contact overlaps)")
@@ -173,6 +185,10 @@ def parser():
                     help="replay scheme (default %(default)s)")
     sw.add_argument("--workers", type=_positive_int, default=1,
                     help="cases extrapolated at once (default 1)")
+    sw.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
+                    help="run the cases on this Dask cluster instead of --workers processes "
+                         "(needs python3-distributed; its workers need this package, the "
+                         "recording and OUTDIR at the same paths)")
 
     v = sub.add_parser("vtk", help="ParaView files of every period boundary",
                        description="Write one .vtp per period boundary (positions in m, "
@@ -327,7 +343,8 @@ def _command(args):
                            Settings(periods=args.periods, scheme=args.scheme),
                            sweep.cases(args.conductivity, args.specific_heat, args.law,
                                        args.initial),
-                           args.workers, progress=lambda m: print(m, file=sys.stderr))
+                           args.workers, progress=lambda m: print(m, file=sys.stderr),
+                           scheduler=args.scheduler)
         print(f"wrote {len(rows)} extrapolations and sweep.csv in {args.outdir}")
         return 0
     if args.command == "vtk":
@@ -346,13 +363,14 @@ def _command(args):
                         sample_factor=Settings.sample_factor if factor is None else factor,
                         max_duration=args.max_duration, scheme=args.scheme,
                         save_every=args.save_every, chunk_rows=args.chunk_rows,
-                        chain=args.chain, seed=args.chain_seed, group=args.group,
+                        cache_bytes=args.cache, chain=args.chain, seed=args.chain_seed, group=args.group,
                         tables=args.tables,
                         case=ThermalCase(args.conductivity, args.specific_heat, args.law,
                                          args.initial))
     attrs = run(args.recording, args.output, settings, progress=not args.quiet)
     shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
              if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured",
-                              "pairing_", "spread_decay", "period_map", "chain"))}
+                              "pairing_", "spread_decay", "period_map", "chain",
+                              "tables_in_memory"))}
     print(json.dumps(shown, indent=1))
     return 0

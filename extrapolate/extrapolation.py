@@ -24,7 +24,7 @@ from .outputs import refuse_overwrite, replacing
 from .progress import Progress
 from .recording import RecordingError, read_recording
 from .replay import scheme, scheme_class
-from .table_store import TableStore, TableWriter
+from .table_store import TableStore, TableWriter, memory_budget
 
 
 #: beds up to this size get their period map's spectrum (one replay per particle)
@@ -40,7 +40,8 @@ class Settings:
     scheme: str = "exact"
     save_every: int = 1           # store every s-th period boundary (and the last)
     chunk_rows: int = 1 << 22     # table rows per chunk in the replay
-    cache_bytes: int = 1 << 30    # keep the tables in memory if no larger (all together)
+    cache_bytes: int | None = None    # keep the tables in memory if no larger (all
+    #                                   together; None: half the memory available)
     chain: str = "auto"           # chains.MODES, or auto: cycle with 2 tables or more
     group: int = 1                # recorded periods per extrapolated period (and table)
     tables: int | None = None     # the chain's tables: the last ones (None: all that fit)
@@ -53,6 +54,8 @@ class Settings:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.periods < 0:
             raise ValueError(f"periods must be >= 0, got {self.periods}")
+        if self.cache_bytes is not None and self.cache_bytes < 0:
+            raise ValueError(f"cache_bytes must be >= 0 or None, got {self.cache_bytes}")
         max_slots_for(self.max_duration, 1)       # refuses a maximum <= 0
         scheme_class(self.scheme)                 # refuses an unknown scheme
         chains.mode_for(self.chain, 1)            # refuses an unknown chain
@@ -195,6 +198,7 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
             with _timed(seconds, "table"):
                 stores = _write_tables(f, rec, chain, s, sch)
             f.attrs["table_rows"] = sum(t.rows for t in stores)
+            f.attrs["tables_in_memory"] = all(t.cached for t in stores)
             with _timed(seconds, "recorded_period"):
                 # the recorded periods of the tables, in order, from the DEM's T at their start
                 T = rec.boundary_temperature(chain.spans[0, 0])
@@ -272,14 +276,13 @@ def _table(f, name, rec, s, sch, span, cache_bytes):
     group `name` of f, as a TableStore for the scheme sch."""
     g = f.create_group(name)
     write_table(rec, g, *s.table_key(rec.sample_every), s.chunk_rows, span=span)
-    return TableStore(g, s.chunk_rows, whole_slots=sch.whole_slots, cache_bytes=cache_bytes,
-                      prepare=sch.prepare)
+    return TableStore(g, sch, s.chunk_rows, cache_bytes)
 
 
 def _lead_in(f, rec, chain, s, sch):
     """T at the chain's first boundary (after t0), replayed from T(t0)
     through the recorded periods before it (their table kept in /lead_in)."""
-    store = _table(f, "lead_in", rec, s, sch, (0, int(chain.spans[0, 0])), s.cache_bytes)
+    store = _table(f, "lead_in", rec, s, sch, (0, int(chain.spans[0, 0])), 0)   # read once
     return replay_table(rec.T0, store, sch)
 
 
@@ -287,7 +290,8 @@ def _write_tables(f, rec, chain, s, sch):
     """The chain's collision tables, in /table (one) or /tables/<q>;
     returns their TableStores (the memory cache shared among them)."""
     L = len(chain.spans)
-    return [_table(f, "table" if L == 1 else f"tables/{q}", rec, s, sch, span, s.cache_bytes // L)
+    budget = memory_budget() if s.cache_bytes is None else s.cache_bytes
+    return [_table(f, "table" if L == 1 else f"tables/{q}", rec, s, sch, span, budget // L)
             for q, span in enumerate(chain.spans.tolist())]
 
 

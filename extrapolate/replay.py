@@ -17,21 +17,31 @@ from .jit import njit
 MAX_SUBSTEPS = 64
 
 
-def _pair_weights(C, i, j, h, dur, explicit):
+@njit(nogil=True)
+def _pair_weights(C, i, j, h, slots, slot, explicit):
     """Per row, the fractions (alpha, beta) of the difference T_i - T_j that
     leave i and enter j (T_i -= alpha d, T_j += beta d, C_i alpha = C_j beta:
-    energy moves, none is made); and the number of rows the explicit
-    scheme could not honour (taken exactly instead)."""
-    ci, cj = C[i], C[j]
-    x = h * dur * (1.0 / ci + 1.0 / cj)
-    w = -np.expm1(-x)                  # exact: 1 - exp(-x)
+    energy moves, none is made), for a row lasting slots x slot seconds; and
+    the number of rows the explicit scheme could not honour (taken exactly
+    instead)."""
+    n = len(i)
+    alpha = np.empty(n)
+    beta = np.empty(n)
     fallback = 0
-    if explicit:
-        ok = x <= 1.0                  # explicit Euler: 1 - (1 - x)
-        w[ok] = x[ok]
-        fallback = int(np.count_nonzero(~ok))
-    q = w / (ci + cj)
-    return q * cj, q * ci, fallback
+    for r in range(n):
+        ci = C[i[r]]
+        cj = C[j[r]]
+        x = h[r] * (slots[r] * slot) * (1.0 / ci + 1.0 / cj)
+        if explicit and x <= 1.0:
+            w = x                      # explicit Euler: 1 - (1 - x)
+        else:
+            w = -np.expm1(-x)          # exact: 1 - exp(-x)
+            if explicit:
+                fallback += 1
+        q = w / (ci + cj)
+        alpha[r] = q * cj
+        beta[r] = q * ci
+    return alpha, beta, fallback
 
 
 @njit(nogil=True)
@@ -97,7 +107,8 @@ class Scheme:
     """A replay scheme bound to the particles' heat capacities and the slot.
 
     Each scheme says which table it needs (:meth:`table_slots`), whether its
-    chunks must hold whole slots, prepares a chunk of table rows (dict of
+    chunks must hold whole slots, which table columns it reads (``columns``),
+    prepares a chunk (``row_bytes`` a row in memory) of table rows (dict of
     COLUMNS arrays) once, ``prepare(chunk)``, replays it on T in place,
     ``apply(T, chunk)`` (T (N,) float64 K by recorded place; a raw chunk is
     prepared first), and words what it could not honour (:meth:`warning`).
@@ -110,6 +121,8 @@ class Scheme:
     whole_slots = False      # chunks cut only between slots
     uses_max_duration = True     # False: its table is the same whatever the maximum
     unhonoured_what = ""     # what `unhonoured` counts, for the warning
+    columns = ("i", "j", "slots", "conductance")     # the table columns it reads
+    row_bytes = 24           # memory a prepared row takes
 
     def __init__(self, heat_capacity, slot):
         C = np.ascontiguousarray(heat_capacity, np.float64)
@@ -140,11 +153,11 @@ class _Pairwise(Scheme):
     explicit = False
 
     def prepare(self, chunk):
-        i = np.ascontiguousarray(chunk["i"], np.int64)
-        j = np.ascontiguousarray(chunk["j"], np.int64)
-        h = np.ascontiguousarray(chunk["conductance"], np.float64)
-        dur = chunk["slots"].astype(np.float64) * self.slot
-        alpha, beta, fallback = _pair_weights(self.C, i, j, h, dur, self.explicit)
+        i = np.ascontiguousarray(chunk["i"], np.int32)
+        j = np.ascontiguousarray(chunk["j"], np.int32)
+        alpha, beta, fallback = _pair_weights(
+            self.C, i, j, np.ascontiguousarray(chunk["conductance"], np.float64),
+            np.ascontiguousarray(chunk["slots"], np.int32), self.slot, self.explicit)
         self.unhonoured += fallback       # counted once per table
         return (i, j, alpha, beta)
 
@@ -182,6 +195,7 @@ class Dem(Scheme):
     whole_slots = True
     uses_max_duration = False
     unhonoured_what = "slots were sub-stepped"
+    columns = ("i", "j", "start", "slots", "conductance")
 
     def __init__(self, heat_capacity, slot):
         super().__init__(heat_capacity, slot)
@@ -197,7 +211,7 @@ class Dem(Scheme):
             raise ValueError("the dem scheme replays one-slot rows: build the "
                              "table with max_slots=1")
         return tuple(np.ascontiguousarray(chunk[k], t) for k, t in (
-            ("i", np.int64), ("j", np.int64), ("conductance", np.float64), ("start", np.int64)))
+            ("i", np.int32), ("j", np.int32), ("conductance", np.float64), ("start", np.int64)))
 
     def apply(self, T, chunk):
         i, j, h, start = self.prepare(chunk) if isinstance(chunk, dict) else chunk

@@ -39,7 +39,7 @@ import warnings
 import h5py
 import numpy as np
 
-from . import chain as chains, motion
+from . import chain as chains, motion, timing
 from .compare import Series, compare_series, load_series, recorded_period_error, twin_labels
 from .extrapolation import Settings, periods, replay_table, slot_seconds, write_table
 from .outputs import refuse_overwrite, replacing
@@ -145,7 +145,8 @@ def dem_seconds(path):
         a = f.attrs
         R = int(a.get("recorded_periods", 1))
         get = (lambda k: float(np.median(a[k])) if k in a else float("nan"))
-        return get("seconds_until_t0"), get("seconds_record") / R, \
+        until = timing.until_t0(a) if "seconds_until_t0" in a else float("nan")
+        return until, get("seconds_record") / R, \
             get("seconds_reference_periods")
 
 
@@ -261,7 +262,7 @@ def measure_table(recording, table, members, chain_of, twins=(), cells=40, seed=
             chain, seconds_pairing = chain_of[c, L]
             use = list(range(len(spans)))[-len(chain.spans):]
             sch = scheme(name, rec.heat_capacity, slot_seconds(rec, n))
-            stores = [TableStore(f[f"t{q}"], whole_slots=sch.whole_slots, prepare=sch.prepare)
+            stores = [TableStore(f[f"t{q}"], sch)
                       for q in use]
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")

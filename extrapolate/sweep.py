@@ -2,7 +2,9 @@
 
 Each case (a conductivity, specific heat, conductance law or initial field,
 and their combinations) is one ``extrapolate run`` of the same recording
-into its own file in the output folder, on a process pool; a CSV then
+into its own file in the output folder, on a process pool (or a Dask
+cluster, given its scheduler's address: its workers need this package
+installed and the recording and output folder at the same paths); a CSV then
 lists, per case, its file, the times the hot/cold gap and std(T) take to
 fall to 50 and 25 % of their value at t1, and the seconds it took.  No DEM
 is run: the flow is the recording's (see :mod:`extrapolate.thermal_case`).
@@ -24,6 +26,7 @@ from .extrapolation import run
 from .observables import fall_times, hot_labels
 from .outputs import refuse_overwrite, replacing
 from .recording import read_recording
+from .table_store import memory_budget
 from .thermal_case import ThermalCase, apply
 
 FIELDS = ("file", "conductivity", "specific_heat", "law", "initial", "gap_t1_K",
@@ -68,10 +71,33 @@ def _ignore_sigint():
     signal.signal(signal.SIGINT, signal.SIG_IGN)     # Ctrl-C is the parent's to handle
 
 
-def sweep(recording, outdir, settings, case_list, workers=1, progress=print):
+def _dask_map(scheduler, jobs):
+    """Results of _one over jobs, in order, computed on the Dask cluster at
+    `scheduler` (an address, or a distributed.Client / LocalCluster)."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise RuntimeError("--scheduler needs Dask's distributed package "
+                           "(Debian: apt-get install python3-distributed)") from None
+    try:
+        client = Client(scheduler)
+    except OSError as e:
+        raise OSError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
+    futures = client.map(_one, jobs, pure=False)
+    try:
+        for fut in futures:
+            yield fut.result()
+    finally:
+        client.cancel(futures)
+        client.close()
+
+
+def sweep(recording, outdir, settings, case_list, workers=1, progress=print, scheduler=None):
     """Extrapolate `recording` once per case of `case_list` with `settings`
     (an extrapolation.Settings; its case replaced), into outdir/NAME.h5,
-    `workers` at a time; writes outdir/sweep.csv last and returns its rows."""
+    `workers` at a time (or on the Dask cluster at `scheduler`, a
+    tcp://host:port address); writes outdir/sweep.csv last and returns its
+    rows."""
     for c in case_list:
         c.check()
     settings.check()
@@ -79,20 +105,30 @@ def sweep(recording, outdir, settings, case_list, workers=1, progress=print):
     outs = [os.path.join(outdir, file_name(c)) for c in case_list]
     table = os.path.join(outdir, "sweep.csv")
     refuse_overwrite([recording], outs + [table])
-    jobs = [(recording, out, dataclasses.replace(settings, case=c))
-            for out, c in zip(outs, case_list)]
+    if scheduler is None and workers > 1 and settings.cache_bytes is None:
+        # the processes share this machine's memory for their tables
+        settings = dataclasses.replace(settings, cache_bytes=memory_budget() // workers)
+    jobs = [(os.path.abspath(recording), os.path.abspath(out),
+             dataclasses.replace(settings, case=c)) for out, c in zip(outs, case_list)]
     rows, pool, t = [], None, time.perf_counter()
     try:
-        if workers > 1:
+        if scheduler is not None:
+            results = _dask_map(scheduler, jobs)
+        elif workers > 1:
             from concurrent.futures import ProcessPoolExecutor
             pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
                                        initializer=_ignore_sigint)
-        for row in (pool.map if pool else map)(_one, jobs):
+            results = pool.map(_one, jobs)
+        else:
+            results = map(_one, jobs)
+        for row in results:
             rows.append(row)
             if progress:
                 progress(f"[sweep] {len(rows)}/{len(jobs)} {row['file']}: gap to 50 % at "
                          f"{row['gap_t50_s']:.4g} s ({time.perf_counter() - t:.1f} s so far)")
     finally:
+        if scheduler is not None:
+            results.close()          # cancels what is left on the cluster
         if pool:
             pool.shutdown(wait=False, cancel_futures=True)
             for child in multiprocessing.active_children():

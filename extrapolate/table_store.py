@@ -3,8 +3,9 @@
 The table lives in an HDF5 group (``/table`` of an extrapolation file) with
 one dataset per column of :data:`extrapolate.collisions.COLUMNS`.  Replay
 reads it chunk by chunk every period, so memory is bounded by the chunk size,
-not by the length of the table; a table smaller than ``cache_bytes`` is read
-once and kept.
+not by the length of the table; a table smaller than ``cache_bytes`` (by
+default half the memory available, :func:`memory_budget`) is read and
+prepared once and kept.
 """
 from __future__ import annotations
 
@@ -44,31 +45,48 @@ class TableWriter:
         self.rows += n
 
 
+def memory_budget(fraction=0.5) -> int:
+    """Bytes the replay may keep prepared tables in: `fraction` of the memory
+    available now (MemAvailable of /proc/meminfo; 1 GiB where unknown)."""
+    try:
+        with open("/proc/meminfo") as f:
+            kib = next(int(line.split()[1]) for line in f if line.startswith("MemAvailable:"))
+    except (OSError, StopIteration, ValueError, IndexError):
+        return 1 << 30
+    return int(fraction * kib * 1024)
+
+
 def storage_bytes(group: h5py.Group) -> int:
     """Bytes a table group's columns take on disk."""
     return sum(group[name].id.get_storage_size() for name in COLUMNS)
 
 
 class TableStore:
-    """Chunked reader of a table group.
+    """Chunked reader of a table group, for one replay scheme.
 
     Parameters
     ----------
     group : h5py.Group holding the columns.
+    scheme : the :class:`extrapolate.replay.Scheme` that replays it: only its
+        ``columns`` are read, chunks are cut between slots where it needs
+        ``whole_slots``, and each chunk read is ``scheme.prepare``-d; cached
+        chunks are kept prepared, so that work is done once, not once per
+        period.  None: raw chunks of every column.
     chunk_rows : rows per chunk.
-    whole_slots : cut chunks only between slots (needed by the dem scheme).
-    cache_bytes : keep every chunk in memory if the table is no larger.
-    prepare : applied to each chunk read (for instance
-        :meth:`extrapolate.replay.Replayer.prepare`); cached chunks are kept
-        prepared, so the work is done once, not once per period.
+    cache_bytes : keep every chunk in memory if the table is no larger
+        (the scheme's ``row_bytes`` a row; None: :func:`memory_budget`).
     """
 
-    def __init__(self, group, chunk_rows=1 << 22, whole_slots=False, cache_bytes=1 << 30,
-                 prepare=None):
-        self.group, self.prepare = group, prepare
+    def __init__(self, group, scheme=None, chunk_rows=1 << 22, cache_bytes=None):
+        self.group, self.scheme = group, scheme
+        self.columns = tuple(COLUMNS) if scheme is None else scheme.columns
         self.rows = len(group["i"])
-        self.bounds = self._bounds(int(chunk_rows), whole_slots)
-        self._cache = [] if self.rows * ROW_BYTES <= cache_bytes else None
+        self.bounds = self._bounds(int(chunk_rows), scheme is not None and scheme.whole_slots)
+        if cache_bytes is None:
+            cache_bytes = memory_budget()
+        row_bytes = ROW_BYTES if scheme is None else scheme.row_bytes
+        self.cached = self.rows * row_bytes <= cache_bytes
+        self._cache = [] if self.cached else None
 
     def _bounds(self, chunk, whole_slots):
         out, a = [], 0
@@ -87,8 +105,8 @@ class TableStore:
         return out
 
     def _read(self, a, b):
-        chunk = {name: self.group[name][a:b] for name in COLUMNS}
-        return chunk if self.prepare is None else self.prepare(chunk)
+        chunk = {name: self.group[name][a:b] for name in self.columns}
+        return chunk if self.scheme is None else self.scheme.prepare(chunk)
 
     def __iter__(self):
         if self._cache is not None and self._cache:

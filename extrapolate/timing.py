@@ -20,10 +20,20 @@ def _attrs(path, names):
         return {n: np.asarray(f.attrs[n]) for n in names}
 
 
+def until_t0(attrs):
+    """Seconds the DEM took to reach t0 (fill, settle, spin up), from a
+    recording's attributes: a run that loaded a saved bed adds the bed's
+    making (`seconds_bed`, paid once for every run of the scene)."""
+    seconds = float(attrs["seconds_until_t0"])
+    if attrs.get("bed_loaded", False):
+        seconds += float(attrs["seconds_bed"])
+    return seconds
+
+
 def table(recording, extrapolation, periods=100):
     """Seconds of each stage, both ways, and the totals for `periods` periods.
 
-    Full DEM: until t1 = until t0 + R plain periods (the median of the
+    Full DEM: until t1 = until t0 (:func:`until_t0`) + R plain periods (the median of the
     reference periods; R recorded periods, 1 unless the recording says),
     then `periods` plain periods.  Extrapolation: until t1 = until t0 + the
     recorded periods (with the recorder's overhead), then pairing, the
@@ -31,10 +41,10 @@ def table(recording, extrapolation, periods=100):
     """
     with h5py.File(recording, "r") as f:
         R = int(f.attrs.get("recorded_periods", 1))
+        until = until_t0(f.attrs)
     r = _attrs(recording, ["seconds_until_t0", "seconds_record", "seconds_reference_periods"])
     e = _attrs(extrapolation, ["seconds_pairing", "seconds_table", "seconds_per_period"])
     dem_period = float(np.median(r["seconds_reference_periods"]))
-    until = float(r["seconds_until_t0"])
     dem = {"until_t1": until + R * dem_period, "pairing": 0.0, "table": 0.0,
            "one_period": dem_period}
     ext = {"until_t1": until + float(r["seconds_record"]), "pairing": float(e["seconds_pairing"]),

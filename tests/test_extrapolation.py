@@ -72,11 +72,16 @@ def test_periods_conserve_energy_and_follow_the_pairing(recording, tmp_path, sch
 
 
 def test_chunked_replay_equals_whole(recording, tmp_path):
+    """A table held in memory (the default cache, sized from the memory
+    available) and one re-read from disk in small chunks every period (no
+    cache) give the same temperatures, to the bit, for every scheme."""
     path, _ = recording
-    for scheme in ("paper", "dem"):
-        run(path, tmp_path / "a.h5", Settings(periods=3, scheme=scheme), progress=False)
-        run(path, tmp_path / "b.h5", Settings(periods=3, scheme=scheme, chunk_rows=777,
-                                              cache_bytes=0), progress=False)
+    for scheme in ("paper", "exact", "dem"):
+        for name, cache in (("a.h5", None), ("b.h5", 0)):
+            attrs = run(path, tmp_path / name, Settings(periods=3, scheme=scheme, cache_bytes=cache,
+                                                        chunk_rows=1 << 22 if cache is None else 777),
+                        progress=False)
+            assert attrs["tables_in_memory"] == (cache is None)
         with h5py.File(tmp_path / "a.h5") as a, h5py.File(tmp_path / "b.h5") as b:
             np.testing.assert_array_equal(a["/periods/temperature"][()],
                                           b["/periods/temperature"][()])
@@ -148,6 +153,9 @@ def test_cli_errors_are_clear(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["run", "r.h5", "-o", "x.h5", "--sample-factor", "0"])
     assert ">= 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["run", "r.h5", "-o", "x.h5", "--cache", "-1"])
+    assert "size in GiB >= 0" in capsys.readouterr().err
 
 
 def test_help_explains_units():

@@ -177,3 +177,26 @@ def test_bad_input(args, match):
     with pytest.raises(ValueError, match=match):
         C, slot, name = args
         make_scheme(name, C, slot)
+
+
+def test_memory_budget_is_half_of_what_is_available():
+    """The replay's default cache: half of MemAvailable, never more than the
+    machine has."""
+    from extrapolate.table_store import memory_budget
+    info = {line.split(":")[0]: int(line.split()[1]) * 1024 for line in open("/proc/meminfo")}
+    budget = memory_budget()
+    assert 0 < budget <= info["MemTotal"] // 2
+    assert abs(budget - info["MemAvailable"] // 2) < 0.1 * info["MemTotal"]   # memory moves
+    assert memory_budget(0.25) < budget
+
+
+@pytest.mark.parametrize("name", ["paper", "exact", "dem"])
+def test_a_prepared_row_takes_the_bytes_the_cache_counts(name):
+    """The cache decides from Scheme.row_bytes whether a table fits in
+    memory: it is what a prepared chunk holds per row."""
+    sch = make_scheme(name, np.ones(10), 1.0)
+    rows = 1000
+    chunk = {"i": np.zeros(rows, np.int32), "j": np.ones(rows, np.int32),
+             "start": np.arange(rows), "slots": np.ones(rows, np.int32),
+             "conductance": np.ones(rows)}
+    assert sum(a.nbytes for a in sch.prepare(chunk)) == sch.row_bytes * rows

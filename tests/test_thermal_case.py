@@ -155,3 +155,38 @@ def test_sweep_is_one_run_per_case(rec, tmp_path):
     run(rec, tmp_path / "one.h5", Settings(periods=30, case=case), progress=False)
     np.testing.assert_array_equal(_temps(out / sweep.file_name(case))[0],
                                   _temps(tmp_path / "one.h5")[0])
+
+
+def test_sweep_on_a_dask_cluster_is_the_sweep_on_processes(rec, tmp_path):
+    """--scheduler: the cases computed on a Dask cluster (a LocalCluster of
+    two worker processes here, reached by its tcp address) give the files
+    and CSV rows of the process pool, to the bit."""
+    distributed = pytest.importorskip("distributed")
+    from extrapolate import sweep
+    cases = sweep.cases(conductivity=(2000.0, 8000.0))
+    local = sweep.sweep(rec, tmp_path / "pool", Settings(periods=10), cases, workers=2,
+                        progress=None)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://")
+        assert main(["sweep", str(rec), "-o", str(tmp_path / "dask"), "--conductivity", "2000",
+                     "8000", "--periods", "10", "--scheduler", cluster.scheduler_address]) == 0
+    import csv
+    rows = list(csv.DictReader(open(tmp_path / "dask" / "sweep.csv")))
+    assert [r["file"] for r in rows] == [r["file"] for r in local]
+    for r, ref in zip(rows, local):
+        assert float(r["gap_t50_s"]) == ref["gap_t50_s"]
+        np.testing.assert_array_equal(_temps(tmp_path / "dask" / r["file"])[0],
+                                      _temps(tmp_path / "pool" / r["file"])[0])
+
+
+def test_sweep_refuses_an_unreachable_scheduler(rec, tmp_path):
+    """A scheduler that is not there: a clear error, and no CSV written."""
+    dask = pytest.importorskip("dask")
+    pytest.importorskip("distributed")
+    from extrapolate import sweep
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}), \
+            pytest.raises(OSError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:9"):
+        sweep.sweep(rec, tmp_path / "x", Settings(periods=1), sweep.cases(conductivity=(1.0,)),
+                    progress=None, scheduler="tcp://127.0.0.1:9")
+    assert not (tmp_path / "x" / "sweep.csv").exists()

@@ -51,22 +51,28 @@ def tiny_kern(tmp_path_factory):
 
 
 def test_runs_from_a_saved_bed_share_it_to_the_bit(tmp_path):
-    """bed=FILE: the first run makes the spun-up bed, saves it and goes on
-    from it reloaded; a second run (here with other after-t0 settings)
-    loads it and has the same t0, the same recorded period, bit for bit,
-    without filling and spinning up again; a scene that would make another
-    bed is refused."""
-    bed = tmp_path / "bed.xml.bz2"
+    """bed=FILE: a run makes the spun-up bed, saves it and goes on from it
+    reloaded; the bed made alone (no output file) is the same bed: a run
+    (here with other after-t0 settings) that loads it has the same t0 and
+    the same recorded period, bit for bit, without filling and spinning up
+    again, and counts the bed's making in its cost; a scene that would make
+    another bed is refused."""
+    bed, alone = tmp_path / "bed.xml.bz2", tmp_path / "alone.xml.bz2"
     a, b = tmp_path / "a.h5", tmp_path / "b.h5"
     yade(DRUM, TINY, a, f"bed={bed}", "time.reference_periods=0")
-    yade(DRUM, TINY, b, f"bed={bed}", "time.reference_periods=1", "time.position_every=500")
+    yade(DRUM, TINY, f"bed={alone}")
+    assert alone.exists() and sorted(tmp_path.glob("*.h5")) == [a]     # the bed, no recording
+    yade(DRUM, TINY, b, f"bed={alone}", "time.reference_periods=1", "time.position_every=500")
     ra, rb = read_recording(a), read_recording(b)
     for name in ("x0", "x1", "T0", "T1"):
         np.testing.assert_array_equal(getattr(ra, name), getattr(rb, name))
     assert ra.n_contact_rows == rb.n_contact_rows
     with h5py.File(a) as f, h5py.File(b) as g:
         assert not f.attrs["bed_loaded"] and g.attrs["bed_loaded"]
-        assert g.attrs["bed"] == str(bed)
+        assert g.attrs["bed"] == str(alone)
+        # the loaded run reaches t0 in a fraction of the bed's making
+        assert g.attrs["seconds_until_t0"] < 0.5 * g.attrs["seconds_bed"]
+        assert f.attrs["seconds_bed"] <= f.attrs["seconds_until_t0"]
     p = subprocess.run(["yade", "-n", "-x", DRUM, TINY, str(tmp_path / "c.h5"), f"bed={bed}",
                         "particles.friction=0.4"], capture_output=True, text=True, timeout=600)
     assert p.returncode == 2 and "bed of another scene" in p.stderr

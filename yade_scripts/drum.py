@@ -54,10 +54,8 @@ def arguments():
     overrides = {k: v for k, v in params.items() if "." in k}
     argv = sys.argv[1:]
     if not path:
-        if len(argv) < 2:
-            sys.exit("usage: yade -n -x yade_scripts/drum.py SCENE.toml OUT.h5 [section.key=value ...] "
-                     "[bed=BED.xml.bz2]")
-        path, out, argv = argv[0], argv[1], argv[2:]
+        given = [a for a in argv[:2] if "=" not in a]
+        path, out, argv = (given + [""])[0], (given + ["", ""])[1], argv[len(given):]
     for a in argv:
         if "=" not in a:
             sys.exit(f"bad override {a!r}: expected section.key=value")
@@ -66,6 +64,10 @@ def arguments():
             bed = v
         else:
             overrides[k] = scenes.parse_value(v)
+    if not path or not (out or bed):
+        sys.exit("usage: yade -n -x yade_scripts/drum.py SCENE.toml OUT.h5 [section.key=value ...] "
+                 "[bed=BED.xml.bz2]\n   or: yade -n -x yade_scripts/drum.py SCENE.toml "
+                 "bed=BED.xml.bz2 [section.key=value ...]  (make the spun-up bed only)")
     return path, out, overrides, bed
 
 
@@ -290,8 +292,9 @@ def load_scene(path, out, overrides, bed=""):
     """The validated scene; exits with status 2 and one line if it is bad
     (or if the output or the bed file is the scene file, or each other)."""
     try:
-        refuse_overwrite([path], [out] + ([bed] if bed else []))
-        refuse_overwrite([bed] if bed else [], [out])
+        refuse_overwrite([path], [f for f in (out, bed) if f])
+        if bed and out:
+            refuse_overwrite([bed], [out])
         return scenes.load(path, overrides)
     except (scenes.SceneError, OutputError) as e:
         print(f"[drum] error: {e}", file=sys.stderr, flush=True)
@@ -312,7 +315,8 @@ def bed_key(sc):
 
 
 def spun_up(sc, bed=""):
-    """The filled, settled and spun-up bed; returns (sphere ids, loaded).
+    """The filled, settled and spun-up bed; returns (sphere ids, loaded,
+    wall-clock seconds it took to make, in this run or the one that saved it).
 
     bed: a file of it.  If it exists it is loaded (and must have been made
     from a scene with the same bed_key); else the bed is made, saved there
@@ -330,7 +334,8 @@ def spun_up(sc, bed=""):
             print(f"[drum] error: {bed} holds the bed of another scene (delete it to make this "
                   "scene's)", file=sys.stderr, flush=True)
             sys.exit(2)
-        return json.loads(O.tags["sphere_ids"]), True
+        return json.loads(O.tags["sphere_ids"]), True, float(O.tags["bed_seconds"])
+    start = time.monotonic()
     der = sc["derived"]
     effects = set(sc["scene"]["effects"])
     _, sids = build(sc)
@@ -340,14 +345,16 @@ def spun_up(sc, bed=""):
     if "rotation" in effects:
         O.engines[[e.label for e in O.engines].index("spin")].angularVelocity = der["angular_velocity"]
     run_phase("spin-up", der["spin_up_steps"] - (1 if "conduction" in effects else 0))
+    seconds = time.monotonic() - start
     if bed:
         O.tags["bed_key"], O.tags["sphere_ids"] = bed_key(sc), json.dumps(sids)
+        O.tags["bed_seconds"] = repr(seconds)
         tmp = os.path.join(os.path.dirname(os.path.abspath(bed)),
                            f".{os.getpid()}.{os.path.basename(bed)}")
         O.save(tmp)
         os.replace(tmp, bed)
         O.load(bed)
-    return sids, False
+    return sids, False, seconds
 
 
 def until_t0(sc, sids):
@@ -373,7 +380,8 @@ def until_t0(sc, sids):
     return temperatures(sids) if conduction else T0
 
 
-def open_recording(out, path, sc, sids, T0, seconds_until_t0, bed="", loaded=False):
+def open_recording(out, path, sc, sids, T0, seconds_until_t0, bed="", loaded=False,
+                   seconds_bed=0.0):
     """The recording's writer, with everything known at t0.  Without
     conduction the contacts are recorded all the same (no heat engine:
     their conductances are the scene's law's), with no temperatures after t0."""
@@ -398,6 +406,7 @@ def open_recording(out, path, sc, sids, T0, seconds_until_t0, bed="", loaded=Fal
              "perturb_at": tm["perturb_at"], "twin": tm["twin"],
              "seconds_until_t0": seconds_until_t0,
              "bed": os.path.abspath(bed) if bed else "", "bed_loaded": loaded,
+             "seconds_bed": seconds_bed,
              "engines": json.dumps(engine_settings())}
     return RecordingWriter(out, particles, attrs, x0, T0, reference=tm["reference_periods"] > 0,
                            dem_temperatures=conduction)
@@ -460,11 +469,15 @@ def main():
     path, out, overrides, bed = arguments()
     sc = load_scene(path, out, overrides, bed)
     wall_start = time.monotonic()
-    sids, loaded = spun_up(sc, bed)
+    sids, loaded, seconds_bed = spun_up(sc, bed)
+    if not out:
+        print(f"[drum] the spun-up bed is {bed} ({'loaded, made before' if loaded else 'made'}, "
+              f"{seconds_bed:.1f} s to make)", flush=True)
+        return
     LIVE.sids = sids
     T0 = until_t0(sc, sids)
     writer = LIVE.writer = open_recording(out, path, sc, sids, T0, time.monotonic() - wall_start,
-                                          bed, loaded)
+                                          bed, loaded, seconds_bed)
     ok, timing = False, {}
     signal.signal(signal.SIGTERM, stop_on_sigterm)
     try:
