@@ -1,8 +1,10 @@
-"""Sphere-sphere conductance laws, as YADE's ThermalEngine computes them.
+"""Sphere-sphere conductance laws, as YADE's ThermalEngine computes them,
+and their limit against a wall.
 
 Each law is a function of arrays: radii r1, r2 (m), conductivities k1, k2
 (W/(m K)) and overlap (m) in, conductance H (W/K) out, with
-d = r1 + r2 - overlap the distance between the centres.
+d = r1 + r2 - overlap the distance between the centres.  A wall is a body
+of infinite radius (:func:`wall_conductance`).
 """
 from __future__ import annotations
 
@@ -37,3 +39,17 @@ def conductance(r1, r2, k1, k2, overlap, law="yade"):
     if law not in LAWS:
         raise ValueError(f"unknown conductance law {law!r}; choose one of {', '.join(LAWS)}")
     return LAWS[law](*(np.asarray(a, np.float64) for a in (r1, r2, k1, k2, overlap)))
+
+
+def wall_conductance(r, k, k_wall, overlap, law="yade"):
+    """H (W/K) of sphere-wall contacts: the law with the wall as a body of
+    infinite radius and conductivity k_wall.  YADE's law tends to
+    2 (k + k_wall) r; Kern's has no such limit (it falls as 1 / d with the
+    centres' distance d), and is refused."""
+    if law not in LAWS:
+        raise ValueError(f"unknown conductance law {law!r}; choose one of {', '.join(LAWS)}")
+    if law != "yade":
+        raise ValueError(f"the {law} law has no limit against a wall (a body of infinite "
+                         "radius): use the yade law with wall conduction")
+    r, k, k_wall, overlap = (np.asarray(a, np.float64) for a in (r, k, k_wall, overlap))
+    return 2 * (k + k_wall) * r * np.ones_like(overlap)

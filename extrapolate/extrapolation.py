@@ -99,12 +99,13 @@ def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22, span=N
     that is the whole recording is written as None)."""
     if span is not None and tuple(span) == (0, rec.recorded_periods):
         span = None
-    a, b = ((0, len(rec.offsets) - 1) if span is None else
+    off = rec.row_offsets                    # sphere contacts, then wall contacts
+    a, b = ((0, len(off) - 1) if span is None else
             (rec.period_samples(span[0])[0], rec.period_samples(span[1] - 1)[1]))
-    offsets = rec.offsets[a:b + 1]
+    offsets = off[a:b + 1]
 
     def contacts(start, stop):               # the period's rows, its samples from 0
-        sample, i, j, h = rec.contacts(start, stop)
+        sample, i, j, h = rec.sample_rows(*np.searchsorted(off, [start, stop]))
         return sample - a, i, j, h
 
     writer = TableWriter(group, slot_seconds(rec, sample_factor),
@@ -119,11 +120,12 @@ def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22, span=N
 
 
 def replay_table(T, store, scheme):
-    """One pass of the table in `store` on a copy of T (K, by recorded place)."""
-    T = np.array(T, np.float64)
+    """One pass of the table in `store` on a copy of T (K, by recorded
+    place); the heat through the wall adds to ``scheme.wall_heat``."""
+    T = scheme.with_wall(T)
     for chunk in store:
         scheme.apply(T, chunk)
-    return T
+    return T[:scheme.n]
 
 
 def periods(T1, chain, stores, scheme):
@@ -194,7 +196,8 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
         sch = temp = None
         if rec.thermal:
             temp = _put(f, "/periods/temperature", None, "K", shape=(len(saved), rec.n))
-            sch = scheme(s.scheme, rec.heat_capacity, slot_seconds(rec, s.sample_factor))
+            sch = scheme(s.scheme, rec.heat_capacity, slot_seconds(rec, s.sample_factor),
+                         rec.wall_temperature)
             with _timed(seconds, "table"):
                 stores = _write_tables(f, rec, chain, s, sch)
             f.attrs["table_rows"] = sum(t.rows for t in stores)
@@ -217,6 +220,7 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
                 "compared with the DEM's T(t1), what sampling and collision splitting cost"))
         bar = Progress(s.periods, "periods", enabled=progress)
         row, spreads = 0, []
+        heat0 = 0.0 if sch is None else sch.wall_heat
         try:
             with _timed(seconds, "replay"):
                 for k, b, p, T in periods(rec.T1, chain, stores, sch):
@@ -237,13 +241,18 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
             f.attrs[f"seconds_{k}"] = v
         f.attrs["seconds_per_period"] = seconds["replay"] / max(1, s.periods)
         if rec.thermal:
+            # the balance: sum C T changes by the heat that came through the wall
             e0, e1 = float(rec.heat_capacity @ rec.T1), float(rec.heat_capacity @ T)
-            f.attrs["energy_relative_drift"] = abs(e1 - e0) / abs(e0) if e0 else abs(e1 - e0)
+            heat = sch.wall_heat - heat0
+            f.attrs["energy_relative_drift"] = (abs(e1 - e0 - heat) / max(abs(e0), abs(e1))
+                                                if e0 or e1 else abs(e1 - e0 - heat))
+            if rec.wall_temperature is not None:
+                f.attrs.update(wall_temperature=rec.wall_temperature, wall_heat=heat)
             # the slowest decay: seen in the late periods and, for small beds
             # repeating one map, the map's second eigenvalue
             f.attrs["spread_decay_per_period"] = decay_per_period(spreads)
             L = len(chain.spans)
-            if rec.n <= SPECTRUM_PARTICLES and mode != "random":
+            if rec.n <= SPECTRUM_PARTICLES and mode != "random" and rec.wall_temperature is None:
                 one_map = chains.Chain(chain.spans, np.arange(L), chain.pairing)
                 lam = second_eigenvalue(
                     lambda T: list(periods(T, one_map, stores, sch))[-1][3], rec.n)

@@ -22,7 +22,7 @@ import h5py
 import numpy as np
 
 from .collisions import check_rows
-from .conductance import conductance
+from .conductance import conductance, wall_conductance
 
 #: required root attributes of a recording
 REQUIRED_ATTRS = ("dt", "t0", "t1", "sample_every")
@@ -48,6 +48,8 @@ UNITS = {
     "/record/sample_time": "s", "/record/contacts/sample": "1",
     "/record/contacts/i": "1", "/record/contacts/j": "1",
     "/record/contacts/conductance": "W/K", "/record/contacts/overlap": "m",
+    "/record/wall/sample": "1", "/record/wall/i": "1", "/record/wall/conductance": "W/K",
+    "/record/wall/overlap": "m",
     "/record/t0/position": "m", "/record/t0/temperature": "K",
     "/record/t1/position": "m", "/record/t1/temperature": "K",
     "/record/positions/time": "s", "/record/positions/position": "m",
@@ -116,6 +118,12 @@ class Recording:
     # None: the recorded conductances; a law's name: computed from the
     # overlaps, radii and conductivities as the rows are read (thermal_case)
     conductance_law: str | None = None
+    # a wall at a fixed temperature (None: adiabatic walls): its contacts
+    # are rows (sample, i) of /record/wall, node N in the tables
+    wall_temperature: float | None = None       # K
+    wall_conductivity: float | None = None      # W/(m K)
+    wall_offsets: np.ndarray | None = None      # (S + 1,) int, as offsets
+    n_wall_rows: int = 0
 
     @property
     def n(self) -> int:
@@ -177,11 +185,54 @@ class Recording:
             return (g["sample"][start:stop].astype(np.int64), i.astype(np.int64),
                     j.astype(np.int64), h.astype(np.float64))
 
+    def wall_contacts(self, start: int = 0, stop: int | None = None):
+        """Wall rows [start, stop) as (sample, i, j = N, conductance),
+        checked as :meth:`contacts` checks its rows (0 <= i < N, conductances
+        finite and >= 0); with a conductance_law, that law's against the
+        wall (:func:`extrapolate.conductance.wall_conductance`)."""
+        stop = self.n_wall_rows if stop is None else min(stop, self.n_wall_rows)
+        with _open(self.path) as f:
+            g = f["/record/wall"]
+            i = g["i"][start:stop].astype(np.int64)
+            j = np.full(len(i), self.n, np.int64)
+            if self.conductance_law is not None and (self.wall_conductivity is None
+                                                     or "overlap" not in g):
+                raise RecordingError(f"{self.path}: another thermal case with a wall needs "
+                                     "root attribute 'wall_conductivity' and /record/wall/overlap")
+            try:
+                check_rows(i, j, np.zeros(len(i)), self.n + 1, first=start)
+                h = (g["conductance"][start:stop] if self.conductance_law is None else
+                     wall_conductance(self.radius[i], self.conductivity[i],
+                                      self.wall_conductivity, g["overlap"][start:stop],
+                                      self.conductance_law))
+                check_rows(i, j, h, self.n + 1, first=start)
+            except ValueError as e:
+                raise RecordingError(f"{self.path}: /record/wall/{e}") from None
+            return g["sample"][start:stop].astype(np.int64), i, j, h.astype(np.float64)
+
+    @property
+    def row_offsets(self):
+        """(S + 1,) int: the rows of sample s, sphere contacts then wall
+        contacts, are [off[s], off[s + 1]) of :meth:`sample_rows`."""
+        return self.offsets if self.wall_offsets is None else self.offsets + self.wall_offsets
+
+    def sample_rows(self, s0: int, s1: int):
+        """The rows of samples [s0, s1) as (sample, i, j, conductance): each
+        sample's sphere contacts, then its wall contacts (j = N)."""
+        rows = self.contacts(int(self.offsets[s0]), int(self.offsets[s1]))
+        if self.wall_offsets is None:
+            return rows
+        wall = self.wall_contacts(int(self.wall_offsets[s0]), int(self.wall_offsets[s1]))
+        order = np.argsort(np.concatenate([rows[0], wall[0]]), kind="stable")
+        return tuple(np.concatenate([a, b])[order] for a, b in zip(rows, wall))
+
     def check_rows(self, chunk_rows: int = CHECK_ROWS):
         """Check every contact row now, `chunk_rows` at a time (what
         :meth:`contacts` checks as the rows are read)."""
         for a in range(0, self.n_contact_rows, int(chunk_rows)):
             self.contacts(a, a + int(chunk_rows))
+        for a in range(0, self.n_wall_rows, int(chunk_rows)):
+            self.wall_contacts(a, a + int(chunk_rows))
 
 
 def fingerprint(x0, x1, T0=None, T1=None) -> str:
@@ -248,18 +299,18 @@ class _Checker:
         lengths = [self.f[d].shape[0] if self.f[d].ndim else -1 for d in names]
         return max(set(lengths), key=lambda n: (lengths.count(n), n == lengths[0]))
 
-    def samples(self, n_samples, complete, chunk):
+    def samples(self, n_samples, complete, chunk, group="/record/contacts"):
         """Check the contact columns' dtypes and lengths, and every row's
         sample index, `chunk` rows at a time; returns (rows of complete
         samples, (S + 1,) sample offsets)."""
-        g = self.f["/record/contacts"]
+        g = self.f[group]
         names = [c for c in ("sample", "i", "j", "conductance", "overlap") if c in g]
         for c in names:
-            if self.dataset(f"/record/contacts/{c}", "iu" if c in "sample i j" else "iuf").ndim != 1:
-                raise self.error(f"/record/contacts/{c}", "must be a 1-D dataset")
+            if self.dataset(f"{group}/{c}", "iu" if c in "sample i j" else "iuf").ndim != 1:
+                raise self.error(f"{group}/{c}", "must be a 1-D dataset")
         lengths = {c: len(g[c]) for c in names}
         if complete and len(set(lengths.values())) > 1:
-            raise self.error("/record/contacts", "columns of unequal length in a complete file ("
+            raise self.error(group, "columns of unequal length in a complete file ("
                              + ", ".join(f"{c} {k}" for c, k in lengths.items()) + ")")
         rows = min(lengths.values())
         below = np.zeros(n_samples + 1, np.int64)     # rows with a sample index < k
@@ -268,17 +319,17 @@ class _Checker:
             s = g["sample"][a:min(rows, a + chunk)]
             if s.min() < 0:
                 k = int(np.flatnonzero(s < 0)[0])
-                raise self.error("/record/contacts/sample", f"row {a + k}: negative sample "
+                raise self.error(f"{group}/sample", f"row {a + k}: negative sample "
                                  f"index {s[k]}")
             if s[0] < last or np.any(s[1:] < s[:-1]):
                 k = 0 if s[0] < last else int(np.flatnonzero(s[1:] < s[:-1])[0]) + 1
-                raise self.error("/record/contacts/sample", f"row {a + k}: sample {s[k]} after "
+                raise self.error(f"{group}/sample", f"row {a + k}: sample {s[k]} after "
                                  f"sample {s[k - 1] if k else last}: rows must be ordered by sample")
             below += np.searchsorted(s, np.arange(n_samples + 1))
             last = s[-1]
         past = rows - int(below[n_samples])
         if past and complete:
-            raise self.error("/record/contacts/sample",
+            raise self.error(f"{group}/sample",
                              f"{past} rows have a sample index >= {n_samples}, the number of "
                              "samples in /record/sample_time")
         # in an unfinished file these are the rows of the sample being written
@@ -363,6 +414,7 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
                 rec.T1 = c.array(T1_TEMPERATURE, (n,), finite=complete).astype(float)
             _check_samples(c, rec)
             rec.has_overlap = "overlap" in f["/record/contacts"]
+            _check_wall(c, rec, rows, complete, int(chunk_rows))
             if rows:
                 rec.n_contact_rows, rec.offsets = c.samples(len(rec.sample_time), complete,
                                                             int(chunk_rows))
@@ -374,6 +426,36 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
         rec.identity = str(rid) if rid is not None else fingerprint(x0, x1, rec.T0, rec.T1)
         _check_boundaries(c, rec)
         return rec
+
+
+def _check_wall(c, rec, rows, complete, chunk):
+    """A wall at a fixed temperature: attr wall_temperature (K) and the
+    rows of /record/wall (sample, i, conductance; overlap optional), or
+    neither (adiabatic walls)."""
+    has_rows, has_T = "/record/wall" in c.f, "wall_temperature" in c.f.attrs
+    if not (has_rows or has_T):
+        return
+    if not (has_rows and has_T):
+        raise RecordingError(f"{rec.path}: " + (
+            "missing root attribute 'wall_temperature' (K), needed by the rows of /record/wall"
+            if has_rows else "missing group '/record/wall' (the wall contacts), needed with "
+                             "root attribute 'wall_temperature'"))
+    for name in ("sample", "i", "conductance"):
+        if name not in c.f["/record/wall"]:
+            raise RecordingError(f"{rec.path}: missing dataset '/record/wall/{name}'")
+    rec.wall_temperature = c.number("wall_temperature")
+    if "wall_conductivity" in c.f.attrs:
+        rec.wall_conductivity = c.number("wall_conductivity")
+        if rec.wall_conductivity < 0:
+            raise c.error("root attribute 'wall_conductivity'",
+                          f"must be >= 0 W/(m K), got {rec.wall_conductivity}")
+    rec.has_overlap = rec.has_overlap and "overlap" in c.f["/record/wall"]
+    if rows:
+        rec.n_wall_rows, rec.wall_offsets = c.samples(len(rec.sample_time), complete, chunk,
+                                                      "/record/wall")
+    else:
+        rec.n_wall_rows = min(len(c.f[f"/record/wall/{k}"]) for k in ("sample", "i",
+                                                                        "conductance"))
 
 
 def _check_boundaries(c, rec):
@@ -447,10 +529,12 @@ class RecordingWriter:
     reference : bool, whether reference datasets are to be written.
     dem_temperatures : False for a DEM without a heat engine: contacts and
         T0 recorded, no temperatures after t0.
+    wall : True for a scene whose wall is held at attrs' wall_temperature
+        (K): the wall contacts get their own datasets, /record/wall.
     """
 
     def __init__(self, path, particles, attrs, x0, T0=None, reference=False,
-                 dem_temperatures=True):
+                 dem_temperatures=True, wall=False):
         n = len(particles["radius"])
         self.n, self.thermal = n, T0 is not None
         self.dem_temperatures = self.thermal and dem_temperatures
@@ -477,6 +561,14 @@ class RecordingWriter:
             for k, dt in (("sample", np.int32), ("i", np.int32), ("j", np.int32),
                           ("conductance", float), ("overlap", float)):
                 self._grow(f"/record/contacts/{k}", (), dt, chunk=1 << 16)
+            if wall:
+                if "wall_temperature" not in attrs:
+                    raise ValueError("a recording with wall contacts needs the attribute "
+                                     "wall_temperature (K)")
+                for k, dt in (("sample", np.int32), ("i", np.int32), ("conductance", float),
+                              ("overlap", float)):
+                    self._grow(f"/record/wall/{k}", (), dt, chunk=1 << 14)
+        self.wall = self.thermal and wall
         if reference:
             self._grow("/reference/time", (), float)
             self._grow("/reference/position", (n, 3), float)
@@ -504,12 +596,17 @@ class RecordingWriter:
         d[n0:] = rows
         d.flush()
 
-    def add_samples(self, times, sample, i, j, conductance, overlap):
+    def add_samples(self, times, sample, i, j, conductance, overlap, wall=None):
         """Append whole contact samples: times (S,) s; rows with sample index
-        in [n_samples, n_samples + S), i < j, ordered by sample."""
+        in [n_samples, n_samples + S), i < j, ordered by sample; wall: the
+        wall contacts of those samples, (sample, i, conductance W/K,
+        overlap m) ordered by sample."""
         for k, v in (("sample", sample), ("i", i), ("j", j),
                      ("conductance", conductance), ("overlap", overlap)):
             self._append(f"/record/contacts/{k}", v)
+        if self.wall:
+            for k, v in zip(("sample", "i", "conductance", "overlap"), wall):
+                self._append(f"/record/wall/{k}", v)
         self._append("/record/sample_time", times)   # last: commits the samples
         self.n_samples += len(times)
 

@@ -3,8 +3,12 @@
 Every scheme moves heat between the two particles of a row and nothing else,
 and writes each exchange as "the energy q (J) leaves one particle and enters
 the other", so the sum of C_i T_i is conserved to round-off by construction.
-The schemes (``paper``, ``exact``, ``dem``) are the classes below, found by
-name in :data:`SCHEMES`.
+A heated (or cooled) wall is one more node, index N, of fixed temperature
+T_w and infinite heat capacity: its rows (i, N) move heat between particle i
+and the wall only, and the heat that entered through it is counted
+(``Scheme.wall_heat``), so that the change of sum C_i T_i equals it to
+round-off.  The schemes (``paper``, ``exact``, ``dem``) are the classes
+below, found by name in :data:`SCHEMES`.
 """
 from __future__ import annotations
 
@@ -18,12 +22,23 @@ MAX_SUBSTEPS = 64
 
 
 @njit(nogil=True)
+def _row_weights(ci, cj, w):
+    """(alpha, beta) of a row whose difference T_i - T_j falls by the
+    fraction w: T_i -= alpha d and T_j += beta d, C_i alpha = C_j beta
+    (energy moves, none is made).  Against the wall (cj infinite) T_w does
+    not move: beta is then the energy per kelvin of difference, C_i alpha
+    (J/K), that leaves i into the wall."""
+    if cj == np.inf:
+        return w, ci * w
+    q = w / (ci + cj)
+    return q * cj, q * ci
+
+
+@njit(nogil=True)
 def _pair_weights(C, i, j, h, slots, slot, explicit):
-    """Per row, the fractions (alpha, beta) of the difference T_i - T_j that
-    leave i and enter j (T_i -= alpha d, T_j += beta d, C_i alpha = C_j beta:
-    energy moves, none is made), for a row lasting slots x slot seconds; and
-    the number of rows the explicit scheme could not honour (taken exactly
-    instead)."""
+    """Per row, the weights (alpha, beta) of :func:`_row_weights` for a row
+    lasting slots x slot seconds; and the number of rows the explicit
+    scheme could not honour (taken exactly instead)."""
     n = len(i)
     alpha = np.empty(n)
     beta = np.empty(n)
@@ -38,28 +53,35 @@ def _pair_weights(C, i, j, h, slots, slot, explicit):
             w = -np.expm1(-x)          # exact: 1 - exp(-x)
             if explicit:
                 fallback += 1
-        q = w / (ci + cj)
-        alpha[r] = q * cj
-        beta[r] = q * ci
+        alpha[r], beta[r] = _row_weights(ci, cj, w)
     return alpha, beta, fallback
 
 
 @njit(nogil=True)
-def _pairwise(T, i, j, alpha, beta):
-    """Sequential pair updates, rows in order."""
+def _pairwise(T, i, j, alpha, beta, wall):
+    """Sequential pair updates, rows in order; node `wall` (-1: none) keeps
+    its temperature.  Returns the heat that entered through the wall, J."""
+    heat = 0.0
     for r in range(len(i)):
         a = i[r]
         b = j[r]
         d = T[a] - T[b]
         T[a] -= alpha[r] * d
-        T[b] += beta[r] * d
+        if b == wall:
+            heat -= beta[r] * d
+        else:
+            T[b] += beta[r] * d
+    return heat
 
 
 @njit(nogil=True)
-def _jacobi(T, C, i, j, h, start, dt, flux, sumh):
+def _jacobi(T, C, i, j, h, start, dt, flux, sumh, wall):
     """All rows of a slot at once (explicit Euler over dt), slot after slot;
-    returns the number of sub-stepped slots."""
+    node `wall` (-1: none, else C[wall] is infinite) keeps its temperature.
+    Returns (the number of sub-stepped slots, the heat that entered through
+    the wall, J)."""
     substepped = 0
+    heat = 0.0
     n_rows = len(i)
     r = 0
     while r < n_rows:
@@ -81,10 +103,16 @@ def _jacobi(T, C, i, j, h, start, dt, flux, sumh):
             if worst > MAX_SUBSTEPS:
                 # stiffer than sub-stepping can afford: each contact of the
                 # slot as the exact two-body solution over dt
-                ci = C[i[r:e]]
-                cj = C[j[r:e]]
-                q = -np.expm1(-h[r:e] * dt * (1.0 / ci + 1.0 / cj)) / (ci + cj)
-                _pairwise(T, i[r:e], j[r:e], q * cj, q * ci)
+                for k in range(r, e):
+                    ci = C[i[k]]
+                    cj = C[j[k]]
+                    al, be = _row_weights(ci, cj, -np.expm1(-h[k] * dt * (1.0 / ci + 1.0 / cj)))
+                    d = T[i[k]] - T[j[k]]
+                    T[i[k]] -= al * d
+                    if j[k] == wall:
+                        heat -= be * d
+                    else:
+                        T[j[k]] += be * d
                 r = e
                 continue
             n_sub = int(np.ceil(worst))
@@ -97,25 +125,33 @@ def _jacobi(T, C, i, j, h, start, dt, flux, sumh):
             for k in range(r, e):
                 for p in (i[k], j[k]):
                     if flux[p] != 0.0:
-                        T[p] += step * flux[p] / C[p]
+                        if p == wall:
+                            heat -= step * flux[p]
+                        else:
+                            T[p] += step * flux[p] / C[p]
                         flux[p] = 0.0
         r = e
-    return substepped
+    return substepped, heat
 
 
 class Scheme:
-    """A replay scheme bound to the particles' heat capacities and the slot.
+    """A replay scheme bound to the particles' heat capacities, the slot and
+    the wall.
 
     Each scheme says which table it needs (:meth:`table_slots`), whether its
     chunks must hold whole slots, which table columns it reads (``columns``),
     prepares a chunk (``row_bytes`` a row in memory) of table rows (dict of
     COLUMNS arrays) once, ``prepare(chunk)``, replays it on T in place,
-    ``apply(T, chunk)`` (T (N,) float64 K by recorded place; a raw chunk is
-    prepared first), and words what it could not honour (:meth:`warning`).
-    Choose one by name with :func:`scheme`.
+    ``apply(T, chunk)`` (T float64 K by recorded place, from
+    :meth:`with_wall`; a raw chunk is prepared first), and words what it
+    could not honour (:meth:`warning`).  Choose one by name with
+    :func:`scheme`.
 
     heat_capacity : (N,) float, J/K, of the particle in each recorded place.
     slot : float, s, duration of one slot.
+    wall_temperature : K, of the wall node N that rows (i, N) exchange heat
+        with (None: no wall; such rows are refused).  ``wall_heat`` adds up
+        the heat that entered through it, J.
     """
     name = ""
     whole_slots = False      # chunks cut only between slots
@@ -124,14 +160,38 @@ class Scheme:
     columns = ("i", "j", "slots", "conductance")     # the table columns it reads
     row_bytes = 24           # memory a prepared row takes
 
-    def __init__(self, heat_capacity, slot):
+    def __init__(self, heat_capacity, slot, wall_temperature=None):
         C = np.ascontiguousarray(heat_capacity, np.float64)
         if not np.all(np.isfinite(C)) or np.any(C <= 0):
             raise ValueError("heat capacities must be finite and > 0 J/K")
         if not slot > 0:
             raise ValueError(f"slot duration must be > 0 s, got {slot}")
-        self.C, self.slot = C, float(slot)
+        if wall_temperature is not None and not np.isfinite(wall_temperature):
+            raise ValueError(f"wall temperature must be finite (K), got {wall_temperature}")
+        self.n, self.slot = len(C), float(slot)
+        self.wall_temperature = None if wall_temperature is None else float(wall_temperature)
+        self.wall = -1 if wall_temperature is None else self.n     # the wall's node
+        # with a wall, node N: infinite heat capacity
+        self.C = C if self.wall < 0 else np.append(C, np.inf)
         self.unhonoured = 0       # rows or slots not taken as given
+        self.wall_heat = 0.0      # J, through the wall, over every apply
+
+    def with_wall(self, T):
+        """A float64 copy of T (N,) K, with the wall's node after it if
+        there is a wall: the array :meth:`apply` works on."""
+        T = np.asarray(T, np.float64)
+        if T.shape != (self.n,):
+            raise ValueError(f"T has shape {T.shape}, heat capacities ({self.n},)")
+        return T.copy() if self.wall < 0 else np.append(T, self.wall_temperature)
+
+    def _indices(self, chunk):
+        i = np.ascontiguousarray(chunk["i"], np.int32)
+        j = np.ascontiguousarray(chunk["j"], np.int32)
+        if len(j) and j.max() >= len(self.C):
+            raise ValueError(f"table rows with j = {j.max()} >= {len(self.C)}: "
+                             + ("rows against a wall need its temperature" if self.wall < 0
+                                else "past the wall's node"))
+        return i, j
 
     @staticmethod
     def table_slots(max_slots):
@@ -153,8 +213,7 @@ class _Pairwise(Scheme):
     explicit = False
 
     def prepare(self, chunk):
-        i = np.ascontiguousarray(chunk["i"], np.int32)
-        j = np.ascontiguousarray(chunk["j"], np.int32)
+        i, j = self._indices(chunk)
         alpha, beta, fallback = _pair_weights(
             self.C, i, j, np.ascontiguousarray(chunk["conductance"], np.float64),
             np.ascontiguousarray(chunk["slots"], np.int32), self.slot, self.explicit)
@@ -162,7 +221,8 @@ class _Pairwise(Scheme):
         return (i, j, alpha, beta)
 
     def apply(self, T, chunk):
-        _pairwise(T, *(self.prepare(chunk) if isinstance(chunk, dict) else chunk))
+        self.wall_heat += _pairwise(T, *(self.prepare(chunk) if isinstance(chunk, dict)
+                                         else chunk), self.wall)
         return T
 
 
@@ -197,8 +257,8 @@ class Dem(Scheme):
     unhonoured_what = "slots were sub-stepped"
     columns = ("i", "j", "start", "slots", "conductance")
 
-    def __init__(self, heat_capacity, slot):
-        super().__init__(heat_capacity, slot)
+    def __init__(self, heat_capacity, slot, wall_temperature=None):
+        super().__init__(heat_capacity, slot, wall_temperature)
         self._flux = np.zeros(len(self.C))
         self._sumh = np.zeros(len(self.C))
 
@@ -210,12 +270,16 @@ class Dem(Scheme):
         if len(chunk["slots"]) and chunk["slots"].max() > 1:
             raise ValueError("the dem scheme replays one-slot rows: build the "
                              "table with max_slots=1")
-        return tuple(np.ascontiguousarray(chunk[k], t) for k, t in (
-            ("i", np.int32), ("j", np.int32), ("conductance", np.float64), ("start", np.int64)))
+        i, j = self._indices(chunk)
+        return (i, j, np.ascontiguousarray(chunk["conductance"], np.float64),
+                np.ascontiguousarray(chunk["start"], np.int64))
 
     def apply(self, T, chunk):
         i, j, h, start = self.prepare(chunk) if isinstance(chunk, dict) else chunk
-        self.unhonoured += _jacobi(T, self.C, i, j, h, start, self.slot, self._flux, self._sumh)
+        sub, heat = _jacobi(T, self.C, i, j, h, start, self.slot, self._flux, self._sumh,
+                            self.wall)
+        self.unhonoured += sub
+        self.wall_heat += heat
         return T
 
 
@@ -230,22 +294,29 @@ def scheme_class(name):
     return SCHEMES[name]
 
 
-def scheme(name, heat_capacity, slot) -> Scheme:
-    """The scheme called `name`, for these heat capacities (J/K) and slot (s)."""
-    return scheme_class(name)(heat_capacity, slot)
+def scheme(name, heat_capacity, slot, wall_temperature=None) -> Scheme:
+    """The scheme called `name`, for these heat capacities (J/K), slot (s)
+    and wall temperature (K; None: no wall)."""
+    return scheme_class(name)(heat_capacity, slot, wall_temperature)
 
 
-def replay(T, heat_capacity, table, slot, name="exact"):
+def replay(T, heat_capacity, table, slot, name="exact", wall_temperature=None):
     """Replay a whole in-memory table once on a copy of T with the scheme
     `name`.
 
-    T : (N,) float, K; heat_capacity : (N,) J/K; table : dict of COLUMNS;
-    slot : s.  Returns (T_after (N,) float64 K, number of unhonoured rows or
-    slots, see :class:`Scheme`).
+    T : (N,) float, K; heat_capacity : (N,) J/K; table : dict of COLUMNS
+    (rows with j = N exchange with the wall); slot : s; wall_temperature :
+    K.  Returns (T_after (N,) float64 K, number of unhonoured rows or
+    slots, see :class:`Scheme`); the heat through the wall is the scheme's
+    ``wall_heat``: see :func:`replay_scheme`.
     """
-    rp = scheme(name, heat_capacity, slot)
-    out = np.array(T, dtype=np.float64)
-    if out.shape != rp.C.shape:
-        raise ValueError(f"T has shape {out.shape}, heat capacities {rp.C.shape}")
-    rp.apply(out, table)
+    out, rp = replay_scheme(T, heat_capacity, table, slot, name, wall_temperature)
     return out, rp.unhonoured
+
+
+def replay_scheme(T, heat_capacity, table, slot, name="exact", wall_temperature=None):
+    """As :func:`replay`, returning (T_after, the Scheme after the pass)."""
+    rp = scheme(name, heat_capacity, slot, wall_temperature)
+    out = rp.with_wall(T)
+    rp.apply(out, table)
+    return out[:rp.n], rp

@@ -37,7 +37,8 @@ def drum_bed(n, radius=0.005, rng=None, fill=0.4, length_over_radius=10.0):
 def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
               density=2500.0, specific_heat=840.0, conductivity=100.0,
               mean_duration=15.0, coordination=4.0, jitter=0.3,
-              conductance=None, thermal=True, rng=0, dtype=np.float64, periods=1):
+              conductance=None, thermal=True, rng=0, dtype=np.float64, periods=1,
+              wall_temperature=None, wall_conductivity=50.0):
     """Write a synthetic recording to path and return the written arrays.
 
     n particles, samples contact samples of sample_every DEM steps of dt (s);
@@ -47,6 +48,9 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
     dtype: float type of the stored arrays (float32 to test conversion).
     periods: R recorded periods of samples / R samples each, the bed
     exchanging places (and jittering) again at every boundary.
+    wall_temperature: K, a wall held at it (None: adiabatic): the particles
+    within a radius of the drum's shell touch it at every sample, with the
+    conductance of YADE's law against a wall, 2 (k + k_wall) r.
     """
     if samples % periods:
         raise ValueError(f"samples ({samples}) must be a multiple of periods ({periods})")
@@ -84,6 +88,21 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
     t1 = t0 + samples * sample_every * dt
     attrs = {"dt": dt, "t0": t0, "t1": t1, "sample_every": sample_every,
              "scene": '{"synthetic": true}', "recorded_periods": periods}
+    wall = None
+    if wall_temperature is not None:
+        near = np.flatnonzero(np.hypot(x0[:, 0], x0[:, 1]) > R - 2 * radius)
+        ws = np.repeat(np.arange(samples), len(near))
+        wi = np.tile(near, samples)
+        wh = np.full(len(ws), 2 * (conductivity + wall_conductivity) * radius)
+        wall = (ws, wi, wh, np.zeros(len(ws)))
+        attrs.update(wall_temperature=float(wall_temperature),
+                     wall_conductivity=float(wall_conductivity))
+        # each sample's sphere rows, then its wall rows (j = n: the wall's node)
+        order = np.argsort(np.concatenate([sample, ws]), kind="stable")
+        t_sample, t_i, t_j, t_h = (np.concatenate(v)[order] for v in (
+            (sample, ws), (ci, wi), (cj, np.full(len(ws), n)), (ch, wh)))
+    else:
+        t_sample, t_i, t_j, t_h = sample, ci, cj, ch
     xb = [x0, x1]          # the state at boundaries 0..R
     for _ in range(periods - 1):
         xb.append(xb[-1][rng.permutation(n)] + jitter * radius * rng.standard_normal((n, 3)))
@@ -97,15 +116,15 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
         particles["conductivity"] = np.full(n, conductivity, dtype)
         Tb = [T0]
         for r in range(1, periods + 1):
-            rows = sample < r * samples // periods
-            table = build_table(sample[rows], ci[rows], cj[rows], ch[rows], max_slots=1)
-            Tb.append(replay(T0, C, table, sample_every * dt, "dem")[0])
+            rows = t_sample < r * samples // periods
+            table = build_table(t_sample[rows], t_i[rows], t_j[rows], t_h[rows], max_slots=1)
+            Tb.append(replay(T0, C, table, sample_every * dt, "dem", wall_temperature)[0])
         T1 = Tb[-1]
     w = RecordingWriter(path, particles, attrs, x0.astype(dtype),
-                        T0.astype(dtype) if thermal else None)
+                        T0.astype(dtype) if thermal else None, wall=wall is not None)
     if thermal:
         w.add_samples(t0 + np.arange(samples) * sample_every * dt, sample, ci, cj, ch,
-                      np.zeros(len(ch)))
+                      np.zeros(len(ch)), wall)
     for r in range(1, periods):
         w.add_boundary(t0 + r * (t1 - t0) / periods, xb[r].astype(dtype),
                        Tb[r].astype(dtype) if thermal else None)
@@ -114,7 +133,7 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
     else:
         w.set_t1(x1.astype(dtype))
     w.close()
-    out = dict(x0=x0, x1=x1, C=C, sample=sample, i=ci, j=cj, H=ch, T0=T0, xb=xb)
+    out = dict(x0=x0, x1=x1, C=C, sample=sample, i=ci, j=cj, H=ch, T0=T0, xb=xb, wall=wall)
     if thermal:
         out["T1"], out["Tb"] = T1, Tb
     return out
