@@ -371,6 +371,6 @@ def _command(args):
     shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
              if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured",
                               "pairing_", "spread_decay", "period_map", "chain",
-                              "tables_in_memory"))}
+                              "tables_in_memory", "wall_"))}
     print(json.dumps(shown, indent=1))
     return 0

@@ -14,9 +14,9 @@ import tomllib
 
 import numpy as np
 
-from .conductance import LAWS, conductance
+from .conductance import LAWS, conductance, wall_conductance as _wall_law
 
-EFFECTS = ("gravity", "rotation", "rolling_resistance", "conduction")
+EFFECTS = ("gravity", "rotation", "rolling_resistance", "conduction", "wall_conduction")
 
 #: every key: section -> key -> (type, unit, check or None)
 SCHEMA = {
@@ -26,7 +26,7 @@ SCHEMA = {
         "seed": (int, "", None),
     },
     "particles": {
-        "count": (int, "", lambda v: v >= 2),
+        "count": (int, "", lambda v: v >= 1),
         "radius": (float, "m", lambda v: v > 0),
         "density": (float, "kg/m^3", lambda v: v > 0),
         "young": (float, "Pa", lambda v: v > 0),
@@ -42,6 +42,8 @@ SCHEMA = {
         "restitution": (float, "", lambda v: 0 < v <= 1),
         "young": (float, "Pa", lambda v: v > 0),
         "poisson": (float, "", lambda v: -1 < v < 0.5),
+        "temperature": (float, "K", lambda v: v > 0),
+        "conductivity": (float, "W/(m K)", lambda v: v >= 0),
     },
     "drum": {
         "radius": (float, "m", lambda v: v > 0),
@@ -53,6 +55,7 @@ SCHEMA = {
         "hot_temperature": (float, "K", lambda v: v > 0),
         "cold_temperature": (float, "K", lambda v: v > 0),
         "conductance_law": (str, "", lambda v: v in LAWS),
+        "initial": (str, "", lambda v: v in ("halves", "uniform")),
     },
     "time": {
         "dt": (float, "s", lambda v: v > 0),
@@ -78,8 +81,13 @@ SCHEMA = {
 #: time.recorded_periods: R consecutive periods of length tau recorded in
 #: [t0, t1] (t1 = t0 + R tau), each with its boundary state, for an
 #: extrapolation that chains them
+#: thermal.initial: T(t0) as hot and cold halves (the paper's case), or the
+#: whole bed at thermal.cold_temperature ("uniform": a bed heated through the shell)
 DEFAULTS = {"time.perturbation": 0.0, "time.perturb_at": "t0", "time.twin": 0,
-            "time.recorded_periods": 1}
+            "time.recorded_periods": 1, "thermal.initial": "halves"}
+#: keys needed only by an effect: the shell's temperature (K) and
+#: conductivity (W/(m K)) by wall_conduction (the end caps stay adiabatic)
+BY_EFFECT = {"wall.temperature": "wall_conduction", "wall.conductivity": "wall_conduction"}
 
 #: DEM step as a fraction of the Rayleigh time, above which a scene is refused.
 #: Measured: the paper's drum (Hertz-Mindlin, restitution 0.2, r = 5 mm)
@@ -155,9 +163,13 @@ def validate(scene):
             if key not in keys:
                 raise SceneError(f"unknown scene key {section}.{key}")
         for key, (typ, unit, ok) in keys.items():
+            effect = BY_EFFECT.get(f"{section}.{key}")
+            if key not in got and effect is not None and effect not in scene["scene"]["effects"]:
+                continue
             if key not in got:
                 raise SceneError(f"missing scene key {section}.{key}"
-                                 + (f" ({unit})" if unit else ""))
+                                 + (f" ({unit})" if unit else "")
+                                 + (f", needed by the effect {effect}" if effect else ""))
             v = got[key]
             if typ is float and isinstance(v, int) and not isinstance(v, bool):
                 v = got[key] = float(v)
@@ -172,6 +184,13 @@ def validate(scene):
     for e in effects:
         if e not in EFFECTS:
             raise SceneError(f"unknown effect {e!r} in scene.effects; known: {', '.join(EFFECTS)}")
+    if "wall_conduction" in effects:
+        if "conduction" not in effects:
+            raise SceneError("the effect wall_conduction needs conduction (the heat engine)")
+        if scene["thermal"]["conductance_law"] != "yade":
+            raise SceneError(f"thermal.conductance_law = "
+                             f"{scene['thermal']['conductance_law']!r} has no limit against a "
+                             "wall (a body of infinite radius): wall_conduction needs 'yade'")
     if "rotation" in effects and scene["time"]["spin_up"] < 1:
         raise SceneError("time.spin_up must be at least 1 rotation before the recorded "
                          f"period starts, got {scene['time']['spin_up']}")
@@ -301,13 +320,23 @@ def outside_drum(x, scene):
         (z > scene["drum"]["length"])
 
 
+def wall_conductance(scene):
+    """Conductance of one sphere-shell contact, W/K (0 without wall_conduction)."""
+    if "wall_conduction" not in scene["scene"]["effects"]:
+        return 0.0
+    p, w = scene["particles"], scene["wall"]
+    return float(_wall_law(p["radius"], p["conductivity"], w["conductivity"], 0.0))
+
+
 def _check_thermal_step(scene, derived):
     dt = scene["time"]["dt"]
-    limit = THERMAL_FRACTION * derived["heat_capacity"] / (MAX_COORDINATION * max_conductance(scene))
+    # a sphere against the shell touches two facets at most
+    total = MAX_COORDINATION * max_conductance(scene) + 2 * wall_conductance(scene)
+    limit = THERMAL_FRACTION * derived["heat_capacity"] / total
     if dt > limit:
         raise SceneError(f"time.dt = {dt} s is above the explicit heat-conduction limit "
-                         f"{limit:.3g} s (C / ({MAX_COORDINATION} H_max)); the heat engine "
-                         "would break the maximum principle")
+                         f"{limit:.3g} s (C / ({MAX_COORDINATION} H_max + 2 H_wall)); the "
+                         "heat engine would break the maximum principle")
 
 
 def to_json(scene):

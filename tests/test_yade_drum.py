@@ -187,7 +187,9 @@ EFFECT_CASES = {
     "no rolling resistance": ["gravity", "rotation", "conduction"],
     "no rotation": ["gravity", "conduction"],
     "no gravity": ["rotation", "conduction"],
+    "heated shell": ["gravity", "rotation", "conduction", "wall_conduction"],
 }
+WALL = ("wall.temperature=80.0", "wall.conductivity=50.0")
 
 
 @pytest.mark.parametrize("case", list(EFFECT_CASES))
@@ -195,7 +197,8 @@ def test_each_effect_gets_exactly_its_engines(tmp_path, case):
     effects = EFFECT_CASES[case]
     out = tmp_path / "e.h5"
     yade(DRUM, TINY, out, "scene.effects=" + json.dumps(effects), "drum.rotation_period=0.1",
-         "time.settle=0.01", "time.reference_periods=0", "time.position_every=1000")
+         "time.settle=0.01", "time.reference_periods=0", "time.position_every=1000",
+         *(WALL if "wall_conduction" in effects else ()))
     with h5py.File(out) as f:
         got = json.loads(f.attrs["engines"])
         has_contacts = "/record/contacts/i" in f
@@ -207,6 +210,12 @@ def test_each_effect_gets_exactly_its_engines(tmp_path, case):
     assert has_contacts                     # recorded with or without the heat engine
     assert "FlowEngine" not in engines                          # present only as a dead stub
     assert ("RotationEngine" in engines) == ("rotation" in effects)
+    walled = "wall_conduction" in effects
+    assert ({"wall_flux", "wall_apply"} <= set(got["runners"])) == walled
+    assert ({"wall_flux", "wall_apply"} & set(got["runners"])) == (
+        {"wall_flux", "wall_apply"} if walled else set())
+    with h5py.File(out) as f:
+        assert ("/record/wall/i" in f) == ("wall_temperature" in f.attrs) == walled
     assert got["gravity"] == ([0, -9.81, 0] if "gravity" in effects else [0, 0, 0])
     assert got["rolling_moment"] == ("rolling_resistance" in effects)
     assert got["rolling_eta"] == (0.002 if "rolling_resistance" in effects else 0.0)

@@ -9,7 +9,10 @@
 # and cold halves, records [t0, t1] (contacts every sample_every steps with the
 # conductance the heat engine uses, positions every position_every steps,
 # positions and temperatures at t0 and t1), then runs the reference periods.
-# YADE gets exactly the engines the scene's effects call for.  The file is
+# With the effect wall_conduction the shell is held at wall.temperature: the
+# sphere-shell exchange is added every step (YADE's heat engine conducts
+# between spheres only).  YADE gets exactly the engines the scene's effects
+# call for.  The file is
 # written crash-safely: a run that dies leaves every complete sample and
 # complete = false.
 import json
@@ -33,11 +36,12 @@ from yade import (O, FlowEngine, ForceResetter, FrictMat, InsertionSortCollider,
 # project is importable without being installed.
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(sys.argv[0])), ".."))
 from extrapolate import scene as scenes  # noqa: E402
-from extrapolate.conductance import conductance  # noqa: E402
+from extrapolate.conductance import conductance, wall_conductance  # noqa: E402
 from extrapolate.contacts import ContactFinder  # noqa: E402
 from extrapolate.outputs import OutputError, refuse_overwrite  # noqa: E402
 from extrapolate.progress import Progress  # noqa: E402
 from extrapolate.recording import RecordingWriter  # noqa: E402
+from extrapolate.wall_contacts import ShellContacts  # noqa: E402
 
 CONTACT = operator.attrgetter("id1", "id2", "geom.penetrationDepth")
 FLUSH_SECONDS = 2.0      # wall-clock seconds between two writes of buffered samples
@@ -137,7 +141,8 @@ def engine_settings():
     """What YADE was actually given, read back from the live engines: the
     engines that run, gravity, rolling resistance and the heat engine's
     effect switches."""
-    out = {"engines": [type(e).__name__ for e in O.engines if not e.dead]}
+    out = {"engines": [type(e).__name__ for e in O.engines if not e.dead],
+           "runners": [e.label for e in O.engines if type(e).__name__ == "PyRunner"]}
     for e in O.engines:
         name = type(e).__name__
         if name == "NewtonIntegrator":
@@ -171,11 +176,12 @@ class Recorder:
     which is what YADE's contact law keeps real; on every flush one sample is
     checked against YADE's own interactions, read one by one."""
 
-    def __init__(self, writer, sids, radius, conductivity, law):
+    def __init__(self, writer, sids, radius, conductivity, law, wall=None):
         self.w, self.sids = writer, sids
         self.r, self.k, self.law = radius, conductivity, law
         self.find = ContactFinder(radius)
-        self.buf, self.times, self.count = [], [], 0
+        self.wall = wall                         # a WallConduction, or None
+        self.buf, self.wall_buf, self.times, self.count = [], [], [], 0
         self.failure = None
         self.last_flush = time.monotonic()
 
@@ -185,9 +191,13 @@ class Recorder:
         ones the engine uses at this step."""
         found = self.find(positions(self.sids))
         self.buf.append(found)
+        if self.wall is not None:               # this step's, found by the wall's runner
+            self.wall_buf.append(self.wall.found)
         self.times.append(O.time)
         if time.monotonic() - self.last_flush > FLUSH_SECONDS:
             self.check(*found)
+            if self.wall is not None:
+                self.wall.check()
             self.flush()
 
     def check(self, i, j, overlap):
@@ -201,7 +211,7 @@ class Recorder:
         order = np.lexsort((b, a))
         if not (np.array_equal(a[order], i) and np.array_equal(b[order], j)
                 and np.allclose(o[order], overlap, rtol=0, atol=1e-15)):
-            self.buf, self.times = [], []        # keep only samples checked at a flush
+            self.buf, self.wall_buf, self.times = [], [], []   # keep only checked samples
             self.failure = (f"at t = {O.time:.6f} s the {len(i)} contacts found from positions "
                             f"are not YADE's {len(a)} real sphere-sphere interactions: with "
                             "this scene's contact law, overlapping is not the same as in contact")
@@ -213,12 +223,100 @@ class Recorder:
         counts = [len(f[0]) for f in self.buf]
         i, j, overlap = (np.concatenate(c) for c in zip(*self.buf))
         sample = np.repeat(np.arange(self.count, self.count + len(counts)), counts)
+        wall = None
+        if self.wall is not None:
+            counts = [len(f[0]) for f in self.wall_buf]
+            wi, wh, wo = ((np.concatenate(c) for c in zip(*self.wall_buf)) if counts else
+                          (np.zeros(0, int), np.zeros(0), np.zeros(0)))
+            wall = (np.repeat(np.arange(self.count, self.count + len(counts)), counts), wi, wh, wo)
         self.w.add_samples(np.array(self.times), sample, i, j,
                            conductance(self.r[i], self.r[j], self.k[i], self.k[j], overlap, self.law),
-                           overlap)
-        self.count += len(counts)
-        self.buf, self.times = [], []
+                           overlap, wall)
+        self.count += len(self.times)
+        self.buf, self.wall_buf, self.times = [], [], []
         self.last_flush = time.monotonic()
+
+
+class WallConduction:
+    """The heated shell: every step, each sphere touching a shell facet
+    exchanges heat with the wall held at T_w (infinite heat capacity),
+    with the scene's law against a body of infinite radius; the end caps
+    stay adiabatic.  In the same explicit step as YADE's heat engine: the
+    flux is computed from this step's temperatures before the engine runs
+    (``flux``, after the InteractionLoop) and added after it (``apply``), so
+    that T(n+1) = T(n) + dt (sphere fluxes + wall fluxes)(T(n)) / C, the
+    replay's dem scheme with the wall's rows.  The contacts come from the
+    positions and the shell's rotation (extrapolate.wall_contacts), checked
+    against YADE's real sphere-facet interactions by the recorder."""
+
+    def __init__(self, sc, sids):
+        p, w = sc["particles"], sc["wall"]
+        self.sids, self.Tw, self.kw = sids, w["temperature"], w["conductivity"]
+        self.r, self.k = np.full(len(sids), p["radius"]), np.full(len(sids), p["conductivity"])
+        self.C = np.array([O.bodies[i].state.mass for i in sids]) * p["specific_heat"]
+        shell = []
+        for b in O.bodies:
+            if type(b.shape).__name__ == "Facet":
+                v = np.array([b.state.pos + b.state.ori * u for u in b.shape.vertices])
+                if np.ptp(v[:, 2]) > 1e-9:        # spans the length: the shell, not a cap
+                    shell.append((b.id, v))
+        self.ref = O.bodies[shell[0][0]]
+        self.ori0 = self.ref.state.ori            # the shell's frame: as it is now
+        self.find = ShellContacts(np.array([v for _, v in shell]), self.r)
+        # facet body id of each of the finder's facets (numbered by angle)
+        angle = [math.atan2(*v.mean(axis=0)[[1, 0]]) for _, v in shell]
+        self.facet_id = np.array([shell[k][0] for k in np.argsort(angle)])
+        self.heat = 0.0                           # J, through the wall since t0
+        self.q = None
+
+    def rotation(self):
+        """(3, 3): the shell's rotation since this object was made."""
+        m = (self.ref.state.ori * self.ori0.conjugate()).toRotationMatrix()
+        return np.array([[m[r, c] for c in range(3)] for r in range(3)])
+
+    def flux(self):
+        """After the InteractionLoop, before the heat engine: this step's
+        wall contacts and the heat each sphere gets over dt, J."""
+        i, facet, overlap = self.find(positions(self.sids), self.rotation())
+        self.contacts = (i, facet, overlap)
+        h = wall_conductance(self.r[i], self.k[i], self.kw, overlap)
+        # one row per sphere: parallel contacts with the same wall add up
+        rows, at = np.unique(i, return_index=True)
+        H = np.add.reduceat(h, at) if len(i) else np.zeros(0)
+        self.found = (rows, H, np.maximum.reduceat(overlap, at) if len(i) else np.zeros(0))
+        T = np.array([O.bodies[self.sids[k]].state.temp for k in rows])
+        self.q = (rows, O.dt * H * (self.Tw - T))
+
+    def apply(self):
+        """After the heat engine: the wall's heat added."""
+        rows, q = self.q
+        for k, dq in zip(rows, q):
+            O.bodies[self.sids[k]].state.temp += dq / self.C[k]
+        self.heat += float(q.sum())
+
+    def check(self):
+        """Raises RecorderMismatch unless this step's wall contacts are YADE's
+        real sphere-facet interactions with the shell (overlaps to 1e-12 m)."""
+        i, facet, overlap = self.contacts
+        shell = set(self.facet_id.tolist())
+        rows = [(I.id2, I.id1, I.geom.penetrationDepth) for I in O.interactions.all(True)
+                if I.id1 in shell or I.id2 in shell]
+        rows = [(a, b, o) if a in shell else (b, a, o) for a, b, o in rows]   # (facet, sphere)
+        got = sorted((s - self.sids[0], f, o) for f, s, o in rows)
+        ours = sorted(zip(i.tolist(), self.facet_id[facet].tolist(), overlap.tolist()))
+        if [g[:2] for g in got] != [o[:2] for o in ours] or not np.allclose(
+                [g[2] for g in got], [o[2] for o in ours], rtol=0, atol=1e-12):
+            raise RecorderMismatch(f"at t = {O.time:.6f} s the {len(ours)} wall contacts found "
+                                   f"from positions are not YADE's {len(got)} real sphere-facet "
+                                   "interactions with the shell")
+
+
+def wall_flux():
+    LIVE.wall.flux()
+
+
+def wall_apply():
+    LIVE.wall.apply()
 
 
 def positions(sids):
@@ -264,7 +362,7 @@ def temperatures(sids):
 # examples: they call the module-level functions below, which act on the
 # run's live objects in LIVE.
 
-LIVE = types.SimpleNamespace(bar=None, start=0, recorder=None, writer=None, sids=None)
+LIVE = types.SimpleNamespace(bar=None, start=0, recorder=None, writer=None, sids=None, wall=None)
 
 
 def show_progress():
@@ -370,11 +468,23 @@ def until_t0(sc, sids):
         [e for e in O.engines if e.label == "thermal"][0].dead = False
         run_phase("heat engine's first step", 1)
     # hot: the half of the particles on the left (smaller x), cold: the rest
+    # (or the whole bed cold: thermal.initial = "uniform")
     x = positions(sids)[:, 0]
     T0 = np.where(x < np.median(x), th["hot_temperature"], th["cold_temperature"])
+    if th["initial"] == "uniform":
+        T0 = np.full(len(sids), th["cold_temperature"])
     if conduction:
         for i, t in zip(sids, T0):
             O.bodies[i].state.temp = float(t)
+    if "wall_conduction" in sc["scene"]["effects"]:
+        LIVE.wall = WallConduction(sc, sids)
+        engines = list(O.engines)
+        names = [e.label for e in engines]
+        engines.insert(names.index("thermal") + 1, PyRunner(
+            iterPeriod=1, initRun=True, command="wall_apply()", label="wall_apply"))
+        engines.insert([type(e).__name__ for e in engines].index("InteractionLoop") + 1, PyRunner(
+            iterPeriod=1, initRun=True, command="wall_flux()", label="wall_flux"))
+        O.engines = engines
     if tm["perturbation"] > 0 and tm["perturb_at"] == "t0":
         perturb(sids, tm["perturbation"], sc["scene"]["seed"], tm["twin"])
     return temperatures(sids) if conduction else T0
@@ -407,9 +517,11 @@ def open_recording(out, path, sc, sids, T0, seconds_until_t0, bed="", loaded=Fal
              "seconds_until_t0": seconds_until_t0,
              "bed": os.path.abspath(bed) if bed else "", "bed_loaded": loaded,
              "seconds_bed": seconds_bed,
+             **({"wall_temperature": sc["wall"]["temperature"],
+                 "wall_conductivity": sc["wall"]["conductivity"]} if LIVE.wall else {}),
              "engines": json.dumps(engine_settings())}
     return RecordingWriter(out, particles, attrs, x0, T0, reference=tm["reference_periods"] > 0,
-                           dem_temperatures=conduction)
+                           dem_temperatures=conduction, wall=LIVE.wall is not None)
 
 
 def record(sc, sids, writer, timing):
@@ -421,11 +533,13 @@ def record(sc, sids, writer, timing):
     der, tm = sc["derived"], sc["time"]
     conduction = writer.dem_temperatures
     engines = list(O.engines)
-    at = [type(e).__name__ for e in engines].index("InteractionLoop") + 1
+    # after the InteractionLoop (and after the wall's flux: its contacts of this step)
+    names = [e.label or type(e).__name__ for e in engines]
+    at = names.index("wall_flux" if "wall_flux" in names else "InteractionLoop") + 1
     p = sc["particles"]
     recorder = LIVE.recorder = Recorder(writer, sids, np.full(len(sids), p["radius"]),
                                         np.full(len(sids), p["conductivity"]),
-                                        sc["thermal"]["conductance_law"])
+                                        sc["thermal"]["conductance_law"], LIVE.wall)
     engines.insert(at, PyRunner(iterPeriod=tm["sample_every"], initRun=True,
                                 command="sample_contacts()", label="recorder_runner"))
     O.engines = engines + [PyRunner(iterPeriod=tm["position_every"], initRun=True,
@@ -437,6 +551,8 @@ def record(sc, sids, writer, timing):
         if r < R:
             writer.add_boundary(O.time, *snapshot(sc, sids, conduction))
     timing["seconds_record"] = time.monotonic() - wall
+    if LIVE.wall is not None:
+        timing["dem_wall_heat"] = LIVE.wall.heat     # J, through the shell over [t0, t1]
     O.engines = [e for e in O.engines if e.label not in ("recorder_runner", "positions_runner")]
     recorder.flush()
     x1, T1 = snapshot(sc, sids, conduction)

@@ -1,0 +1,81 @@
+"""The heated shell in YADE (scene effect wall_conduction): one sphere on
+the shell against the analytic exponential, the tiny drum's energy balance
+and its recorded period replayed with the wall's rows."""
+import json
+
+import h5py
+import numpy as np
+import pytest
+
+from extrapolate.conductance import wall_conductance
+from extrapolate.extrapolation import Settings, run
+from extrapolate.recording import read_recording
+from yade_run import DRUM, TINY, needs_yade, yade
+
+pytestmark = [needs_yade, pytest.mark.yade]
+
+T_W, K_W, R, K, CP, RHO = 80.0, 50.0, 0.005, 100.0, 840.0, 2500.0
+HEATED = ("wall.temperature=80.0", "wall.conductivity=50.0", 'thermal.initial="uniform"')
+
+
+def test_one_sphere_on_the_heated_shell_follows_the_exponential(tmp_path):
+    """A single sphere settled on the drum's shell (no rotation): every
+    sample has its one wall row, of the law's conductance per facet it
+    touches (H = 2 (k + k_w) r); its temperature approaches T_w as
+    T_w + (T0 - T_w) exp(-H t / C), to the explicit step's error, and as the
+    explicit product (1 - H dt / C)^steps to round-off."""
+    out = tmp_path / "one.h5"
+    yade(DRUM, TINY, out, 'scene.effects=["gravity", "conduction", "wall_conduction"]',
+         "particles.count=1", "time.settle=0.3", "time.spin_up=0.0", "time.tau=0.25",
+         "time.recorded_periods=4", "time.reference_periods=0", *HEATED)
+    rec = read_recording(out)
+    sample, i, j, H = rec.sample_rows(0, len(rec.sample_time))
+    H_w = float(wall_conductance(R, K, K_W, 0.0))
+    assert np.array_equal(sample, np.arange(len(rec.sample_time)))     # resting: always touching
+    assert np.all(j == 1)                                              # the wall's node
+    touching = np.round(H / H_w)
+    np.testing.assert_allclose(H, touching * H_w, rtol=1e-12)
+    assert set(touching) <= {1.0, 2.0}                                 # a face, or a crease
+    C = float(rec.heat_capacity[0])
+    assert C == pytest.approx(RHO * CP * 4 / 3 * np.pi * R**3, rel=1e-12)
+    dt = rec.sample_every * rec.dt
+    T = np.array([rec.boundary_temperature(r)[0] for r in range(5)])
+    per_period = len(sample) // 4
+    explicit = [rec.T0[0]]
+    for r in range(4):
+        h = H[r * per_period:(r + 1) * per_period]
+        explicit.append(T_W + (explicit[-1] - T_W) * np.prod(1 - h * dt / C))
+    np.testing.assert_allclose(T, explicit, rtol=1e-12)
+    t = dt * np.arange(0, 4 * per_period + 1, per_period)
+    exact = T_W + (rec.T0[0] - T_W) * np.exp(-np.concatenate([[0], np.cumsum(
+        [H[r * per_period:(r + 1) * per_period].sum() for r in range(4)])]) * dt / C)
+    np.testing.assert_allclose(T, exact, rtol=1e-4)
+    assert (T_W - T[-1]) / (T_W - T[0]) < 0.5                          # a real approach
+    assert t[-1] == pytest.approx(1.0)
+
+
+@pytest.fixture(scope="module")
+def heated(tmp_path_factory):
+    out = tmp_path_factory.mktemp("heated") / "heated.h5"
+    yade(DRUM, TINY, out, 'scene.effects=["gravity", "rotation", "rolling_resistance", '
+         '"conduction", "wall_conduction"]', "time.reference_periods=1", *HEATED)
+    return out
+
+
+def test_the_heated_drum_balances_its_energy_and_its_recording_replays(heated, tmp_path):
+    """The tiny drum with its shell at 80 K and a bed at 10 K: the DEM's sum
+    C T grows by the heat it let in through the shell, to round-off; the
+    recorded period replayed with the dem scheme, wall rows in, gives YADE's
+    T(t1) to 1e-9 K; the extrapolation balances its own heat."""
+    with h5py.File(heated) as f:
+        C = f["/particles/heat_capacity"][()]
+        T0, T1 = f["/record/t0/temperature"][()], f["/record/t1/temperature"][()]
+        heat = float(f.attrs["dem_wall_heat"])
+        assert f.attrs["wall_temperature"] == T_W and len(f["/record/wall/i"]) > 0
+        assert "ThermalEngine" in json.loads(f.attrs["engines"])["engines"]
+    assert np.all(T0 == 10.0) and heat > 0
+    assert abs(C @ T1 - C @ T0 - heat) <= 1e-12 * (C @ T1)
+    assert T1.min() >= 10.0 and T1.max() <= T_W
+    attrs = run(heated, tmp_path / "x.h5", Settings(periods=20, scheme="dem"), progress=False)
+    assert attrs["recorded_period_max_error"] < 1e-9
+    assert attrs["energy_relative_drift"] < 1e-12 and attrs["wall_heat"] > 0
