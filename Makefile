@@ -30,7 +30,12 @@ VALIDATE_TWINS   ?= 1 2 3 4
 VALIDATE_CELLS   ?= 10
 VALIDATE_NAME    ?= validate
 
-.PHONY: deps install test demo report study validate validate-dem bench-record bench-extrapolate
+KILN_OUT    ?= out/kiln
+KILN_TWINS  ?= 1 2
+KILN_REFS   ?= 100
+KILN_CHAINS ?= cycle none
+
+.PHONY: deps install test demo report study validate validate-dem kiln bench-record bench-extrapolate
 
 # Installs only the Debian packages that are missing: safe to run twice.
 deps:
@@ -131,3 +136,21 @@ validate-dem: install
 	  echo "$(VALIDATE_KEY)" > $(VALIDATE_OUT)/dem.key; \
 	fi
 
+
+# The heated shell (scenes/kiln.toml): the DEM of a bed heated through its
+# shell, recording one rotation, over $(KILN_REFS) quarter rotations, and its
+# twins perturbed at t1 (the DEM part of `make validate`, run again only when
+# its settings change); then the extrapolation over as long per chain mode,
+# the bed's mean temperature and spread against the DEM's, the times to 50
+# and 90 % of the wall temperature, the cost; the figure.
+kiln: install
+	$(MAKE) --no-print-directory validate-dem VALIDATE_SCENE=scenes/kiln.toml \
+	  VALIDATE_OUT=$(KILN_OUT) VALIDATE_SET= VALIDATE_REFS=$(KILN_REFS) VALIDATE_TWINS="$(KILN_TWINS)"
+	for c in $(KILN_CHAINS); do \
+	  $(PY) -m extrapolate run $(KILN_OUT)/recording.h5 --periods $(KILN_REFS) --chain $$c \
+	    -o $(KILN_OUT)/extrapolation-$$c.h5 --quiet > $(KILN_OUT)/run-$$c.json || exit 1; \
+	done
+	$(PY) -m extrapolate heating $(KILN_OUT)/recording.h5 \
+	  $(foreach c,$(KILN_CHAINS),$(KILN_OUT)/extrapolation-$(c).h5) \
+	  $(foreach k,$(KILN_TWINS),--twin $(KILN_OUT)/twin$(k).h5) --report $(KILN_OUT)/heating.json
+	$(PY) figures/kiln.py $(KILN_OUT)/heating.json

@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 
-from . import chain as chains, compare, outputs, study, sweep, timing, vtk
+from . import chain as chains, compare, heating, outputs, study, sweep, timing, vtk
 from .extrapolation import Settings, run
 from .recording import RecordingError
 from .conductance import LAWS
@@ -133,6 +133,23 @@ def parser():
                    help="periods in the timing table's totals (default 100)")
     c.add_argument("--json", action="store_true", help="print the report as JSON")
     c.add_argument("--report", metavar="FILE", help="also write the report as JSON to FILE")
+
+    ht = sub.add_parser("heating", help="a bed heated through its shell: DEM, twins and "
+                                        "extrapolations",
+                        description="For a recording of a drum with wall_conduction (with "
+                                    "reference periods): the bed's mean temperature and spread "
+                                    "against time, from t0, for the DEM, each twin and each "
+                                    "extrapolation; the times the mean takes to cover 50 and 90 "
+                                    "%% of the way to the wall temperature, and whether each "
+                                    "extrapolation's lies within the DEM's and the twins'; "
+                                    "the cost table.")
+    ht.add_argument("recording", help="recording with reference periods (the full DEM)")
+    ht.add_argument("extrapolations", nargs="+", help="extrapolations of that recording")
+    ht.add_argument("--twin", metavar="TWIN.h5", action="append", default=[],
+                    help="recording of a twin DEM (repeat for several)")
+    ht.add_argument("--timing-periods", type=_positive_int, default=100, metavar="P",
+                    help="periods in the timing table's totals (default 100)")
+    ht.add_argument("--report", metavar="FILE", help="also write the report as JSON to FILE")
 
     st = sub.add_parser("study", help="what accuracy costs: sweep pairing period, chain, n, "
                                       "maximum duration, scheme",
@@ -313,6 +330,15 @@ def _command(args):
         if out["particles_per_cell"]["mean"] < MIN_PER_CELL:
             print(f"warning: {out['particles_per_cell']['mean']:.1f} particles per cell on "
                   f"average: cell means are noise; use fewer --cells", file=sys.stderr)
+        return 0
+    if args.command == "heating":
+        outputs.refuse_overwrite([args.recording, *args.extrapolations, *args.twin],
+                                 [args.report])
+        out = heating.report(args.recording, args.extrapolations, args.twin,
+                             args.timing_periods)
+        if args.report:
+            outputs.write_text(args.report, json.dumps(out, indent=1))
+        print(heating.summary(out))
         return 0
     if args.command == "study":
         grid = dict(study.GRID) if args.grid == "full" else dict(

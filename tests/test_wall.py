@@ -206,3 +206,32 @@ def test_bad_wall_rows_are_refused_with_their_name(walled, tmp_path, fault, mess
         fault(f)
     with pytest.raises(RecordingError, match=message.replace("(", r"\(")):
         read_recording(path).check_rows()
+
+
+# ------------------------------------------------------------ heating observables
+
+from extrapolate.heating import curves, reach_times  # noqa: E402
+
+
+def test_reach_times_of_an_exponential_approach():
+    """Mean T = T_w + (T0 - T_w) exp(-t / tau): 50 % at tau ln 2, 90 % at
+    tau ln 10 (to the linear interpolation's error); never reached: NaN."""
+    tau, T0 = 3.0, 20.0
+    t = np.linspace(0, 20, 4001)
+    mean = T_WALL + (T0 - T_WALL) * np.exp(-t / tau)
+    got = reach_times(t, mean, T0, T_WALL, (0.5, 0.9, 0.999))
+    assert got[0.5] == pytest.approx(tau * np.log(2), rel=1e-5)
+    assert got[0.9] == pytest.approx(tau * np.log(10), rel=1e-5)
+    assert np.isnan(got[0.999])
+    # a bed cooled by its wall: the same fractions of the way down
+    cooled = reach_times(t, 2 * T0 - mean, T0, 2 * T0 - T_WALL, (0.5,))
+    assert cooled[0.5] == pytest.approx(tau * np.log(2), rel=1e-5)
+
+
+def test_curves_are_the_heat_capacity_weighted_mean_and_spread():
+    rng = np.random.default_rng(7)
+    T, C = rng.uniform(10, 30, (5, 40)), rng.uniform(0.5, 2.0, 40)
+    mean, spread = curves(T, C)
+    np.testing.assert_allclose(mean, [np.average(row, weights=C) for row in T], rtol=1e-13)
+    np.testing.assert_allclose(spread, [np.sqrt(np.cov(row, aweights=C, bias=True))
+                                        for row in T], rtol=1e-12)

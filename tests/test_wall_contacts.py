@@ -4,10 +4,35 @@ facets against every facet."""
 import numpy as np
 import pytest
 
-from extrapolate.wall_contacts import ShellContacts, closest_points
+from extrapolate.wall_contacts import ShellContacts
 
 
-def test_closest_point_of_a_triangle_is_the_nearest_of_all_its_points():
+def closest_points(p, a, b, c):
+    """The oracle, vectorised: the point of each triangle (a, b, c) closest
+    to each p (all (M, 3)), the first region that holds winning (Ericson's
+    tests, written independently of the package's compiled ones)."""
+    ab, ac, ap = b - a, c - a, p - a
+    bp, cp = p - b, p - c
+    dot = lambda u, v: np.einsum("ij,ij->i", u, v)  # noqa: E731
+    d1, d2, d3, d4, d5, d6 = (dot(ab, ap), dot(ac, ap), dot(ab, bp), dot(ac, bp),
+                              dot(ab, cp), dot(ac, cp))
+    va, vb, vc = d3 * d6 - d5 * d4, d5 * d2 - d1 * d6, d1 * d4 - d3 * d2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        total = va + vb + vc
+        out = a + ab * (vb / total)[:, None] + ac * (vc / total)[:, None]
+        cases = [((va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0),
+                  b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))[:, None]),
+                 ((vb <= 0) & (d2 >= 0) & (d6 <= 0), a + ac * (d2 / (d2 - d6))[:, None]),
+                 ((d6 >= 0) & (d5 <= d6), c),
+                 ((vc <= 0) & (d1 >= 0) & (d3 <= 0), a + ab * (d1 / (d1 - d3))[:, None]),
+                 ((d3 >= 0) & (d4 <= d3), b),
+                 ((d1 <= 0) & (d2 <= 0), a)]
+    for mask, point in cases:
+        out = np.where(mask[:, None], point, out)
+    return out
+
+
+def test_the_oracle_is_the_nearest_point_of_the_triangle():
     rng = np.random.default_rng(0)
     a, b, c = np.array([0.0, 0, 0]), np.array([1.0, 0.2, 0]), np.array([0.3, 0.9, 0.1])
     p = rng.uniform(-1, 2, (400, 3))

@@ -79,3 +79,21 @@ def test_the_heated_drum_balances_its_energy_and_its_recording_replays(heated, t
     attrs = run(heated, tmp_path / "x.h5", Settings(periods=20, scheme="dem"), progress=False)
     assert attrs["recorded_period_max_error"] < 1e-9
     assert attrs["energy_relative_drift"] < 1e-12 and attrs["wall_heat"] > 0
+
+
+def test_the_heating_report_follows_the_dem(heated, tmp_path):
+    """extrapolate heating: the DEM's and the extrapolation's mean
+    temperature share the DEM's boundaries up to t1 and then rise (the
+    shell is hotter than the whole bed); the report is written."""
+    from extrapolate.cli import main
+    ext = tmp_path / "x.h5"
+    run(heated, ext, Settings(periods=4), progress=False)
+    out = tmp_path / "heating.json"
+    assert main(["heating", str(heated), str(ext), "--report", str(out)]) == 0
+    rep = json.load(open(out))
+    dem, e = rep["series"]["full_dem"], rep["series"]["extrapolated (none)"]
+    assert rep["wall_temperature"] == T_W and rep["start_temperature"] == pytest.approx(10.0)
+    np.testing.assert_allclose(dem["time"][:3], e["time"][:3], rtol=1e-12)
+    np.testing.assert_allclose(dem["mean"][:2], e["mean"][:2], rtol=1e-13)   # the DEM's, to t1
+    assert np.all(np.diff(e["mean"]) > 0) and np.all(np.diff(dem["mean"]) > 0)
+    assert e["max_mean_error_K"] == pytest.approx(abs(e["mean"][2] - dem["mean"][2]))

@@ -189,7 +189,7 @@ class Recorder:
         """Called by a PyRunner after the InteractionLoop, before the heat
         engine, every `every` steps from t0: the contacts it sees are the
         ones the engine uses at this step."""
-        found = self.find(positions(self.sids))
+        found = self.find(positions(self.sids) if self.wall is None else self.wall.x)
         self.buf.append(found)
         if self.wall is not None:               # this step's, found by the wall's runner
             self.wall_buf.append(self.wall.found)
@@ -253,7 +253,8 @@ class WallConduction:
         p, w = sc["particles"], sc["wall"]
         self.sids, self.Tw, self.kw = sids, w["temperature"], w["conductivity"]
         self.r, self.k = np.full(len(sids), p["radius"]), np.full(len(sids), p["conductivity"])
-        self.C = np.array([O.bodies[i].state.mass for i in sids]) * p["specific_heat"]
+        self.states = [O.bodies[i].state for i in sids]     # read and written every step
+        self.C = np.array([st.mass for st in self.states]) * p["specific_heat"]
         shell = []
         for b in O.bodies:
             if type(b.shape).__name__ == "Facet":
@@ -277,22 +278,26 @@ class WallConduction:
     def flux(self):
         """After the InteractionLoop, before the heat engine: this step's
         wall contacts and the heat each sphere gets over dt, J."""
-        i, facet, overlap = self.find(positions(self.sids), self.rotation())
+        self.x = positions(self.sids)            # this step's, for the recorder too
+        i, facet, overlap = self.find(self.x, self.rotation())
         self.contacts = (i, facet, overlap)
         h = wall_conductance(self.r[i], self.k[i], self.kw, overlap)
         # one row per sphere: parallel contacts with the same wall add up
         rows, at = np.unique(i, return_index=True)
         H = np.add.reduceat(h, at) if len(i) else np.zeros(0)
         self.found = (rows, H, np.maximum.reduceat(overlap, at) if len(i) else np.zeros(0))
-        T = np.array([O.bodies[self.sids[k]].state.temp for k in rows])
-        self.q = (rows, O.dt * H * (self.Tw - T))
+        states = self.states
+        T = np.array([states[k].temp for k in rows.tolist()])
+        q = O.dt * H * (self.Tw - T)
+        self.q = (rows.tolist(), (q / self.C[rows]).tolist(), float(q.sum()))
 
     def apply(self):
         """After the heat engine: the wall's heat added."""
-        rows, q = self.q
-        for k, dq in zip(rows, q):
-            O.bodies[self.sids[k]].state.temp += dq / self.C[k]
-        self.heat += float(q.sum())
+        rows, dT, heat = self.q
+        states = self.states
+        for k, d in zip(rows, dT):
+            states[k].temp += d
+        self.heat += heat
 
     def check(self):
         """Raises RecorderMismatch unless this step's wall contacts are YADE's
@@ -405,10 +410,19 @@ AFTER_T0 = ("tau", "recorded_periods", "reference_periods", "sample_every", "pos
             "perturbation", "perturb_at", "twin")
 
 
+#: what else acts from t0 only: the initial temperatures and the heated shell
+FROM_T0 = {"thermal": ("initial",), "wall": ("temperature", "conductivity")}
+
+
 def bed_key(sc):
-    """What fixes the spun-up bed: the scene but its derived values and AFTER_T0."""
+    """What fixes the spun-up bed: the scene but its derived values, AFTER_T0
+    and FROM_T0 (and the effect wall_conduction, which starts at t0)."""
     s = {k: v for k, v in sc.items() if k not in ("derived", "time")}
     s["time"] = {k: v for k, v in sc["time"].items() if k not in AFTER_T0}
+    for section, keys in FROM_T0.items():
+        s[section] = {k: v for k, v in s[section].items() if k not in keys}
+    s["scene"] = dict(s["scene"], effects=[e for e in s["scene"]["effects"]
+                                           if e != "wall_conduction"])
     return json.dumps(s, sort_keys=True)
 
 

@@ -1,0 +1,119 @@
+"""A bed heated through its shell: the observables chaos does not scramble.
+
+For a drum whose shell is held at T_w (scene effect ``wall_conduction``) and
+whose bed starts uniform, what a user asks is how fast the bed heats: its
+mean temperature and spread against time, and the times the mean takes to
+cover 50 and 90 % of the way from its start to T_w.  These are compared
+between the full DEM, its twins and extrapolations of its recording, each
+series from t0 (the DEM's own boundaries up to t1, then its reference
+periods or the extrapolated periods).  Units: s, K.
+"""
+from __future__ import annotations
+
+import h5py
+import numpy as np
+
+from . import timing
+from .compare import CompareError, load_series
+from .recording import read_recording
+
+FRACTIONS = (0.5, 0.9)
+
+
+def reach_times(t, mean, start, wall, fractions=FRACTIONS):
+    """{f: the first time (s) the mean temperature has covered the fraction
+    f of the way from `start` to `wall` (K), interpolated linearly between
+    boundaries; NaN if it never does}.  t, mean: (B,) s, K."""
+    progress = (np.asarray(mean, float) - start) / (wall - start)
+    out = {}
+    for f in fractions:
+        k = np.flatnonzero(progress >= f)
+        if not len(k):
+            out[f] = float("nan")
+        elif k[0] == 0:
+            out[f] = float(t[0])
+        else:
+            a, b = k[0] - 1, k[0]
+            out[f] = float(t[a] + (f - progress[a]) / (progress[b] - progress[a]) * (t[b] - t[a]))
+    return out
+
+
+def curves(T, heat_capacity):
+    """(mean, spread): the bed's heat-capacity-weighted mean temperature and
+    its standard deviation at each boundary; T (B, N) K."""
+    C = np.asarray(heat_capacity, float)
+    mean = T @ C / C.sum()
+    return mean, np.sqrt(((T - mean[:, None]) ** 2) @ C / C.sum())
+
+
+def _prefix(rec):
+    """The DEM's boundaries from t0 to before t1: (times, T)."""
+    R = rec.recorded_periods
+    return (rec.t0 + rec.tau * np.arange(R),
+            np.array([rec.boundary_temperature(r) for r in range(R)]))
+
+
+def report(recording, extrapolations, twins=(), periods=100):
+    """The heating of the DEM (`recording`, with its reference periods), its
+    twins and each extrapolation of it: curves, times to FRACTIONS of the
+    wall temperature, whether each extrapolation's time lies within the
+    range of the DEM and its twins, and the cost table of each."""
+    rec = read_recording(recording, rows=False)
+    if rec.wall_temperature is None:
+        raise CompareError(f"{recording}: no wall temperature (a scene without "
+                           "wall_conduction): nothing heats the bed")
+    start = float(rec.T0 @ rec.heat_capacity / rec.heat_capacity.sum())
+    t_pre, T_pre = _prefix(rec)
+    out = {"recording": str(recording), "wall_temperature": rec.wall_temperature,
+           "start_temperature": start, "fractions": list(FRACTIONS), "series": {}}
+    dem_labels = ["full_dem"] + [f"twin{k + 1}" for k in range(len(twins))]
+    ext_labels = []
+    for p in extrapolations:
+        label = _label(p)
+        ext_labels.append(label if label not in ext_labels else f"{label} {len(ext_labels) + 1}")
+    for label, path in zip(dem_labels + ext_labels, [recording, *twins, *extrapolations]):
+        s = load_series(path, made_from=rec if label in ext_labels else None)
+        t = np.concatenate([t_pre, s.time])
+        mean, spread = curves(np.vstack([T_pre, s.temperature]), rec.heat_capacity)
+        out["series"][label] = {"file": str(path), "time": t.tolist(), "mean": mean.tolist(),
+                                "spread": spread.tolist(),
+                                "reach": reach_times(t, mean, start, rec.wall_temperature)}
+    ref = out["series"]["full_dem"]
+    for label in dem_labels[1:] + ext_labels:
+        d = out["series"][label]
+        n = min(len(ref["mean"]), len(d["mean"]))
+        # the mean's largest distance from the DEM's over the common boundaries
+        d["max_mean_error_K"] = float(np.max(np.abs(np.subtract(d["mean"][:n], ref["mean"][:n]))))
+    for label, path in zip(ext_labels, extrapolations):
+        e = out["series"][label]
+        got = {f: [out["series"][k]["reach"][f] for k in dem_labels] for f in FRACTIONS}
+        e["inside"] = {f: bool(min(got[f]) <= e["reach"][f] <= max(got[f])) for f in FRACTIONS}
+        e["cost"] = timing.table(recording, path, periods)
+    return out
+
+
+def _label(path):
+    with h5py.File(path, "r") as f:
+        return f"extrapolated ({f.attrs.get('chain', 'none')})"
+
+
+def summary(out):
+    """The report in words and a table: times to each fraction, the mean's
+    largest error, the cost."""
+    f = out["fractions"]
+    lines = [f"bed from {out['start_temperature']:.4g} K towards the wall at "
+             f"{out['wall_temperature']:.4g} K",
+             f"{'series':<26}" + "".join(f"{f'to {int(100 * x)} % (s)':>13}" for x in f)
+             + f"{'max |mean - DEM| K':>20}{'inside':>9}"]
+    for label, d in out["series"].items():
+        inside = d.get("inside")
+        lines.append(f"{label:<26}" + "".join(f"{d['reach'][x]:>13.3f}" for x in f)
+                     + f"{d.get('max_mean_error_K', 0.0):>20.4f}"
+                     + f"{'' if inside is None else ' '.join('yes' if inside[x] else 'no' for x in f):>9}")
+        cost = d.get("cost")
+        if cost:
+            lines.append(f"{'':<26}cost for {cost['periods']} periods: full DEM "
+                         f"{cost['full_dem']['total']:.0f} s, extrapolated "
+                         f"{cost['extrapolated']['total']:.1f} s "
+                         f"({cost['gain_total']:.1f}x; {cost['gain_per_period']:.0f}x a period)")
+    return "\n".join(lines)
