@@ -32,7 +32,7 @@ VALIDATE_NAME    ?= validate
 
 KILN_OUT    ?= out/kiln
 KILN_TWINS  ?= 1 2
-KILN_REFS   ?= 100
+KILN_REFS   ?= 140
 KILN_CHAINS ?= cycle none
 
 .PHONY: deps install test demo report study validate validate-dem kiln bench-record bench-extrapolate

@@ -23,7 +23,7 @@ FRACTIONS = (0.5, 0.9)
 def reach_times(t, mean, start, wall, fractions=FRACTIONS):
     """{f: the first time (s) the mean temperature has covered the fraction
     f of the way from `start` to `wall` (K), interpolated linearly between
-    boundaries; NaN if it never does}.  t, mean: (B,) s, K."""
+    boundaries; NaN if it does not by the series' end}.  t, mean: (B,) s, K."""
     progress = (np.asarray(mean, float) - start) / (wall - start)
     out = {}
     for f in fractions:
@@ -77,17 +77,21 @@ def report(recording, extrapolations, twins=(), periods=100):
         mean, spread = curves(np.vstack([T_pre, s.temperature]), rec.heat_capacity)
         out["series"][label] = {"file": str(path), "time": t.tolist(), "mean": mean.tolist(),
                                 "spread": spread.tolist(),
-                                "reach": reach_times(t, mean, start, rec.wall_temperature)}
+                                "reach": reach_times(t, mean, start, rec.wall_temperature),
+                                "peak_spread_K": float(spread.max()),
+                                "peak_spread_time": float(t[np.argmax(spread)])}
     ref = out["series"]["full_dem"]
     for label in dem_labels[1:] + ext_labels:
         d = out["series"][label]
         n = min(len(ref["mean"]), len(d["mean"]))
         # the mean's largest distance from the DEM's over the common boundaries
         d["max_mean_error_K"] = float(np.max(np.abs(np.subtract(d["mean"][:n], ref["mean"][:n]))))
+    later = (lambda v: np.inf if np.isnan(v) else v)    # not reached: after the series' end
     for label, path in zip(ext_labels, extrapolations):
         e = out["series"][label]
-        got = {f: [out["series"][k]["reach"][f] for k in dem_labels] for f in FRACTIONS}
-        e["inside"] = {f: bool(min(got[f]) <= e["reach"][f] <= max(got[f])) for f in FRACTIONS}
+        got = {f: [later(out["series"][k]["reach"][f]) for k in dem_labels] for f in FRACTIONS}
+        e["inside"] = {f: bool(min(got[f]) <= later(e["reach"][f]) <= max(got[f]))
+                       for f in FRACTIONS}
         e["cost"] = timing.table(recording, path, periods)
     return out
 
@@ -104,11 +108,13 @@ def summary(out):
     lines = [f"bed from {out['start_temperature']:.4g} K towards the wall at "
              f"{out['wall_temperature']:.4g} K",
              f"{'series':<26}" + "".join(f"{f'to {int(100 * x)} % (s)':>13}" for x in f)
-             + f"{'max |mean - DEM| K':>20}{'inside':>9}"]
+             + f"{'max |mean - DEM| K':>20}{'peak std K':>12}{'inside':>9}"]
     for label, d in out["series"].items():
         inside = d.get("inside")
-        lines.append(f"{label:<26}" + "".join(f"{d['reach'][x]:>13.3f}" for x in f)
-                     + f"{d.get('max_mean_error_K', 0.0):>20.4f}"
+        lines.append(f"{label:<26}" + "".join(
+            f"{'after end':>13}" if np.isnan(d["reach"][x]) else f"{d['reach'][x]:>13.3f}"
+            for x in f)
+                     + f"{d.get('max_mean_error_K', 0.0):>20.4f}{d['peak_spread_K']:>12.3f}"
                      + f"{'' if inside is None else ' '.join('yes' if inside[x] else 'no' for x in f):>9}")
         cost = d.get("cost")
         if cost:
