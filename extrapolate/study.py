@@ -261,7 +261,7 @@ def measure_table(recording, table, members, chain_of, twins=(), cells=40, seed=
                 continue
             chain, seconds_pairing = chain_of[c, L]
             use = list(range(len(spans)))[-len(chain.spans):]
-            sch = scheme(name, rec.heat_capacity, slot_seconds(rec, n))
+            sch = scheme(name, rec.heat_capacity, slot_seconds(rec, n), rec.wall_temperature)
             stores = [TableStore(f[f"t{q}"], sch)
                       for q in use]
             with warnings.catch_warnings():
