@@ -304,10 +304,9 @@ class WallConduction:
         real sphere-facet interactions with the shell (overlaps to 1e-12 m)."""
         i, facet, overlap = self.contacts
         shell = set(self.facet_id.tolist())
-        rows = [(I.id2, I.id1, I.geom.penetrationDepth) for I in O.interactions.all(True)
-                if I.id1 in shell or I.id2 in shell]
-        rows = [(a, b, o) if a in shell else (b, a, o) for a, b, o in rows]   # (facet, sphere)
-        got = sorted((s - self.sids[0], f, o) for f, s, o in rows)
+        got = sorted((I.id2 - self.sids[0], I.id1, I.geom.penetrationDepth) if I.id1 in shell
+                     else (I.id1 - self.sids[0], I.id2, I.geom.penetrationDepth)
+                     for I in O.interactions.all(True) if I.id1 in shell or I.id2 in shell)
         ours = sorted(zip(i.tolist(), self.facet_id[facet].tolist(), overlap.tolist()))
         if [g[:2] for g in got] != [o[:2] for o in ours] or not np.allclose(
                 [g[2] for g in got], [o[2] for o in ours], rtol=0, atol=1e-12):
