@@ -57,20 +57,26 @@ def _pair_weights(C, i, j, h, slots, slot, explicit):
     return alpha, beta, fallback
 
 
+@njit(nogil=True, inline="always")
+def _exchange(T, a, b, alpha, beta, wall):
+    """One row's update: T_a -= alpha d, T_b += beta d (d = T_a - T_b); the
+    node `wall` keeps its temperature.  Returns the heat that entered
+    through the wall, J (0 for a row between particles)."""
+    d = T[a] - T[b]
+    T[a] -= alpha * d
+    if b == wall:
+        return -beta * d
+    T[b] += beta * d
+    return 0.0
+
+
 @njit(nogil=True)
 def _pairwise(T, i, j, alpha, beta, wall):
     """Sequential pair updates, rows in order; node `wall` (-1: none) keeps
     its temperature.  Returns the heat that entered through the wall, J."""
     heat = 0.0
     for r in range(len(i)):
-        a = i[r]
-        b = j[r]
-        d = T[a] - T[b]
-        T[a] -= alpha[r] * d
-        if b == wall:
-            heat -= beta[r] * d
-        else:
-            T[b] += beta[r] * d
+        heat += _exchange(T, i[r], j[r], alpha[r], beta[r], wall)
     return heat
 
 
@@ -107,12 +113,7 @@ def _jacobi(T, C, i, j, h, start, dt, flux, sumh, wall):
                     ci = C[i[k]]
                     cj = C[j[k]]
                     al, be = _row_weights(ci, cj, -np.expm1(-h[k] * dt * (1.0 / ci + 1.0 / cj)))
-                    d = T[i[k]] - T[j[k]]
-                    T[i[k]] -= al * d
-                    if j[k] == wall:
-                        heat -= be * d
-                    else:
-                        T[j[k]] += be * d
+                    heat += _exchange(T, i[k], j[k], al, be, wall)
                 r = e
                 continue
             n_sub = int(np.ceil(worst))

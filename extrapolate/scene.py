@@ -14,7 +14,7 @@ import tomllib
 
 import numpy as np
 
-from .conductance import LAWS, conductance, wall_conductance as _wall_law
+from .conductance import LAWS, conductance, wall_conductance
 
 EFFECTS = ("gravity", "rotation", "rolling_resistance", "conduction", "wall_conduction")
 
@@ -320,18 +320,18 @@ def outside_drum(x, scene):
         (z > scene["drum"]["length"])
 
 
-def wall_conductance(scene):
+def shell_conductance(scene):
     """Conductance of one sphere-shell contact, W/K (0 without wall_conduction)."""
     if "wall_conduction" not in scene["scene"]["effects"]:
         return 0.0
     p, w = scene["particles"], scene["wall"]
-    return float(_wall_law(p["radius"], p["conductivity"], w["conductivity"], 0.0))
+    return float(wall_conductance(p["radius"], p["conductivity"], w["conductivity"], 0.0))
 
 
 def _check_thermal_step(scene, derived):
     dt = scene["time"]["dt"]
     # a sphere against the shell touches two facets at most
-    total = MAX_COORDINATION * max_conductance(scene) + 2 * wall_conductance(scene)
+    total = MAX_COORDINATION * max_conductance(scene) + 2 * shell_conductance(scene)
     limit = THERMAL_FRACTION * derived["heat_capacity"] / total
     if dt > limit:
         raise SceneError(f"time.dt = {dt} s is above the explicit heat-conduction limit "

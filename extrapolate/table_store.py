@@ -15,7 +15,6 @@ import numpy as np
 from .collisions import COLUMNS
 
 UNITS = {"i": "1", "j": "1", "start": "slot", "slots": "slot", "conductance": "W/K"}
-ROW_BYTES = sum(np.dtype(t).itemsize for t in COLUMNS.values())
 
 
 class TableWriter:
@@ -71,21 +70,19 @@ class TableStore:
         ``columns`` are read, chunks are cut between slots where it needs
         ``whole_slots``, and each chunk read is ``scheme.prepare``-d; cached
         chunks are kept prepared, so that work is done once, not once per
-        period.  None: raw chunks of every column.
+        period.
     chunk_rows : rows per chunk.
     cache_bytes : keep every chunk in memory if the table is no larger
         (the scheme's ``row_bytes`` a row; None: :func:`memory_budget`).
     """
 
-    def __init__(self, group, scheme=None, chunk_rows=1 << 22, cache_bytes=None):
+    def __init__(self, group, scheme, chunk_rows=1 << 22, cache_bytes=None):
         self.group, self.scheme = group, scheme
-        self.columns = tuple(COLUMNS) if scheme is None else scheme.columns
         self.rows = len(group["i"])
-        self.bounds = self._bounds(int(chunk_rows), scheme is not None and scheme.whole_slots)
+        self.bounds = self._bounds(int(chunk_rows), scheme.whole_slots)
         if cache_bytes is None:
             cache_bytes = memory_budget()
-        row_bytes = ROW_BYTES if scheme is None else scheme.row_bytes
-        self.cached = self.rows * row_bytes <= cache_bytes
+        self.cached = self.rows * scheme.row_bytes <= cache_bytes
         self._cache = [] if self.cached else None
 
     def _bounds(self, chunk, whole_slots):
@@ -105,8 +102,7 @@ class TableStore:
         return out
 
     def _read(self, a, b):
-        chunk = {name: self.group[name][a:b] for name in self.columns}
-        return chunk if self.scheme is None else self.scheme.prepare(chunk)
+        return self.scheme.prepare({name: self.group[name][a:b] for name in self.scheme.columns})
 
     def __iter__(self):
         if self._cache is not None and self._cache:

@@ -39,11 +39,11 @@ def table(recording, extrapolation, periods=100):
     recorded periods (with the recorder's overhead), then pairing, the
     collision tables and `periods` replayed periods.
     """
+    r = _attrs(recording, ["seconds_until_t0", "seconds_record", "seconds_reference_periods"])
+    e = _attrs(extrapolation, ["seconds_pairing", "seconds_table", "seconds_per_period"])
     with h5py.File(recording, "r") as f:
         R = int(f.attrs.get("recorded_periods", 1))
         until = until_t0(f.attrs)
-    r = _attrs(recording, ["seconds_until_t0", "seconds_record", "seconds_reference_periods"])
-    e = _attrs(extrapolation, ["seconds_pairing", "seconds_table", "seconds_per_period"])
     dem_period = float(np.median(r["seconds_reference_periods"]))
     dem = {"until_t1": until + R * dem_period, "pairing": 0.0, "table": 0.0,
            "one_period": dem_period}

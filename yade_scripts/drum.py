@@ -225,10 +225,10 @@ class Recorder:
         sample = np.repeat(np.arange(self.count, self.count + len(counts)), counts)
         wall = None
         if self.wall is not None:
-            counts = [len(f[0]) for f in self.wall_buf]
-            wi, wh, wo = ((np.concatenate(c) for c in zip(*self.wall_buf)) if counts else
-                          (np.zeros(0, int), np.zeros(0), np.zeros(0)))
-            wall = (np.repeat(np.arange(self.count, self.count + len(counts)), counts), wi, wh, wo)
+            wall_counts = [len(f[0]) for f in self.wall_buf]
+            wi, wh, wo = (np.concatenate(c) for c in zip(*self.wall_buf))
+            wall = (np.repeat(np.arange(self.count, self.count + len(wall_counts)), wall_counts),
+                    wi, wh, wo)
         self.w.add_samples(np.array(self.times), sample, i, j,
                            conductance(self.r[i], self.r[j], self.k[i], self.k[j], overlap, self.law),
                            overlap, wall)
@@ -482,10 +482,11 @@ def until_t0(sc, sids):
         run_phase("heat engine's first step", 1)
     # hot: the half of the particles on the left (smaller x), cold: the rest
     # (or the whole bed cold: thermal.initial = "uniform")
-    x = positions(sids)[:, 0]
-    T0 = np.where(x < np.median(x), th["hot_temperature"], th["cold_temperature"])
     if th["initial"] == "uniform":
         T0 = np.full(len(sids), th["cold_temperature"])
+    else:
+        x = positions(sids)[:, 0]
+        T0 = np.where(x < np.median(x), th["hot_temperature"], th["cold_temperature"])
     if conduction:
         for i, t in zip(sids, T0):
             O.bodies[i].state.temp = float(t)
