@@ -173,13 +173,11 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
     if replayed_t1:
         rec = thermal_case.apply(rec, s.case)
     mode = chains.mode_for(s.chain, s.tables or rec.recorded_periods // s.group)
-    tau = s.group * rec.tau
-    saved = sorted(set(range(0, s.periods + 1, s.save_every)) | {s.periods})
     seconds = {}
     with replacing(out_path) as tmp, h5py.File(tmp, "w") as f:
         f.attrs.update({"recording": str(recording_path), "recording_id": rec.identity,
                         "periods": s.periods, "sample_factor": s.sample_factor,
-                        "scheme": s.scheme, "pairing_period": tau, "t1": rec.t1,
+                        "scheme": s.scheme, "pairing_period": s.group * rec.tau, "t1": rec.t1,
                         "max_duration_steps": -1 if s.max_duration is None else s.max_duration,
                         "recorded_periods": rec.recorded_periods, "group": s.group,
                         "chain": mode,
@@ -187,79 +185,98 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
         with _timed(seconds, "pairing"):
             chain = chains.build(rec, mode, s.periods, s.seed, s.group, s.tables)
         _write_chain(f, rec, chain)
-        _put(f, "/particles/radius", rec.radius, "m")
-        f["/periods/k"] = np.array(saved)
-        _put(f, "/periods/time", rec.t1 + tau * np.array(saved, float), "s")
-        pos = _put(f, "/periods/position", None, "m", shape=(len(saved), rec.n, 3))
-        ends = [rec.boundary_position(e) for _, e in chain.spans]
-        stores = [None] * len(chain.spans)
-        sch = temp = None
+        stores, sch, warning = [None] * len(chain.spans), None, None
         if rec.thermal:
-            temp = _put(f, "/periods/temperature", None, "K", shape=(len(saved), rec.n))
             sch = scheme(s.scheme, rec.heat_capacity, slot_seconds(rec, s.sample_factor),
                          rec.wall_temperature)
             with _timed(seconds, "table"):
                 stores = _write_tables(f, rec, chain, s, sch)
-            f.attrs["table_rows"] = sum(t.rows for t in stores)
-            f.attrs["tables_in_memory"] = all(t.cached for t in stores)
             with _timed(seconds, "recorded_period"):
-                # the recorded periods of the tables, in order, from the DEM's T at their start
-                T = rec.boundary_temperature(chain.spans[0, 0])
-                if T is None:       # another thermal case: from its T(t0), through the periods before
-                    T = _lead_in(f, rec, chain, s, sch)
-                for store in stores:
-                    T = replay_table(T, store, sch)
-            unhonoured, warning = sch.unhonoured, sch.warning()   # of one pass over the tables
-            if replayed_t1:
-                rec.T1 = T          # T(t1) of this case: where its extrapolation starts
-            else:
-                f.attrs["recorded_period_max_error"] = float(np.abs(T - rec.T1).max())
-            _put(f, "/recorded_period/temperature", T, "K", meaning=(
-                "the recorded periods of the tables replayed in order from the DEM's "
-                "temperatures at their start (for another thermal case, from its T(t0)): "
-                "compared with the DEM's T(t1), what sampling and collision splitting cost"))
-        bar = Progress(s.periods, "periods", enabled=progress)
-        row, spreads = 0, []
+                _write_recorded_periods(f, rec, chain, s, sch, stores, replayed_t1)
+            warning = sch.warning()               # of one pass over the tables
+            if warning:
+                f.attrs["unhonoured"] = sch.unhonoured
         heat0 = 0.0 if sch is None else sch.wall_heat
-        try:
-            with _timed(seconds, "replay"):
-                for k, b, p, T in periods(rec.T1, chain, stores, sch):
-                    bar.update(k)
-                    if T is not None:
-                        spreads.append(np.std(T))
-                    if k == saved[row]:
-                        pos[row] = motion.place(ends[b], p)
-                        if temp is not None:
-                            temp[row] = T
-                        row += 1
-        finally:
-            bar.close()              # ends the progress line, also when interrupted
-        if sch is not None and warning:
+        T, spreads = _write_periods(f, rec, chain, stores, sch, s, seconds, progress)
+        if warning:
             warnings.warn(warning, stacklevel=2)
-            f.attrs["unhonoured"] = unhonoured
         for k, v in seconds.items():
             f.attrs[f"seconds_{k}"] = v
         f.attrs["seconds_per_period"] = seconds["replay"] / max(1, s.periods)
         if rec.thermal:
-            # the balance: sum C T changes by the heat that came through the wall
-            e0, e1 = float(rec.heat_capacity @ rec.T1), float(rec.heat_capacity @ T)
-            heat = sch.wall_heat - heat0
-            f.attrs["energy_relative_drift"] = (abs(e1 - e0 - heat) / max(abs(e0), abs(e1))
-                                                if e0 or e1 else abs(e1 - e0 - heat))
-            if rec.wall_temperature is not None:
-                f.attrs.update(wall_temperature=rec.wall_temperature, wall_heat=heat)
-            # the slowest decay: seen in the late periods and, for small beds
-            # repeating one map, the map's second eigenvalue
-            f.attrs["spread_decay_per_period"] = decay_per_period(spreads)
-            L = len(chain.spans)
-            if rec.n <= SPECTRUM_PARTICLES and mode != "random" and rec.wall_temperature is None:
-                one_map = chains.Chain(chain.spans, np.arange(L), chain.pairing)
-                lam = second_eigenvalue(
-                    lambda T: list(periods(T, one_map, stores, sch))[-1][3], rec.n)
-                f.attrs["period_map_second_eigenvalue"] = lam ** (1 / L)
+            _write_balance(f, rec, chain, stores, sch, T, spreads, sch.wall_heat - heat0, mode)
         f.attrs["complete"] = True
         attrs = dict(f.attrs)
     return attrs
+
+
+def _write_recorded_periods(f, rec, chain, s, sch, stores, replayed_t1):
+    """The recorded periods of the tables replayed in order from the DEM's
+    T at their start, in /recorded_period; for another thermal case (from
+    its T(t0)) that T(t1) is where its extrapolation starts (rec.T1)."""
+    T = rec.boundary_temperature(chain.spans[0, 0])
+    if T is None:       # another thermal case: from its T(t0), through the periods before
+        T = _lead_in(f, rec, chain, s, sch)
+    for store in stores:
+        T = replay_table(T, store, sch)
+    if replayed_t1:
+        rec.T1 = T
+    else:
+        f.attrs["recorded_period_max_error"] = float(np.abs(T - rec.T1).max())
+    _put(f, "/recorded_period/temperature", T, "K", meaning=(
+        "the recorded periods of the tables replayed in order from the DEM's "
+        "temperatures at their start (for another thermal case, from its T(t0)): "
+        "compared with the DEM's T(t1), what sampling and collision splitting cost"))
+
+
+def _write_periods(f, rec, chain, stores, sch, s, seconds, progress):
+    """The K periods (:func:`periods`), positions and temperatures stored
+    every s.save_every-th boundary (and the last) in /periods; their
+    seconds in seconds["replay"].  Returns (T at the last boundary, K, by
+    particle; std(T) at every boundary)."""
+    tau = s.group * rec.tau
+    saved = sorted(set(range(0, s.periods + 1, s.save_every)) | {s.periods})
+    _put(f, "/particles/radius", rec.radius, "m")
+    f["/periods/k"] = np.array(saved)
+    _put(f, "/periods/time", rec.t1 + tau * np.array(saved, float), "s")
+    pos = _put(f, "/periods/position", None, "m", shape=(len(saved), rec.n, 3))
+    temp = (None if not rec.thermal else
+            _put(f, "/periods/temperature", None, "K", shape=(len(saved), rec.n)))
+    ends = [rec.boundary_position(e) for _, e in chain.spans]
+    bar = Progress(s.periods, "periods", enabled=progress)
+    row, spreads, T = 0, [], None
+    try:
+        with _timed(seconds, "replay"):
+            for k, b, p, T in periods(rec.T1, chain, stores, sch):
+                bar.update(k)
+                if T is not None:
+                    spreads.append(np.std(T))
+                if k == saved[row]:
+                    pos[row] = motion.place(ends[b], p)
+                    if temp is not None:
+                        temp[row] = T
+                    row += 1
+    finally:
+        bar.close()              # ends the progress line, also when interrupted
+    return T, spreads
+
+
+def _write_balance(f, rec, chain, stores, sch, T, spreads, heat, mode):
+    """Root attributes of the energy balance (sum C T changes by `heat`, J,
+    the heat that came through the wall) and of the slowest decay: seen in
+    the late periods and, for small beds repeating one map, the map's
+    second eigenvalue."""
+    e0, e1 = float(rec.heat_capacity @ rec.T1), float(rec.heat_capacity @ T)
+    f.attrs["energy_relative_drift"] = (abs(e1 - e0 - heat) / max(abs(e0), abs(e1))
+                                        if e0 or e1 else abs(e1 - e0 - heat))
+    if rec.wall_temperature is not None:
+        f.attrs.update(wall_temperature=rec.wall_temperature, wall_heat=heat)
+    f.attrs["spread_decay_per_period"] = decay_per_period(spreads)
+    L = len(chain.spans)
+    if rec.n <= SPECTRUM_PARTICLES and mode != "random" and rec.wall_temperature is None:
+        one_map = chains.Chain(chain.spans, np.arange(L), chain.pairing)
+        lam = second_eigenvalue(lambda T: list(periods(T, one_map, stores, sch))[-1][3], rec.n)
+        f.attrs["period_map_second_eigenvalue"] = lam ** (1 / L)
 
 
 def _write_chain(f, rec, chain):
@@ -297,11 +314,15 @@ def _lead_in(f, rec, chain, s, sch):
 
 def _write_tables(f, rec, chain, s, sch):
     """The chain's collision tables, in /table (one) or /tables/<q>;
-    returns their TableStores (the memory cache shared among them)."""
+    returns their TableStores (the memory cache shared among them); root
+    attributes table_rows and tables_in_memory."""
     L = len(chain.spans)
     budget = memory_budget() if s.cache_bytes is None else s.cache_bytes
-    return [_table(f, "table" if L == 1 else f"tables/{q}", rec, s, sch, span, budget // L)
-            for q, span in enumerate(chain.spans.tolist())]
+    stores = [_table(f, "table" if L == 1 else f"tables/{q}", rec, s, sch, span, budget // L)
+              for q, span in enumerate(chain.spans.tolist())]
+    f.attrs["table_rows"] = sum(t.rows for t in stores)
+    f.attrs["tables_in_memory"] = all(t.cached for t in stores)
+    return stores
 
 
 def _put(f, name, data, units, meaning=None, shape=None):

@@ -10,6 +10,7 @@ the final name untouched.  :func:`refuse_overwrite` compares real paths
 from __future__ import annotations
 
 import contextlib
+import csv
 import os
 import signal
 import tempfile
@@ -77,6 +78,14 @@ def write_text(path, text):
     with replacing(path) as tmp:
         with open(tmp, "w") as f:
             f.write(text)
+
+
+def write_csv(path, fields, rows):
+    """Rows (dicts with keys `fields`) to the CSV file `path`, whole or not at all."""
+    with replacing(path) as tmp, open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields)
+        w.writeheader()
+        w.writerows(rows)
 
 
 def save_figure(fig, path, **options):

@@ -307,16 +307,10 @@ def replay(T, heat_capacity, table, slot, name="exact", wall_temperature=None):
 
     T : (N,) float, K; heat_capacity : (N,) J/K; table : dict of COLUMNS
     (rows with j = N exchange with the wall); slot : s; wall_temperature :
-    K.  Returns (T_after (N,) float64 K, number of unhonoured rows or
-    slots, see :class:`Scheme`); the heat through the wall is the scheme's
-    ``wall_heat``: see :func:`replay_scheme`.
+    K.  Returns (T_after (N,) float64 K, the Scheme after the pass: its
+    ``unhonoured`` rows or slots and the heat through the wall, J,
+    ``wall_heat``).
     """
-    out, rp = replay_scheme(T, heat_capacity, table, slot, name, wall_temperature)
-    return out, rp.unhonoured
-
-
-def replay_scheme(T, heat_capacity, table, slot, name="exact", wall_temperature=None):
-    """As :func:`replay`, returning (T_after, the Scheme after the pass)."""
     rp = scheme(name, heat_capacity, slot, wall_temperature)
     out = rp.with_wall(T)
     rp.apply(out, table)

@@ -27,10 +27,7 @@ chain that needs it.  Rows are plain dicts, written as CSV.
 """
 from __future__ import annotations
 
-import csv
 import itertools
-import multiprocessing
-import signal
 import tempfile
 import time
 import tracemalloc
@@ -42,7 +39,8 @@ import numpy as np
 from . import chain as chains, motion, timing
 from .compare import Series, compare_series, load_series, recorded_period_error, twin_labels
 from .extrapolation import Settings, periods, replay_table, slot_seconds, write_table
-from .outputs import refuse_overwrite, replacing
+from .outputs import refuse_overwrite, write_csv
+from .parallel import mapper
 from .recording import RecordingError, read_recording
 from .replay import SCHEMES, scheme
 from .table_store import TableStore, storage_bytes
@@ -336,10 +334,6 @@ def _check_twins(recording, twins):
                                  "time.perturb_at = \"t1\", with as many reference periods)")
 
 
-def _ignore_sigint():
-    signal.signal(signal.SIGINT, signal.SIG_IGN)     # Ctrl-C is the parent's to handle
-
-
 def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, progress=print,
           twins=()):
     """Every point of `grid` for every recording; the rows, also written
@@ -366,15 +360,8 @@ def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, pro
                      for table, members in tables if table[0] == g]
     total = sum(len(j[2]) for j in jobs)
     rows = []
-    pool = None
-    try:
-        if workers > 1:
-            # a worker that dies (killed for memory, say) fails the study
-            # with BrokenProcessPool instead of leaving it waiting
-            from concurrent.futures import ProcessPoolExecutor
-            pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                                       initializer=_ignore_sigint)
-        for group in (pool.map if pool else map)(_measure, jobs):
+    with mapper(workers) as map_:
+        for group in map_(_measure, jobs):
             for row in group:
                 rows.append(row)
                 if progress:
@@ -383,16 +370,8 @@ def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, pro
                              f"n {row['sample_factor']}, max {row['max_duration']}, "
                              f"{row['scheme']}: eps_rel {100 * row['eps_rel_mean']:.2f} %, "
                              f"{row['seconds_per_period']:.3g} s/period")
-    finally:
-        if pool:                  # on an error or Ctrl-C: stop the workers now
-            pool.shutdown(wait=False, cancel_futures=True)
-            for child in multiprocessing.active_children():
-                child.terminate()
     if csv_path is not None:
-        with replacing(csv_path) as tmp, open(tmp, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=FIELDS)
-            w.writeheader()
-            w.writerows(rows)
+        write_csv(csv_path, FIELDS, rows)
     return rows
 
 

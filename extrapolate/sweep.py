@@ -11,12 +11,10 @@ is run: the flow is the recording's (see :mod:`extrapolate.thermal_case`).
 """
 from __future__ import annotations
 
-import csv
+import contextlib
 import dataclasses
 import itertools
-import multiprocessing
 import os
-import signal
 import time
 
 import h5py
@@ -24,7 +22,8 @@ import numpy as np
 
 from .extrapolation import run
 from .observables import fall_times, hot_labels
-from .outputs import refuse_overwrite, replacing
+from .outputs import refuse_overwrite, write_csv
+from .parallel import mapper
 from .recording import read_recording
 from .table_store import memory_budget
 from .thermal_case import ThermalCase, apply
@@ -67,13 +66,11 @@ def _one(job):
     return summary(recording, out, settings.case)
 
 
-def _ignore_sigint():
-    signal.signal(signal.SIGINT, signal.SIG_IGN)     # Ctrl-C is the parent's to handle
-
-
-def _dask_map(scheduler, jobs):
-    """Results of _one over jobs, in order, computed on the Dask cluster at
-    `scheduler` (an address, or a distributed.Client / LocalCluster)."""
+@contextlib.contextmanager
+def _dask(scheduler):
+    """A map over the Dask cluster at `scheduler` (an address, or a
+    distributed.Client / LocalCluster), results in order; leaving the
+    block cancels what is left on the cluster."""
     try:
         from distributed import Client
     except ImportError:
@@ -83,10 +80,13 @@ def _dask_map(scheduler, jobs):
         client = Client(scheduler)
     except OSError as e:
         raise OSError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
-    futures = client.map(_one, jobs, pure=False)
+    futures = []
+
+    def map_(fn, jobs):
+        futures.extend(client.map(fn, jobs, pure=False))
+        return (fut.result() for fut in futures)
     try:
-        for fut in futures:
-            yield fut.result()
+        yield map_
     finally:
         client.cancel(futures)
         client.close()
@@ -110,31 +110,12 @@ def sweep(recording, outdir, settings, case_list, workers=1, progress=print, sch
         settings = dataclasses.replace(settings, cache_bytes=memory_budget() // workers)
     jobs = [(os.path.abspath(recording), os.path.abspath(out),
              dataclasses.replace(settings, case=c)) for out, c in zip(outs, case_list)]
-    rows, pool, t = [], None, time.perf_counter()
-    try:
-        if scheduler is not None:
-            results = _dask_map(scheduler, jobs)
-        elif workers > 1:
-            from concurrent.futures import ProcessPoolExecutor
-            pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                                       initializer=_ignore_sigint)
-            results = pool.map(_one, jobs)
-        else:
-            results = map(_one, jobs)
-        for row in results:
+    rows, t = [], time.perf_counter()
+    with mapper(workers) if scheduler is None else _dask(scheduler) as map_:
+        for row in map_(_one, jobs):
             rows.append(row)
             if progress:
                 progress(f"[sweep] {len(rows)}/{len(jobs)} {row['file']}: gap to 50 % at "
                          f"{row['gap_t50_s']:.4g} s ({time.perf_counter() - t:.1f} s so far)")
-    finally:
-        if scheduler is not None:
-            results.close()          # cancels what is left on the cluster
-        if pool:
-            pool.shutdown(wait=False, cancel_futures=True)
-            for child in multiprocessing.active_children():
-                child.terminate()
-    with replacing(table) as tmp, open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(table, FIELDS, rows)
     return rows

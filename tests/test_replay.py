@@ -95,10 +95,10 @@ class TestEveryScheme:
         C = np.full(n, capacity(0.005))
         T0 = np.full(n, 10.0)
         T0[0] = 30.0
-        T, unhonoured = replay(T0, C, t, 1e-3, scheme)
+        T, sch = replay(T0, C, t, 1e-3, scheme)
         assert_physical(T0, T, C)
         if scheme == "dem":
-            assert unhonoured > 0              # 60 H dt / C > 1: sub-stepped
+            assert sch.unhonoured > 0             # 60 H dt / C > 1: sub-stepped
 
     def test_zero_area_contacts(self, scheme):
         t = build_table(np.arange(10), np.zeros(10, int), np.ones(10, int), np.zeros(10),

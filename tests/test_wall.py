@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from extrapolate.collisions import build_table
-from extrapolate.replay import SCHEMES, replay, replay_scheme, scheme as make_scheme
+from extrapolate.replay import SCHEMES, replay, scheme as make_scheme
 
 T_WALL = 80.0
 
@@ -56,7 +56,7 @@ def test_a_cooled_bed_loses_what_the_wall_takes(name):
     C = np.full(n, 1.0)
     t = table_with_wall(n, 20, rng, max_slots=1 if name == "dem" else None)
     T0 = rng.uniform(10.0, 30.0, n)
-    T, sch = replay_scheme(T0, C, t, 1e-2, name, wall_temperature=-5.0)
+    T, sch = replay(T0, C, t, 1e-2, name, wall_temperature=-5.0)
     assert sch.wall_heat < 0 and T.min() >= -5.0 and T.max() <= T0.max()
     assert abs(C @ T - C @ T0 - sch.wall_heat) <= 1e-12 * abs(C @ T0)
 

@@ -220,21 +220,21 @@ class Recorder:
     def flush(self):
         if not self.times:
             return
-        counts = [len(f[0]) for f in self.buf]
-        i, j, overlap = (np.concatenate(c) for c in zip(*self.buf))
-        sample = np.repeat(np.arange(self.count, self.count + len(counts)), counts)
-        wall = None
-        if self.wall is not None:
-            wall_counts = [len(f[0]) for f in self.wall_buf]
-            wi, wh, wo = (np.concatenate(c) for c in zip(*self.wall_buf))
-            wall = (np.repeat(np.arange(self.count, self.count + len(wall_counts)), wall_counts),
-                    wi, wh, wo)
+        sample, i, j, overlap = stacked(self.buf, self.count)
         self.w.add_samples(np.array(self.times), sample, i, j,
                            conductance(self.r[i], self.r[j], self.k[i], self.k[j], overlap, self.law),
-                           overlap, wall)
+                           overlap, None if self.wall is None else stacked(self.wall_buf, self.count))
         self.count += len(self.times)
         self.buf, self.wall_buf, self.times = [], [], []
         self.last_flush = time.monotonic()
+
+
+def stacked(samples, first):
+    """One tuple of equal-length arrays per sample, numbered from `first`,
+    as rows: (sample index, *the arrays concatenated)."""
+    counts = [len(s[0]) for s in samples]
+    return (np.repeat(np.arange(first, first + len(samples)), counts),
+            *(np.concatenate(c) for c in zip(*samples)))
 
 
 class WallConduction:
