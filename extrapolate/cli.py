@@ -1,4 +1,4 @@
-"""Command line: ``python3 -m extrapolate run|compare|vtk ...``."""
+"""Command line: ``python3 -m extrapolate run|compare|heating|study|sweep|vtk ...``."""
 from __future__ import annotations
 
 import argparse
@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 
-from . import chain as chains, compare, heating, outputs, study, sweep, timing, vtk
+from . import chain as chains, compare, heating, outputs, study, sweep, vtk
 from .extrapolation import Settings, run
 from .recording import RecordingError
 from .conductance import LAWS
@@ -216,88 +216,6 @@ def parser():
     return p
 
 
-def report(args):
-    """The compare subcommand's report: errors, recorded period, timing."""
-    others = {"extrapolated": args.extrapolation,
-              **dict(zip(compare.twin_labels(len(args.twin)), args.twin))}
-    out = compare.compare(args.recording, others, cells=args.cells, seed=args.seed,
-                          cell_counts=args.cell_counts)
-    out["envelope"] = compare.envelope(out)
-    out["recorded_period"] = compare.recorded_period(args.recording, args.extrapolation,
-                                                     cells=args.cells, seed=args.seed)
-    try:
-        out["timing"] = timing.table(args.recording, args.extrapolation, args.timing_periods)
-    except ValueError as e:
-        out["timing"] = None
-        print(f"warning: no timing table: {e}", file=sys.stderr)
-    return out
-
-
-def summary(r):
-    """The report in a few lines of text."""
-    lines = [f"{r['particles']} particles, {r['cells']} Voronoi cells "
-             f"({r['particles_per_cell']['mean']:.1f} particles per cell, "
-             f"min {r['particles_per_cell']['min']})",
-             f"hot-cold gap: {r['gap_t0']:.3g} K at t0; last reference boundary "
-             f"{r['gap_last_over_t0']:.1%} of it"]
-    rp = r.get("recorded_period")
-    if rp:
-        lines.append(f"recorded period replayed from t0 (sampling + splitting): eps_rel "
-                     f"{rp['eps_rel']:.2%} at t1, max |dT| {rp['max_error']:.3g} K")
-    labels = [k for k in r["others"] if k == "extrapolated" or k.startswith("twin")][:3]
-    head = f"{'k':>4} {'time s':>8} {'gap K':>7}" + "".join(
-        f" {lab + ' eps_rel':>20} {'eps_abs K':>10} {'Eq.10':>8} {'groups':>7}" for lab in labels)
-    lines.append(head)
-    lines.append("  (eps: Voronoi cells, Eq. 9; Eq.10: exchanged energy; groups: hot and cold "
-                 "means, larger error over the gap)")
-    for row in r["boundaries"]:
-        if row["k"] == 0:
-            continue
-        line = f"{row['k']:>4} {row['time']:>8.2f} {row['gap']:>7.3f}"
-        for lab in labels:
-            e = row.get(lab)
-            line += (f" {e['eps_rel']:>20.2%} {e['eps_abs']:>10.4f} "
-                     f"{e.get('exchange_error', float('nan')):>8.2%} "
-                     f"{e['group_error']:>7.2%}") if e else " " * 48
-        lines.append(line)
-    ft = r.get("fall_times", {})
-    for name, what in (("gap", "hot-cold gap"), ("spread", "std(T)")):
-        show = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
-        lines.append(f"time (s) for the {what} to fall to 50 % / 25 % of its start: " + ", ".join(
-            f"{lab} {show(ft[lab][name]['0.5'])} / {show(ft[lab][name]['0.25'])}"
-            for lab in ft))
-    env = r.get("envelope")
-    if env:
-        rows = env["boundaries"]
-        lines.append(f"against the DEM and its {len(env['twins'])} twin(s), over {len(rows)} "
-                     "boundaries: " + "; ".join(
-                         f"{name} inside the envelope at {sum(b[name]['inside'] for b in rows)}"
-                         for name in ("gap", "spread", "lacey"))
-                     + f"; eps_rel at or below the twins' median at "
-                     f"{sum(b['eps_rel']['at_or_below'] for b in rows if 'eps_rel' in b)} of "
-                     f"{sum('eps_rel' in b for b in rows)}")
-        for c, v in env["eps_rel_by_cells"].items():
-            lines.append(f"  Eq. 9 with {c} cells, mean over the boundaries: {v['value']:.2%}, the "
-                         f"twins' median {v['twins_median']:.2%}"
-                         + ("" if v["at_or_below"] else " (ABOVE)"))
-        for key, v in env["fall_times"].items():
-            if v["inside"] is not None:
-                lines.append(f"  time for the {key} fraction: {v['value']:.3g} s, DEM and twins "
-                             f"{v['lo']:.3g}-{v['hi']:.3g} s: "
-                             + ("inside" if v["inside"] else "OUTSIDE"))
-    t = r.get("timing")
-    if t:
-        d, e = t["full_dem"], t["extrapolated"]
-        lines.append(f"{'seconds':<24} {'full DEM':>10} {'extrapolated':>13}")
-        for key, name in (("until_t1", "until t1"), ("pairing", "pairing"),
-                          ("table", "collision table"), ("one_period", "one period"),
-                          ("total", f"total, {t['periods']} periods")):
-            lines.append(f"{name:<24} {d[key]:>10.4g} {e[key]:>13.4g}")
-        lines.append(f"gain: {t['gain_per_period']:.0f}x per period, "
-                     f"{t['gain_total']:.1f}x over {t['periods']} periods")
-    return "\n".join(lines)
-
-
 def main(argv=None):
     """Run one subcommand; returns the exit status: 0, 2 on bad input
     (one line on stderr, no traceback), 130 on Ctrl-C, 128 + the signal on
@@ -323,10 +241,11 @@ def main(argv=None):
 def _command(args):
     if args.command == "compare":
         outputs.refuse_overwrite([args.recording, args.extrapolation, *args.twin], [args.report])
-        out = report(args)
+        out = compare.report(args.recording, args.extrapolation, args.twin, args.cells,
+                             args.seed, args.cell_counts, args.timing_periods)
         if args.report:
             outputs.write_text(args.report, json.dumps(out, indent=1))
-        print(json.dumps(out, indent=1) if args.json else summary(out))
+        print(json.dumps(out, indent=1) if args.json else compare.summary(out))
         if out["particles_per_cell"]["mean"] < MIN_PER_CELL:
             print(f"warning: {out['particles_per_cell']['mean']:.1f} particles per cell on "
                   f"average: cell means are noise; use fewer --cells", file=sys.stderr)

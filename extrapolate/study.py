@@ -135,19 +135,6 @@ def _extrapolate(rec, chain, stores, sch, tau):
     return Series("extrapolated", times, np.array(T), np.array(x)), recorded, seconds
 
 
-def dem_seconds(path):
-    """Wall-clock seconds of the DEM that made a recording (written by
-    drum.py): until t0, one recorded period (with its recorder), one plain
-    period (the median reference period); NaN where not recorded."""
-    with h5py.File(path, "r") as f:
-        a = f.attrs
-        R = int(a.get("recorded_periods", 1))
-        get = (lambda k: float(np.median(a[k])) if k in a else float("nan"))
-        until = timing.until_t0(a) if "seconds_until_t0" in a else float("nan")
-        return until, get("seconds_record") / R, \
-            get("seconds_reference_periods")
-
-
 def spread_in_twin_spreads(report, label, twins):
     """std(T) of `label` (and of each twin, against the others) at every
     boundary after t1, as its deviation from the full DEM's in units of
@@ -243,8 +230,8 @@ def measure_table(recording, table, members, chain_of, twins=(), cells=40, seed=
     others = {lab: load_series(p) for lab, p in zip(labels, twins)}
     with h5py.File(recording, "r") as f:
         rotations = group * float(f.attrs.get("tau_rotations", np.nan))   # written by drum.py
-    until_t0, recorded_s, plain_s = dem_seconds(recording)
-    R = rec.recorded_periods
+    until_t0, record_s, plain_s, R = timing.dem_seconds(recording)
+    recorded_s = record_s / R
     spans = chains.spans(R, group, "random")
     tau = group * rec.tau
     with tempfile.TemporaryDirectory(dir=workdir) as tmp, h5py.File(f"{tmp}/table.h5", "w") as f:

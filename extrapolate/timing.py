@@ -30,6 +30,19 @@ def until_t0(attrs):
     return seconds
 
 
+def dem_seconds(path):
+    """(until t0, the R recorded periods with their recorder, one plain
+    period: the median of the reference periods), s, of the DEM that made
+    a recording (drum.py's attributes), and R; NaN where not recorded."""
+    with h5py.File(path, "r") as f:
+        a = f.attrs
+        until = until_t0(a) if "seconds_until_t0" in a else float("nan")
+        record = float(a["seconds_record"]) if "seconds_record" in a else float("nan")
+        plain = (float(np.median(a["seconds_reference_periods"]))
+                 if "seconds_reference_periods" in a else float("nan"))
+        return until, record, plain, int(a.get("recorded_periods", 1))
+
+
 def table(recording, extrapolation, periods=100):
     """Seconds of each stage, both ways, and the totals for `periods` periods.
 
@@ -41,13 +54,10 @@ def table(recording, extrapolation, periods=100):
     """
     r = _attrs(recording, ["seconds_until_t0", "seconds_record", "seconds_reference_periods"])
     e = _attrs(extrapolation, ["seconds_pairing", "seconds_table", "seconds_per_period"])
-    with h5py.File(recording, "r") as f:
-        R = int(f.attrs.get("recorded_periods", 1))
-        until = until_t0(f.attrs)
-    dem_period = float(np.median(r["seconds_reference_periods"]))
+    until, record, dem_period, R = dem_seconds(recording)
     dem = {"until_t1": until + R * dem_period, "pairing": 0.0, "table": 0.0,
            "one_period": dem_period}
-    ext = {"until_t1": until + float(r["seconds_record"]), "pairing": float(e["seconds_pairing"]),
+    ext = {"until_t1": until + record, "pairing": float(e["seconds_pairing"]),
            "table": float(e["seconds_table"]), "one_period": float(e["seconds_per_period"])}
     for d in (dem, ext):
         d["total"] = d["until_t1"] + d["pairing"] + d["table"] + periods * d["one_period"]
