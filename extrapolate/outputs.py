@@ -39,14 +39,20 @@ def _same(a, b) -> bool:
 
 
 def refuse_overwrite(inputs, outputs):
-    """Raise OutputError if any output path is (after links) one of the
-    inputs; None entries (options not given) are skipped."""
+    """Raise OutputError, before any work is done, if an output path is
+    (after links) one of the inputs, is a folder, or lies in a folder that
+    does not exist; None entries (options not given) are skipped."""
     inputs = [p for p in inputs if p is not None]
     for out in (p for p in outputs if p is not None):
         for inp in inputs:
             if _same(out, inp):
                 raise OutputError(f"output {out} is the input {inp}: refusing to write over it "
                                   "(choose another output name)")
+        folder = os.path.dirname(os.path.abspath(out))
+        if os.path.isdir(out):
+            raise OutputError(f"output {out} is a folder: give a file name")
+        if not os.path.isdir(folder):
+            raise OutputError(f"output {out}: its folder {folder} does not exist")
 
 
 def _umask() -> int:

@@ -356,6 +356,9 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
         raise RecordingError(f"{path}: not a readable HDF5 file ({e})") from None
     with f:
         c = _Checker(f, path)
+        if "periods" in f and "dt" not in f.attrs:
+            raise RecordingError(f"{path}: an extrapolation (written by `extrapolate run`), "
+                                 "not a recording of a DEM")
         for a in REQUIRED_ATTRS:
             if a not in f.attrs:
                 raise RecordingError(f"{path}: missing root attribute '{a}'")

@@ -228,6 +228,34 @@ def test_vtk_refuses_to_write_over_its_input(rec, tmp_path, capsys):
     assert sorted(os.listdir(tmp_path / "vtk")) == ["e_0001.vtp"]
 
 
+def test_outputs_that_cannot_be_written_are_refused_before_any_work(rec, tmp_path, capsys,
+                                                                   monkeypatch):
+    """An output that is a folder, or in a folder that does not exist: exit
+    2 with one line naming it, before the pairing (or the comparison) starts."""
+    def no_work(*args, **kwargs):
+        raise AssertionError("work started before the outputs were checked")
+    monkeypatch.setattr("extrapolate.chain.build", no_work)
+    monkeypatch.setattr("extrapolate.compare.compare", no_work)
+    missing = tmp_path / "no" / "such"
+    for argv, said in (
+            (["run", str(rec), "-o", str(tmp_path), "--quiet"], "is a folder"),
+            (["run", str(rec), "-o", str(missing / "x.h5"), "--quiet"], "does not exist"),
+            (["compare", str(rec), str(rec), "--report", str(tmp_path)], "is a folder"),
+            (["study", str(rec), "--csv", str(missing / "s.csv")], "does not exist")):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert said in err and len(err.strip().splitlines()) == 1, err
+    assert not missing.parent.exists() and not leftovers(tmp_path)
+
+
+def test_an_extrapolation_is_not_taken_for_a_recording(rec, tmp_path, capsys):
+    ext = tmp_path / "ext.h5"
+    assert main(["run", str(rec), "-o", str(ext), "--periods", "1", "--quiet"]) == 0
+    assert main(["run", str(ext), "-o", str(tmp_path / "again.h5"), "--quiet"]) == 2
+    assert "an extrapolation (written by `extrapolate run`), not a recording" in \
+        capsys.readouterr().err
+
+
 def _earlier(rec, tmp_path):
     out = tmp_path / "ext.h5"
     assert main(["run", str(rec), "-o", str(out), "--periods", "2", "--quiet"]) == 0

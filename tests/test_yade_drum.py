@@ -240,6 +240,14 @@ def test_bad_input_refused_before_any_step(tmp_path, override, match):
     assert "[drum] settle" not in p.stdout and not out.exists()
 
 
+def test_output_in_a_missing_folder_refused_before_any_step(tmp_path):
+    out = tmp_path / "no" / "such" / "rec.h5"
+    p = yade(DRUM, TINY, out, check=False, timeout=60)
+    assert p.returncode == 2
+    assert f"its folder {out.parent} does not exist" in p.stderr
+    assert "[drum] settle" not in p.stdout and not out.parent.exists()
+
+
 def test_interrupted_run_leaves_readable_file(tmp_path):
     out = tmp_path / "int.h5"
     p = subprocess.Popen(["yade", "-n", "-x", DRUM, TINY, str(out), "time.tau=5",
