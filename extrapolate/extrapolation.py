@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import os
+import shutil
 import time
 import warnings
 
@@ -20,7 +22,7 @@ import numpy as np
 from . import chain as chains, motion, thermal_case
 from .collisions import max_slots_for, stream_table
 from .observables import cycles, decay_per_period, second_eigenvalue
-from .outputs import refuse_overwrite, replacing
+from .outputs import OutputError, refuse_overwrite, replacing
 from .progress import Progress
 from .recording import RecordingError, read_recording
 from .replay import scheme, scheme_class
@@ -76,6 +78,10 @@ class Settings:
         if rec.thermal and self.sample_factor > len(rec.sample_time):
             raise ValueError(f"--sample-factor {self.sample_factor} is larger than the "
                              f"{len(rec.sample_time)} contact samples of {rec.path}")
+
+    def saved(self):
+        """The period boundaries k stored: every save_every-th, and the last."""
+        return sorted(set(range(0, self.periods + 1, self.save_every)) | {self.periods})
 
     def table_key(self, recording_sample_every):
         """What fixes the collision table: (sample factor, longest piece in
@@ -172,6 +178,7 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
     replayed_t1 = s.case.given or (rec.thermal and rec.T1 is None)
     if replayed_t1:
         rec = thermal_case.apply(rec, s.case)
+    _check_room(out_path, rec, s)
     mode = chains.mode_for(s.chain, s.tables or rec.recorded_periods // s.group)
     seconds = {}
     with replacing(out_path) as tmp, h5py.File(tmp, "w") as f:
@@ -210,6 +217,19 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
     return attrs
 
 
+def _check_room(out_path, rec, s):
+    """Refuse, before any work, an output whose stored period boundaries
+    alone (float64 positions and temperatures) need more than the free
+    space of its disk; the collision tables come on top."""
+    count = s.periods // s.save_every + 1 + (s.periods % s.save_every > 0)   # len(s.saved())
+    need = count * rec.n * 8 * (4 if rec.thermal else 3)
+    free = shutil.disk_usage(os.path.dirname(os.path.abspath(out_path))).free
+    if need > free:
+        raise OutputError(f"output {out_path}: its {count} stored period boundaries of "
+                          f"{rec.n} particles need {need / 2**30:.3g} GiB, and its disk has "
+                          f"{free / 2**30:.3g} GiB free: store fewer (--save-every)")
+
+
 def _write_recorded_periods(f, rec, chain, s, sch, stores, replayed_t1):
     """The recorded periods of the tables replayed in order from the DEM's
     T at their start, in /recorded_period; for another thermal case (from
@@ -235,7 +255,7 @@ def _write_periods(f, rec, chain, stores, sch, s, seconds, progress):
     seconds in seconds["replay"].  Returns (T at the last boundary, K, by
     particle; std(T) at every boundary)."""
     tau = s.group * rec.tau
-    saved = sorted(set(range(0, s.periods + 1, s.save_every)) | {s.periods})
+    saved = s.saved()
     _put(f, "/particles/radius", rec.radius, "m")
     f["/periods/k"] = np.array(saved)
     _put(f, "/periods/time", rec.t1 + tau * np.array(saved, float), "s")

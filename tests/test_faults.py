@@ -248,6 +248,26 @@ def test_outputs_that_cannot_be_written_are_refused_before_any_work(rec, tmp_pat
     assert not missing.parent.exists() and not leftovers(tmp_path)
 
 
+def test_run_that_would_fill_the_disk_refused_before_any_work(rec, tmp_path, capsys,
+                                                             monkeypatch):
+    """The stored boundaries need K / save_every x N x 32 bytes: more than
+    the disk's free space is refused at once; storing fewer passes."""
+    import shutil
+    n = read_recording(rec, rows=False).n
+    free = 50 * n * 32                      # room for 50 boundaries, tables aside
+    monkeypatch.setattr(shutil, "disk_usage",
+                        lambda path: shutil._ntuple_diskusage(10 * free, 9 * free, free))
+    out = tmp_path / "x.h5"
+    assert main(["run", str(rec), "-o", str(out), "--periods", "1000", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "1001 stored period boundaries" in err and "--save-every" in err
+    assert not out.exists() and not leftovers(tmp_path)
+    assert main(["run", str(rec), "-o", str(out), "--periods", "1000", "--save-every", "25",
+                 "--quiet"]) == 0
+    with h5py.File(out) as f:
+        assert len(f["/periods/k"]) == 41
+
+
 def test_an_extrapolation_is_not_taken_for_a_recording(rec, tmp_path, capsys):
     ext = tmp_path / "ext.h5"
     assert main(["run", str(rec), "-o", str(ext), "--periods", "1", "--quiet"]) == 0
