@@ -9,6 +9,9 @@ OUT     ?= out/demo
 PERIODS ?= 100
 CELLS   ?= 40
 TWIN    ?= 1e-7
+# the demo's figures: the committed ones (figures/) for the default scene and
+# folder; beside the outputs for any other, so that they are not replaced
+FIGURES ?= $(if $(and $(filter out/demo,$(OUT)),$(filter scenes/drum.toml,$(SCENE))),figures,$(OUT)/figures)
 
 STUDY_OUT     ?= out/study
 STUDY_CELLS   ?= 10
@@ -59,16 +62,25 @@ test: install
 # The whole pipeline: the filled, settled and spun-up bed made once (kept in
 # $(OUT)/bed.xml.bz2, loaded if already there); from it the DEM and its twin
 # (moved by $(TWIN) m at t0) side by side, one per core; then extrapolation,
-# comparison, ParaView files, figures.
+# comparison, ParaView files, figures.  The DEMs are skipped when
+# $(OUT)/dem.key shows they were made, complete, from the same scene file and
+# twin (running `make demo` again redoes only what follows them).
+DEMO_KEY = twin=$(TWIN) $$(md5sum < $(SCENE))
 demo: install
 	mkdir -p $(OUT)
-	$(YADE) yade_scripts/drum.py $(SCENE) bed=$(OUT)/bed.xml.bz2
-	@echo "twin DEM running beside it, log in $(OUT)/twin.log"
-	$(YADE) yade_scripts/drum.py $(SCENE) $(OUT)/twin.h5 bed=$(OUT)/bed.xml.bz2 \
-	  time.perturbation=$(TWIN) > $(OUT)/twin.log 2>&1 & twin=$$!; \
-	$(YADE) yade_scripts/drum.py $(SCENE) $(OUT)/recording.h5 bed=$(OUT)/bed.xml.bz2 \
-	  || { kill $$twin; exit 1; }; \
-	wait $$twin || { echo "the twin DEM failed: see $(OUT)/twin.log"; exit 1; }
+	@if [ "$$(cat $(OUT)/dem.key 2>/dev/null)" = "$(DEMO_KEY)" ]; then \
+	  echo "the DEM runs in $(OUT) are those of this scene (dem.key): not run again"; \
+	else \
+	  rm -f $(OUT)/dem.key; \
+	  $(YADE) yade_scripts/drum.py $(SCENE) bed=$(OUT)/bed.xml.bz2 || exit 1; \
+	  echo "twin DEM running beside it, log in $(OUT)/twin.log"; \
+	  $(YADE) yade_scripts/drum.py $(SCENE) $(OUT)/twin.h5 bed=$(OUT)/bed.xml.bz2 \
+	    time.perturbation=$(TWIN) > $(OUT)/twin.log 2>&1 & twin=$$!; \
+	  $(YADE) yade_scripts/drum.py $(SCENE) $(OUT)/recording.h5 bed=$(OUT)/bed.xml.bz2 \
+	    || { kill $$twin; exit 1; }; \
+	  wait $$twin || { echo "the twin DEM failed: see $(OUT)/twin.log"; exit 1; }; \
+	  echo "$(DEMO_KEY)" > $(OUT)/dem.key; \
+	fi
 	$(MAKE) --no-print-directory report
 
 # Everything after the DEM, from the files in $(OUT).
@@ -77,7 +89,8 @@ report: install
 	for f in recording twin extrapolation; do $(PY) -m extrapolate vtk $(OUT)/$$f.h5 $(OUT)/vtk; done
 	$(PY) -m extrapolate compare $(OUT)/recording.h5 $(OUT)/extrapolation.h5 --twin $(OUT)/twin.h5 \
 	  --cells $(CELLS) --report $(OUT)/report.json
-	$(PY) figures/demo.py $(OUT)
+	mkdir -p $(FIGURES)
+	$(PY) figures/demo.py $(OUT) --to $(FIGURES)
 
 # What accuracy costs: every setting (pairing period of 1, 2 or 4 recorded
 # quarter rotations, chain or not, n, maximum duration, scheme) on the DEM of
