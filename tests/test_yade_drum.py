@@ -248,6 +248,23 @@ def test_output_in_a_missing_folder_refused_before_any_step(tmp_path):
     assert "[drum] settle" not in p.stdout and not out.parent.exists()
 
 
+def test_heat_engine_on_several_threads_refused_before_any_step(tmp_path):
+    """yade -j2: ThermalEngine's flux loops would race (energy not
+    conserved), so a scene with conduction is refused; one without runs."""
+    out = tmp_path / "rec.h5"
+    p = subprocess.run(["yade", "-j2", "-n", "-x", DRUM, TINY, str(out)], capture_output=True,
+                       text=True, timeout=60)
+    assert p.returncode == 2 and "runs on 2 threads (-j2)" in p.stderr
+    assert "[drum] settle" not in p.stdout and not out.exists()
+    p = subprocess.run(["yade", "-j2", "-n", "-x", DRUM, TINY, str(out),
+                        'scene.effects=["gravity", "rotation"]', "time.settle=0.02",
+                        "time.spin_up=1.0", "drum.rotation_period=0.1", "time.tau=0.1",
+                        "time.reference_periods=0"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr[-2000:]
+    with h5py.File(out) as f:
+        assert f.attrs["threads"] == 2
+
+
 def test_interrupted_run_leaves_readable_file(tmp_path):
     out = tmp_path / "int.h5"
     p = subprocess.Popen(["yade", "-n", "-x", DRUM, TINY, str(out), "time.tau=5",

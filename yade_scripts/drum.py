@@ -392,15 +392,24 @@ def run_phase(phase, steps):
 
 def load_scene(path, out, overrides, bed=""):
     """The validated scene; exits with status 2 and one line if it is bad
-    (or if the output or the bed file is the scene file, or each other)."""
+    (or if the output or the bed file is the scene file, or each other, or
+    if YADE runs on several threads a scene with the heat engine)."""
     try:
         refuse_overwrite([path], [f for f in (out, bed) if f])
         if bed and out:
             refuse_overwrite([bed], [out])
-        return scenes.load(path, overrides)
+        sc = scenes.load(path, overrides)
     except (scenes.SceneError, OutputError) as e:
         print(f"[drum] error: {e}", file=sys.stderr, flush=True)
         sys.exit(2)
+    if O.numThreads > 1 and "conduction" in sc["scene"]["effects"]:
+        # ThermalEngine's loops follow -jN and add to the bodies' heat
+        # fluxes without synchronisation (energy drifted 2.6e-7 with -j2)
+        print(f"[drum] error: yade runs on {O.numThreads} threads (-j{O.numThreads}), and its heat "
+              "engine does not conserve energy on more than one: run without -j",
+              file=sys.stderr, flush=True)
+        sys.exit(2)
+    return sc
 
 
 #: time keys that change nothing before t0: runs that differ only by these
@@ -530,7 +539,7 @@ def open_recording(out, path, sc, sids, T0, seconds_until_t0, bed="", loaded=Fal
              "perturb_at": tm["perturb_at"], "twin": tm["twin"],
              "seconds_until_t0": seconds_until_t0,
              "bed": os.path.abspath(bed) if bed else "", "bed_loaded": loaded,
-             "seconds_bed": seconds_bed,
+             "seconds_bed": seconds_bed, "threads": O.numThreads,
              **({"wall_temperature": sc["wall"]["temperature"],
                  "wall_conductivity": sc["wall"]["conductivity"]} if LIVE.wall else {}),
              "engines": json.dumps(engine_settings())}
