@@ -26,7 +26,9 @@ def mapper(workers):
                                initializer=_ignore_sigint)
     try:
         yield pool.map
-    finally:
+    except BaseException:
         for child in set(multiprocessing.active_children()) - others:
             child.terminate()
+        raise
+    finally:
         pool.shutdown(wait=True, cancel_futures=True)    # its processes reaped

@@ -2,6 +2,7 @@
 an error (not a wait), and no worker outlives the block."""
 import multiprocessing
 import os
+import time
 from concurrent.futures.process import BrokenProcessPool
 
 import pytest
@@ -35,6 +36,27 @@ def test_a_dead_worker_fails_the_map_and_no_worker_is_left():
         with mapper(2) as map_:
             list(map_(_die, range(8)))
     assert set(multiprocessing.active_children()) == before
+
+
+def _slow(job):
+    k, folder = job
+    if k:                        # the others work long, then leave a mark
+        time.sleep(5)
+        open(os.path.join(folder, f"done{k}"), "w").close()
+    return k
+
+
+def test_an_error_in_the_block_kills_the_running_work(tmp_path):
+    """Ctrl-C (here an error) while workers are busy: the block ends
+    without waiting for them to finish, so none leaves its mark."""
+    before = set(multiprocessing.active_children())
+    with pytest.raises(KeyboardInterrupt):
+        with mapper(2) as map_:
+            for k in map_(_slow, [(k, str(tmp_path)) for k in range(6)]):
+                raise KeyboardInterrupt
+    assert set(multiprocessing.active_children()) == before
+    time.sleep(6)                # were any still running, they would have finished by now
+    assert os.listdir(tmp_path) == []
 
 
 def test_an_error_in_the_block_stops_the_workers():
