@@ -55,6 +55,15 @@ def refuse_overwrite(inputs, outputs):
             raise OutputError(f"output {out}: its folder {folder} does not exist")
 
 
+def partial_name(path):
+    """Where a file that must stay readable if its writer dies is written
+    until it is complete (the DEM's recording): beside `path`, with
+    ``.partial`` before its extension ("rec.h5" -> "rec.partial.h5"); it is
+    renamed to `path` when complete, and left as it is if the run dies."""
+    stem, ext = os.path.splitext(path)
+    return f"{stem}.partial{ext}"
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)

@@ -27,6 +27,10 @@ def tiny(tmp_path_factory):
     return out
 
 
+def test_complete_run_renames_its_partial_file(tiny):
+    assert os.listdir(tiny.parent) == ["tiny.h5"] and read_recording(tiny).complete
+
+
 def test_two_spheres_follow_the_analytic_solution(tmp_path):
     out = tmp_path / "two.json"
     r1, r2, overlap, steps, dt = 0.005, 0.003, 1e-5, 3000, 1e-4
@@ -266,23 +270,27 @@ def test_heat_engine_on_several_threads_refused_before_any_step(tmp_path):
 
 
 def test_interrupted_run_leaves_readable_file(tmp_path):
-    out = tmp_path / "int.h5"
+    """SIGTERM during the recording: OUT.partial.h5 keeps every whole
+    sample (complete = false), and the earlier OUT.h5 is as it was."""
+    out, partial = tmp_path / "int.h5", tmp_path / "int.partial.h5"
+    out.write_bytes(b"an earlier recording")
     p = subprocess.Popen(["yade", "-n", "-x", DRUM, TINY, str(out), "time.tau=5",
                           "time.settle=0.01", "drum.rotation_period=0.2"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:                 # wait for samples on disk
         time.sleep(1)
-        if out.exists():
+        if partial.exists():
             try:
-                if len(read_recording(out).sample_time) > 0:
+                if len(read_recording(partial).sample_time) > 0:
                     break
             except Exception:
                 pass
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
-    assert p.returncode != 0 and "complete = false" in err
-    rec = read_recording(out)
+    assert p.returncode != 0 and "complete = false" in err and f"{out} is as it was" in err
+    assert out.read_bytes() == b"an earlier recording"
+    rec = read_recording(partial)
     assert not rec.complete and len(rec.sample_time) > 0
     sample, i, j, h = rec.contacts()
     assert sample.max() == len(rec.sample_time) - 1           # whole samples only

@@ -12,9 +12,9 @@
 # With the effect wall_conduction the shell is held at wall.temperature: the
 # sphere-shell exchange is added every step (YADE's heat engine conducts
 # between spheres only).  YADE gets exactly the engines the scene's effects
-# call for.  The file is
-# written crash-safely: a run that dies leaves every complete sample and
-# complete = false.
+# call for.  The recording is written crash-safely as OUT.partial.h5 and
+# renamed to OUT.h5 when complete: a run that dies leaves that file with
+# every complete sample and complete = false, and an earlier OUT.h5 as it was.
 import json
 import math
 import operator
@@ -38,7 +38,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(sys.argv[0])), "
 from extrapolate import scene as scenes  # noqa: E402
 from extrapolate.conductance import conductance, wall_conductance  # noqa: E402
 from extrapolate.contacts import ContactFinder  # noqa: E402
-from extrapolate.outputs import OutputError, refuse_overwrite  # noqa: E402
+from extrapolate.outputs import OutputError, partial_name, refuse_overwrite  # noqa: E402
 from extrapolate.progress import Progress  # noqa: E402
 from extrapolate.recording import RecordingWriter  # noqa: E402
 from extrapolate.wall_contacts import ShellContacts  # noqa: E402
@@ -394,10 +394,11 @@ def load_scene(path, out, overrides, bed=""):
     """The validated scene; exits with status 2 and one line if it is bad
     (or if the output or the bed file is the scene file, or each other, or
     if YADE runs on several threads a scene with the heat engine)."""
+    written = [out, partial_name(out)] if out else []
     try:
-        refuse_overwrite([path], [f for f in (out, bed) if f])
-        if bed and out:
-            refuse_overwrite([bed], [out])
+        refuse_overwrite([path], written + ([bed] if bed else []))
+        if bed:
+            refuse_overwrite([bed], written)
         sc = scenes.load(path, overrides)
     except (scenes.SceneError, OutputError) as e:
         print(f"[drum] error: {e}", file=sys.stderr, flush=True)
@@ -615,8 +616,9 @@ def main():
         return
     LIVE.sids = sids
     T0 = until_t0(sc, sids)
-    writer = LIVE.writer = open_recording(out, path, sc, sids, T0, time.monotonic() - wall_start,
-                                          bed, loaded, seconds_bed)
+    partial = partial_name(out)                  # renamed to `out` when complete
+    writer = LIVE.writer = open_recording(partial, path, sc, sids, T0,
+                                          time.monotonic() - wall_start, bed, loaded, seconds_bed)
     ok, timing = False, {}
     signal.signal(signal.SIGTERM, stop_on_sigterm)
     try:
@@ -634,8 +636,8 @@ def main():
         why = recorder.failure if recorder is not None and recorder.failure else e
         if isinstance(e, RuntimeError) and not isinstance(e, BlewUp) and why is e:
             traceback.print_exc()                # not one of ours: show where
-        print(f"[drum] stopped ({why}): {out} keeps every complete sample, complete = false",
-              file=sys.stderr, flush=True)
+        print(f"[drum] stopped ({why}): {partial} keeps every complete sample, complete = "
+              f"false; {out} is as it was", file=sys.stderr, flush=True)
     finally:
         if LIVE.recorder is not None and not ok:
             try:
@@ -643,9 +645,11 @@ def main():
             except Exception:
                 pass
         writer.close(complete=ok, **{k: np.asarray(v) for k, v in timing.items()})
-    print(f"[drum] wrote {out} ({'complete' if ok else 'INCOMPLETE'})", flush=True)
     if not ok:
+        print(f"[drum] wrote {partial} (INCOMPLETE)", flush=True)
         sys.exit(1)
+    os.replace(partial, out)
+    print(f"[drum] wrote {out} (complete)", flush=True)
 
 
 if __name__ == "__main__":
