@@ -213,6 +213,7 @@ def parser():
     v.add_argument("file", help="recording (its full-DEM reference) or extrapolation")
     v.add_argument("outdir", help="folder to write")
     v.add_argument("--name", default=None, help="file name prefix (default: the file's stem)")
+    v.add_argument("--quiet", action="store_true", help="no progress line")
     return p
 
 
@@ -294,7 +295,7 @@ def _command(args):
         return 0
     if args.command == "vtk":
         name = args.name or os.path.splitext(os.path.basename(args.file))[0]
-        print(vtk.export(args.file, args.outdir, name))
+        print(vtk.export(args.file, args.outdir, name, progress=not args.quiet))
         return 0
     factor = args.sample_factor
     if args.sample_every is not None:

@@ -17,6 +17,7 @@ import numpy as np
 
 from .compare import load_series
 from .outputs import refuse_overwrite, replacing
+from .progress import Progress
 
 
 def _array(name, values, components=1, fmt="%.9g"):
@@ -44,13 +45,13 @@ def write_vtp(path, x, T, radius):
         f.write("</Verts>\n</Piece>\n</PolyData>\n</VTKFile>\n")
 
 
-def export(path, outdir, name, radius=None):
+def export(path, outdir, name, radius=None, progress=True):
     """Every boundary of a recording's reference run or an extrapolation's
     periods as ``outdir/name_KKKK.vtp`` plus ``outdir/name.pvd``; returns the
     .pvd path.  radius (N,) m: read from the file's /particles/radius if None.
     The series is written under temporary names and renamed into place, the
     .pvd last, only once every file is written: an interrupted export leaves
-    an earlier series as it was."""
+    an earlier series as it was.  progress: a progress line on stderr."""
     s = load_series(path)
     if radius is None:
         radius = _radius(path)
@@ -58,10 +59,13 @@ def export(path, outdir, name, radius=None):
     files = [f"{name}_{k:04d}.vtp" for k in range(len(s.time))]
     pvd = os.path.join(outdir, f"{name}.pvd")
     refuse_overwrite([path], [pvd] + [os.path.join(outdir, file) for file in files])
+    bar = Progress(len(files), f"{name}: .vtp files", enabled=progress)
     with contextlib.ExitStack() as stack:
+        stack.callback(bar.close)
         pvd_tmp = stack.enter_context(replacing(pvd))       # renamed last
-        for file, x, T in zip(files, s.position, s.temperature):
+        for k, (file, x, T) in enumerate(zip(files, s.position, s.temperature), 1):
             write_vtp(stack.enter_context(replacing(os.path.join(outdir, file))), x, T, radius)
+            bar.update(k)
         entries = [f'<DataSet timestep="{t:.9g}" file={quoteattr(file)}/>'
                    for t, file in zip(s.time, files)]
         with open(pvd_tmp, "w") as f:
