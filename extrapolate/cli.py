@@ -108,7 +108,8 @@ def parser():
     r.add_argument("--cache", type=_gib, default=None, metavar="GIB",
                    help="memory the replay may keep its prepared tables in, GiB; tables larger "
                         "than this are read from disk every period (default: half the memory "
-                        "available when it starts)")
+                        "available when it starts; more than all of it is capped, with a "
+                        "warning)")
     r.add_argument("--quiet", action="store_true", help="no progress line")
 
     c = sub.add_parser("compare", help="extrapolation (and a twin DEM) against the full DEM",

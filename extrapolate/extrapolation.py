@@ -338,6 +338,11 @@ def _write_tables(f, rec, chain, s, sch):
     attributes table_rows and tables_in_memory."""
     L = len(chain.spans)
     budget = memory_budget() if s.cache_bytes is None else s.cache_bytes
+    available = memory_budget(1.0)
+    if budget > available:           # tables kept beyond it would get the run killed
+        warnings.warn(f"--cache {budget / 2**30:.3g} GiB is more than the {available / 2**30:.3g} "
+                      "GiB of memory available: the tables are kept in memory up to that", stacklevel=3)
+        budget = available
     stores = [_table(f, "table" if L == 1 else f"tables/{q}", rec, s, sch, span, budget // L)
               for q, span in enumerate(chain.spans.tolist())]
     f.attrs["table_rows"] = sum(t.rows for t in stores)

@@ -87,6 +87,22 @@ def test_chunked_replay_equals_whole(recording, tmp_path):
                                           b["/periods/temperature"][()])
 
 
+def test_cache_larger_than_the_memory_is_capped(recording, tmp_path, monkeypatch):
+    """--cache beyond the memory available: a warning, and the tables kept
+    in memory only up to what is available (here made 1 kB: none), the
+    temperatures the same."""
+    path, _ = recording
+    run(path, tmp_path / "a.h5", Settings(periods=3), progress=False)
+    monkeypatch.setattr("extrapolate.extrapolation.memory_budget",
+                        lambda fraction=0.5: int(fraction * 1000))
+    with pytest.warns(UserWarning, match="more than the .* GiB of memory available"):
+        attrs = run(path, tmp_path / "b.h5", Settings(periods=3, cache_bytes=1 << 40),
+                    progress=False)
+    assert not attrs["tables_in_memory"]
+    with h5py.File(tmp_path / "a.h5") as a, h5py.File(tmp_path / "b.h5") as b:
+        np.testing.assert_array_equal(a["/periods/temperature"][()], b["/periods/temperature"][()])
+
+
 def test_motion_only_recording(tmp_path):
     path = tmp_path / "m.h5"
     d = synthetic.recording(path, n=200, samples=10, thermal=False)
