@@ -178,7 +178,7 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
     replayed_t1 = s.case.given or (rec.thermal and rec.T1 is None)
     if replayed_t1:
         rec = thermal_case.apply(rec, s.case)
-    _check_room(out_path, rec, s)
+    check_room(os.path.dirname(os.path.abspath(out_path)), rec.n, rec.thermal, s)
     mode = chains.mode_for(s.chain, s.tables or rec.recorded_periods // s.group)
     seconds = {}
     with replacing(out_path) as tmp, h5py.File(tmp, "w") as f:
@@ -217,16 +217,17 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
     return attrs
 
 
-def _check_room(out_path, rec, s):
-    """Refuse, before any work, an output whose stored period boundaries
-    alone (float64 positions and temperatures) need more than the free
-    space of its disk; the collision tables come on top."""
+def check_room(folder, n, thermal, s, files=1):
+    """Refuse, before any work, `files` extrapolations of n particles with
+    settings s into `folder` whose stored period boundaries alone (float64
+    positions, and temperatures if thermal) need more than the folder's
+    free disk space; the collision tables come on top."""
     count = s.periods // s.save_every + 1 + (s.periods % s.save_every > 0)   # len(s.saved())
-    need = count * rec.n * 8 * (4 if rec.thermal else 3)
-    free = shutil.disk_usage(os.path.dirname(os.path.abspath(out_path))).free
+    need = files * count * n * 8 * (4 if thermal else 3)
+    free = shutil.disk_usage(folder).free
     if need > free:
-        raise OutputError(f"output {out_path}: its {count} stored period boundaries of "
-                          f"{rec.n} particles need {need / 2**30:.3g} GiB, and its disk has "
+        raise OutputError(f"{files} x {count} stored period boundaries of {n} particles need "
+                          f"{need / 2**30:.3g} GiB, and the disk of {folder} has "
                           f"{free / 2**30:.3g} GiB free: store fewer (--save-every)")
 
 

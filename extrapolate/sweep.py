@@ -20,7 +20,7 @@ import time
 import h5py
 import numpy as np
 
-from .extrapolation import run
+from .extrapolation import check_room, run
 from .observables import fall_times, hot_labels
 from .outputs import refuse_overwrite, write_csv
 from .parallel import mapper
@@ -105,6 +105,8 @@ def sweep(recording, outdir, settings, case_list, workers=1, progress=print, sch
     outs = [os.path.join(outdir, file_name(c)) for c in case_list]
     table = os.path.join(outdir, "sweep.csv")
     refuse_overwrite([recording], outs + [table])
+    rec = read_recording(recording, rows=False)
+    check_room(outdir, rec.n, True, settings, files=len(case_list))
     if scheduler is None and workers > 1 and settings.cache_bytes is None:
         # the processes share this machine's memory for their tables
         settings = dataclasses.replace(settings, cache_bytes=memory_budget() // workers)

@@ -260,7 +260,7 @@ def test_run_that_would_fill_the_disk_refused_before_any_work(rec, tmp_path, cap
     out = tmp_path / "x.h5"
     assert main(["run", str(rec), "-o", str(out), "--periods", "1000", "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert "1001 stored period boundaries" in err and "--save-every" in err
+    assert "1 x 1001 stored period boundaries" in err and "--save-every" in err
     assert not out.exists() and not leftovers(tmp_path)
     assert main(["run", str(rec), "-o", str(out), "--periods", "1000", "--save-every", "25",
                  "--quiet"]) == 0

@@ -1,6 +1,7 @@
 """Thermal cases chosen at extrapolation time on one recording: the laws'
 conductances from the recorded overlaps, initial fields, hard cases far
 beyond the explicit limit, refusals."""
+import os
 import warnings
 
 import h5py
@@ -190,3 +191,21 @@ def test_sweep_refuses_an_unreachable_scheduler(rec, tmp_path):
         sweep.sweep(rec, tmp_path / "x", Settings(periods=1), sweep.cases(conductivity=(1.0,)),
                     progress=None, scheduler="tcp://127.0.0.1:9")
     assert not (tmp_path / "x" / "sweep.csv").exists()
+
+
+def test_sweep_that_would_fill_the_disk_refused_before_any_run(rec, tmp_path, monkeypatch):
+    """Three cases whose stored boundaries fit the disk one at a time but
+    not together: refused before the first, nothing written."""
+    import shutil
+    from extrapolate import sweep
+    from extrapolate.outputs import OutputError
+    one = 31 * read_recording(rec, rows=False).n * 32          # 30 periods: 31 boundaries
+    monkeypatch.setattr(shutil, "disk_usage",
+                        lambda path: shutil._ntuple_diskusage(10 * one, 8 * one, 2 * one))
+    with pytest.raises(OutputError, match="3 x 31 stored period boundaries"):
+        sweep.sweep(rec, tmp_path / "sw", Settings(periods=30),
+                    sweep.cases(conductivity=(1.0, 2.0, 3.0)), progress=None)
+    assert os.listdir(tmp_path / "sw") == []
+    rows = sweep.sweep(rec, tmp_path / "sw", Settings(periods=30),
+                       sweep.cases(conductivity=(1.0, 2.0)), progress=None)
+    assert len(rows) == 2
