@@ -15,9 +15,10 @@ def _ignore_sigint():
 def mapper(workers):
     """A map over `workers` spawned processes (the built-in map for one).
     A worker that dies (killed for memory, say) fails the map with
-    BrokenProcessPool instead of leaving it waiting; leaving the block (on
-    an error or Ctrl-C too) stops the pool's workers (not the other child
-    processes this one may have) and waits for them to end."""
+    BrokenProcessPool instead of leaving it waiting.  Leaving the block
+    shuts the pool down and waits for its workers to end; on an error or
+    Ctrl-C they are killed first (not the other child processes this one
+    may have), so that no running work is waited for."""
     if workers <= 1:
         yield map
         return
