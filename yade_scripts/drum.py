@@ -405,7 +405,8 @@ def load_scene(path, out, overrides, bed=""):
         sys.exit(2)
     if O.numThreads > 1 and "conduction" in sc["scene"]["effects"]:
         # ThermalEngine's loops follow -jN and add to the bodies' heat
-        # fluxes without synchronisation (energy drifted 2.6e-7 with -j2)
+        # fluxes without synchronisation, whatever ompThreads says (the tiny
+        # drum with -j2: sum C T off by 4.8e-6 at t1; exact on one thread)
         print(f"[drum] error: yade runs on {O.numThreads} threads (-j{O.numThreads}), and its heat "
               "engine does not conserve energy on more than one: run without -j",
               file=sys.stderr, flush=True)
