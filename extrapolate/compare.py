@@ -37,11 +37,12 @@ class Series:
     position: np.ndarray     # (K, N, 3) m
 
 
-def load_series(path, made_from=None):
+def load_series(path, made_from=None, twin_of=None):
     """The boundaries of a recording (its full-DEM ``/reference``; in a run
     that died, its whole boundaries) or of a complete extrapolation (its
     ``/periods``).  made_from: a :class:`~extrapolate.recording.Recording`
-    an extrapolation must have been made from (checked by its identity)."""
+    an extrapolation must have been made from (checked by its identity);
+    twin_of: one the file must be a twin of (a recording, another run)."""
     try:
         f = h5py.File(path, "r")
     except OSError as e:
@@ -51,6 +52,8 @@ def load_series(path, made_from=None):
         if group is None:
             raise CompareError(f"{path}: neither /periods (an extrapolation) nor /reference "
                                "(a recording with reference periods)")
+        if twin_of is not None:
+            check_twin(f, path, twin_of)
         if group == "periods":
             check_extrapolation(f, path, made_from)
         if "temperature" not in f[group]:
@@ -60,6 +63,17 @@ def load_series(path, made_from=None):
         # a recording's boundary counts once its time is written (the last)
         return Series(str(path), time, f[group]["temperature"][:len(time)],
                       f[group]["position"][:len(time)])
+
+
+def check_twin(f, path, rec):
+    """Refuse as a twin of the Recording `rec` a file (open h5py.File f)
+    that is an extrapolation, or `rec` itself (the same recording_id)."""
+    if "periods" in f:
+        raise CompareError(f"{path}: an extrapolation, not a twin DEM (a twin is a recording "
+                           "of the same scene, perturbed)")
+    if str(f.attrs.get("recording_id")) == rec.identity:
+        raise CompareError(f"{path}: the recording {rec.path} itself (the same recording_id), "
+                           "not a twin: a twin is another DEM run")
 
 
 def check_extrapolation(f, path, made_from=None):
@@ -150,7 +164,9 @@ def compare(recording, others, cells=200, seed=0, cell_counts=()):
     counts (``eps_rel_by_cells``)."""
     rec = load_recording(recording)
     ref = load_series(recording)
-    series = {label: load_series(p, made_from=rec) for label, p in others.items()}
+    series = {label: load_series(p, made_from=rec,
+                                 twin_of=rec if label.startswith("twin") else None)
+              for label, p in others.items()}
     out = {"recording": str(recording), "others": {k: str(v) for k, v in others.items()},
            **compare_series(rec, ref, series, cells, seed)}
     if cell_counts:

@@ -72,7 +72,8 @@ def report(recording, extrapolations, twins=(), periods=100):
         label = _label(p)
         ext_labels.append(label if label not in ext_labels else f"{label} {len(ext_labels) + 1}")
     for label, path in zip(dem_labels + ext_labels, [recording, *twins, *extrapolations]):
-        s = load_series(path, made_from=rec if label in ext_labels else None)
+        s = load_series(path, made_from=rec if label in ext_labels else None,
+                        twin_of=rec if label.startswith("twin") else None)
         t = np.concatenate([t_pre, s.time])
         mean, spread = curves(np.vstack([T_pre, s.temperature]), rec.heat_capacity)
         out["series"][label] = {"file": str(path), "time": t.tolist(), "mean": mean.tolist(),

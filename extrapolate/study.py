@@ -37,7 +37,8 @@ import h5py
 import numpy as np
 
 from . import chain as chains, motion, timing
-from .compare import Series, compare_series, load_series, recorded_period_error, twin_labels
+from .compare import (Series, check_twin, compare_series, load_series, recorded_period_error,
+                      twin_labels)
 from .extrapolation import Settings, periods, replay_table, slot_seconds, write_table
 from .outputs import refuse_overwrite, write_csv
 from .parallel import mapper
@@ -227,7 +228,7 @@ def measure_table(recording, table, members, chain_of, twins=(), cells=40, seed=
     ref = load_series(recording)
     count = (len(ref.time) - 1) // group
     labels = twin_labels(len(twins)) if twins else []
-    others = {lab: load_series(p) for lab, p in zip(labels, twins)}
+    others = {lab: load_series(p, twin_of=rec) for lab, p in zip(labels, twins)}
     with h5py.File(recording, "r") as f:
         rotations = group * float(f.attrs.get("tau_rotations", np.nan))   # written by drum.py
     until_t0, record_s, plain_s, R = timing.dem_seconds(recording)
@@ -306,12 +307,15 @@ def _studied(path):
 
 
 def _check_twins(recording, twins):
-    """Twins must have the recording's reference boundaries (perturbed at t1)."""
+    """Twins must be other runs with the recording's reference boundaries
+    (perturbed at t1)."""
+    rec = read_recording(recording, rows=False)
     with h5py.File(recording, "r") as f:
         t = f["reference/time"][()]
     for p in twins:
         try:
             with h5py.File(p, "r") as f:
+                check_twin(f, p, rec)
                 tt = f["reference/time"][()] if "reference/time" in f else np.zeros(0)
         except OSError as e:
             raise RecordingError(f"{p}: not a readable HDF5 file ({e})") from None

@@ -250,3 +250,28 @@ def test_eps_rel_by_cell_count_is_each_counts_own_report(ref, tmp_path):
     by = compare.envelope(fake)["eps_rel_by_cells"]
     assert by["5"]["at_or_below"] and by["5"]["twins_median"] == pytest.approx(0.2)
     assert not by["10"]["at_or_below"]
+
+
+def test_a_twin_must_be_another_dem_run(ref, tmp_path, capsys):
+    """--twin the recording itself (or a copy: the same recording_id) or an
+    extrapolation is refused, by compare, heating's loader and the study:
+    either would pass for the DEM's own spread and make it zero or
+    circular.  A second run of the scene is accepted."""
+    import shutil
+    from extrapolate.cli import main
+    path, (x, T, hot, C) = ref
+    copy = tmp_path / "copy.h5"
+    shutil.copy(path, copy)
+    _other(tmp_path / "ext.h5", x, T)
+    other = tmp_path / "other.h5"
+    _reference(other, rng=1)
+    for twin, said in ((path, "itself"), (copy, "itself"), (tmp_path / "ext.h5",
+                                                           "an extrapolation, not a twin")):
+        with pytest.raises(compare.CompareError, match=said):
+            compare.compare(path, {"extrapolated": tmp_path / "ext.h5", "twin": twin}, cells=20)
+        assert main(["study", str(path), "--twin", str(twin), "--csv",
+                     str(tmp_path / "s.csv")]) == 2
+        assert said in capsys.readouterr().err
+    r = compare.compare(path, {"extrapolated": tmp_path / "ext.h5", "twin": other}, cells=20)
+    assert "twin" in r["boundaries"][1]
+    assert not (tmp_path / "s.csv").exists()
