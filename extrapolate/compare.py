@@ -13,6 +13,7 @@ should agree drift apart in the same measures.  Units: K, J, s, m.
 from __future__ import annotations
 
 import dataclasses
+import json
 import sys
 
 import h5py
@@ -65,15 +66,41 @@ def load_series(path, made_from=None, twin_of=None):
                       f[group]["position"][:len(time)])
 
 
+#: scene keys a twin may differ by: how it is perturbed, and how long it runs
+TWIN_KEYS = ("perturbation", "perturb_at", "twin", "reference_periods")
+
+
 def check_twin(f, path, rec):
     """Refuse as a twin of the Recording `rec` a file (open h5py.File f)
-    that is an extrapolation, or `rec` itself (the same recording_id)."""
+    that is an extrapolation, `rec` itself (the same recording_id), or the
+    recording of another scene (where both name theirs: any key but
+    TWIN_KEYS of [time] differs)."""
     if "periods" in f:
         raise CompareError(f"{path}: an extrapolation, not a twin DEM (a twin is a recording "
                            "of the same scene, perturbed)")
     if str(f.attrs.get("recording_id")) == rec.identity:
         raise CompareError(f"{path}: the recording {rec.path} itself (the same recording_id), "
                            "not a twin: a twin is another DEM run")
+    ours, theirs = (_scene_keys(text) for text in (rec.scene, str(f.attrs.get("scene", ""))))
+    if ours and theirs and ours != theirs:
+        key = next(k for k in sorted(set(ours) | set(theirs)) if ours.get(k) != theirs.get(k))
+        raise CompareError(f"{path}: the recording of another scene than {rec.path} ({key} = "
+                           f"{theirs.get(key)!r}, not {ours.get(key)!r}): a twin is the same "
+                           "scene, perturbed")
+
+
+def _scene_keys(text):
+    """{section.key: value} of a recording's scene (drum.py's JSON) but
+    TWIN_KEYS and the derived values; {} if it names none."""
+    try:
+        scene = json.loads(text)
+    except ValueError:
+        return {}
+    if not isinstance(scene, dict) or "scene" not in scene:
+        return {}
+    return {f"{section}.{k}": v for section, keys in scene.items() if section != "derived"
+            and isinstance(keys, dict) for k, v in keys.items()
+            if not (section == "time" and k in TWIN_KEYS)}
 
 
 def check_extrapolation(f, path, made_from=None):

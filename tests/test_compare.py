@@ -275,3 +275,28 @@ def test_a_twin_must_be_another_dem_run(ref, tmp_path, capsys):
     r = compare.compare(path, {"extrapolated": tmp_path / "ext.h5", "twin": other}, cells=20)
     assert "twin" in r["boundaries"][1]
     assert not (tmp_path / "s.csv").exists()
+
+
+def test_a_twin_of_another_scene_is_refused(ref, tmp_path):
+    """Where both recordings name their scene (drum.py's JSON), a twin may
+    differ by its perturbation and length only."""
+    import json
+    path, (x, T, hot, C) = ref
+    _other(tmp_path / "ext.h5", x, T)
+    other = tmp_path / "other.h5"
+    _reference(other, rng=1)
+    scene = {"scene": {"name": "s", "seed": 1}, "particles": {"conductivity": 2.0},
+             "time": {"perturbation": 0.0, "twin": 0, "reference_periods": 4, "dt": 1e-4},
+             "derived": {"tau": 0.5}}
+    twin = dict(scene, time=dict(scene["time"], perturbation=1e-7, twin=1, reference_periods=6),
+                derived={"tau": 0.25})
+    for p, s in ((path, scene), (other, twin)):
+        with h5py.File(p, "r+") as f:
+            f.attrs["scene"] = json.dumps(s)
+    others = {"extrapolated": tmp_path / "ext.h5", "twin": other}
+    assert "twin" in compare.compare(path, others, cells=20)["boundaries"][1]
+    with h5py.File(other, "r+") as f:
+        f.attrs["scene"] = json.dumps(dict(twin, particles={"conductivity": 3.0}))
+    with pytest.raises(compare.CompareError,
+                       match=r"another scene .*particles.conductivity = 3.0, not 2.0"):
+        compare.compare(path, others, cells=20)

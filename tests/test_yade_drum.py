@@ -2,6 +2,7 @@
 recording, engines per effect, refusal of bad input, crash safety, batch runs."""
 import json
 import os
+import shutil
 import signal
 import subprocess
 import time
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 
 from extrapolate.collisions import build_table
+from extrapolate.compare import CompareError
 from extrapolate.conductance import conductance
 from extrapolate.extrapolation import Settings, run
 from extrapolate.recording import RecordingError, read_recording
@@ -460,5 +462,13 @@ def test_study_with_twins_and_chains(tiny, tiny_r2, tmp_path):
             dem = rep["fall_times"]["full_dem"]["gap"]["0.5"]
             assert (np.isnan(r["gap_t50_dem_s"]) if dem is None else
                     np.isclose(r["gap_t50_dem_s"], dem))
-    with pytest.raises(RecordingError, match="reference boundaries"):
+    # a twin of another scene (one recorded period, not two), and one of
+    # the same scene whose reference boundaries are not the recording's
+    with pytest.raises(CompareError, match="another scene .*time.recorded_periods = 1, not 2"):
         study.study([rec], grid, cells=10, twins=[tiny], progress=None)
+    short = tmp_path / "short.h5"
+    shutil.copy(twins[0], short)
+    with h5py.File(short, "r+") as f:
+        f["reference/time"].resize(len(f["reference/time"]) - 1, axis=0)
+    with pytest.raises(RecordingError, match="reference boundaries"):
+        study.study([rec], grid, cells=10, twins=[short], progress=None)
