@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
+import os
 import uuid
 
 import h5py
@@ -23,6 +24,7 @@ import numpy as np
 
 from .collisions import check_rows
 from .conductance import conductance, wall_conductance
+from .outputs import partial_name
 
 #: required root attributes of a recording
 REQUIRED_ATTRS = ("dt", "t0", "t1", "sample_every")
@@ -353,6 +355,10 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
     try:
         f = _open(path)
     except OSError as e:
+        partial = partial_name(str(path))
+        if not os.path.exists(path) and os.path.exists(partial):
+            raise RecordingError(f"{path}: not there yet: its DEM is still running, or died "
+                                 f"({partial} holds what it recorded)") from None
         raise RecordingError(f"{path}: not a readable HDF5 file ({e})") from None
     with f:
         c = _Checker(f, path)

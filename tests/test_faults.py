@@ -268,6 +268,14 @@ def test_run_that_would_fill_the_disk_refused_before_any_work(rec, tmp_path, cap
         assert len(f["/periods/k"]) == 41
 
 
+def test_a_recording_not_yet_renamed_is_named(rec, tmp_path, capsys):
+    """OUT.h5 asked for while only OUT.partial.h5 exists (its DEM running,
+    or dead): the message says so, and where the partial file is."""
+    (tmp_path / "dem.partial.h5").write_bytes(rec.read_bytes())
+    assert main(["run", str(tmp_path / "dem.h5"), "-o", str(tmp_path / "x.h5"), "--quiet"]) == 2
+    assert "still running, or died" in capsys.readouterr().err
+
+
 def test_an_extrapolation_is_not_taken_for_a_recording(rec, tmp_path, capsys):
     ext = tmp_path / "ext.h5"
     assert main(["run", str(rec), "-o", str(ext), "--periods", "1", "--quiet"]) == 0
