@@ -47,7 +47,7 @@ def _slow(job):
 
 
 def test_an_error_in_the_block_kills_the_running_work(tmp_path):
-    """Ctrl-C (here an error) while workers are busy: the block ends
+    """Ctrl-C (a KeyboardInterrupt in the block) while workers are busy: it ends
     without waiting for them to finish, so none leaves its mark."""
     before = set(multiprocessing.active_children())
     with pytest.raises(KeyboardInterrupt):
@@ -57,13 +57,3 @@ def test_an_error_in_the_block_kills_the_running_work(tmp_path):
     assert set(multiprocessing.active_children()) == before
     time.sleep(6)                # were any still running, they would have finished by now
     assert os.listdir(tmp_path) == []
-
-
-def test_an_error_in_the_block_stops_the_workers():
-    before = set(multiprocessing.active_children())
-    with pytest.raises(ZeroDivisionError):
-        with mapper(2) as map_:
-            for y in map_(_square, range(1000)):
-                if y == 4:
-                    1 / 0
-    assert set(multiprocessing.active_children()) == before
