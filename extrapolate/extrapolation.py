@@ -125,15 +125,6 @@ def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22, span=N
     return writer.rows
 
 
-def replay_table(T, store, scheme):
-    """One pass of the table in `store` on a copy of T (K, by recorded
-    place); the heat through the wall adds to ``scheme.wall_heat``."""
-    T = scheme.with_wall(T)
-    for chunk in store:
-        scheme.apply(T, chunk)
-    return T[:scheme.n]
-
-
 def periods(T1, chain, stores, scheme):
     """The period kernel: yields (k, b, p, T) for k = 0, 1, ..., K.
 
@@ -154,7 +145,7 @@ def periods(T1, chain, stores, scheme):
     for k, b in enumerate(chain.sequence.tolist(), 1):
         p = p[chain.pairing[a, b]]
         if T is not None:
-            T[p] = replay_table(T[p], stores[b], scheme)
+            T[p] = scheme.replay(T[p], stores[b])
         yield k, b, p, T
         a = b
 
@@ -239,7 +230,7 @@ def _write_recorded_periods(f, rec, chain, s, sch, stores, replayed_t1):
     if T is None:       # another thermal case: from its T(t0), through the periods before
         T = _lead_in(f, rec, chain, s, sch)
     for store in stores:
-        T = replay_table(T, store, sch)
+        T = sch.replay(T, store)
     if replayed_t1:
         rec.T1 = T
     else:
@@ -330,7 +321,7 @@ def _lead_in(f, rec, chain, s, sch):
     """T at the chain's first boundary (after t0), replayed from T(t0)
     through the recorded periods before it (their table kept in /lead_in)."""
     store = _table(f, "lead_in", rec, s, sch, (0, int(chain.spans[0, 0])), 0)   # read once
-    return replay_table(rec.T0, store, sch)
+    return sch.replay(rec.T0, store)
 
 
 def _write_tables(f, rec, chain, s, sch):
@@ -338,12 +329,15 @@ def _write_tables(f, rec, chain, s, sch):
     returns their TableStores (the memory cache shared among them); root
     attributes table_rows and tables_in_memory."""
     L = len(chain.spans)
-    budget = memory_budget() if s.cache_bytes is None else s.cache_bytes
-    available = memory_budget(1.0)
-    if budget > available:           # tables kept beyond it would get the run killed
-        warnings.warn(f"--cache {budget / 2**30:.3g} GiB is more than the {available / 2**30:.3g} "
-                      "GiB of memory available: the tables are kept in memory up to that", stacklevel=3)
-        budget = available
+    if s.cache_bytes is None:
+        budget = memory_budget()
+    else:                            # tables kept beyond the memory would get the run killed
+        budget, available = s.cache_bytes, memory_budget(1.0)
+        if budget > available:
+            warnings.warn(f"--cache {budget / 2**30:.3g} GiB is more than the "
+                          f"{available / 2**30:.3g} GiB of memory available: the tables are "
+                          "kept in memory up to that", stacklevel=3)
+            budget = available
     stores = [_table(f, "table" if L == 1 else f"tables/{q}", rec, s, sch, span, budget // L)
               for q, span in enumerate(chain.spans.tolist())]
     f.attrs["table_rows"] = sum(t.rows for t in stores)

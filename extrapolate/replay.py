@@ -185,6 +185,15 @@ class Scheme:
             raise ValueError(f"T has shape {T.shape}, heat capacities ({self.n},)")
         return T.copy() if self.wall < 0 else np.append(T, self.wall_temperature)
 
+    def replay(self, T, chunks):
+        """One pass of `chunks` (a table: a TableStore, or a list of raw or
+        prepared chunks) on a copy of T (N,) K, by recorded place; the heat
+        through the wall adds to ``wall_heat``.  Returns T after, (N,) K."""
+        T = self.with_wall(T)
+        for chunk in chunks:
+            self.apply(T, chunk)
+        return T[:self.n]
+
     def _indices(self, chunk):
         i = np.ascontiguousarray(chunk["i"], np.int32)
         j = np.ascontiguousarray(chunk["j"], np.int32)
@@ -312,6 +321,4 @@ def replay(T, heat_capacity, table, slot, name="exact", wall_temperature=None):
     ``wall_heat``).
     """
     rp = scheme(name, heat_capacity, slot, wall_temperature)
-    out = rp.with_wall(T)
-    rp.apply(out, table)
-    return out[:rp.n], rp
+    return rp.replay(T, [table]), rp

@@ -39,7 +39,7 @@ import numpy as np
 from . import chain as chains, motion, timing
 from .compare import (Series, check_twin, compare_series, load_series, recorded_period_error,
                       twin_labels)
-from .extrapolation import Settings, periods, replay_table, slot_seconds, write_table
+from .extrapolation import Settings, periods, slot_seconds, write_table
 from .outputs import refuse_overwrite, write_csv
 from .parallel import mapper
 from .recording import RecordingError, read_recording
@@ -124,7 +124,7 @@ def _extrapolate(rec, chain, stores, sch, tau):
     tau, k = 0..K (a Series), and the seconds of those K periods."""
     recorded = rec.boundary_temperature(chain.spans[0, 0])
     for store in stores:
-        recorded = replay_table(recorded, store, sch)
+        recorded = sch.replay(recorded, store)
     ends = [rec.boundary_position(e) for _, e in chain.spans]
     T, x = [], []
     t = time.perf_counter()
