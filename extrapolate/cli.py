@@ -19,18 +19,47 @@ from .thermal_case import ThermalCase
 MIN_PER_CELL = 10
 
 
+def _int(text):
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+
+
+#: the largest count an option takes (what a C int holds)
+LARGEST = 2**31 - 1
+
+
 def _positive_int(text):
-    v = int(text)
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text}")
+    v = _int(text)
+    if not 1 <= v <= LARGEST:
+        raise argparse.ArgumentTypeError(f"must be a whole number from 1 to {LARGEST}, got {text}")
     return v
 
 
 def _gib(text):
-    v = float(text)
-    if not v >= 0:
-        raise argparse.ArgumentTypeError(f"must be a size in GiB >= 0, got {text}")
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a size in GiB, got {text!r}") from None
+    if not 0 <= v < 2**33:
+        raise argparse.ArgumentTypeError(f"must be a finite size in GiB >= 0, got {text}")
     return int(v * 2**30)
+
+
+def _seed(text):
+    """A seed of numpy's generators, stored as a 64-bit attribute."""
+    v = _int(text)
+    if not 0 <= v < 2**63:
+        raise argparse.ArgumentTypeError(f"must be a whole number from 0 to 2**63 - 1, got {text}")
+    return v
+
+
+def _periods(text):
+    v = _int(text)
+    if not 0 <= v <= LARGEST:
+        raise argparse.ArgumentTypeError(f"must be a whole number from 0 to {LARGEST}, got {text}")
+    return v
 
 
 def _duration(text):
@@ -51,7 +80,7 @@ def parser():
                                    "All quantities SI: m, s, K, W/K, J/K.")
     r.add_argument("recording", help="recording HDF5 file (see docs/data-contract.md)")
     r.add_argument("-o", "--output", required=True, help="extrapolation HDF5 file to write")
-    r.add_argument("--periods", type=int, default=D.periods, metavar="K",
+    r.add_argument("--periods", type=_periods, default=D.periods, metavar="K",
                    help="number of periods tau = t1 - t0 to extrapolate after t1 "
                         "(default %(default)s)")
     r.add_argument("--sample-factor", type=_positive_int, default=None, metavar="N",
@@ -81,7 +110,7 @@ def parser():
                         "end (default %(default)s)")
     r.add_argument("--tables", type=_positive_int, default=None, metavar="L",
                    help="chain the last L tables only (default: all the recording holds)")
-    r.add_argument("--chain-seed", type=int, default=D.seed, metavar="SEED",
+    r.add_argument("--chain-seed", type=_seed, default=D.seed, metavar="SEED",
                    help="seed of the random chain (default %(default)s)")
     case = r.add_argument_group(
         "another thermal case", "the same recorded flow with other thermal properties (no new "
@@ -126,7 +155,7 @@ def parser():
                         "its errors are the yardstick")
     c.add_argument("--cells", type=_positive_int, default=200,
                    help="Voronoi cells, seeds drawn among the DEM's particles (default 200)")
-    c.add_argument("--seed", type=int, default=0, help="seed of the Voronoi seeds (default 0)")
+    c.add_argument("--seed", type=_seed, default=0, help="seed of the Voronoi seeds (default 0)")
     c.add_argument("--cell-counts", type=_positive_int, nargs="+", default=(), metavar="C",
                    help="also the mean eps_rel over the boundaries for each of these cell "
                         "counts (against the twins' median with --twin)")
@@ -177,7 +206,8 @@ def parser():
                     help="full: n 1 2 5 10 20, maximum duration 1 5 10 20 50 100 none steps, "
                          "every scheme; small: n 1 5, maximum 1 10 none (default full)")
     st.add_argument("--cells", type=_positive_int, default=40, help="Voronoi cells (default 40)")
-    st.add_argument("--seed", type=int, default=0)
+    st.add_argument("--seed", type=_seed, default=0,
+                    help="seed of the Voronoi seeds and random chains (default 0)")
     st.add_argument("--workers", type=_positive_int, default=1,
                     help="points measured in parallel (default 1: timings alone on a core)")
 
@@ -197,7 +227,7 @@ def parser():
     sw.add_argument("--law", choices=tuple(LAWS), nargs="+", default=())
     sw.add_argument("--initial", nargs="+", default=(), metavar="SPEC",
                     help="as for run --initial, one case per value")
-    sw.add_argument("--periods", type=int, default=D.periods, metavar="K",
+    sw.add_argument("--periods", type=_periods, default=D.periods, metavar="K",
                     help="periods after t1 (default %(default)s)")
     sw.add_argument("--scheme", choices=SCHEMES, default=D.scheme,
                     help="replay scheme (default %(default)s)")
@@ -226,7 +256,7 @@ def main(argv=None):
     as they were."""
     args = parser().parse_args(argv)
     try:
-        with outputs.interruptible():
+        with outputs.interruptible(), outputs.quiet_disk_full():
             return _command(args)
     except (compare.CompareError, RecordingError, ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)

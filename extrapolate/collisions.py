@@ -83,6 +83,24 @@ def check_rows(i, j, h, n=None, first=0):
         raise ValueError(f"conductance: row {first + k}: {h[k]!r} (must be finite and >= 0 W/K)")
 
 
+def first_repeat(sample, i, j, n):
+    """Index of the first row whose pair (i, j) already appeared in its
+    sample (rows ordered by sample; i, j < n), or -1 if every pair is
+    unique per sample.  A recorder writes each sample's pairs sorted, and
+    then one pass over the rows decides; other orders are sorted first."""
+    if len(i) < 2:
+        return -1
+    key = np.asarray(i, np.int64) * n + np.asarray(j, np.int64)
+    same = np.diff(sample) == 0
+    if not np.any(same & (np.diff(key) <= 0)):       # sorted within each sample
+        return -1
+    order = np.lexsort((key, sample))
+    repeat = (np.diff(key[order]) == 0) & (np.diff(np.asarray(sample)[order]) == 0)
+    if not repeat.any():
+        return -1
+    return int(np.sort(order[1:][repeat])[0])
+
+
 def sample_offsets(sample_column, n_samples, chunk=1 << 24):
     """Row offsets of each sample: rows of sample s are [off[s], off[s + 1]).
 

@@ -16,13 +16,12 @@ import dataclasses
 import json
 import sys
 
-import h5py
 import numpy as np
 from scipy.spatial import cKDTree
 
 from . import timing
 from .observables import decay_per_period, fall_times, hot_labels, lacey, spread
-from .recording import RecordingError, read_recording
+from .recording import RecordingError, open_hdf5, read_recording
 
 
 class CompareError(ValueError):
@@ -44,17 +43,16 @@ def load_series(path, made_from=None, twin_of=None):
     ``/periods``).  made_from: a :class:`~extrapolate.recording.Recording`
     an extrapolation must have been made from (checked by its identity);
     twin_of: one the file must be a twin of (a recording, another run)."""
-    try:
-        f = h5py.File(path, "r")
-    except OSError as e:
-        raise CompareError(f"{path}: cannot open as HDF5 ({e})") from None
-    with f:
+    with open_hdf5(path) as f:
         group = "periods" if "periods" in f else "reference" if "reference" in f else None
         if group is None:
             raise CompareError(f"{path}: neither /periods (an extrapolation) nor /reference "
                                "(a recording with reference periods)")
         if twin_of is not None:
             check_twin(f, path, twin_of)
+        if made_from is not None and group != "periods":
+            raise CompareError(f"{path}: a recording of a DEM, not an extrapolation (no "
+                               "/periods): give the file `extrapolate run` wrote")
         if group == "periods":
             check_extrapolation(f, path, made_from)
         if "temperature" not in f[group]:
@@ -62,8 +60,13 @@ def load_series(path, made_from=None, twin_of=None):
                                "conduction): nothing to compare")
         time = f[group]["time"][:]
         # a recording's boundary counts once its time is written (the last)
-        return Series(str(path), time, f[group]["temperature"][:len(time)],
-                      f[group]["position"][:len(time)])
+        T = f[group]["temperature"][:len(time)]
+        if not np.all(T > 0):           # NaN fails too
+            k = np.unravel_index(int(np.flatnonzero(~(T > 0))[0]), T.shape)
+            raise CompareError(f"{path}: /{group}/temperature: temperatures are absolute, "
+                               f"finite and > 0 K; got {T[k]} at boundary {k[0]}, "
+                               f"particle {k[1]}")
+        return Series(str(path), time, T, f[group]["position"][:len(time)])
 
 
 #: scene keys a twin may differ by: how it is perturbed, and how long it runs
@@ -81,12 +84,38 @@ def check_twin(f, path, rec):
     if str(f.attrs.get("recording_id")) == rec.identity:
         raise CompareError(f"{path}: the recording {rec.path} itself (the same recording_id), "
                            "not a twin: a twin is another DEM run")
+    _check_same_system(f, path, rec)
     ours, theirs = (_scene_keys(text) for text in (rec.scene, str(f.attrs.get("scene", ""))))
     if ours and theirs and ours != theirs:
         key = next(k for k in sorted(set(ours) | set(theirs)) if ours.get(k) != theirs.get(k))
         raise CompareError(f"{path}: the recording of another scene than {rec.path} ({key} = "
                            f"{theirs.get(key)!r}, not {ours.get(key)!r}): a twin is the same "
                            "scene, perturbed")
+
+
+def _check_same_system(f, path, rec):
+    """Refuse as a twin of `rec` a file (open h5py.File f) of other
+    particles, another DEM step or another wall: what a twin shares with
+    its recording whether or not either names its scene."""
+    def differs(what, theirs, ours):
+        raise CompareError(f"{path}: not a twin of {rec.path}: its {what} is {theirs}, not "
+                           f"{ours} (a twin is the same system, perturbed)")
+    n = f["particles/radius"].shape[0] if "particles/radius" in f else None
+    if n != rec.n:
+        differs("particle count", n, rec.n)
+    for name, ours in (("radius", rec.radius), ("mass", rec.mass),
+                       ("heat_capacity", rec.heat_capacity),
+                       ("conductivity", rec.conductivity)):
+        theirs = f[f"particles/{name}"][()] if f"particles/{name}" in f else None
+        if ours is not None and (theirs is None or not np.array_equal(theirs, ours)):
+            differs(f"/particles/{name}", "absent" if theirs is None else "another",
+                    "the recording's")
+    for name, ours in (("dt", rec.dt), ("wall_temperature", rec.wall_temperature),
+                       ("wall_conductivity", rec.wall_conductivity)):
+        theirs = f.attrs.get(name)
+        theirs = None if theirs is None else float(theirs)
+        if theirs != ours:
+            differs(f"attribute {name}", theirs, ours)
 
 
 def _scene_keys(text):
@@ -191,7 +220,7 @@ def compare(recording, others, cells=200, seed=0, cell_counts=()):
     counts (``eps_rel_by_cells``)."""
     rec = load_recording(recording)
     ref = load_series(recording)
-    series = {label: load_series(p, made_from=rec,
+    series = {label: load_series(p, made_from=None if label.startswith("twin") else rec,
                                  twin_of=rec if label.startswith("twin") else None)
               for label, p in others.items()}
     out = {"recording": str(recording), "others": {k: str(v) for k, v in others.items()},
@@ -231,6 +260,11 @@ def compare_series(rec, ref, others, cells=200, seed=0):
                                f"has {rec.n}")
     tol = 1e-6 * rec.tau
     pairs = {label: dict(matched(ref.time, s.time, tol)) for label, s in others.items()}
+    for label, s in others.items():
+        if not pairs[label]:
+            raise CompareError(f"{s.path}: none of its {len(s.time)} boundaries "
+                               f"({_span(s.time)}) is one of the reference boundaries of "
+                               f"{rec.path} ({_span(ref.time)}): nothing to compare")
     energy0 = float(C @ ref.temperature[0])
     rows, counts, last = [], [], {}
     for a, t in enumerate(ref.time):
@@ -282,6 +316,11 @@ def compare_series(rec, ref, others, cells=200, seed=0):
             "boundaries": rows}
 
 
+def _span(t):
+    """Times t (s) as text: 't = a to b s'."""
+    return f"t = {t[0]:.6g} to {t[-1]:.6g} s" if len(t) else "none"
+
+
 def _json(v):
     """NaN as None (JSON has no NaN)."""
     return None if np.isnan(v) else v
@@ -314,7 +353,7 @@ def recorded_period(recording, extrapolation, cells=200, seed=0):
     """:func:`recorded_period_error` from files, or None if the
     extrapolation lacks the replayed recorded period."""
     rec = load_recording(recording)
-    with h5py.File(extrapolation, "r") as f:
+    with open_hdf5(extrapolation) as f:
         check_extrapolation(f, extrapolation, made_from=rec)
         if "recorded_period/temperature" not in f:
             return None
@@ -417,7 +456,7 @@ def report(recording, extrapolation, twins=(), cells=200, seed=0, cell_counts=()
     out["recorded_period"] = recorded_period(recording, extrapolation, cells=cells, seed=seed)
     try:
         out["timing"] = timing.table(recording, extrapolation, timing_periods)
-    except ValueError as e:
+    except timing.NoTiming as e:
         out["timing"] = None
         print(f"warning: no timing table: {e}", file=sys.stderr)
     return out

@@ -20,15 +20,17 @@ import h5py
 import numpy as np
 
 from . import chain as chains, motion, thermal_case
-from .collisions import max_slots_for, stream_table
+from .collisions import COLUMNS, max_slots_for, stream_table
 from .observables import cycles, decay_per_period, second_eigenvalue
-from .outputs import OutputError, refuse_overwrite, replacing
+from .outputs import OutputError, refuse_overwrite, replacing, size_text
 from .progress import Progress
 from .recording import RecordingError, read_recording
 from .replay import scheme, scheme_class
 from .table_store import TableStore, TableWriter, memory_budget
 
 
+#: bytes of one collision-table row on disk
+TABLE_ROW_BYTES = sum(np.dtype(d).itemsize for d in COLUMNS.values())
 #: beds up to this size get their period map's spectrum (one replay per particle)
 SPECTRUM_PARTICLES = 500
 
@@ -61,13 +63,18 @@ class Settings:
         max_slots_for(self.max_duration, 1)       # refuses a maximum <= 0
         scheme_class(self.scheme)                 # refuses an unknown scheme
         chains.mode_for(self.chain, 1)            # refuses an unknown chain
+        if self.chain == "none" and self.tables not in (None, 1):
+            raise ValueError(f"{self.tables} tables with the chain none, which replays the last "
+                             "table alone: choose the chain cycle or random, or one table")
         self.case.check()
 
     def check_for(self, rec):
         """Refuse a recording these settings cannot extrapolate."""
         if not rec.complete:
-            raise RecordingError(f"{rec.path}: the recording is incomplete "
-                                 "(the run stopped before t1); nothing to extrapolate")
+            when = ("after t1, during its reference periods" if np.all(np.isfinite(rec.x1))
+                    else "before t1")
+            raise RecordingError(f"{rec.path}: the recording is incomplete (its DEM stopped "
+                                 f"{when}; attribute complete is false): run the DEM again")
         if self.group > rec.recorded_periods:
             raise ValueError(f"--group {self.group} is longer than the {rec.recorded_periods} "
                              f"recorded periods of {rec.path}")
@@ -169,10 +176,14 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
     replayed_t1 = s.case.given or (rec.thermal and rec.T1 is None)
     if replayed_t1:
         rec = thermal_case.apply(rec, s.case)
-    check_room(os.path.dirname(os.path.abspath(out_path)), rec.n, rec.thermal, s)
+    need = check_room(os.path.dirname(os.path.abspath(out_path)), rec.n, rec.thermal, s)
+    tables = TABLE_ROW_BYTES * (rec.n_contact_rows + rec.n_wall_rows) // s.sample_factor
     mode = chains.mode_for(s.chain, s.tables or rec.recorded_periods // s.group)
     seconds = {}
-    with replacing(out_path) as tmp, h5py.File(tmp, "w") as f:
+    with replacing(out_path, need=f"its stored period boundaries need {size_text(need)} and "
+                                  f"its collision tables up to {size_text(tables)}, HDF5's "
+                                  "own overhead on top") as tmp, \
+            h5py.File(tmp, "w") as f:
         f.attrs.update({"recording": str(recording_path), "recording_id": rec.identity,
                         "periods": s.periods, "sample_factor": s.sample_factor,
                         "scheme": s.scheme, "pairing_period": s.group * rec.tau, "t1": rec.t1,
@@ -212,7 +223,8 @@ def check_room(folder, n, thermal, s, files=1):
     """Refuse, before any work, `files` extrapolations of n particles with
     settings s into `folder` whose stored period boundaries alone (float64
     positions, and temperatures if thermal) need more than the folder's
-    free disk space; the collision tables come on top."""
+    free disk space; the collision tables come on top.  Returns those
+    bytes."""
     count = s.periods // s.save_every + 1 + (s.periods % s.save_every > 0)   # len(s.saved())
     need = files * count * n * 8 * (4 if thermal else 3)
     free = shutil.disk_usage(folder).free
@@ -220,6 +232,7 @@ def check_room(folder, n, thermal, s, files=1):
         raise OutputError(f"{files} x {count} stored period boundaries of {n} particles need "
                           f"{need / 2**30:.3g} GiB, and the disk of {folder} has "
                           f"{free / 2**30:.3g} GiB free: store fewer (--save-every)")
+    return need
 
 
 def _write_recorded_periods(f, rec, chain, s, sch, stores, replayed_t1):

@@ -10,12 +10,13 @@ periods or the extrapolated periods).  Units: s, K.
 """
 from __future__ import annotations
 
-import h5py
+import sys
+
 import numpy as np
 
 from . import timing
 from .compare import CompareError, load_series
-from .recording import read_recording
+from .recording import open_hdf5, read_recording
 
 FRACTIONS = (0.5, 0.9)
 
@@ -93,12 +94,16 @@ def report(recording, extrapolations, twins=(), periods=100):
         got = {f: [later(out["series"][k]["reach"][f]) for k in dem_labels] for f in FRACTIONS}
         e["inside"] = {f: bool(min(got[f]) <= later(e["reach"][f]) <= max(got[f]))
                        for f in FRACTIONS}
-        e["cost"] = timing.table(recording, path, periods)
+        try:
+            e["cost"] = timing.table(recording, path, periods)
+        except timing.NoTiming as err:           # optional in the data contract
+            e["cost"] = None
+            print(f"warning: no cost table for {label}: {err}", file=sys.stderr)
     return out
 
 
 def _label(path):
-    with h5py.File(path, "r") as f:
+    with open_hdf5(path) as f:
         return f"extrapolated ({f.attrs.get('chain', 'none')})"
 
 

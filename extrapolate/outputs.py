@@ -11,13 +11,54 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import errno
 import os
+import shutil
 import signal
+import sys
 import tempfile
 
 
 class OutputError(ValueError):
     """An output that would destroy an input, with both names."""
+
+
+class DiskFull(OutputError):
+    """An output that did not fit on its disk (its temporary file removed)."""
+
+
+#: set once an HDF5 file failed to be written or closed (a full disk): the
+#: HDF5 library then still holds it, and freeing h5py's objects of it, or
+#: the library's own shutdown, crashes (a segmentation fault); the failed
+#: writes' exceptions (whose tracebacks hold those objects) are kept here,
+#: and a command line program ends with os._exit (see __main__)
+hdf5_left_open = False
+_never_freed = []
+
+
+def disk_full(e) -> bool:
+    """Whether the exception `e` says the disk is full (ENOSPC), as OSError
+    or as the RuntimeError h5py raises for a failed flush."""
+    return (isinstance(e, OSError) and e.errno == errno.ENOSPC) or (
+        isinstance(e, (OSError, RuntimeError)) and "No space left on device" in str(e))
+
+
+def size_text(n):
+    """Bytes `n` in MiB or GiB, as text."""
+    return f"{n / 2**30:.3g} GiB" if n >= 2**30 else f"{n / 2**20:.3g} MiB"
+
+
+def disk_full_error(path, written, need=None):
+    """DiskFull for `path`, `written` bytes of it on disk when it failed;
+    need: what it needs, as text (None: unknown)."""
+    folder = os.path.dirname(os.path.abspath(path))
+    free = shutil.disk_usage(folder).free
+    needs = f"it had reached {size_text(written)} when the disk filled" + (
+        f" ({need})" if need else "")
+    return DiskFull(f"{path}: the disk is full (No space left on device): {needs}, and "
+                    f"{folder} has {size_text(free)} free once its partial file is removed; free "
+                    "some space or write elsewhere (nothing was written, an earlier file "
+                    "of that name is kept)")
 
 
 class Interrupted(Exception):
@@ -71,20 +112,32 @@ def _umask() -> int:
 
 
 @contextlib.contextmanager
-def replacing(path):
+def replacing(path, need=None):
     """Yield a temporary path beside `path`; rename it to `path` when the
     block ends normally, remove it when the block raises (anything,
-    KeyboardInterrupt included)."""
+    KeyboardInterrupt included).  A full disk is raised as DiskFull
+    naming `path` and the space it needs (`need`, text; None: unknown)."""
+    global hdf5_left_open
     folder, name = os.path.split(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".part", dir=folder)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".part", dir=folder)
+    except OSError as e:
+        if disk_full(e):
+            raise disk_full_error(path, 0, need) from None
+        raise
     os.close(fd)
     try:
         yield tmp
         os.chmod(tmp, 0o666 & ~_umask())       # mkstemp makes it 0600
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
+        written = os.path.getsize(tmp) if os.path.exists(tmp) else 0
         with contextlib.suppress(FileNotFoundError):
             os.remove(tmp)
+        if disk_full(e):
+            hdf5_left_open = True
+            _never_freed.append(e)
+            raise disk_full_error(path, written, need) from None
         raise
 
 
@@ -107,6 +160,29 @@ def save_figure(fig, path, **options):
     """matplotlib's fig.savefig(path, **options), whole or not at all."""
     with replacing(path) as tmp:
         fig.savefig(tmp, format=os.path.splitext(path)[1][1:] or None, **options)
+
+
+@contextlib.contextmanager
+def quiet_disk_full():
+    """Within the block, the errors that h5py's objects meet when they are
+    freed after a failed write to a full disk (tracebacks from
+    ``ObjectID.__dealloc__``, which Cython prints through sys.excepthook and
+    then sys.unraisablehook) are not printed: the failure is reported once,
+    by :func:`replacing`.  Other errors are printed as usual."""
+    unraisable, excepthook = sys.unraisablehook, sys.excepthook
+
+    def quiet_unraisable(u):
+        if not disk_full(u.exc_value):
+            unraisable(u)
+
+    def quiet_excepthook(kind, value, tb):
+        if not disk_full(value):
+            excepthook(kind, value, tb)
+    sys.unraisablehook, sys.excepthook = quiet_unraisable, quiet_excepthook
+    try:
+        yield
+    finally:
+        sys.unraisablehook, sys.excepthook = unraisable, excepthook
 
 
 @contextlib.contextmanager

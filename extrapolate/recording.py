@@ -22,7 +22,7 @@ import uuid
 import h5py
 import numpy as np
 
-from .collisions import check_rows
+from .collisions import check_rows, first_repeat
 from .conductance import conductance, wall_conductance
 from .outputs import partial_name
 
@@ -78,6 +78,28 @@ def _open(path):
         return h5py.File(path, "r")
 
 
+def open_hdf5(path):
+    """An input HDF5 file (a recording, a twin, an extrapolation) open for
+    reading, also one whose writer died or is still running (the DEM's
+    ``.partial.h5``).  Raises RecordingError, one line naming the file:
+    missing (saying so if only its partial file is there), a folder, or not
+    HDF5."""
+    path = str(path)
+    if os.path.isdir(path):
+        raise RecordingError(f"{path}: a folder, not an HDF5 file")
+    if not os.path.exists(path):
+        partial = partial_name(path)
+        if os.path.exists(partial):
+            raise RecordingError(f"{path}: not there yet: its DEM is still running, or died "
+                                 f"({partial} holds what it recorded)")
+        raise RecordingError(f"{path}: no such file")
+    try:
+        return _open(path)
+    except OSError as e:
+        reason = os.strerror(e.errno) if e.errno else str(e).splitlines()[0]
+        raise RecordingError(f"{path}: not a readable HDF5 file ({reason})") from None
+
+
 #: contact rows checked at a time: memory stays near 20 bytes x this
 CHECK_ROWS = 1 << 22
 #: relative tolerance on sample times and on the period against the samples' span
@@ -117,6 +139,7 @@ class Recording:
     inner_x: np.ndarray | None = None   # (R - 1, N, 3) m, positions at boundaries 1..R-1
     inner_T: np.ndarray | None = None   # (R - 1, N) K
     has_overlap: bool = False       # /record/contacts/overlap present
+    has_wall_overlap: bool = False  # /record/wall/overlap present
     # None: the recorded conductances; a law's name: computed from the
     # overlaps, radii and conductivities as the rows are read (thermal_case)
     conductance_law: str | None = None
@@ -184,8 +207,13 @@ class Recording:
                 check_rows(i, j, h, self.n, first=start)
             except ValueError as e:
                 raise RecordingError(f"{self.path}: /record/contacts/{e}") from None
-            return (g["sample"][start:stop].astype(np.int64), i.astype(np.int64),
-                    j.astype(np.int64), h.astype(np.float64))
+            sample = g["sample"][start:stop].astype(np.int64)
+            k = first_repeat(sample, i, j, self.n)
+            if k >= 0:
+                raise RecordingError(f"{self.path}: /record/contacts: row {start + k}: the pair "
+                                     f"i = {i[k]}, j = {j[k]} twice in sample {sample[k]} (a "
+                                     "contact is one row per sample)")
+            return sample, i.astype(np.int64), j.astype(np.int64), h.astype(np.float64)
 
     def wall_contacts(self, start: int = 0, stop: int | None = None):
         """Wall rows [start, stop) as (sample, i, j = N, conductance),
@@ -197,10 +225,6 @@ class Recording:
             g = f["/record/wall"]
             i = g["i"][start:stop].astype(np.int64)
             j = np.full(len(i), self.n, np.int64)
-            if self.conductance_law is not None and (self.wall_conductivity is None
-                                                     or "overlap" not in g):
-                raise RecordingError(f"{self.path}: another thermal case with a wall needs "
-                                     "root attribute 'wall_conductivity' and /record/wall/overlap")
             try:
                 check_rows(i, j, np.zeros(len(i)), self.n + 1, first=start)
                 h = (g["conductance"][start:stop] if self.conductance_law is None else
@@ -210,7 +234,13 @@ class Recording:
                 check_rows(i, j, h, self.n + 1, first=start)
             except ValueError as e:
                 raise RecordingError(f"{self.path}: /record/wall/{e}") from None
-            return g["sample"][start:stop].astype(np.int64), i, j, h.astype(np.float64)
+            sample = g["sample"][start:stop].astype(np.int64)
+            k = first_repeat(sample, i, j, self.n + 1)
+            if k >= 0:
+                raise RecordingError(f"{self.path}: /record/wall: row {start + k}: particle "
+                                     f"{i[k]} twice in sample {sample[k]} (its wall contacts "
+                                     "are one row per sample, summed over the facets it touches)")
+            return sample, i, j, h.astype(np.float64)
 
     @property
     def row_offsets(self):
@@ -229,12 +259,18 @@ class Recording:
         return tuple(np.concatenate([a, b])[order] for a, b in zip(rows, wall))
 
     def check_rows(self, chunk_rows: int = CHECK_ROWS):
-        """Check every contact row now, `chunk_rows` at a time (what
-        :meth:`contacts` checks as the rows are read)."""
-        for a in range(0, self.n_contact_rows, int(chunk_rows)):
-            self.contacts(a, a + int(chunk_rows))
-        for a in range(0, self.n_wall_rows, int(chunk_rows)):
-            self.wall_contacts(a, a + int(chunk_rows))
+        """Check every contact row now, about `chunk_rows` at a time, in
+        whole samples (what :meth:`contacts` checks as the rows are read)."""
+        for read, offsets in ((self.contacts, self.offsets), (self.wall_contacts,
+                                                              self.wall_offsets)):
+            if offsets is None:
+                continue
+            a = 0
+            while a < offsets[-1]:
+                b = max(int(offsets[np.searchsorted(offsets, a + int(chunk_rows), "right") - 1]),
+                        int(offsets[np.searchsorted(offsets, a, "right")]))
+                read(a, b)
+                a = b
 
 
 def fingerprint(x0, x1, T0=None, T1=None) -> str:
@@ -291,8 +327,10 @@ class _Checker:
         bad = (a <= 0) if sign == ">0" else (a < 0) if sign == ">=0" else None
         if bad is not None and bad.any():
             k = int(np.flatnonzero(bad.ravel())[0])
-            raise self.error(name, f"must be {sign[0]} {sign[1:]}, got {a.ravel()[k]!r} "
-                                   f"at index {k}")
+            units = UNITS.get(name, "1")
+            raise self.error(name, f"must be {sign[:-1]} {sign[-1]}"
+                                   f"{'' if units == '1' else ' ' + units}, got "
+                                   f"{a.ravel()[k]!r} at index {k}")
         return a
 
     def particle_count(self, names):
@@ -352,15 +390,7 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
     malformed entry.  Works on an incomplete file (a run that died): only
     complete samples count.
     """
-    try:
-        f = _open(path)
-    except OSError as e:
-        partial = partial_name(str(path))
-        if not os.path.exists(path) and os.path.exists(partial):
-            raise RecordingError(f"{path}: not there yet: its DEM is still running, or died "
-                                 f"({partial} holds what it recorded)") from None
-        raise RecordingError(f"{path}: not a readable HDF5 file ({e})") from None
-    with f:
+    with open_hdf5(path) as f:
         c = _Checker(f, path)
         if "periods" in f and "dt" not in f.attrs:
             raise RecordingError(f"{path}: an extrapolation (written by `extrapolate run`), "
@@ -418,9 +448,11 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
         if thermal:
             rec.heat_capacity = c.array("/particles/heat_capacity", (n,), sign=">0").astype(float)
             rec.conductivity = c.array("/particles/conductivity", (n,), sign=">=0").astype(float)
-            rec.T0 = c.array("/record/t0/temperature", (n,)).astype(float)
+            # absolute temperatures: a value <= 0 K is not one (Celsius, or a sign lost)
+            rec.T0 = c.array("/record/t0/temperature", (n,), sign=">0").astype(float)
             if T1_TEMPERATURE in f:
-                rec.T1 = c.array(T1_TEMPERATURE, (n,), finite=complete).astype(float)
+                rec.T1 = c.array(T1_TEMPERATURE, (n,), finite=complete,
+                                 sign=">0").astype(float)
             _check_samples(c, rec)
             rec.has_overlap = "overlap" in f["/record/contacts"]
             _check_wall(c, rec, rows, complete, int(chunk_rows))
@@ -453,12 +485,15 @@ def _check_wall(c, rec, rows, complete, chunk):
         if name not in c.f["/record/wall"]:
             raise RecordingError(f"{rec.path}: missing dataset '/record/wall/{name}'")
     rec.wall_temperature = c.number("wall_temperature")
+    if rec.wall_temperature <= 0:
+        raise c.error("root attribute 'wall_temperature'",
+                      f"must be > 0 K (an absolute temperature), got {rec.wall_temperature}")
     if "wall_conductivity" in c.f.attrs:
         rec.wall_conductivity = c.number("wall_conductivity")
         if rec.wall_conductivity < 0:
             raise c.error("root attribute 'wall_conductivity'",
                           f"must be >= 0 W/(m K), got {rec.wall_conductivity}")
-    rec.has_overlap = rec.has_overlap and "overlap" in c.f["/record/wall"]
+    rec.has_wall_overlap = "overlap" in c.f["/record/wall"]
     if rows:
         rec.n_wall_rows, rec.wall_offsets = c.samples(len(rec.sample_time), complete, chunk,
                                                       "/record/wall")
@@ -495,7 +530,7 @@ def _check_boundaries(c, rec):
                                 f"{expected[k]} s (tau = (t1 - t0) / recorded_periods)")
     rec.inner_x = c.array(names[1], (want, rec.n, 3)).astype(float)
     if with_T:
-        rec.inner_T = c.array(names[2], (want, rec.n)).astype(float)
+        rec.inner_T = c.array(names[2], (want, rec.n), sign=">0").astype(float)
 
 
 def _check_samples(c, rec):

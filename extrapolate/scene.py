@@ -18,7 +18,9 @@ from .conductance import LAWS, conductance, wall_conductance
 
 EFFECTS = ("gravity", "rotation", "rolling_resistance", "conduction", "wall_conduction")
 
-#: every key: section -> key -> (type, unit, check or None)
+#: every key: section -> key -> (type, unit, allowed values or None): a
+#: bound "> 0", ">= 1", an interval "(-1, 0.5)" (brackets inclusive), or
+#: a tuple of choices
 SCHEMA = {
     "scene": {
         "name": (str, "", None),
@@ -26,51 +28,71 @@ SCHEMA = {
         "seed": (int, "", None),
     },
     "particles": {
-        "count": (int, "", lambda v: v >= 1),
-        "radius": (float, "m", lambda v: v > 0),
-        "density": (float, "kg/m^3", lambda v: v > 0),
-        "young": (float, "Pa", lambda v: v > 0),
-        "poisson": (float, "", lambda v: -1 < v < 0.5),
-        "friction": (float, "", lambda v: v >= 0),
-        "rolling_friction": (float, "", lambda v: v >= 0),
-        "restitution": (float, "", lambda v: 0 < v <= 1),
-        "conductivity": (float, "W/(m K)", lambda v: v > 0),
-        "specific_heat": (float, "J/(kg K)", lambda v: v > 0),
+        "count": (int, "", ">= 1"),
+        "radius": (float, "m", "> 0"),
+        "density": (float, "kg/m^3", "> 0"),
+        "young": (float, "Pa", "> 0"),
+        "poisson": (float, "", "(-1, 0.5)"),
+        "friction": (float, "", ">= 0"),
+        "rolling_friction": (float, "", ">= 0"),
+        "restitution": (float, "", "(0, 1]"),
+        "conductivity": (float, "W/(m K)", "> 0"),
+        "specific_heat": (float, "J/(kg K)", "> 0"),
     },
     "wall": {
-        "friction": (float, "", lambda v: v >= 0),
-        "restitution": (float, "", lambda v: 0 < v <= 1),
-        "young": (float, "Pa", lambda v: v > 0),
-        "poisson": (float, "", lambda v: -1 < v < 0.5),
-        "temperature": (float, "K", lambda v: v > 0),
-        "conductivity": (float, "W/(m K)", lambda v: v >= 0),
+        "friction": (float, "", ">= 0"),
+        "restitution": (float, "", "(0, 1]"),
+        "young": (float, "Pa", "> 0"),
+        "poisson": (float, "", "(-1, 0.5)"),
+        "temperature": (float, "K", "> 0"),
+        "conductivity": (float, "W/(m K)", ">= 0"),
     },
     "drum": {
-        "radius": (float, "m", lambda v: v > 0),
-        "length": (float, "m", lambda v: v > 0),
-        "rotation_period": (float, "s", lambda v: v > 0),
-        "segments": (int, "", lambda v: v >= 8),
+        "radius": (float, "m", "> 0"),
+        "length": (float, "m", "> 0"),
+        "rotation_period": (float, "s", "> 0"),
+        "segments": (int, "", "[8, 10000]"),
     },
     "thermal": {
-        "hot_temperature": (float, "K", lambda v: v > 0),
-        "cold_temperature": (float, "K", lambda v: v > 0),
-        "conductance_law": (str, "", lambda v: v in LAWS),
-        "initial": (str, "", lambda v: v in ("halves", "uniform")),
+        "hot_temperature": (float, "K", "> 0"),
+        "cold_temperature": (float, "K", "> 0"),
+        "conductance_law": (str, "", tuple(LAWS)),
+        "initial": (str, "", ("halves", "uniform")),
     },
     "time": {
-        "dt": (float, "s", lambda v: v > 0),
-        "settle": (float, "s", lambda v: v >= 0),
-        "spin_up": (float, "rotations", lambda v: v >= 0),
-        "tau": (float, "rotations", lambda v: v > 0),
-        "recorded_periods": (int, "", lambda v: v >= 1),
-        "sample_every": (int, "DEM steps", lambda v: v >= 1),
-        "position_every": (int, "DEM steps", lambda v: v >= 1),
-        "reference_periods": (int, "", lambda v: v >= 0),
-        "perturbation": (float, "m", lambda v: v >= 0),
-        "perturb_at": (str, "", lambda v: v in ("t0", "t1")),
-        "twin": (int, "", lambda v: v >= 0),
+        "dt": (float, "s", "> 0"),
+        "settle": (float, "s", ">= 0"),
+        "spin_up": (float, "rotations", ">= 0"),
+        "tau": (float, "rotations", "> 0"),
+        "recorded_periods": (int, "", ">= 1"),
+        "sample_every": (int, "DEM steps", ">= 1"),
+        "position_every": (int, "DEM steps", ">= 1"),
+        "reference_periods": (int, "", ">= 0"),
+        "perturbation": (float, "m", ">= 0"),
+        "perturb_at": (str, "", ("t0", "t1")),
+        "twin": (int, "", ">= 0"),
     },
 }
+
+
+def allowed(v, spec) -> bool:
+    """Whether the value v is within `spec` (see SCHEMA)."""
+    if isinstance(spec, tuple):
+        return v in spec
+    if spec[0] in "([":
+        low, high = (float(x) for x in spec[1:-1].split(","))
+        return ((low <= v) if spec[0] == "[" else (low < v)) and (
+            (v <= high) if spec[-1] == "]" else (v < high))
+    op, bound = spec.split()
+    return v >= float(bound) if op == ">=" else v > float(bound)
+
+
+def _allowed_text(spec, unit):
+    if isinstance(spec, tuple):
+        return "one of " + ", ".join(repr(c) for c in spec)
+    return (f"in {spec}" if spec[0] in "([" else spec) + (f" {unit}" if unit else "")
+
+
 #: keys a scene may leave out, with the value they then take.
 #: time.perturbation: every particle is moved by a random vector of this
 #: length at t0, after the hot and cold halves are set (a twin run, the
@@ -89,6 +111,10 @@ DEFAULTS = {"time.perturbation": 0.0, "time.perturb_at": "t0", "time.twin": 0,
 #: conductivity (W/(m K)) by wall_conduction (the end caps stay adiabatic)
 BY_EFFECT = {"wall.temperature": "wall_conduction", "wall.conductivity": "wall_conduction"}
 
+#: most DEM steps of one run (fill to the last reference period): at 1e-6 s
+#: of computing per step, the smallest drum's, a run of more would take
+#: over 11 days; more than this is a time.dt far too small for the times asked
+MAX_STEPS = 10**12
 #: DEM step as a fraction of the Rayleigh time, above which a scene is refused.
 #: Measured: the paper's drum (Hertz-Mindlin, restitution 0.2, r = 5 mm)
 #: blew up in YADE within a second of rotation at dt = 1e-4 s (0.23 T_R) and
@@ -120,6 +146,12 @@ def load(path, overrides=None):
             scene = tomllib.load(f)
     except FileNotFoundError:
         raise SceneError(f"scene file {path} not found") from None
+    except IsADirectoryError:
+        raise SceneError(f"scene file {path} is a folder: give a .toml file") from None
+    except OSError as e:
+        raise SceneError(f"scene file {path}: cannot be read ({e.strerror or e})") from None
+    except UnicodeDecodeError:
+        raise SceneError(f"scene file {path} is not text (a TOML file is UTF-8 text)") from None
     except tomllib.TOMLDecodeError as e:
         raise SceneError(f"scene file {path}: {e}") from None
     return validate(apply_overrides(scene, overrides or {}))
@@ -177,9 +209,10 @@ def validate(scene):
                 raise SceneError(f"scene key {section}.{key} must be {typ.__name__}, got {v!r}")
             if typ is float and not math.isfinite(v):
                 raise SceneError(f"scene key {section}.{key} must be finite, got {v!r}")
-            if ok is not None and not ok(v):
+            if ok is not None and not allowed(v, ok):
                 raise SceneError(f"scene key {section}.{key} = {v!r}"
-                                 + (f" {unit}" if unit else "") + " is out of range")
+                                 + (f" {unit}" if unit else "") + " is out of range: it must "
+                                 f"be {_allowed_text(ok, unit)}")
     effects = scene["scene"]["effects"]
     for e in effects:
         if e not in EFFECTS:
@@ -195,6 +228,7 @@ def validate(scene):
         raise SceneError("time.spin_up must be at least 1 rotation before the recorded "
                          f"period starts, got {scene['time']['spin_up']}")
     scene["derived"] = derived = _derive(scene)
+    _check_steps(scene, derived)
     _check_period(scene, derived)
     _check_fill(scene, derived)
     _check_dem_step(scene, derived)
@@ -246,6 +280,16 @@ def lattice_sites(scene):
 def _facet_sag(scene):
     """How far the polygonal drum wall comes inside the ideal circle, m."""
     return scene["drum"]["radius"] * (1 - math.cos(math.pi / scene["drum"]["segments"]))
+
+
+def _check_steps(scene, derived):
+    """A run of more than MAX_STEPS DEM steps is a step far too small."""
+    steps = (derived["settle_steps"] + derived["spin_up_steps"] + derived["record_steps"]
+             + derived["tau_steps"] * scene["time"]["reference_periods"])
+    if steps > MAX_STEPS:
+        raise SceneError(f"time.dt = {scene['time']['dt']} s makes the run {steps:.3g} DEM "
+                         f"steps (settle, spin-up, recorded and reference periods), more than "
+                         f"{MAX_STEPS:.0e}: a step far too small for the times asked")
 
 
 def _check_period(scene, derived):

@@ -42,7 +42,7 @@ from .compare import (Series, check_twin, compare_series, load_series, recorded_
 from .extrapolation import Settings, periods, slot_seconds, write_table
 from .outputs import refuse_overwrite, write_csv
 from .parallel import mapper
-from .recording import RecordingError, read_recording
+from .recording import RecordingError, open_hdf5, read_recording
 from .replay import SCHEMES, scheme
 from .table_store import TableStore, storage_bytes
 
@@ -201,7 +201,7 @@ def build_chains(recording, group, modes, seed=0):
     reference horizon at pairing periods of `group` recorded periods: the
     pairings a study's points share, made once."""
     rec = read_recording(recording, rows=False)
-    with h5py.File(recording, "r") as f:
+    with open_hdf5(recording) as f:
         count = (len(f["reference/time"]) - 1) // group
     out = {}
     for mode, tables in modes:
@@ -229,7 +229,7 @@ def measure_table(recording, table, members, chain_of, twins=(), cells=40, seed=
     count = (len(ref.time) - 1) // group
     labels = twin_labels(len(twins)) if twins else []
     others = {lab: load_series(p, twin_of=rec) for lab, p in zip(labels, twins)}
-    with h5py.File(recording, "r") as f:
+    with open_hdf5(recording) as f:
         rotations = group * float(f.attrs.get("tau_rotations", np.nan))   # written by drum.py
     until_t0, record_s, plain_s, R = timing.dem_seconds(recording)
     recorded_s = record_s / R
@@ -297,7 +297,7 @@ def _studied(path):
     why = ("it is incomplete (the run stopped before t1)" if not rec.complete else
            "it has no temperatures (a scene without conduction)" if not rec.thermal else None)
     if why is None:
-        with h5py.File(path, "r") as f:
+        with open_hdf5(path) as f:
             if "reference/time" not in f or len(f["reference/time"]) < 2:
                 why = ("it has no reference period of full DEM after t1 (record it with "
                        "time.reference_periods >= 1)")
@@ -310,15 +310,12 @@ def _check_twins(recording, twins):
     """Twins must be other runs with the recording's reference boundaries
     (perturbed at t1)."""
     rec = read_recording(recording, rows=False)
-    with h5py.File(recording, "r") as f:
+    with open_hdf5(recording) as f:
         t = f["reference/time"][()]
     for p in twins:
-        try:
-            with h5py.File(p, "r") as f:
-                check_twin(f, p, rec)
-                tt = f["reference/time"][()] if "reference/time" in f else np.zeros(0)
-        except OSError as e:
-            raise RecordingError(f"{p}: not a readable HDF5 file ({e})") from None
+        with open_hdf5(p) as f:
+            check_twin(f, p, rec)
+            tt = f["reference/time"][()] if "reference/time" in f else np.zeros(0)
         if len(tt) != len(t) or not np.allclose(tt, t, rtol=0, atol=1e-9):
             raise RecordingError(f"{p}: its reference boundaries are not those of {recording} "
                                  "(a twin for the study is the same scene perturbed at t1, "
@@ -342,7 +339,12 @@ def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, pro
     for rec in recordings:
         sample_every, R = _studied(rec)
         _check_twins(rec, twins)
-        tables = by_table(points(grid, R), sample_every)
+        chosen = points(grid, R)
+        if not chosen:
+            raise ValueError(f"{rec}: holds {R} recorded period{'s' * (R > 1)}: no pairing "
+                             f"period of {', '.join(map(str, grid.get('group', (1,))))} recorded "
+                             "periods fits it (choose fewer)")
+        tables = by_table(chosen, sample_every)
         for g in sorted({group for (group, _), _ in tables}):
             modes = sorted({(c, L) for (group, _), members in tables if group == g
                             for c, L, *_ in members}, key=str)

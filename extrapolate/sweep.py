@@ -15,16 +15,17 @@ import contextlib
 import dataclasses
 import itertools
 import os
+import shutil
+import tempfile
 import time
 
-import h5py
 import numpy as np
 
 from .extrapolation import check_room, run
 from .observables import fall_times, hot_labels
-from .outputs import refuse_overwrite, write_csv
+from .outputs import OutputError, refuse_overwrite, write_csv
 from .parallel import mapper
-from .recording import read_recording
+from .recording import open_hdf5, read_recording
 from .table_store import memory_budget
 from .thermal_case import ThermalCase, apply
 
@@ -38,22 +39,46 @@ def cases(conductivity=(), specific_heat=(), law=(), initial=()):
         conductivity, specific_heat, law, initial)))]
 
 
-def file_name(case):
-    """A file name for a case: its given values, e.g. conductivity=2_law=kern.h5."""
-    parts = [f"{k}={os.path.basename(str(v)).replace(':', '-')}"
+def file_name(case, whole_paths=False):
+    """A file name for a case: its given values, e.g. conductivity=2_law=kern.h5
+    (an initial field's file by its name, or with whole_paths by its whole
+    path, its separators as '-')."""
+    def text(k, v):
+        if k == "initial" and whole_paths:
+            return os.path.abspath(str(v)).strip(os.sep).replace(os.sep, "-")
+        return os.path.basename(str(v))
+    parts = [f"{k}={text(k, v).replace(':', '-')}"
              for k, v in dataclasses.asdict(case).items() if v is not None]
     return ("_".join(parts) or "recorded") + ".h5"
 
 
+def file_names(case_list):
+    """One file name per case (:func:`file_name`); cases whose names clash
+    (initial fields of one name in different folders) are named by their
+    files' whole paths.  Raises ValueError for a case given twice."""
+    names = [file_name(c) for c in case_list]
+    clash = {n for n in names if names.count(n) > 1}
+    names = [file_name(c, whole_paths=True) if n in clash else n
+             for n, c in zip(names, case_list)]
+    for a, n in enumerate(names):
+        if n in names[:a]:
+            raise ValueError(f"the thermal case {case_list[a].describe()} is given twice (it "
+                             f"would write {n} twice): give each value once")
+    return names
+
+
 def summary(recording, path, case):
     """One CSV row of a case's extrapolation file."""
-    rec = apply(read_recording(recording, rows=False), case)
+    rec = read_recording(recording, rows=False)
+    if case.given:
+        rec = apply(rec, case)
     hot = hot_labels(rec.T0)
-    with h5py.File(path, "r") as f:
+    with open_hdf5(path) as f:
         t, T = f["/periods/time"][()], f["/periods/temperature"][()]
         seconds = sum(float(v) for k, v in f.attrs.items()
                       if k.startswith("seconds_") and k != "seconds_per_period")
-    gap = np.abs(T[:, hot].mean(axis=1) - T[:, ~hot].mean(axis=1))
+    gap = (np.abs(T[:, hot].mean(axis=1) - T[:, ~hot].mean(axis=1)) if 0 < hot.sum() < len(hot)
+           else np.full(len(t), np.nan))           # a uniform T(t0) has no hot/cold gap
     g, s = fall_times(t, gap, (0.5, 0.25)), fall_times(t, T.std(axis=1), (0.5, 0.25))
     return {"file": os.path.basename(path), **dataclasses.asdict(case), "gap_t1_K": gap[0],
             "gap_t50_s": g[0.5], "gap_t25_s": g[0.25], "spread_t50_s": s[0.5],
@@ -96,28 +121,46 @@ def sweep(recording, outdir, settings, case_list, workers=1, progress=print, sch
     """Extrapolate `recording` once per case of `case_list` with `settings`
     (an extrapolation.Settings; its case replaced), into outdir/NAME.h5,
     `workers` at a time (or on the Dask cluster at `scheduler`, a
-    tcp://host:port address); writes outdir/sweep.csv last and returns its
-    rows."""
+    tcp://host:port address); returns the rows of outdir/sweep.csv.
+
+    Every case is checked against the recording before the first runs.
+    The files are written in a hidden folder inside `outdir` and moved
+    into place, with sweep.csv last, only once every case has succeeded:
+    a sweep that fails or is interrupted leaves the files of an earlier
+    one as they were, and no partial file."""
     for c in case_list:
         c.check()
     settings.check()
+    if os.path.exists(outdir) and not os.path.isdir(outdir):
+        raise OutputError(f"output folder {outdir} is a file: give a folder")
     os.makedirs(outdir, exist_ok=True)
-    outs = [os.path.join(outdir, file_name(c)) for c in case_list]
+    names = file_names(case_list)
+    outs = [os.path.join(outdir, n) for n in names]
     table = os.path.join(outdir, "sweep.csv")
-    refuse_overwrite([recording], outs + [table])
+    refuse_overwrite([recording, *(c.initial for c in case_list)], outs + [table])
     rec = read_recording(recording, rows=False)
+    settings.check_for(rec)
+    for c in case_list:        # each case's values against the recording, before any run
+        if c.given or (rec.thermal and rec.T1 is None):
+            apply(rec, c)
     check_room(outdir, rec.n, True, settings, files=len(case_list))
     if scheduler is None and workers > 1 and settings.cache_bytes is None:
         # the processes share this machine's memory for their tables
         settings = dataclasses.replace(settings, cache_bytes=memory_budget() // workers)
-    jobs = [(os.path.abspath(recording), os.path.abspath(out),
-             dataclasses.replace(settings, case=c)) for out, c in zip(outs, case_list)]
-    rows, t = [], time.perf_counter()
-    with mapper(workers) if scheduler is None else _dask(scheduler) as map_:
-        for row in map_(_one, jobs):
-            rows.append(row)
-            if progress:
-                progress(f"[sweep] {len(rows)}/{len(jobs)} {row['file']}: gap to 50 % at "
-                         f"{row['gap_t50_s']:.4g} s ({time.perf_counter() - t:.1f} s so far)")
-    write_csv(table, FIELDS, rows)
+    staging = tempfile.mkdtemp(prefix=".sweep.", suffix=".part", dir=outdir)
+    try:
+        jobs = [(os.path.abspath(recording), os.path.abspath(os.path.join(staging, n)),
+                 dataclasses.replace(settings, case=c)) for n, c in zip(names, case_list)]
+        rows, t = [], time.perf_counter()
+        with mapper(workers) if scheduler is None else _dask(scheduler) as map_:
+            for row in map_(_one, jobs):
+                rows.append(row)
+                if progress:
+                    progress(f"[sweep] {len(rows)}/{len(jobs)} {row['file']}: gap to 50 % at "
+                             f"{row['gap_t50_s']:.4g} s ({time.perf_counter() - t:.1f} s so far)")
+        for (_, done, _), out in zip(jobs, outs):
+            os.replace(done, out)
+        write_csv(table, FIELDS, rows)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
     return rows

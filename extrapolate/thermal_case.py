@@ -104,6 +104,10 @@ def initial_field(spec, x0, hot, cold):
         if T.shape != (n,) or T.dtype.kind not in "iuf" or not np.all(np.isfinite(T)):
             raise ValueError(f"--initial {spec}: expected {n} finite temperatures (K), got "
                              f"shape {T.shape}, dtype {T.dtype}")
+        if np.any(T <= 0):
+            k = int(np.flatnonzero(T <= 0)[0])
+            raise ValueError(f"--initial {spec}: temperatures are absolute, > 0 K; got {T[k]} "
+                             f"at index {k}")
         return T.astype(np.float64)
     c = x0[:, axis]
     if kind == "halves":
@@ -121,12 +125,26 @@ def apply(rec, case):
     if not rec.thermal:
         raise RecordingError(f"{rec.path}: no contacts recorded (a scene without conduction): "
                              "no thermal case can be extrapolated from it")
+    why = ("a thermal case other than the recording's" if case.given else
+           "a recording whose DEM ran without a heat engine (no T(t1))")
     if not rec.has_overlap:
-        raise RecordingError(f"{rec.path}: no /record/contacts/overlap: the conductances "
-                             "cannot be computed for another thermal case")
-    out = dataclasses.replace(rec)
+        raise RecordingError(f"{rec.path}: no /record/contacts/overlap: the conductances of "
+                             f"{why} are computed from the overlaps, and cannot be")
     # the law asked for, else the one the recording's DEM used, else YADE's default
-    out.conductance_law = case.law or _scene_thermal(rec).get("conductance_law", "yade")
+    law = case.law or _scene_thermal(rec).get("conductance_law", "yade")
+    if rec.wall_temperature is not None:
+        missing = [name for name, ok in (("root attribute 'wall_conductivity'",
+                                          rec.wall_conductivity is not None),
+                                         ("/record/wall/overlap", rec.has_wall_overlap)) if not ok]
+        if missing:
+            raise RecordingError(f"{rec.path}: no {' and no '.join(missing)}: the wall "
+                                 f"conductances of {why} are computed from them, and cannot be")
+        if law != "yade":
+            raise ValueError(f"conductance law {law!r}: it has no limit against a wall (a body "
+                             f"of infinite radius), and {rec.path} has a wall held at "
+                             f"{rec.wall_temperature} K: use the yade law")
+    out = dataclasses.replace(rec)
+    out.conductance_law = law
     if case.conductivity is not None:
         out.conductivity = np.full(rec.n, float(case.conductivity))
     if case.specific_heat is not None:

@@ -7,15 +7,20 @@ replay seconds per period).  Units: s.
 """
 from __future__ import annotations
 
-import h5py
 import numpy as np
+
+from .recording import open_hdf5
+
+
+class NoTiming(ValueError):
+    """Files without the measured seconds (the data contract makes them optional)."""
 
 
 def _attrs(path, names):
-    with h5py.File(path, "r") as f:
+    with open_hdf5(path) as f:
         missing = [n for n in names if n not in f.attrs]
         if missing:
-            raise ValueError(f"{path}: no timing attribute {', '.join(missing)} "
+            raise NoTiming(f"{path}: no timing attribute {', '.join(missing)} "
                              "(written by this project's YADE script and `extrapolate run`)")
         return {n: np.asarray(f.attrs[n]) for n in names}
 
@@ -34,7 +39,7 @@ def dem_seconds(path):
     """(until t0, the R recorded periods with their recorder, one plain
     period: the median of the reference periods), s, of the DEM that made
     a recording (drum.py's attributes), and R; NaN where not recorded."""
-    with h5py.File(path, "r") as f:
+    with open_hdf5(path) as f:
         a = f.attrs
         until = until_t0(a) if "seconds_until_t0" in a else float("nan")
         record = float(a["seconds_record"]) if "seconds_record" in a else float("nan")

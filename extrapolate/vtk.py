@@ -12,12 +12,12 @@ import contextlib
 import os
 from xml.sax.saxutils import quoteattr
 
-import h5py
 import numpy as np
 
 from .compare import load_series
 from .outputs import refuse_overwrite, replacing
 from .progress import Progress
+from .recording import open_hdf5
 
 
 def _array(name, values, components=1, fmt="%.9g"):
@@ -75,7 +75,7 @@ def export(path, outdir, name, radius=None, progress=True):
 
 
 def _radius(path):
-    with h5py.File(path, "r") as f:
+    with open_hdf5(path) as f:
         if "particles/radius" not in f:
             raise ValueError(f"{path}: no /particles/radius")
         return f["particles/radius"][:]

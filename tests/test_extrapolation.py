@@ -165,7 +165,7 @@ def test_sample_every_is_a_deprecated_alias(recording, tmp_path, capsys):
 
 def test_cli_errors_are_clear(tmp_path, capsys):
     assert main(["run", str(tmp_path / "nope.h5"), "-o", str(tmp_path / "x.h5")]) == 2
-    assert "not a readable HDF5" in capsys.readouterr().err
+    assert "nope.h5: no such file" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["run", "r.h5", "-o", "x.h5", "--sample-factor", "0"])
     assert ">= 1" in capsys.readouterr().err

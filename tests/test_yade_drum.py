@@ -246,6 +246,41 @@ def test_bad_input_refused_before_any_step(tmp_path, override, match):
     assert "[drum] settle" not in p.stdout and not out.exists()
 
 
+@pytest.mark.parametrize("bad,match", [
+    ("binary", "is not text"), ("folder", "is a folder"),
+    ("time.dt=1e-300", "a step far too small"), ("drum.segments=100000000", r"in [8, 10000]"),
+])
+def test_bad_scene_files_are_one_line(tmp_path, bad, match):
+    """A binary scene file, a folder, a step that makes 1e300 steps or 1e8
+    facets: one line and exit status 2 (were tracebacks, a crash or a run
+    that ate the memory)."""
+    (tmp_path / "binary").write_bytes(b"\x00\x01\xff\xfe")
+    (tmp_path / "folder").mkdir()
+    scene, extra = ((tmp_path / bad, []) if bad in ("binary", "folder") else (TINY, [bad]))
+    p = yade(DRUM, scene, tmp_path / "rec.h5", *extra, check=False, timeout=60)
+    assert p.returncode == 2 and match in p.stderr and "Traceback" not in p.stderr
+    assert "[drum] settle" not in p.stdout
+
+
+def test_a_full_disk_is_one_line_and_gives_the_space_back(tmp_path):
+    """The disk fills during the recording: exit 2, one line naming the
+    output and the space it needs, the partial file removed (it holds the
+    failed writes), an earlier recording as it was; no segfault."""
+    from test_careless import _small_disk
+    disk = _small_disk(tmp_path, "1200k")
+    try:
+        (disk / "rec.h5").write_bytes(b"an earlier recording")
+        p = yade(DRUM, TINY, disk / "rec.h5", "time.reference_periods=0", check=False)
+        assert p.returncode == 2, p.stderr[-3000:]
+        lines = [x for x in p.stderr.splitlines() if x.startswith(("[drum]", "Traceback"))]
+        assert len(lines) == 1 and "rec.h5: the disk is full" in lines[0], p.stderr[-3000:]
+        assert "needs about" in lines[0] and "rec.partial.h5 removed" in lines[0]
+        assert os.listdir(disk) == ["rec.h5"]
+        assert (disk / "rec.h5").read_bytes() == b"an earlier recording"
+    finally:
+        subprocess.run(["umount", str(disk)])
+
+
 def test_output_in_a_missing_folder_refused_before_any_step(tmp_path):
     out = tmp_path / "no" / "such" / "rec.h5"
     p = yade(DRUM, TINY, out, check=False, timeout=60)

@@ -2,6 +2,7 @@
 the shell against the analytic exponential, the tiny drum's energy balance
 and its recorded period replayed with the wall's rows."""
 import json
+import shutil
 
 import h5py
 import numpy as np
@@ -97,3 +98,15 @@ def test_the_heating_report_follows_the_dem(heated, tmp_path):
     np.testing.assert_allclose(dem["mean"][:2], e["mean"][:2], rtol=1e-13)   # the DEM's, to t1
     assert np.all(np.diff(e["mean"]) > 0) and np.all(np.diff(dem["mean"]) > 0)
     assert e["max_mean_error_K"] == pytest.approx(abs(e["mean"][2] - dem["mean"][2]))
+    # the data contract makes the DEM's timings optional: without them, no cost table
+    bare = tmp_path / "bare.h5"
+    shutil.copy(heated, bare)
+    with h5py.File(bare, "r+") as f:
+        for k in [k for k in f.attrs if k.startswith("seconds")]:
+            del f.attrs[k]
+    ext2 = tmp_path / "x2.h5"
+    run(bare, ext2, Settings(periods=4), progress=False)
+    assert main(["heating", str(bare), str(ext2), "--report", str(tmp_path / "h2.json")]) == 0
+    rep2 = json.load(open(tmp_path / "h2.json"))
+    assert rep2["series"]["extrapolated (none)"]["cost"] is None
+    assert rep2["series"]["extrapolated (none)"]["reach"] == e["reach"]

@@ -15,10 +15,12 @@
 # call for.  The recording is written crash-safely as OUT.partial.h5 and
 # renamed to OUT.h5 when complete: a run that dies leaves that file with
 # every complete sample and complete = false, and an earlier OUT.h5 as it was.
+import contextlib
 import json
 import math
 import operator
 import os
+import shutil
 import signal
 import sys
 import time
@@ -38,7 +40,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(sys.argv[0])), "
 from extrapolate import scene as scenes  # noqa: E402
 from extrapolate.conductance import conductance, wall_conductance  # noqa: E402
 from extrapolate.contacts import ContactFinder  # noqa: E402
-from extrapolate.outputs import OutputError, partial_name, refuse_overwrite  # noqa: E402
+from extrapolate.outputs import (OutputError, disk_full, partial_name, quiet_disk_full,  # noqa: E402
+                                 refuse_overwrite, size_text)
 from extrapolate.progress import Progress  # noqa: E402
 from extrapolate.recording import RecordingWriter  # noqa: E402
 from extrapolate.wall_contacts import ShellContacts  # noqa: E402
@@ -366,17 +369,34 @@ def temperatures(sids):
 # examples: they call the module-level functions below, which act on the
 # run's live objects in LIVE.
 
-LIVE = types.SimpleNamespace(bar=None, start=0, recorder=None, writer=None, sids=None, wall=None)
+LIVE = types.SimpleNamespace(bar=None, start=0, recorder=None, writer=None, sids=None, wall=None,
+                             disk_full=None)
 
 
 def show_progress():
     LIVE.bar.update(O.iter - LIVE.start)
 
 
+def writing(fn):
+    """A PyRunner command that writes to the recording: a full disk pauses
+    the DEM and is raised by run_phase, instead of YADE's traceback."""
+    def command():
+        try:
+            fn()
+        except (OSError, RuntimeError) as e:
+            if not disk_full(e):
+                raise
+            LIVE.disk_full = e
+            O.pause()
+    return command
+
+
+@writing
 def sample_contacts():
     LIVE.recorder.sample()
 
 
+@writing
 def record_position():
     LIVE.writer.add_position(O.time, positions(LIVE.sids))
 
@@ -388,6 +408,8 @@ def run_phase(phase, steps):
                                     lines=True, clock=lambda: f"t = {O.time:.4f} s"), O.iter
     if steps > 0:
         O.run(steps, True)
+    if LIVE.disk_full is not None:
+        raise LIVE.disk_full
 
 
 def load_scene(path, out, overrides, bed=""):
@@ -602,6 +624,29 @@ def snapshot(sc, sids, conduction):
     return inside(positions(sids), sc), temperatures(sids) if conduction else None
 
 
+def stop_on_full_disk(partial, out, sc, t0, base):
+    """The disk filled: the partial recording (unreadable where its last
+    writes failed) is removed to give the space back, one line says what
+    it needs, and the run ends with status 2, by os._exit: the HDF5 library
+    still holds the failed file and crashes freeing it."""
+    written = os.path.getsize(partial) if os.path.exists(partial) else 0
+    done = min(1.0, (O.time - t0) / (sc["derived"]["record_steps"] * sc["time"]["dt"]))
+    # at this pace from the file's size at t0 (`base`, bytes), with [t0, t1] whole
+    needs = (f"needs about {size_text(base + (written - base) / done)} for [t0, t1]"
+             if done >= 0.05 else "needs more for [t0, t1]")
+    with contextlib.suppress(OSError):
+        os.remove(partial)
+    folder = os.path.dirname(os.path.abspath(out))
+    # the removed file's space comes back when this process ends
+    free = shutil.disk_usage(folder).free + written
+    print(f"[drum] error: {out}: the disk is full (No space left on device) at t = "
+          f"{O.time:.4f} s: the recording had reached {size_text(written)} and {needs} "
+          f"(positions and temperatures of the reference periods on top); {folder} has {size_text(free)} free; {partial} removed, {out} is as it "
+          "was: free some space or write elsewhere", file=sys.stderr, flush=True)
+    sys.stdout.flush()
+    os._exit(2)
+
+
 def stop_on_sigterm(signum, frame):
     raise KeyboardInterrupt(f"signal {signum}")
 
@@ -617,10 +662,12 @@ def main():
         return
     LIVE.sids = sids
     T0 = until_t0(sc, sids)
+    t0 = O.time
     partial = partial_name(out)                  # renamed to `out` when complete
     writer = LIVE.writer = open_recording(partial, path, sc, sids, T0,
                                           time.monotonic() - wall_start, bed, loaded, seconds_bed)
-    ok, timing = False, {}
+    base = os.path.getsize(partial)
+    ok, timing, full = False, {}, []
     signal.signal(signal.SIGTERM, stop_on_sigterm)
     try:
         x1, T1 = record(sc, sids, writer, timing)
@@ -631,6 +678,10 @@ def main():
             x1 = inside(positions(sids), sc)
         reference_periods(sc, sids, writer, timing, x1, T1)
         ok = True
+    except (OSError, RuntimeError) as e:
+        if not disk_full(e):
+            raise
+        full.append(e)
     except (KeyboardInterrupt, BlewUp, RuntimeError) as e:
         # an error raised in a PyRunner reaches here as YADE's "PyRunner error."
         recorder = LIVE.recorder
@@ -640,12 +691,19 @@ def main():
         print(f"[drum] stopped ({why}): {partial} keeps every complete sample, complete = "
               f"false; {out} is as it was", file=sys.stderr, flush=True)
     finally:
-        if LIVE.recorder is not None and not ok:
+        if LIVE.recorder is not None and not ok and not full:
             try:
                 LIVE.recorder.flush()
             except Exception:
                 pass
-        writer.close(complete=ok, **{k: np.asarray(v) for k, v in timing.items()})
+        try:
+            writer.close(complete=ok, **{k: np.asarray(v) for k, v in timing.items()})
+        except (OSError, RuntimeError) as e:
+            if not disk_full(e):
+                raise
+            full.append(e)
+    if full:
+        stop_on_full_disk(partial, out, sc, t0, base)
     if not ok:
         print(f"[drum] wrote {partial} (INCOMPLETE)", flush=True)
         sys.exit(1)
@@ -654,4 +712,5 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    with quiet_disk_full():
+        main()

@@ -1,0 +1,410 @@
+"""Careless use of sweep, compare, heating, chains, thermal cases and walls.
+
+Each case is one a careless user hits: what an earlier run wrote stays
+byte for byte unless the new run succeeds whole; answers that would look
+right and are not are refused; a bad value or a full disk is one line and
+exit status 2, never a traceback.
+"""
+import hashlib
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from extrapolate import compare, scene, sweep, synthetic
+from extrapolate.cli import main
+from extrapolate.extrapolation import Settings
+from extrapolate.recording import RecordingError, read_recording
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+N = 120
+
+
+def digest(path):
+    return hashlib.sha256(open(path, "rb").read()).hexdigest()
+
+
+def tree(folder):
+    """{relative path: sha256} of every file under folder."""
+    out = {}
+    for d, _, files in os.walk(folder):
+        for name in files:
+            p = os.path.join(d, name)
+            out[os.path.relpath(p, folder)] = digest(p)
+    return out
+
+
+@pytest.fixture(scope="module")
+def pristine(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("careless")
+    synthetic.recording(folder / "rec.h5", n=N, samples=40, rng=1)
+    synthetic.recording(folder / "rec2.h5", n=N, samples=40, rng=2, periods=2)
+    synthetic.recording(folder / "wall.h5", n=N, samples=40, rng=1, wall_temperature=80.0)
+    return folder
+
+
+@pytest.fixture
+def files(pristine, tmp_path):
+    for p in pristine.iterdir():
+        shutil.copy(p, tmp_path / p.name)
+    return tmp_path
+
+
+def cli(*args):
+    return subprocess.run([sys.executable, "-m", "extrapolate", *map(str, args)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+
+
+# ------------------------------------------------------------------ sweeps
+
+def test_a_failing_sweep_leaves_the_earlier_one_whole(files, capsys):
+    """A later case that cannot run (299 temperatures for 120 particles) is
+    found before the first case runs: the earlier sweep's files and CSV
+    stay byte for byte, and nothing new (no hidden folder) is left."""
+    np.save(files / "ok.npy", np.full(N, 20.0))
+    np.save(files / "short.npy", np.full(N - 1, 20.0))
+    out = files / "sweep"
+    assert main(["sweep", str(files / "rec.h5"), "-o", str(out), "--periods", "5",
+                 "--initial", str(files / "ok.npy")]) == 0
+    before = tree(out)
+    assert main(["sweep", str(files / "rec.h5"), "-o", str(out), "--periods", "3",
+                 "--initial", str(files / "ok.npy"), str(files / "short.npy")]) == 2
+    assert "short.npy" in capsys.readouterr().err
+    assert tree(out) == before and sorted(os.listdir(out)) == sorted(before)
+
+
+def test_a_sweep_that_fails_while_running_replaces_nothing(files, monkeypatch):
+    """A case that fails in the middle of the sweep (here: the second run
+    raises) leaves the earlier files and CSV as they were, and no file of
+    the new sweep."""
+    out = files / "sweep"
+    assert main(["sweep", str(files / "rec.h5"), "-o", str(out), "--periods", "4",
+                 "--conductivity", "20", "50"]) == 0
+    before = tree(out)
+    calls = []
+    real = sweep.run
+
+    def failing(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 2:
+            raise OSError("the second case failed")
+        return real(*args, **kwargs)
+    monkeypatch.setattr(sweep, "run", failing)
+    assert main(["sweep", str(files / "rec.h5"), "-o", str(out), "--periods", "2",
+                 "--conductivity", "20", "50"]) == 2
+    assert len(calls) == 2 and tree(out) == before and sorted(os.listdir(out)) == sorted(before)
+
+
+def test_initial_fields_of_one_name_in_two_folders_get_two_files(files):
+    for d, T in (("a", 20.0), ("b", 30.0)):
+        os.makedirs(files / d)
+        np.save(files / d / "T.npy", np.full(N, T))
+    out = files / "sweep"
+    rows = sweep.sweep(files / "rec.h5", out, Settings(periods=2),
+                       sweep.cases(initial=[str(files / "a" / "T.npy"),
+                                            str(files / "b" / "T.npy")]), progress=None)
+    names = [r["file"] for r in rows]
+    assert len(set(names)) == 2
+    for name, T in zip(names, (20.0, 30.0)):
+        with h5py.File(out / name) as f:        # a uniform start stays uniform
+            np.testing.assert_allclose(f["/periods/temperature"][()], T, rtol=1e-12)
+    with pytest.raises(ValueError, match="given twice"):
+        sweep.sweep(files / "rec.h5", out, Settings(periods=2),
+                    sweep.cases(conductivity=[2.0, 2.0]), progress=None)
+
+
+def test_an_interrupted_parallel_sweep_leaves_no_partial_file(tmp_path):
+    """SIGTERM while two workers each write a case: no .part file, no
+    hidden folder, and the earlier sweep's files as they were."""
+    synthetic.recording(tmp_path / "big.h5", n=2000, samples=200, rng=3)
+    out = tmp_path / "sweep"
+    assert cli("sweep", tmp_path / "big.h5", "-o", out, "--periods", "1",
+               "--conductivity", "20", "50").returncode == 0
+    before = tree(out)
+    p = subprocess.Popen([sys.executable, "-m", "extrapolate", "sweep", str(tmp_path / "big.h5"),
+                          "-o", str(out), "--periods", "3000", "--conductivity", "20", "50",
+                          "--workers", "2"], cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:     # until both workers write their files
+        parts = [f for _, _, fs in os.walk(out) for f in fs if f.endswith(".part")]
+        if len(parts) >= 2:
+            break
+        time.sleep(0.05)
+    assert len(parts) >= 2
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 143 and "Traceback" not in err
+    assert tree(out) == before and sorted(os.listdir(out)) == sorted(before)
+
+
+def test_the_recorded_case_needs_no_overlaps(files):
+    """A sweep of the recording's own case replays its conductances: it
+    does not need the overlaps, and says so when asked for another case."""
+    with h5py.File(files / "rec.h5", "r+") as f:
+        del f["/record/contacts/overlap"]
+    rows = sweep.sweep(files / "rec.h5", files / "s", Settings(periods=2), sweep.cases(),
+                       progress=None)
+    assert [r["file"] for r in rows] == ["recorded.h5"]
+    with pytest.raises(RecordingError, match="thermal case other than the recording's"):
+        sweep.sweep(files / "rec.h5", files / "s", Settings(periods=2),
+                    sweep.cases(conductivity=[3.0]), progress=None)
+
+
+def test_an_output_folder_that_is_a_file_is_named(files, capsys):
+    assert main(["sweep", str(files / "rec.h5"), "-o", str(files / "rec2.h5"),
+                 "--conductivity", "1"]) == 2
+    assert "is a file: give a folder" in capsys.readouterr().err
+
+
+# ------------------------------------------------- answers that look right
+
+def test_a_recording_is_not_an_extrapolation(files, capsys):
+    """compare REC REC reported 0 % error: the second file must be an
+    extrapolation."""
+    x = read_recording(files / "rec.h5").x0
+    with h5py.File(files / "rec.h5", "r+") as f:     # give it a DEM reference
+        f["/reference/time"] = [f.attrs["t1"]]
+        f["/reference/temperature"] = f["/record/t1/temperature"][()][None]
+        f["/reference/position"] = x[None]
+    shutil.copy(files / "rec.h5", files / "copy.h5")
+    for other in ("rec.h5", "copy.h5"):
+        assert main(["compare", str(files / "rec.h5"), str(files / other), "--cells", "5"]) == 2
+        assert "not an extrapolation" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["/record/t0/temperature", "/record/t1/temperature"])
+def test_temperatures_are_absolute(files, name):
+    with h5py.File(files / "rec.h5", "r+") as f:
+        T = f[name][()]
+        T[7] = -990.0
+        f[name][...] = T
+    with pytest.raises(RecordingError, match=f"{name}: must be > 0 K, got -990.0 at index 7"):
+        read_recording(files / "rec.h5")
+
+
+def test_wall_and_initial_temperatures_are_absolute(files, capsys):
+    with h5py.File(files / "wall.h5", "r+") as f:
+        f.attrs["wall_temperature"] = -50.0
+    with pytest.raises(RecordingError, match="wall_temperature.*must be > 0 K"):
+        read_recording(files / "wall.h5")
+    np.save(files / "neg.npy", np.full(N, -500.0))
+    assert main(["run", str(files / "rec.h5"), "-o", str(files / "e.h5"), "--initial",
+                 str(files / "neg.npy"), "--quiet"]) == 2
+    assert "absolute, > 0 K; got -500.0 at index 0" in capsys.readouterr().err
+    assert not (files / "e.h5").exists()
+
+
+def _double_row(f, group, columns, k):
+    """Row k of `group` written twice (its copy right after it)."""
+    for c in columns:
+        d = f[f"{group}/{c}"]
+        a = d[()]
+        d.resize(len(a) + 1, axis=0)
+        d[...] = np.insert(a, k + 1, a[k])
+
+
+def test_a_pair_twice_in_one_sample_is_refused(files, capsys):
+    """The same pair twice at one sample doubled its conductance."""
+    with h5py.File(files / "rec.h5", "r+") as f:
+        k = len(f["/record/contacts/i"]) - 9
+        _double_row(f, "/record/contacts", ("sample", "i", "j", "conductance", "overlap"), k)
+    assert main(["run", str(files / "rec.h5"), "-o", str(files / "e.h5"), "--quiet"]) == 2
+    assert f"row {k + 1}: the pair" in capsys.readouterr().err
+    with h5py.File(files / "wall.h5", "r+") as f:
+        _double_row(f, "/record/wall", ("sample", "i", "conductance", "overlap"), 5)
+    with pytest.raises(RecordingError, match="/record/wall: row 6: particle .* twice"):
+        read_recording(files / "wall.h5").check_rows(chunk_rows=7)
+
+
+def test_unsorted_pairs_are_unique_too(files):
+    """Rows of a sample in any order: a repeat is found all the same, and
+    none is reported where there is none."""
+    from extrapolate.collisions import first_repeat
+    rng = np.random.default_rng(0)
+    sample = np.repeat(np.arange(50), 30)
+    i = rng.integers(0, 40, len(sample))
+    j = i + 1 + rng.integers(0, 40, len(sample))
+    key = sample * 10**6 + i * 1000 + j
+    _, first = np.unique(key, return_index=True)
+    keep = np.sort(first)                      # unique pairs per sample, shuffled order
+    assert first_repeat(sample[keep], i[keep], j[keep], 100) == -1
+    dup = np.insert(keep, 17, keep[3])         # row 17 repeats row 3 (same sample)
+    got = first_repeat(sample[dup], i[dup], j[dup], 100)
+    brute = next(k for k in range(len(dup)) if any(
+        (sample[dup[m]], i[dup[m]], j[dup[m]]) == (sample[dup[k]], i[dup[k]], j[dup[k]])
+        for m in range(k)))
+    assert got == brute
+
+
+def test_a_twin_of_another_system_is_refused_without_scenes(files):
+    """Neither file names a scene: a heated-wall twin, or one of other
+    particles, is still no yardstick of an adiabatic DEM."""
+    rec = read_recording(files / "rec.h5", rows=False)
+    for mutate, said in ((lambda f: f.attrs.update(wall_temperature=80.0), "wall_temperature"),
+                         (lambda f: f["/particles/radius"].__setitem__(0, 0.004),
+                          "/particles/radius"),
+                         (lambda f: f.attrs.update(dt=2e-4), "attribute dt")):
+        shutil.copy(files / "rec.h5", files / "twin.h5")
+        with h5py.File(files / "twin.h5", "r+") as f:
+            f.attrs["recording_id"] = "another run"
+            mutate(f)
+            with pytest.raises(compare.CompareError, match=f"not a twin.*{said}"):
+                compare.check_twin(f, files / "twin.h5", rec)
+    with h5py.File(files / "rec2.h5", "r") as f:          # the same system, another run
+        compare.check_twin(f, files / "rec2.h5", rec)
+
+
+def test_tables_with_the_chain_none_are_refused(files, capsys):
+    assert main(["run", str(files / "rec2.h5"), "-o", str(files / "e.h5"), "--tables", "2",
+                 "--chain", "none", "--quiet"]) == 2
+    assert "chain none" in capsys.readouterr().err and not (files / "e.h5").exists()
+
+
+def test_scenes_with_absurd_steps_or_facets_are_refused(tmp_path):
+    path = os.path.join(ROOT, "scenes", "tiny.toml")
+    with pytest.raises(scene.SceneError, match="time.dt = 1e-300 s makes the run"):
+        scene.load(path, {"time.dt": 1e-300})
+    with pytest.raises(scene.SceneError, match=r"drum.segments = 100000000 .* in \[8, 10000\]"):
+        scene.load(path, {"drum.segments": 10**8})
+    (tmp_path / "bin.toml").write_bytes(b"\x00\x01\xff\xfe")
+    with pytest.raises(scene.SceneError, match="is not text"):
+        scene.load(tmp_path / "bin.toml")
+    with pytest.raises(scene.SceneError, match="is a folder"):
+        scene.load(tmp_path)
+
+
+# ---------------------------------------------------------------- crashes
+
+@pytest.mark.parametrize("option,value,said", [
+    ("--cache", "inf", "--cache: must be a finite size"),
+    ("--chain-seed", str(2**70), "--chain-seed: must be a whole number from 0"),
+    ("--chain-seed", "-1", "--chain-seed: must be a whole number from 0"),
+    ("--periods", "-3", "--periods: must be a whole number from 0 to"),
+    ("--max-duration", str(10**23), "--max-duration: must be a whole number from 1 to"),
+    ("--periods", "1.5", "--periods: must be a whole number, got '1.5'"),
+])
+def test_bad_numbers_are_one_line(files, capsys, option, value, said):
+    with pytest.raises(SystemExit) as e:
+        main(["run", str(files / "rec.h5"), "-o", str(files / "e.h5"), option, value])
+    assert e.value.code == 2 and said in capsys.readouterr().err
+
+
+def test_a_twin_that_shares_no_boundary_is_named(tmp_path):
+    """A twin whose reference times match none of the recording's (it
+    raised IndexError)."""
+    from test_compare import _other, _reference
+    x, T, _, _ = _reference(tmp_path / "rec.h5")
+    _reference(tmp_path / "twin.h5", rng=1)
+    _other(tmp_path / "ext.h5", x, T)
+    with h5py.File(tmp_path / "twin.h5", "r+") as f:
+        f["/reference/time"][...] = f["/reference/time"][()] + 0.123
+    with pytest.raises(compare.CompareError, match="none of its 5 boundaries"):
+        compare.compare(tmp_path / "rec.h5", {"extrapolated": tmp_path / "ext.h5",
+                                              "twin": tmp_path / "twin.h5"}, cells=10)
+
+
+def test_ctrl_c_while_loading_is_one_line():
+    """Ctrl-C in the first moments of a command (numpy, h5py and numba
+    still loading): exit status 130, no traceback."""
+    for delay in (0.05, 0.2):
+        p = subprocess.Popen([sys.executable, "-m", "extrapolate", "run", "x.h5", "-o", "y.h5"],
+                             cwd=ROOT, stderr=subprocess.PIPE, text=True)
+        time.sleep(delay)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+        assert p.returncode in (130, 2) and "Traceback" not in err, err
+
+
+def _small_disk(tmp_path, size):
+    """A tmpfs of `size` mounted in tmp_path (root only), or skip."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}",
+                                            "tmpfs", str(disk)]).returncode:
+        pytest.skip("needs root to mount a small disk")
+    return disk
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    disk = _small_disk(tmp_path, "600k")
+    yield disk
+    subprocess.run(["umount", str(disk)])
+
+
+def test_a_full_disk_is_one_line(files, small_disk):
+    """extrapolate run onto a disk that fills while it writes: exit 2, one
+    line naming the file (no traceback, no segfault), the earlier output
+    kept, no temporary file left."""
+    synthetic.recording(files / "big.h5", n=1500, samples=40, rng=4)
+    (small_disk / "e.h5").write_bytes(b"earlier")
+    r = cli("run", files / "big.h5", "-o", small_disk / "e.h5", "--periods", "3", "--quiet")
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "e.h5: the disk is full" in lines[0], r.stderr
+    assert "collision tables" in lines[0]
+    assert os.listdir(small_disk) == ["e.h5"] and (small_disk / "e.h5").read_bytes() == b"earlier"
+    r = cli("compare", files / "rec.h5", files / "rec2.h5", "--report", small_disk / "r.json")
+    assert "Traceback" not in r.stderr
+
+
+# --------------------------------------------------------------- messages
+
+DIES_AFTER_T1 = """
+import os, sys, numpy as np
+from extrapolate.recording import RecordingWriter
+n = 50
+x = np.random.default_rng(0).uniform(0, 0.1, (n, 3))
+w = RecordingWriter(sys.argv[1], {"radius": np.full(n, 0.005), "mass": np.full(n, 1e-3),
+                                  "heat_capacity": np.full(n, 0.84),
+                                  "conductivity": np.full(n, 2.0)},
+                    {"dt": 1e-4, "t0": 1.0, "t1": 1.0001, "sample_every": 1}, x,
+                    np.full(n, 20.0), reference=True)
+w.add_samples(np.array([1.0]), np.array([0]), np.array([0]), np.array([1]), np.array([0.1]),
+              np.array([0.0]))
+w.set_t1(x, np.full(n, 20.0))
+for k in range(3):
+    w.add_reference(1.0001 * (k + 1), x, np.full(n, 20.0 - k))
+os._exit(0)                      # dies like a killed DEM: the file is never closed
+"""
+
+
+def test_a_partial_recording_is_readable_by_every_command(tmp_path):
+    """A DEM killed after t1 leaves OUT.partial.h5 with HDF5's write flag
+    set: vtk and compare --twin read it (they failed with "file is already
+    open for write"), and run says it died after t1."""
+    part = tmp_path / "rec.partial.h5"
+    subprocess.run([sys.executable, "-c", DIES_AFTER_T1, str(part)], cwd=ROOT, check=True)
+    r = cli("vtk", part, tmp_path / "vtk", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert len([f for f in os.listdir(tmp_path / "vtk") if f.endswith(".vtp")]) == 3
+    r = cli("run", part, "-o", tmp_path / "e.h5", "--quiet")
+    assert r.returncode == 2 and "stopped after t1, during its reference periods" in r.stderr
+    assert len(compare.load_series(part).time) == 3          # what compare --twin reads
+
+
+def test_messages_name_what_to_change(files, capsys):
+    assert main(["run", str(files / "wall.h5"), "-o", str(files / "e.h5"), "--law", "kern",
+                 "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "conductance law 'kern': it has no limit against a wall" in err
+    assert "/record/wall/the" not in err
+    with h5py.File(files / "wall.h5", "r+") as f:
+        del f["/record/wall/overlap"]
+    assert main(["run", str(files / "wall.h5"), "-o", str(files / "e.h5"), "--conductivity",
+                 "3", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "no /record/wall/overlap" in err and "/record/contacts/overlap" not in err
+    with h5py.File(files / "rec.h5", "r+") as f:
+        d = f["/particles/conductivity"]
+        d[3] = -1.0
+    with pytest.raises(RecordingError, match=r"must be >= 0 W/\(m K\), got -1.0 at index 3"):
+        read_recording(files / "rec.h5")
+    assert main(["run", str(files), "-o", str(files / "e.h5")]) == 2
+    assert "a folder, not an HDF5 file" in capsys.readouterr().err
