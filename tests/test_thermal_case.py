@@ -104,7 +104,7 @@ def test_initial_fields():
 
 
 def test_initial_from_a_file(rec, tmp_path):
-    T0 = np.linspace(0.0, 50.0, N)
+    T0 = np.linspace(1.0, 50.0, N)      # K, absolute
     np.save(tmp_path / "t0.npy", T0)
     run(rec, tmp_path / "f.h5", Settings(periods=1, case=ThermalCase(
         initial=str(tmp_path / "t0.npy"), conductivity=0.0)), progress=False)
