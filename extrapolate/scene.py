@@ -18,6 +18,11 @@ from .conductance import LAWS, conductance, wall_conductance
 
 EFFECTS = ("gravity", "rotation", "rolling_resistance", "conduction", "wall_conduction")
 
+#: the contact laws: Hertz-Mindlin with restitution (YADE's
+#: Law2_ScGeom_MindlinPhys_Mindlin), or linear elastic-frictional
+#: (Law2_ScGeom_FrictPhys_CundallStrack: normal stiffness from young and the
+#: radii, shear stiffness = poisson x normal, no damping: elastic collisions)
+CONTACT_LAWS = ("hertz_mindlin", "linear")
 #: every key: section -> key -> (type, unit, allowed values or None): a
 #: bound "> 0", ">= 1", an interval "(-1, 0.5)" (brackets inclusive), or
 #: a tuple of choices
@@ -38,6 +43,7 @@ SCHEMA = {
         "restitution": (float, "", "(0, 1]"),
         "conductivity": (float, "W/(m K)", "> 0"),
         "specific_heat": (float, "J/(kg K)", "> 0"),
+        "contact_law": (str, "", CONTACT_LAWS),
     },
     "wall": {
         "friction": (float, "", ">= 0"),
@@ -107,6 +113,10 @@ def _allowed_text(spec, unit):
 #: whole bed at thermal.cold_temperature ("uniform": a bed heated through the shell)
 DEFAULTS = {"time.perturbation": 0.0, "time.perturb_at": "t0", "time.twin": 0,
             "time.recorded_periods": 1, "thermal.initial": "halves"}
+#: keys a scene may leave out and that then stay out (so that the scenes,
+#: recordings and saved beds made before the key existed keep their text),
+#: with the value they stand for: read them with :func:`key_value`
+OPTIONAL = {"particles.contact_law": "hertz_mindlin"}
 #: keys needed only by an effect: the shell's temperature (K) and
 #: conductivity (W/(m K)) by wall_conduction (the end caps stay adiabatic)
 BY_EFFECT = {"wall.temperature": "wall_conduction", "wall.conductivity": "wall_conduction"}
@@ -129,6 +139,13 @@ MAX_RELATIVE_OVERLAP = 0.05
 #: lattice spacing of the initial fill, in diameters
 FILL_SPACING = 1.05
 GRAVITY = 9.81   # m/s^2
+
+
+def key_value(scene, name):
+    """The value of the key `name` ("section.key") of a validated scene,
+    OPTIONAL's where the scene leaves it out."""
+    section, key = name.split(".")
+    return scene[section].get(key, OPTIONAL.get(name))
 
 
 class SceneError(ValueError):
@@ -196,7 +213,8 @@ def validate(scene):
                 raise SceneError(f"unknown scene key {section}.{key}")
         for key, (typ, unit, ok) in keys.items():
             effect = BY_EFFECT.get(f"{section}.{key}")
-            if key not in got and effect is not None and effect not in scene["scene"]["effects"]:
+            if key not in got and (f"{section}.{key}" in OPTIONAL or (
+                    effect is not None and effect not in scene["scene"]["effects"])):
                 continue
             if key not in got:
                 raise SceneError(f"missing scene key {section}.{key}"
@@ -224,6 +242,9 @@ def validate(scene):
             raise SceneError(f"thermal.conductance_law = "
                              f"{scene['thermal']['conductance_law']!r} has no limit against a "
                              "wall (a body of infinite radius): wall_conduction needs 'yade'")
+    if key_value(scene, "particles.contact_law") == "linear" and "rolling_resistance" in effects:
+        raise SceneError("the effect rolling_resistance is the Hertz-Mindlin law's rolling "
+                         "moment: particles.contact_law = 'linear' has none")
     if "rotation" in effects and scene["time"]["spin_up"] < 1:
         raise SceneError("time.spin_up must be at least 1 rotation before the recorded "
                          f"period starts, got {scene['time']['spin_up']}")

@@ -187,6 +187,25 @@ def test_extrapolation_of_a_yade_recording(tiny, tmp_path):
     assert attrs["energy_relative_drift"] < 1e-12
 
 
+def test_the_linear_contact_law(tmp_path):
+    """particles.contact_law = "linear": YADE runs Cundall-Strack's law (its
+    contacts are the overlapping pairs, checked by the recorder at every
+    flush), and the recorded period replays YADE's T(t1); rolling
+    resistance, a Hertz-Mindlin moment, is refused with it."""
+    out = tmp_path / "lin.h5"
+    yade(DRUM, TINY, out, "particles.contact_law=\"linear\"",
+         'scene.effects=["gravity", "rotation", "conduction"]', "drum.rotation_period=0.2",
+         "time.settle=0.02", "time.reference_periods=0")
+    with h5py.File(out) as f:
+        got = json.loads(f.attrs["engines"])
+    assert got["contact_law"] == "Law2_ScGeom_FrictPhys_CundallStrack"
+    attrs = run(out, tmp_path / "x.h5", Settings(periods=1, scheme="dem"), progress=False)
+    assert attrs["recorded_period_max_error"] < 1e-9
+    p = yade(DRUM, TINY, tmp_path / "no.h5", "particles.contact_law=\"linear\"", check=False,
+             timeout=60)
+    assert p.returncode == 2 and "has none" in p.stderr
+
+
 EFFECT_CASES = {
     "everything": ["gravity", "rotation", "rolling_resistance", "conduction"],
     "no conduction": ["gravity", "rotation", "rolling_resistance"],
@@ -223,6 +242,7 @@ def test_each_effect_gets_exactly_its_engines(tmp_path, case):
     with h5py.File(out) as f:
         assert ("/record/wall/i" in f) == ("wall_temperature" in f.attrs) == walled
     assert got["gravity"] == ([0, -9.81, 0] if "gravity" in effects else [0, 0, 0])
+    assert got["contact_law"] == "Law2_ScGeom_MindlinPhys_Mindlin"
     assert got["rolling_moment"] == ("rolling_resistance" in effects)
     assert got["rolling_eta"] == (0.002 if "rolling_resistance" in effects else 0.0)
     if "conduction" in effects:

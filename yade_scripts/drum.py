@@ -30,7 +30,8 @@ import types
 import numpy as np
 from yade import (O, FlowEngine, ForceResetter, FrictMat, InsertionSortCollider, InteractionLoop,
                   Bo1_Facet_Aabb, Bo1_Sphere_Aabb, Ig2_Facet_Sphere_ScGeom, Ig2_Sphere_Sphere_ScGeom,
-                  Ip2_FrictMat_FrictMat_MindlinPhys, Law2_ScGeom_MindlinPhys_Mindlin, MatchMaker,
+                  Ip2_FrictMat_FrictMat_FrictPhys, Ip2_FrictMat_FrictMat_MindlinPhys,
+                  Law2_ScGeom_FrictPhys_CundallStrack, Law2_ScGeom_MindlinPhys_Mindlin, MatchMaker,
                   NewtonIntegrator, PyRunner, RotationEngine, ThermalEngine, ThermalState, Vector3, geom,
                   utils)
 
@@ -80,6 +81,26 @@ def arguments():
 
 # ---------------------------------------------------------------- the scene
 
+def contact_law(sc, pmat, wmat):
+    """([Ip2 functor], [Law2 functor]) of the scene's contact law: Hertz-Mindlin
+    with restitution (and rolling moments with rolling_resistance), or the
+    linear elastic-frictional law (Cundall-Strack: no damping, no rolling)."""
+    p, w = sc["particles"], sc["wall"]
+    match = lambda a, b: MatchMaker(matches=((pmat, pmat, a), (pmat, wmat, b)))  # noqa: E731
+    friction = match(math.atan(p["friction"]), math.atan(w["friction"]))
+    if scenes.key_value(sc, "particles.contact_law") == "linear":
+        return [Ip2_FrictMat_FrictMat_FrictPhys(frictAngle=friction)], [
+            Law2_ScGeom_FrictPhys_CundallStrack()]
+    rolling = "rolling_resistance" in sc["scene"]["effects"]
+    ip2 = Ip2_FrictMat_FrictMat_MindlinPhys(
+        en=match(p["restitution"], w["restitution"]), es=match(p["restitution"], w["restitution"]),
+        frictAngle=friction)
+    if rolling:
+        ip2.eta = p["rolling_friction"]
+        ip2.krot = scenes.rolling_stiffness(sc)
+    return [ip2], [Law2_ScGeom_MindlinPhys_Mindlin(includeMoment=rolling)]
+
+
 def build(sc):
     """Bodies and engines; returns (facet ids, sphere ids)."""
     p, w, d, th = sc["particles"], sc["wall"], sc["drum"], sc["thermal"]
@@ -104,19 +125,11 @@ def build(sc):
             b.state.mass, b.state.inertia, b.state.pos = st.mass, st.inertia, st.pos
     sids = O.bodies.append(spheres)
 
-    match = lambda a, b: MatchMaker(matches=((pmat, pmat, a), (pmat, wmat, b)))  # noqa: E731
-    rolling = "rolling_resistance" in effects
-    ip2 = Ip2_FrictMat_FrictMat_MindlinPhys(
-        en=match(p["restitution"], w["restitution"]), es=match(p["restitution"], w["restitution"]),
-        frictAngle=match(math.atan(p["friction"]), math.atan(w["friction"])))
-    if rolling:
-        ip2.eta = p["rolling_friction"]
-        ip2.krot = scenes.rolling_stiffness(sc)
     engines = [
         ForceResetter(),
         InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()], label="collider"),
-        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom()], [ip2],
-                        [Law2_ScGeom_MindlinPhys_Mindlin(includeMoment=rolling)]),
+        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom()],
+                        *contact_law(sc, pmat, wmat)),
     ]
     if conduction:
         engines += [
@@ -152,8 +165,9 @@ def engine_settings():
             out["gravity"] = list(e.gravity)
         elif name == "InteractionLoop":
             law, ip2 = e.lawDispatcher.functors[0], e.physDispatcher.functors[0]
-            out["rolling_moment"] = bool(law.includeMoment)
-            out["rolling_eta"] = float(ip2.eta)
+            out["contact_law"] = type(law).__name__
+            out["rolling_moment"] = bool(getattr(law, "includeMoment", False))
+            out["rolling_eta"] = float(getattr(ip2, "eta", 0.0))
         elif name == "ThermalEngine":
             out["thermal"] = {k: bool(getattr(e, k)) for k in THERMAL_SWITCHES}
             out["thermal"]["ompThreads"] = int(e.ompThreads)
