@@ -1,14 +1,15 @@
-"""Command line: ``python3 -m extrapolate run|compare|heating|study|sweep|vtk ...``."""
+"""Command line: ``python3 -m extrapolate run|compare|heating|study|sweep|check|vtk ...``."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
 
 import numpy as np
 
-from . import chain as chains, compare, heating, outputs, study, sweep, vtk
+from . import chain as chains, compare, heating, outputs, study, sweep, trust, vtk
 from .extrapolation import Settings, run
 from .recording import RecordingError
 from .conductance import LAWS
@@ -238,6 +239,20 @@ def parser():
                          "(needs python3-distributed; its workers need this package, the "
                          "recording and OUTDIR at the same paths)")
 
+    ck = sub.add_parser("check", help="whether the extrapolation of a recording can be trusted",
+                        description="Two checks of what the extrapolation assumes, from the "
+                                    "recording alone (docs/trust.md): a field of the recorded "
+                                    "window moved by the pairing decays as the DEM's own "
+                                    "(wrap: needs time.recorded_periods >= 2), and the DEM's "
+                                    "fields after t1 decay through the recorded periods as "
+                                    "through the DEM's own flow (reference: needs a few "
+                                    "reference periods, no twins). Prints the bias of each, "
+                                    "with its standard error, and the verdict.")
+    ck.add_argument("recording", help="recording HDF5 file (with the DEM's temperatures)")
+    ck.add_argument("--scheme", choices=SCHEMES, default=D.scheme,
+                    help="replay scheme (default %(default)s)")
+    ck.add_argument("--json", action="store_true", help="print the result as JSON")
+
     v = sub.add_parser("vtk", help="ParaView files of every period boundary",
                        description="Write one .vtp per period boundary (positions in m, "
                                    "temperature in K, radius in m) and a .pvd time series.")
@@ -323,6 +338,14 @@ def _command(args):
                            args.workers, progress=lambda m: print(m, file=sys.stderr),
                            scheduler=args.scheduler)
         print(f"wrote {len(rows)} extrapolations and sweep.csv in {args.outdir}")
+        return 0
+    if args.command == "check":
+        out = trust.check(args.recording, args.scheme)
+        if args.json:
+            print(json.dumps({k: (dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v)
+                              for k, v in out.items()}, indent=1))
+        else:
+            print(out["verdict"])
         return 0
     if args.command == "vtk":
         name = args.name or os.path.splitext(os.path.basename(args.file))[0]

@@ -1,0 +1,82 @@
+"""The trust checks: exact where the answer is known (a rigid bed whose
+reference is its own table replayed), and a known bias found."""
+import numpy as np
+import pytest
+
+from extrapolate import trust
+from extrapolate.cli import main
+from extrapolate.collisions import build_table, max_slots_for
+from extrapolate.recording import RecordingWriter
+from extrapolate.replay import replay
+
+N, S, DT = 64, 30, 1e-3
+
+
+def rigid(path, reference_factor=1.0, recorded=1, P=8):
+    """A bed that does not move (the pairing is the identity): every
+    neighbour pair touches at every sample; the reference periods are its
+    own table replayed again and again, with the conductances times
+    `reference_factor` (1: the flow after t1 is the recorded one)."""
+    g = np.arange(4) * 0.0101
+    x = np.array([(a, b, c) for a in g for b in g for c in g], float)
+    assert len(x) == N
+    d = np.linalg.norm(x[:, None] - x[None], axis=2)
+    i, j = np.nonzero(np.triu(d < 0.0102, 1))
+    C = np.full(N, 0.5)
+    T0 = np.where(x[:, 0] < 0.015, 30.0, 10.0)
+    samples = S * recorded
+    sample = np.repeat(np.arange(samples), len(i))
+    ii, jj = np.tile(i, samples), np.tile(j, samples)
+    h = np.full(len(ii), 0.2)
+
+    def table(factor, s):
+        keep = sample < s
+        return build_table(sample[keep], ii[keep], jj[keep], factor * h[keep],
+                           max_slots=max_slots_for(10, 1))
+
+    T1 = replay(T0, C, table(1.0, samples), DT, "exact")[0]
+    w = RecordingWriter(path, {"radius": np.full(N, 0.005), "mass": C / 840,
+                               "heat_capacity": C, "conductivity": np.full(N, 2.0)},
+                        {"dt": DT, "t0": 1.0, "t1": 1.0 + samples * DT, "sample_every": 1,
+                         "recorded_periods": recorded}, x, T0, reference=True)
+    w.add_samples(1.0 + np.arange(samples) * DT, sample, ii, jj, h, np.zeros(len(h)))
+    T = T0
+    for r in range(1, recorded):
+        T = replay(T, C, table(1.0, S), DT, "exact")[0]
+        w.add_boundary(1.0 + r * S * DT, x, T)
+    w.set_t1(x, T1)
+    T, one = T1, table(reference_factor, S)
+    for k in range(P + 1):
+        w.add_reference(1.0 + (samples + k * S) * DT, x, T)
+        T = replay(T, C, one, DT, "exact")[0]
+    w.close()
+
+
+def test_a_bed_that_repeats_its_period_has_no_bias(tmp_path):
+    """Rigid bed, reference = the recorded table replayed: both checks
+    find no bias, to round-off."""
+    rigid(tmp_path / "rec.h5", recorded=2)
+    out = trust.check(tmp_path / "rec.h5")
+    for b in (out["wrap"], out["reference"]):
+        assert abs(b.bias) < 1e-12 and b.verdict() == "consistent"
+    assert out["reference"].count == 8
+
+
+@pytest.mark.parametrize("factor,said", [(0.5, "faster"), (2.0, "slower")])
+def test_a_flow_that_conducts_otherwise_is_found(tmp_path, factor, said):
+    """The flow after t1 conducting half (twice) as much as the recorded
+    periods: the reference check says the extrapolation heats early
+    (late), with the decays' ratio close to 1 / factor."""
+    rigid(tmp_path / "rec.h5", reference_factor=factor)
+    b = trust.check(tmp_path / "rec.h5")["reference"]
+    assert b.verdict() == said
+    assert b.replayed / b.own == pytest.approx(1 / factor, rel=0.1)
+
+
+def test_the_command_prints_its_verdict(tmp_path, capsys):
+    rigid(tmp_path / "rec.h5", reference_factor=0.5)
+    assert main(["check", str(tmp_path / "rec.h5")]) == 0
+    assert "heats early" in capsys.readouterr().out
+    rigid(tmp_path / "short.h5", P=1)
+    assert main(["check", str(tmp_path / "short.h5")]) == 0
+    assert "no reference periods" in capsys.readouterr().out
