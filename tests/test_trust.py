@@ -53,13 +53,13 @@ def rigid(path, reference_factor=1.0, recorded=1, P=8):
 
 
 def test_a_bed_that_repeats_its_period_has_no_bias(tmp_path):
-    """Rigid bed, reference = the recorded table replayed: both checks
-    find no bias, to round-off."""
-    rigid(tmp_path / "rec.h5", recorded=2)
-    out = trust.check(tmp_path / "rec.h5")
-    for b in (out["wrap"], out["reference"]):
-        assert abs(b.bias) < 1e-12 and b.verdict() == "consistent"
-    assert out["reference"].count == 8
+    """Rigid bed, reference = the recorded table replayed: no bias, to
+    round-off, with one recorded period or two."""
+    for R in (1, 2):
+        rigid(tmp_path / f"rec{R}.h5", recorded=R)
+        b = trust.check(tmp_path / f"rec{R}.h5")["reference"]
+        assert abs(b.bias) < 1e-12 and b.error < 1e-12 and b.verdict() == "consistent"
+        assert b.count == 8
 
 
 @pytest.mark.parametrize("factor,said", [(0.5, "faster"), (2.0, "slower")])
@@ -77,6 +77,6 @@ def test_the_command_prints_its_verdict(tmp_path, capsys):
     rigid(tmp_path / "rec.h5", reference_factor=0.5)
     assert main(["check", str(tmp_path / "rec.h5")]) == 0
     assert "heats early" in capsys.readouterr().out
-    rigid(tmp_path / "short.h5", P=1)
-    assert main(["check", str(tmp_path / "short.h5")]) == 0
-    assert "no reference periods" in capsys.readouterr().out
+    rigid(tmp_path / "short.h5", P=3)
+    assert main(["check", str(tmp_path / "short.h5")]) == 2
+    assert "3 reference periods: the check needs at least 6" in capsys.readouterr().err
