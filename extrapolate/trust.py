@@ -9,11 +9,11 @@ t1 + k tau (a few reference periods of plain DEM, no twins), paired onto
 the start of every recorded period and replayed through it, against the
 DEM's own next period from that field.  The observable is the bed's
 temperature variance (heat-capacity weighted): the log of its ratio over
-one period is the period's decay.  A replayed decay faster than the DEM's
-(bias > 0) says that the extrapolation heats early, slower that it heats
-late; the bias is relative, (replayed / own - 1), with its standard error
-from the spread over the fields.  What it found on which drums, and how
-many reference periods resolve how much: docs/trust.md.
+one period is the period's decay.  The bias is relative, (replayed / own
+- 1), with its standard error from the spread over the fields.  A bias
+says that the assumption does not hold; it does not say by how much, nor
+in which direction, the extrapolation's heating times are off (measured:
+docs/trust.md).
 """
 from __future__ import annotations
 
@@ -152,12 +152,17 @@ def check(recording, scheme_name="exact", max_reference=None):
 
 
 def verdict(b):
-    """One line: what the check says of the extrapolation's heating."""
-    return (f"the DEM's fields after t1, through the recorded periods, decay {b.bias:+.1%} "
-            f"+- {b.error:.1%} against the DEM's own ({b.count} reference periods): " + {
-                "faster": "faster: the extrapolation heats early, by about "
-                          f"{b.bias / (1 + b.bias):.0%} of the time or more",
-                "slower": "slower: the extrapolation heats late, by about "
-                          f"{-b.bias / (1 + b.bias):.0%} of the time or more",
-                "consistent": f"no bias found (within {TOLERANCE:.0%})",
+    """One line: whether the extrapolation's assumption holds on this drum."""
+    return (f"the DEM's fields after t1, replayed through the recorded periods, decay "
+            f"{b.bias:+.1%} +- {b.error:.1%} against the DEM's own next period ({b.count} "
+            "reference periods): " + {
+                "faster": "the recorded periods conduct faster than the flow after them: "
+                          "the extrapolation's assumption does not hold here, and its heating "
+                          "times can be off by more than that, early or late: check them "
+                          "against twins",
+                "slower": "the recorded periods conduct slower than the flow after them: "
+                          "the extrapolation's assumption does not hold here, and its heating "
+                          "times can be off by more than that, early or late: check them "
+                          "against twins",
+                "consistent": f"the assumption holds to within {TOLERANCE:.0%}",
                 "undecided": "not resolved: more reference periods would tell"}[b.verdict()])

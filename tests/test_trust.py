@@ -65,8 +65,8 @@ def test_a_bed_that_repeats_its_period_has_no_bias(tmp_path):
 @pytest.mark.parametrize("factor,said", [(0.5, "faster"), (2.0, "slower")])
 def test_a_flow_that_conducts_otherwise_is_found(tmp_path, factor, said):
     """The flow after t1 conducting half (twice) as much as the recorded
-    periods: the reference check says the extrapolation heats early
-    (late), with the decays' ratio close to 1 / factor."""
+    periods: the check finds the recorded periods faster (slower), with
+    the decays' ratio close to 1 / factor."""
     rigid(tmp_path / "rec.h5", reference_factor=factor)
     b = trust.check(tmp_path / "rec.h5")["reference"]
     assert b.verdict() == said
@@ -76,7 +76,7 @@ def test_a_flow_that_conducts_otherwise_is_found(tmp_path, factor, said):
 def test_the_command_prints_its_verdict(tmp_path, capsys):
     rigid(tmp_path / "rec.h5", reference_factor=0.5)
     assert main(["check", str(tmp_path / "rec.h5")]) == 0
-    assert "heats early" in capsys.readouterr().out
+    assert "conduct faster than the flow after them" in capsys.readouterr().out
     rigid(tmp_path / "short.h5", P=3)
     assert main(["check", str(tmp_path / "short.h5")]) == 2
     assert "3 reference periods: the check needs at least 6" in capsys.readouterr().err
