@@ -168,7 +168,7 @@ def test_cli_errors_are_clear(tmp_path, capsys):
     assert "nope.h5: no such file" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["run", "r.h5", "-o", "x.h5", "--sample-factor", "0"])
-    assert ">= 1" in capsys.readouterr().err
+    assert "--sample-factor: must be a whole number from 1 to" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["run", "r.h5", "-o", "x.h5", "--cache", "-1"])
     assert "size in GiB >= 0" in capsys.readouterr().err
