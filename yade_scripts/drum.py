@@ -638,6 +638,18 @@ def snapshot(sc, sids, conduction):
     return inside(positions(sids), sc), temperatures(sids) if conduction else None
 
 
+def report_stop(e, partial, out):
+    """One line for a run stopped by Ctrl-C, SIGTERM, an unstable DEM or an
+    error in a PyRunner (YADE's "PyRunner error."; ours are named by the
+    recorder), with the traceback of an error that is not ours."""
+    recorder = LIVE.recorder
+    why = recorder.failure if recorder is not None and recorder.failure else e
+    if isinstance(e, RuntimeError) and not isinstance(e, BlewUp) and why is e:
+        traceback.print_exc()                # not one of ours: show where
+    print(f"[drum] stopped ({why}): {partial} keeps every complete sample, complete = "
+          f"false; {out} is as it was", file=sys.stderr, flush=True)
+
+
 def stop_on_full_disk(partial, out, sc, t0, base):
     """The disk filled: the partial recording (unreadable where its last
     writes failed) is removed to give the space back, one line says what
@@ -692,18 +704,13 @@ def main():
             x1 = inside(positions(sids), sc)
         reference_periods(sc, sids, writer, timing, x1, T1)
         ok = True
-    except (OSError, RuntimeError) as e:
-        if not disk_full(e):
+    except (KeyboardInterrupt, OSError, RuntimeError) as e:
+        if disk_full(e):
+            full.append(e)
+        elif isinstance(e, OSError):
             raise
-        full.append(e)
-    except (KeyboardInterrupt, BlewUp, RuntimeError) as e:
-        # an error raised in a PyRunner reaches here as YADE's "PyRunner error."
-        recorder = LIVE.recorder
-        why = recorder.failure if recorder is not None and recorder.failure else e
-        if isinstance(e, RuntimeError) and not isinstance(e, BlewUp) and why is e:
-            traceback.print_exc()                # not one of ours: show where
-        print(f"[drum] stopped ({why}): {partial} keeps every complete sample, complete = "
-              f"false; {out} is as it was", file=sys.stderr, flush=True)
+        else:
+            report_stop(e, partial, out)
     finally:
         if LIVE.recorder is not None and not ok and not full:
             try:
