@@ -1,7 +1,8 @@
 """Late decay rate of extrapolations built from parts of the recorded window
 (docs/trust.md, section 3): log std(T) per period over periods 8-30 of a
 30-period extrapolation, in memory, for the cycle of all tables, of the last
-4 and 2, of the first 4 (started at their own end), none, random chains.
+4 and 2, of the first half of the recorded periods (started at their own
+end), none, random chains.
 
     /usr/bin/python3 benchmarks/trust_windows.py out/agitated/recording.h5
 """
@@ -51,12 +52,12 @@ def late_rate(rec, mode="cycle", tables=None, K=30, seed=0, skip=8):
 
 def main(path):
     rec = read_recording(path)
-    half = first(rec, rec.recorded_periods // 2)
+    half = first(rec, rec.recorded_periods // 2)           # started at its own end
     rows = {"cycle of all": late_rate(rec), "cycle of the last 4": late_rate(rec, tables=4),
-            "cycle of the first 4": late_rate(half), "cycle of the last 2": late_rate(rec, tables=2),
+            "cycle of the first half": late_rate(half), "cycle of the last 2": late_rate(rec, tables=2),
             "none": late_rate(rec, "none"),
             "random (4 seeds)": np.mean([late_rate(rec, "random", seed=s) for s in range(4)]),
-            "random of the first 4 (4 seeds)": np.mean([late_rate(half, "random", seed=s)
+            "random of the first half (4 seeds)": np.mean([late_rate(half, "random", seed=s)
                                                         for s in range(4)])}
     for k, v in rows.items():
         print(f"{k:>32}: {v:+.4f} log std(T) per period")
