@@ -398,7 +398,10 @@ def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02
     For the times the gap and std(T) take to fall to `fractions` of their
     start: `label`'s, the envelope of the DEM's and the twins', inside or
     not, and (where that envelope is narrower than `tolerance` of the
-    DEM's time) whether it is within `tolerance` of the DEM's."""
+    DEM's time) whether it is within `tolerance` of the DEM's; and its
+    bias from the mean of the DEM and the twins in their standard
+    deviation (``bias_in_sd``: a fairer yardstick than the range, which
+    one more twin would leave with probability 2 / (twins + 2))."""
     twins = [k for k in report["others"] if k.startswith("twin")]
     if not twins:
         return None
@@ -434,9 +437,12 @@ def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02
                 continue
             lo, hi = min(tw + [dem]), max(tw + [dem])
             narrow = hi - lo < tolerance * dem
+            mean, sd = float(np.mean(tw + [dem])), float(np.std(tw + [dem], ddof=1))
             times[f"{name} {key}"] = {
                 "value": x, "full_dem": dem, "lo": lo, "hi": hi, "inside": bool(lo <= x <= hi),
-                "within_tolerance_of_dem": bool(abs(x - dem) <= tolerance * dem) if narrow else None}
+                "within_tolerance_of_dem": bool(abs(x - dem) <= tolerance * dem) if narrow else None,
+                "ensemble_mean": mean, "ensemble_sd": sd,
+                "bias_in_sd": (x - mean) / sd if sd > 0 else None}
     by_cells = {c: {"value": v[label], "twins_median": float(np.median([v[t] for t in twins])),
                     "at_or_below": bool(v[label] <= np.median([v[t] for t in twins]))}
                 for c, v in report.get("eps_rel_by_cells", {}).items()}
@@ -513,7 +519,10 @@ def summary(r):
             if v["inside"] is not None:
                 lines.append(f"  time for the {key} fraction: {v['value']:.3g} s, DEM and twins "
                              f"{v['lo']:.3g}-{v['hi']:.3g} s: "
-                             + ("inside" if v["inside"] else "OUTSIDE"))
+                             + ("inside" if v["inside"] else "OUTSIDE")
+                             + ("" if v["bias_in_sd"] is None else
+                                f"; {v['bias_in_sd']:+.1f} of their standard deviations from "
+                                f"their mean {v['ensemble_mean']:.3g} s"))
     t = r.get("timing")
     if t:
         d, e = t["full_dem"], t["extrapolated"]

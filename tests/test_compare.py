@@ -225,6 +225,9 @@ def test_envelope_of_the_twins():
     t = inside["fall_times"]["gap 0.5"]
     # 101 s is outside 99.9-100.1 s, which is narrower than 2 % of 100 s; 1 % off the DEM
     assert t["inside"] is False and t["within_tolerance_of_dem"] is True
+    ens = [100.0, 99.9, 100.1, 100.05]                     # the DEM and its twins
+    assert t["ensemble_mean"] == pytest.approx(np.mean(ens))
+    assert t["bias_in_sd"] == pytest.approx((101.0 - np.mean(ens)) / np.std(ens, ddof=1))
     outside = compare.envelope(_fake_report({**vals, "extrapolated": 8.0},
                                             {**times, "extrapolated": 100.0}))
     b = outside["boundaries"][0]
