@@ -309,16 +309,16 @@ def test_a_twin_that_shares_no_boundary_is_named(tmp_path):
                                               "twin": tmp_path / "twin.h5"}, cells=10)
 
 
-#: `python3 -m extrapolate ARGS`, once the interpreter itself has started
-#: (a Ctrl-C before that is Python's own start-up, no program's)
-AFTER_START = ("import sys, runpy; print('started', file=sys.stderr, flush=True); "
+#: `python3 -m extrapolate ARGS`, once the interpreter has started and found
+#: the package (a Ctrl-C before that is Python's own start-up, no program's)
+AFTER_START = ("import sys, runpy, extrapolate; print('started', file=sys.stderr, flush=True); "
                "runpy.run_module('extrapolate', run_name='__main__', alter_sys=True)")
 
 
 def test_ctrl_c_while_loading_is_one_line():
     """Ctrl-C in the first moments of a command (numpy, h5py and numba
     still loading): exit status 130, no traceback."""
-    for delay in (0.02, 0.1, 0.3):
+    for delay in (0.05, 0.1, 0.15, 0.2, 0.3):
         p = subprocess.Popen([sys.executable, "-c", AFTER_START, "run", "x.h5", "-o", "y.h5"],
                              cwd=ROOT, stderr=subprocess.PIPE, text=True)
         assert p.stderr.readline() == "started\n"
