@@ -31,11 +31,18 @@ def _int(text):
 LARGEST = 2**31 - 1
 
 
-def _positive_int(text):
-    v = _int(text)
-    if not 1 <= v <= LARGEST:
-        raise argparse.ArgumentTypeError(f"must be a whole number from 1 to {LARGEST}, got {text}")
-    return v
+def _count(low):
+    """An option's type: a whole number from `low` to LARGEST."""
+    def count(text):
+        v = _int(text)
+        if not low <= v <= LARGEST:
+            raise argparse.ArgumentTypeError(f"must be a whole number from {low} to {LARGEST}, "
+                                             f"got {text}")
+        return v
+    return count
+
+
+_positive_int, _periods = _count(1), _count(0)
 
 
 def _gib(text):
@@ -53,13 +60,6 @@ def _seed(text):
     v = _int(text)
     if not 0 <= v < 2**63:
         raise argparse.ArgumentTypeError(f"must be a whole number from 0 to 2**63 - 1, got {text}")
-    return v
-
-
-def _periods(text):
-    v = _int(text)
-    if not 0 <= v <= LARGEST:
-        raise argparse.ArgumentTypeError(f"must be a whole number from 0 to {LARGEST}, got {text}")
     return v
 
 
@@ -240,14 +240,14 @@ def parser():
                          "recording and OUTDIR at the same paths)")
 
     ck = sub.add_parser("check", help="whether the extrapolation of a recording can be trusted",
-                        description="Two checks of what the extrapolation assumes, from the "
-                                    "recording alone (docs/trust.md): a field of the recorded "
-                                    "window moved by the pairing decays as the DEM's own "
-                                    "(wrap: needs time.recorded_periods >= 2), and the DEM's "
-                                    "fields after t1 decay through the recorded periods as "
-                                    "through the DEM's own flow (reference: needs a few "
-                                    "reference periods, no twins). Prints the bias of each, "
-                                    "with its standard error, and the verdict.")
+                        description="Whether the extrapolation's assumption holds on this "
+                                    "drum (docs/trust.md): the DEM's fields after t1, paired "
+                                    "onto each recorded period and replayed through it, decay "
+                                    "as through the DEM's own next period. Needs 6 reference "
+                                    "periods or more (20 resolve a few per cent; plain DEM, "
+                                    "no twins). Prints the bias of the decay, its standard "
+                                    "error, and the verdict; it does not say which way the "
+                                    "heating times are off.")
     ck.add_argument("recording", help="recording HDF5 file (with the DEM's temperatures)")
     ck.add_argument("--scheme", choices=SCHEMES, default=D.scheme,
                     help="replay scheme (default %(default)s)")

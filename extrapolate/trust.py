@@ -25,6 +25,7 @@ import h5py
 import numpy as np
 
 from .extrapolation import Settings, slot_seconds, write_table
+from .compare import load_series
 from .pairing import groups_of, pair
 from .recording import open_hdf5, read_recording
 from .replay import scheme
@@ -131,15 +132,14 @@ def check(recording, scheme_name="exact", max_reference=None):
         raise ValueError(f"{recording}: a wall held at a temperature: the check measures the "
                          "decay of the bed's spread, which the wall feeds (not done yet)")
     with open_hdf5(recording) as f:
-        n_ref = len(f["reference/time"]) if "reference/temperature" in f else 0
-        if max_reference:
-            n_ref = min(n_ref, max_reference)
-        if n_ref < MIN_FIELDS + 1:
-            raise ValueError(f"{recording}: {max(n_ref - 1, 0)} reference periods: the check "
-                             f"needs at least {MIN_FIELDS} (time.reference_periods; plain DEM, "
-                             "no twins), 20 to resolve a few per cent")
-        ref_x = f["reference/position"][:n_ref]
-        ref_T = f["reference/temperature"][:n_ref]
+        has_reference = "reference/temperature" in f
+    ref = load_series(recording) if has_reference else None
+    n_ref = 0 if ref is None else min(len(ref.time), max_reference or len(ref.time))
+    if n_ref < MIN_FIELDS + 1:
+        raise ValueError(f"{recording}: {max(n_ref - 1, 0)} reference periods: the check "
+                         f"needs at least {MIN_FIELDS} (time.reference_periods; plain DEM, "
+                         "no twins), 20 to resolve a few per cent")
+    ref_x, ref_T = ref.position[:n_ref], ref.temperature[:n_ref]
     tables = _Tables(rec, scheme_name)
     try:
         C = rec.heat_capacity
@@ -153,16 +153,12 @@ def check(recording, scheme_name="exact", max_reference=None):
 
 def verdict(b):
     """One line: whether the extrapolation's assumption holds on this drum."""
+    v = b.verdict()
+    said = {"consistent": f"the assumption holds to within {TOLERANCE:.0%}",
+            "undecided": "not resolved: more reference periods would tell"}.get(
+        v, f"the recorded periods conduct {v} than the flow after them: the "
+           "extrapolation's assumption does not hold here, and its heating times can be off "
+           "by more than that, early or late: check them against twins")
     return (f"the DEM's fields after t1, replayed through the recorded periods, decay "
             f"{b.bias:+.1%} +- {b.error:.1%} against the DEM's own next period ({b.count} "
-            "reference periods): " + {
-                "faster": "the recorded periods conduct faster than the flow after them: "
-                          "the extrapolation's assumption does not hold here, and its heating "
-                          "times can be off by more than that, early or late: check them "
-                          "against twins",
-                "slower": "the recorded periods conduct slower than the flow after them: "
-                          "the extrapolation's assumption does not hold here, and its heating "
-                          "times can be off by more than that, early or late: check them "
-                          "against twins",
-                "consistent": f"the assumption holds to within {TOLERANCE:.0%}",
-                "undecided": "not resolved: more reference periods would tell"}[b.verdict()])
+            f"reference periods): {said}")

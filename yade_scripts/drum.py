@@ -667,8 +667,9 @@ def stop_on_full_disk(partial, out, sc, t0, base):
     free = shutil.disk_usage(folder).free + written
     print(f"[drum] error: {out}: the disk is full (No space left on device) at t = "
           f"{O.time:.4f} s: the recording had reached {size_text(written)} and {needs} "
-          f"(positions and temperatures of the reference periods on top); {folder} has {size_text(free)} free; {partial} removed, {out} is as it "
-          "was: free some space or write elsewhere", file=sys.stderr, flush=True)
+          f"(positions and temperatures of the reference periods on top); {folder} has "
+          f"{size_text(free)} free; {partial} removed, {out} is as it was: free some space "
+          "or write elsewhere", file=sys.stderr, flush=True)
     sys.stdout.flush()
     os._exit(2)
 
