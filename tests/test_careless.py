@@ -17,7 +17,8 @@ import h5py
 import numpy as np
 import pytest
 
-from extrapolate import compare, scene, sweep, synthetic
+from extrapolate import compare, sweep, synthetic
+from extrapolate.dem import scene
 from extrapolate.cli import main
 from extrapolate.extrapolation import Settings
 from extrapolate.recording import RecordingError, read_recording

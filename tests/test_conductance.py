@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from extrapolate import conductance as laws
-from extrapolate import scene
+from extrapolate.dem import scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

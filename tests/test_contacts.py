@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from extrapolate.contacts import ContactFinder
+from extrapolate.dem.contacts import ContactFinder
 
 
 def all_pairs(x, r):

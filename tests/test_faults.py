@@ -15,7 +15,8 @@ import h5py
 import numpy as np
 import pytest
 
-from extrapolate import compare, scene, synthetic
+from extrapolate import compare, synthetic
+from extrapolate.dem import scene
 from extrapolate.cli import main
 from extrapolate.recording import RecordingError, read_recording
 

@@ -5,7 +5,7 @@ import tomllib
 
 import pytest
 
-from extrapolate import scene
+from extrapolate.dem import scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TINY = os.path.join(ROOT, "scenes", "tiny.toml")

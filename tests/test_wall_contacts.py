@@ -1,10 +1,10 @@
-"""Sphere-shell contacts from positions (extrapolate.wall_contacts): the
+"""Sphere-shell contacts from positions (extrapolate.dem.wall_contacts): the
 closest point of a triangle against brute force, the shell's candidate
 facets against every facet."""
 import numpy as np
 import pytest
 
-from extrapolate.wall_contacts import ShellContacts
+from extrapolate.dem.wall_contacts import ShellContacts
 
 
 def closest_points(p, a, b, c):

@@ -1,0 +1,38 @@
+"""The DEM side: what a YADE script uses to record a drum for extrapolation.
+
+One entry point per task (each imports YADE when first used, so that the
+rest of the package stays importable without it):
+
+- :func:`heat_engines`: YADE's heat engine with every effect but conduction
+  off (and the dead FlowEngine it needs), to put in ``O.engines``;
+  :func:`thermal_state` gives a sphere the state it conducts with;
+- :func:`start_heat`: the heat engine's first step, then T(t0) set;
+- :class:`Recorder`: attached to a running scene, records R periods of
+  contacts (from positions, or from YADE's interactions for any contact
+  law) and the reference periods after them into the data contract's file
+  (docs/data-contract.md), crash-safely;
+- :class:`HeatedWall`: heat exchanged with a set of facets held at T_w;
+- :func:`save_bed`, :func:`load_bed`: a spun-up bed that several runs
+  share; :func:`perturb`: a twin's displacement.
+
+Pure-numpy helpers that need no YADE: :mod:`.contacts` (sphere-sphere
+contacts from positions), :mod:`.wall_contacts` (sphere-shell contacts) and
+:mod:`.scene` (the TOML scenes of ``yade_scripts/drum.py``).  Units: SI.
+"""
+
+#: public name -> the submodule that defines it
+_WHERE = {"Recorder": "recorder", "RecorderMismatch": "recorder",
+          "HeatedWall": "walls",
+          "heat_engines": "engines", "start_heat": "engines", "thermal_state": "engines",
+          "engine_settings": "engines", "run_steps": "engines", "insert_after": "engines",
+          "positions": "bodies", "temperatures": "bodies", "perturb": "bodies",
+          "save_bed": "bed", "load_bed": "bed", "BedMismatch": "bed"}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name):
+    if name not in _WHERE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+    return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)

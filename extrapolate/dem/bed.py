@@ -1,0 +1,48 @@
+"""A spun-up bed saved once and shared by several runs (twins, thermal cases).
+
+A bed is YADE's own saved scene (``O.save``) with three tags: what made it
+(`key`: any string, e.g. the scene's settings that act before t0), the
+sphere ids and the wall-clock seconds it took.  Every run, the one that made
+it included, goes on from the loaded file: a loaded bed is reproducible to
+the bit, but is not the state a run held in memory (3.5e-4 m apart after
+3,000 tiny-drum steps).  Save the mechanical bed: YADE's heat engine
+re-applies its particleT0 on the first step after a load
+(:func:`~extrapolate.dem.start_heat` sets the temperatures after it).
+"""
+from __future__ import annotations
+
+import json
+import os
+
+from yade import O
+
+
+class BedMismatch(ValueError):
+    """The bed file was made by another scene (another key)."""
+
+
+def save_bed(path, key, sids, seconds):
+    """Save the scene now to `path` (under a temporary name in its folder,
+    then renamed), tagged with `key`, the sphere ids and `seconds` (s of
+    wall clock it took to make), and load it back."""
+    O.tags["bed_key"], O.tags["sphere_ids"] = key, json.dumps([int(i) for i in sids])
+    O.tags["bed_seconds"] = repr(float(seconds))
+    tmp = os.path.join(os.path.dirname(os.path.abspath(path)),
+                       f".{os.getpid()}.{os.path.basename(path)}")
+    O.save(tmp)
+    os.replace(tmp, path)
+    O.load(path)
+
+
+def load_bed(path, key):
+    """Load the bed at `path`; returns (sphere ids, seconds it took to make).
+    Raises BedMismatch unless it was saved with this `key`."""
+    O.load(path)
+    try:
+        saved = O.tags["bed_key"]
+    except KeyError:                      # a scene file saved otherwise
+        saved = None
+    if saved != key:
+        raise BedMismatch(f"{path} holds the bed of another scene (delete it to make this "
+                          "scene's)")
+    return json.loads(O.tags["sphere_ids"]), float(O.tags["bed_seconds"])

@@ -1,0 +1,54 @@
+"""The spheres' state read from and written to a running YADE scene.
+
+Sphere ids are YADE body ids, consecutive (as ``O.bodies.append`` of a list
+gives them): the bulk getters read every body, and the spheres are one slice.
+"""
+from __future__ import annotations
+
+import numpy as np
+from yade import O, Vector3, utils
+
+
+def check_ids(sids):
+    """The sphere ids as a list, or ValueError unless they are consecutive
+    body ids of spheres."""
+    sids = [int(i) for i in sids]
+    if not sids:
+        raise ValueError("no sphere ids given")
+    if sids != list(range(sids[0], sids[0] + len(sids))):
+        raise ValueError("the sphere ids must be consecutive body ids (append the spheres "
+                         "as one list: O.bodies.append([...]))")
+    if sids[-1] >= len(O.bodies) or any(
+            type(O.bodies[i].shape).__name__ != "Sphere" for i in sids):
+        raise ValueError("every sphere id must be the body id of a sphere of this scene")
+    return sids
+
+
+def positions(sids):
+    """(N, 3) m, the spheres' centres, from YADE's bulk getter (all bodies in
+    id order; the spheres' ids are consecutive)."""
+    x = np.array([utils.coordsAndDisplacements(axis)[0] for axis in range(3)]).T
+    if len(x) != len(O.bodies):
+        raise RuntimeError("coordsAndDisplacements skipped bodies: positions would be misread")
+    return x[sids[0]:sids[-1] + 1]
+
+
+def temperatures(sids):
+    """(N,) K, the spheres' temperatures (ThermalState.temp)."""
+    return np.array([O.bodies[i].state.temp for i in sids])
+
+
+def set_temperatures(sids, T):
+    for i, t in zip(sids, T):
+        O.bodies[i].state.temp = float(t)
+
+
+def perturb(sids, size, seed, twin=0):
+    """Move every sphere by a random vector of length `size` (m): a twin run
+    that differs from the original only by this, the yardstick of chaos.
+    twin: which of independent vectors (0 is the first twin's)."""
+    rng = np.random.default_rng([seed, 1] + ([twin] if twin else []))
+    u = rng.normal(size=(len(sids), 3))
+    u *= size / np.linalg.norm(u, axis=1)[:, None]
+    for i, d in zip(sids, u):
+        O.bodies[i].state.pos = O.bodies[i].state.pos + Vector3(*d)

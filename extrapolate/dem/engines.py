@@ -1,0 +1,184 @@
+"""YADE engines: the heat engine as the toolkit runs it, Python callbacks
+run inside the step (PyRunners), running steps with progress shown, and what
+the engines were given, read back.
+
+A PyRunner's command is a string that YADE runs in ``__main__``; a
+:func:`runner` command calls a Python function registered here by its label,
+so that a library (not only the script) can act inside the step.
+"""
+from __future__ import annotations
+
+import numpy as np
+from yade import O, FlowEngine, PyRunner, ThermalEngine, ThermalState
+
+from ..outputs import disk_full
+from ..progress import Progress
+from .bodies import positions, set_temperatures
+
+PROGRESS_SECONDS = 5.0   # wall-clock seconds between two progress lines
+
+#: what ThermalEngine can switch on (all but conduction off here), as recorded
+THERMAL_SWITCHES = ("conduction", "advection", "fluidConduction", "thermoMech",
+                    "solidThermoMech", "fluidThermoMech", "useKernMethod", "useHertzMethod")
+
+#: label -> the function its PyRunner calls
+CALLS = {}
+#: a full disk met by a runner: raised by run_steps once the DEM paused
+_PAUSED = []
+
+
+def heat_engines(T0, conductivity, specific_heat, law="yade"):
+    """[FlowEngine, ThermalEngine] to put after the InteractionLoop: YADE's
+    heat engine with conduction between spheres only (its defaults switch on
+    advection, fluid conduction and thermo-mechanics: all off), explicit at
+    the DEM's dt, on the conductance law "yade" (2 (k1 + k2) r1 r2 / d) or
+    "kern" (the lens radius).  Both dead until :func:`start_heat`.
+
+    T0 (K), conductivity (W/(m K)), specific_heat (J/(kg K)): what the engine
+    gives every sphere on its first step."""
+    if law not in ("yade", "kern"):
+        raise ValueError(f"unknown conductance law {law!r}: 'yade' or 'kern'")
+    return [
+        # ThermalEngine dereferences a FlowEngine: a dead one, never run
+        FlowEngine(dead=True, label="flow"),
+        ThermalEngine(label="thermal", dead=True, conduction=True, advection=False,
+                      fluidConduction=False, thermoMech=False, solidThermoMech=False,
+                      fluidThermoMech=False, boundarySet=True, flowTempBoundarySet=True,
+                      useKernMethod=law == "kern", useHertzMethod=False,
+                      particleT0=T0, particleK=conductivity, particleCp=specific_heat,
+                      particleDensity=0.0, tsSafetyFactor=0, ompThreads=1),
+    ]
+
+
+def thermal_state(body):
+    """Give a sphere (not yet in a running scene) a ThermalState, the state
+    the heat engine conducts with (on a plain State, ``temp`` is a Python
+    attribute the engine never sees); returns the body."""
+    old, new = body.state, ThermalState()
+    new.mass, new.inertia, new.pos = old.mass, old.inertia, old.pos
+    new.vel, new.angVel, new.ori = old.vel, old.angVel, old.ori
+    body.state = new
+    return body
+
+
+def start_heat(sids, T, prefix="[dem]"):
+    """The heat engine's first step (it sets particleT0, K and Cp on every
+    sphere, over anything set before), then the spheres' temperatures set
+    to T: (N,) K, or a function of their positions (N, 3) m after that step
+    that returns them.  Takes one DEM step."""
+    heat = [e for e in O.engines if type(e).__name__ == "ThermalEngine"]
+    if len(heat) != 1:
+        raise ValueError(f"O.engines has {len(heat)} ThermalEngines, not one (heat_engines())")
+    heat[0].dead = False
+    run_steps("heat engine's first step", 1, prefix)
+    T = np.asarray(T(positions(sids)) if callable(T) else T, float)
+    if T.shape != (len(sids),) or not (T > 0).all():
+        raise ValueError(f"T must be ({len(sids)},) absolute temperatures > 0 K")
+    set_temperatures(sids, T)
+
+
+def runner(fn, label, writes=False, **when):
+    """A PyRunner (iterPeriod=..., realPeriod=..., initRun=...) calling fn().
+    writes=True: a full disk inside fn pauses the DEM and is raised by
+    :func:`run_steps` (not printed as YADE's traceback)."""
+    if writes:
+        fn = _pausing(fn)
+    CALLS[label] = fn
+    return PyRunner(command=_command(label), label=label, **when)
+
+
+def _command(label):
+    return f"__import__({__name__!r}, fromlist=['CALLS']).CALLS[{label!r}]()"
+
+
+def _pausing(fn):
+    def command():
+        try:
+            fn()
+        except (OSError, RuntimeError) as e:
+            if not disk_full(e):
+                raise
+            _PAUSED.append(e)
+            O.pause()
+    return command
+
+
+def insert_after(engine, after):
+    """Put `engine` into O.engines just after the first engine whose label
+    or type name is one of `after` (tried in order)."""
+    engines = list(O.engines)
+    names = [e.label or type(e).__name__ for e in engines]
+    types = [type(e).__name__ for e in engines]
+    for a in after:
+        for seq in (names, types):
+            if a in seq:
+                engines.insert(seq.index(a) + 1, engine)
+                O.engines = engines
+                return
+    raise ValueError(f"O.engines has none of {', '.join(after)}")
+
+
+def remove(labels):
+    O.engines = [e for e in O.engines if e.label not in labels]
+
+
+class _Phase:
+    bar, start = None, 0
+
+    @classmethod
+    def show(cls):
+        cls.bar.update(O.iter - cls.start)
+
+
+def run_steps(phase, steps, prefix="[dem]"):
+    """Run `steps` DEM steps, printing a progress line every PROGRESS_SECONDS
+    (a PyRunner labelled progress_runner, appended to O.engines if absent)."""
+    print(f"{prefix} {phase}: {steps} steps of {O.dt:g} s", flush=True)
+    shown = [e for e in O.engines if e.label == "progress_runner"]
+    CALLS["progress_runner"] = _Phase.show
+    if shown:
+        shown[0].command = _command("progress_runner")   # a bed saved by other code
+    else:
+        O.engines = O.engines + [runner(_Phase.show, "progress_runner",
+                                        realPeriod=PROGRESS_SECONDS)]
+    _Phase.bar = Progress(max(1, steps), f"{prefix} {phase}:", every=0, lines=True,
+                          clock=lambda: f"t = {O.time:.4f} s")
+    _Phase.start = O.iter
+    if steps > 0:
+        O.run(steps, True)
+    if _PAUSED:
+        raise _PAUSED.pop()
+
+
+def engine_settings():
+    """What YADE was actually given, read back from the live engines: the
+    engines that run, gravity, the contact law, rolling resistance and the
+    heat engine's effect switches."""
+    out = {"engines": [type(e).__name__ for e in O.engines if not e.dead],
+           "runners": [e.label for e in O.engines if type(e).__name__ == "PyRunner"]}
+    for e in O.engines:
+        name = type(e).__name__
+        if name == "NewtonIntegrator":
+            out["gravity"] = list(e.gravity)
+        elif name == "InteractionLoop":
+            law, ip2 = e.lawDispatcher.functors[0], e.physDispatcher.functors[0]
+            out["contact_law"] = type(law).__name__
+            out["rolling_moment"] = bool(getattr(law, "includeMoment", False))
+            out["rolling_eta"] = float(getattr(ip2, "eta", 0.0))
+        elif name == "ThermalEngine":
+            out["thermal"] = {k: bool(getattr(e, k)) for k in THERMAL_SWITCHES}
+            out["thermal"]["ompThreads"] = int(e.ompThreads)
+        elif name == "RotationEngine":
+            out["angular_velocity"] = float(e.angularVelocity)
+    return out
+
+
+def threads_refused(heat):
+    """Why this run is refused, or None: YADE on several threads with a heat
+    engine (heat: bool), whose loops add to the bodies' heat fluxes without
+    synchronisation, whatever ompThreads says (the tiny drum with -j2: sum
+    C T off by 4.8e-6 at t1; exact on one thread)."""
+    if O.numThreads > 1 and heat:
+        return (f"yade runs on {O.numThreads} threads (-j{O.numThreads}), and its heat "
+                "engine does not conserve energy on more than one: run without -j")
+    return None

@@ -1,0 +1,367 @@
+"""Record a running YADE scene for extrapolation: the data contract's file.
+
+From now (t0), :class:`Recorder` runs R periods of the DEM and records, in
+the same step as the heat engine, every contact every ``sample_every`` steps
+with the conductance the engine uses, the positions every
+``position_every`` steps, the state at each period's end, then the reference
+periods of full DEM after t1.  The file is written as ``NAME.partial.h5``
+and renamed ``NAME.h5`` when complete: a run that dies leaves the partial
+file with every complete sample (complete = false) and an earlier NAME.h5
+as it was.  See docs/data-contract.md for every name.
+
+Contacts, two ways: "positions" (the pairs whose spheres overlap, from the
+centres: fast, and what contact laws that erase a contact at zero overlap
+keep real, as Hertz-Mindlin and Cundall-Strack do; checked against YADE's
+interactions at every flush), or "interactions" (YADE's own real
+sphere-sphere interactions with their ScGeom penetration depth, which is
+what the heat engine conducts through: any contact law; it costs reading
+the interactions one by one).
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import operator
+import os
+import shutil
+import signal
+import sys
+import time
+import traceback
+
+import numpy as np
+from yade import O
+
+from ..conductance import LAWS, conductance
+from ..outputs import disk_full, partial_name, refuse_overwrite, size_text
+from ..recording import RecordingWriter
+from .bodies import check_ids, positions, temperatures
+from .contacts import ContactFinder
+from .engines import engine_settings, insert_after, remove, run_steps, runner, threads_refused
+
+CONTACTS = ("positions", "interactions")
+CONTACT = operator.attrgetter("id1", "id2", "geom.penetrationDepth")
+FLUSH_SECONDS = 2.0      # wall-clock seconds between two writes of buffered samples
+
+
+class RecorderMismatch(RuntimeError):
+    """The contacts found from positions are not YADE's real interactions."""
+
+
+class Unstable(RuntimeError):
+    """The DEM went unstable (particles left the scene, or NaN)."""
+
+
+def finite(x):
+    """x (N, 3), m, unchanged if every position is finite; raises Unstable."""
+    bad = ~np.isfinite(x).all(axis=1)
+    if bad.any():
+        raise Unstable(f"{bad.sum()} particles have non-finite positions at t = {O.time:.4f} s: "
+                       "the DEM is unstable (reduce O.dt)")
+    return x
+
+
+class Recorder:
+    """Records the scene from now (t0) into `path` (see the module docstring).
+
+    Parameters
+    ----------
+    path : str, the recording (.h5); written as its .partial.h5 until complete.
+    sids : the spheres' body ids (consecutive).
+    period_steps : DEM steps of one period (tau / O.dt).
+    recorded_periods, reference_periods : R periods recorded in [t0, t1],
+        then P periods of full DEM after t1 (positions and temperatures at
+        each end: the yardstick of `extrapolate compare`).
+    sample_every, position_every : DEM steps between contact samples, and
+        between position samples in [t0, t1].
+    law : the heat engine's conductance law, "yade" or "kern".
+    contacts : "positions" or "interactions".
+    wall : a HeatedWall (attached), or None.
+    conductivity, specific_heat : W/(m K) and J/(kg K), a value or one per
+        sphere; by default YADE's (ThermalState.k, .Cp), which are the
+        engine's; needed without a heat engine (the conductances are then the
+        law's, for extrapolations that conduct what the DEM did not).
+    check : a function of the positions (N, 3) that returns them or raises
+        Unstable (default: finite).
+    attrs : more root attributes (the scene, its file, ...).
+    prefix : what the progress lines start with.
+    """
+
+    def __init__(self, path, sids, period_steps, recorded_periods=1, reference_periods=0,
+                 sample_every=1, position_every=200, law="yade", contacts="positions", wall=None,
+                 conductivity=None, specific_heat=None, check=finite, attrs=None,
+                 prefix="[record]"):
+        for name, v, low in (("period_steps", period_steps, 1),
+                             ("recorded_periods", recorded_periods, 1),
+                             ("reference_periods", reference_periods, 0),
+                             ("sample_every", sample_every, 1),
+                             ("position_every", position_every, 1)):
+            if int(v) != v or v < low:
+                raise ValueError(f"{name} must be a whole number >= {low}, got {v!r}")
+        if law not in LAWS:
+            raise ValueError(f"unknown conductance law {law!r}; choose one of {', '.join(LAWS)}")
+        if contacts not in CONTACTS:
+            raise ValueError(f"contacts must be one of {', '.join(CONTACTS)}, got {contacts!r}")
+        self.path, self.partial = path, partial_name(path)
+        refuse_overwrite([], [path, self.partial])
+        self.sids = check_ids(sids)
+        self.period_steps, self.R, self.P = int(period_steps), int(recorded_periods), \
+            int(reference_periods)
+        self.sample_every, self.position_every = int(sample_every), int(position_every)
+        self.law, self.mode, self.wall, self.check = law, contacts, wall, check
+        self.attrs, self.prefix = dict(attrs or {}), prefix
+        bodies = [O.bodies[i] for i in self.sids]
+        self.r = np.array([b.shape.radius for b in bodies])
+        self.mass = np.array([b.state.mass for b in bodies])
+        self.k = self._per_sphere(conductivity, "k", "conductivity")
+        self.cp = self._per_sphere(specific_heat, "Cp", "specific_heat")
+        _, self.material = np.unique([b.material.id for b in bodies], return_inverse=True)
+        self.find = ContactFinder(self.r) if contacts == "positions" else None
+        self.buf, self.wall_buf, self.times, self.count = [], [], [], 0
+        self.failure, self.writer = None, None
+        self.last_flush = time.monotonic()
+
+    def _per_sphere(self, value, attr, name):
+        if value is None:
+            try:
+                return np.array([getattr(O.bodies[i].state, attr) for i in self.sids])
+            except AttributeError:
+                raise ValueError(f"the spheres have no ThermalState: give {name}") from None
+        v = np.broadcast_to(np.asarray(value, float), (len(self.sids),)).copy()
+        heat = [e for e in O.engines if type(e).__name__ == "ThermalEngine" and not e.dead]
+        if heat:
+            yade_value = np.array([getattr(O.bodies[i].state, attr) for i in self.sids])
+            if not np.array_equal(v, yade_value):
+                raise ValueError(f"{name} differs from the heat engine's (ThermalState.{attr}): "
+                                 "leave it out to record the engine's")
+        return v
+
+    # ------------------------------------------------------------ sampling
+
+    def sample(self):
+        """Called by a PyRunner after the InteractionLoop, before the heat
+        engine, every `sample_every` steps from t0: the contacts it sees are
+        the ones the engine uses at this step."""
+        if self.mode == "interactions":
+            found = self.interactions()
+        else:
+            found = self.find(positions(self.sids) if self.wall is None else self.wall.x)
+        self.buf.append(found)
+        if self.wall is not None:               # this step's, found by the wall's runner
+            self.wall_buf.append(self.wall.found)
+        self.times.append(O.time)
+        if time.monotonic() - self.last_flush > FLUSH_SECONDS:
+            if self.mode == "positions":
+                self.check_positions(*found)
+            if self.wall is not None:
+                self.wall.check()
+            self.flush()
+
+    def interactions(self):
+        """YADE's real sphere-sphere interactions now: (i, j, overlap m),
+        i < j sphere indices, sorted."""
+        rows = np.array(list(map(CONTACT, O.interactions.all(True))), float).reshape(-1, 3)
+        a = rows[:, 0].astype(np.int64) - self.sids[0]
+        b = rows[:, 1].astype(np.int64) - self.sids[0]
+        n = len(self.sids)
+        spheres = (a >= 0) & (b >= 0) & (a < n) & (b < n)
+        a, b, o = np.minimum(a, b)[spheres], np.maximum(a, b)[spheres], rows[spheres, 2]
+        order = np.lexsort((b, a))
+        return a[order], b[order], o[order]
+
+    def check_positions(self, i, j, overlap):
+        """Raises RecorderMismatch unless (i, j, overlap) are the real
+        sphere-sphere interactions YADE holds now (overlaps to 1e-15 m)."""
+        a, b, o = self.interactions()
+        if not (np.array_equal(a, i) and np.array_equal(b, j)
+                and np.allclose(o, overlap, rtol=0, atol=1e-15)):
+            self.buf, self.wall_buf, self.times = [], [], []   # keep only checked samples
+            self.failure = (f"at t = {O.time:.6f} s the {len(i)} contacts found from positions "
+                            f"are not YADE's {len(a)} real sphere-sphere interactions: with "
+                            "this scene's contact law, overlapping is not the same as in "
+                            "contact (record with contacts='interactions')")
+            raise RecorderMismatch(self.failure)
+
+    def flush(self):
+        if not self.times:
+            return
+        sample, i, j, overlap = stacked(self.buf, self.count)
+        H = conductance(self.r[i], self.r[j], self.k[i], self.k[j], overlap, self.law)
+        if not np.isfinite(H).all():
+            self.failure = (f"at t = {O.time:.6f} s a contact's {self.law} conductance is not "
+                            "finite (spheres apart: the kern law has no lens; YADE's engine "
+                            "conducts NaN there too)")
+            raise RecorderMismatch(self.failure)
+        self.writer.add_samples(np.array(self.times), sample, i, j, H, overlap,
+                                None if self.wall is None else stacked(self.wall_buf, self.count))
+        self.count += len(self.times)
+        self.buf, self.wall_buf, self.times = [], [], []
+        self.last_flush = time.monotonic()
+
+    def snapshot(self, conduction):
+        """Positions (checked) and temperatures now."""
+        return self.check(positions(self.sids)), temperatures(self.sids) if conduction else None
+
+    # ------------------------------------------------------------ running
+
+    def run(self, T0=None, at_t1=None):
+        """Record from now; returns the recording's path when complete.
+
+        T0: (N,) K, the temperatures at t0 to record when no heat engine runs
+        (with one, YADE's are recorded); None without either: motion only.
+        at_t1: called at t1 before the reference periods (a twin's
+        perturbation: they start from t1 moved, where the extrapolation
+        starts).  A run that stops (Ctrl-C, SIGTERM, an unstable DEM, an
+        error in a PyRunner, a full disk) prints one line and ends the
+        process: status 1 (2 for a full disk, whose HDF5 library state
+        cannot be freed safely)."""
+        heat = any(type(e).__name__ == "ThermalEngine" and not e.dead for e in O.engines)
+        why = threads_refused(heat)
+        if why:
+            self._exit(why, 2)
+        try:
+            self.writer = self._open(temperatures(self.sids) if heat else T0, heat)
+        except Unstable as e:
+            self._exit(e, 1)
+        base = os.path.getsize(self.partial)
+        ok, timing, full = False, {}, []
+        t0 = O.time
+        old = signal.signal(signal.SIGTERM, _stop_on_sigterm)
+        try:
+            x1, T1 = self._record(timing)
+            if at_t1 is not None:
+                at_t1()
+                x1 = self.check(positions(self.sids))
+            self._reference(timing, x1, T1)
+            ok = True
+        except (KeyboardInterrupt, OSError, RuntimeError) as e:
+            if disk_full(e):
+                full.append(e)
+            elif isinstance(e, OSError):
+                raise
+            else:
+                self._report_stop(e)
+        finally:
+            signal.signal(signal.SIGTERM, old)
+            if not ok and not full:
+                with contextlib.suppress(Exception):
+                    self.flush()
+            try:
+                self.writer.close(complete=ok, **{k: np.asarray(v) for k, v in timing.items()})
+            except (OSError, RuntimeError) as e:
+                if not disk_full(e):
+                    raise
+                full.append(e)
+        if full:
+            self._stop_on_full_disk(t0, base)
+        if not ok:
+            print(f"{self.prefix} wrote {self.partial} (INCOMPLETE)", flush=True)
+            sys.exit(1)
+        os.replace(self.partial, self.path)
+        print(f"{self.prefix} wrote {self.path} (complete)", flush=True)
+        return self.path
+
+    def _open(self, T0, heat):
+        """The recording's writer, with everything known at t0."""
+        x0 = self.check(positions(self.sids))
+        particles = {"radius": self.r, "mass": self.mass, "body_id": np.array(self.sids),
+                     "material": self.material.astype(np.int32),
+                     "heat_capacity": self.mass * self.cp, "conductivity": self.k}
+        attrs = {"dt": O.dt, "t0": O.time,
+                 "t1": O.time + self.period_steps * self.R * O.dt,
+                 "recorded_periods": self.R, "sample_every": self.sample_every,
+                 **self.attrs, "threads": O.numThreads,
+                 **({"wall_temperature": self.wall.Tw, "wall_conductivity": self.wall.kw}
+                    if self.wall else {}),
+                 "engines": json.dumps(engine_settings())}
+        return RecordingWriter(self.partial, particles, attrs, x0, T0, reference=self.P > 0,
+                               dem_temperatures=heat, wall=self.wall is not None)
+
+    def _record(self, timing):
+        """[t0, t1]; returns (x1, T1) at t1 (T1 None without a heat engine)."""
+        conduction = self.writer.dem_temperatures
+        # after the InteractionLoop (and after the wall's flux: its contacts of this step)
+        insert_after(runner(self.sample, "recorder_runner", writes=True,
+                            iterPeriod=self.sample_every, initRun=True),
+                     ("wall_flux", "InteractionLoop"))
+        O.engines = O.engines + [runner(self._add_position, "positions_runner", writes=True,
+                                        iterPeriod=self.position_every, initRun=True)]
+        wall = time.monotonic()
+        for r in range(1, self.R + 1):
+            run_steps("record [t0, t1]" if self.R == 1 else f"record period {r}/{self.R}",
+                      self.period_steps, self.prefix)
+            if r < self.R:
+                self.writer.add_boundary(O.time, *self.snapshot(conduction))
+        timing["seconds_record"] = time.monotonic() - wall
+        if self.wall is not None:
+            timing["dem_wall_heat"] = self.wall.heat     # J, through the wall over [t0, t1]
+        remove(("recorder_runner", "positions_runner"))
+        self.flush()
+        x1, T1 = self.snapshot(conduction)
+        self.writer.set_t1(x1, T1)
+        return x1, T1
+
+    def _add_position(self):
+        self.writer.add_position(O.time, positions(self.sids))
+
+    def _reference(self, timing, x1, T1):
+        """The full DEM's reference periods after t1, a snapshot at each end."""
+        if self.P:
+            self.writer.add_reference(O.time, x1, T1)
+        for k in range(1, self.P + 1):
+            wall = time.monotonic()
+            run_steps(f"reference period {k}/{self.P}", self.period_steps, self.prefix)
+            timing.setdefault("seconds_reference_periods", []).append(time.monotonic() - wall)
+            self.writer.add_reference(O.time, *self.snapshot(self.writer.dem_temperatures))
+
+    # ------------------------------------------------------------ stopping
+
+    def _exit(self, why, status):
+        print(f"{self.prefix} error: {why}", file=sys.stderr, flush=True)
+        sys.exit(status)
+
+    def _report_stop(self, e):
+        """One line for a run stopped by Ctrl-C, SIGTERM, an unstable DEM or an
+        error in a PyRunner (YADE's "PyRunner error."; ours are named by the
+        recorder), with the traceback of an error that is not ours."""
+        why = self.failure or e
+        if isinstance(e, RuntimeError) and not isinstance(e, Unstable) and why is e:
+            traceback.print_exc()                # not one of ours: show where
+        print(f"{self.prefix} stopped ({why}): {self.partial} keeps every complete sample, "
+              f"complete = false; {self.path} is as it was", file=sys.stderr, flush=True)
+
+    def _stop_on_full_disk(self, t0, base):
+        """The disk filled: the partial recording (unreadable where its last
+        writes failed) is removed to give the space back, one line says what
+        it needs, and the run ends with status 2, by os._exit: the HDF5
+        library still holds the failed file and crashes freeing it."""
+        partial, out = self.partial, self.path
+        written = os.path.getsize(partial) if os.path.exists(partial) else 0
+        done = min(1.0, (O.time - t0) / (self.period_steps * self.R * O.dt))
+        # at this pace from the file's size at t0 (`base`, bytes), with [t0, t1] whole
+        needs = (f"needs about {size_text(base + (written - base) / done)} for [t0, t1]"
+                 if done >= 0.05 else "needs more for [t0, t1]")
+        with contextlib.suppress(OSError):
+            os.remove(partial)
+        folder = os.path.dirname(os.path.abspath(out))
+        # the removed file's space comes back when this process ends
+        free = shutil.disk_usage(folder).free + written
+        print(f"{self.prefix} error: {out}: the disk is full (No space left on device) at t = "
+              f"{O.time:.4f} s: the recording had reached {size_text(written)} and {needs} "
+              f"(positions and temperatures of the reference periods on top); {folder} has "
+              f"{size_text(free)} free; {partial} removed, {out} is as it was: free some space "
+              "or write elsewhere", file=sys.stderr, flush=True)
+        sys.stdout.flush()
+        os._exit(2)
+
+
+def stacked(samples, first):
+    """One tuple of equal-length arrays per sample, numbered from `first`,
+    as rows: (sample index, *the arrays concatenated)."""
+    counts = [len(s[0]) for s in samples]
+    return (np.repeat(np.arange(first, first + len(samples)), counts),
+            *(np.concatenate(c) for c in zip(*samples)))
+
+
+def _stop_on_sigterm(signum, frame):
+    raise KeyboardInterrupt(f"signal {signum}")
