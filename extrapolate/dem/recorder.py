@@ -62,7 +62,9 @@ def finite(x):
 
 
 class Recorder:
-    """Records the scene from now (t0) into `path` (see the module docstring).
+    """Records the scene into `path` from the call of :meth:`run` (t0); see
+    the module docstring.  Made before the DEM runs, it checks its settings
+    and output at once (and reads the spheres only at t0).
 
     Parameters
     ----------
@@ -76,14 +78,16 @@ class Recorder:
         between position samples in [t0, t1].
     law : the heat engine's conductance law, "yade" or "kern".
     contacts : "positions" or "interactions".
-    wall : a HeatedWall (attached), or None.
+    wall : a HeatedWall (attached by :meth:`run` if it is not yet), or None.
     conductivity, specific_heat : W/(m K) and J/(kg K), a value or one per
-        sphere; by default YADE's (ThermalState.k, .Cp), which are the
+        sphere; by default YADE's at t0 (ThermalState.k, .Cp), which are the
         engine's; needed without a heat engine (the conductances are then the
         law's, for extrapolations that conduct what the DEM did not).
     check : a function of the positions (N, 3) that returns them or raises
         Unstable (default: finite).
-    attrs : more root attributes (the scene, its file, ...).
+    attrs : more root attributes (the scene, its file, ...);
+        seconds_until_t0 is by default the wall clock from this object's
+        making to t0 (make it before the DEM runs).
     prefix : what the progress lines start with.
     """
 
@@ -110,16 +114,21 @@ class Recorder:
         self.sample_every, self.position_every = int(sample_every), int(position_every)
         self.law, self.mode, self.wall, self.check = law, contacts, wall, check
         self.attrs, self.prefix = dict(attrs or {}), prefix
-        bodies = [O.bodies[i] for i in self.sids]
-        self.r = np.array([b.shape.radius for b in bodies])
-        self.mass = np.array([b.state.mass for b in bodies])
-        self.k = self._per_sphere(conductivity, "k", "conductivity")
-        self.cp = self._per_sphere(specific_heat, "Cp", "specific_heat")
-        _, self.material = np.unique([b.material.id for b in bodies], return_inverse=True)
-        self.find = ContactFinder(self.r) if contacts == "positions" else None
+        self.given = {"k": conductivity, "Cp": specific_heat}
+        self.made = time.monotonic()             # seconds_until_t0 counts from here
         self.buf, self.wall_buf, self.times, self.count = [], [], [], 0
         self.failure, self.writer = None, None
         self.last_flush = time.monotonic()
+
+    def _spheres(self):
+        """The spheres' radius, mass, material, conductivity and specific heat, now."""
+        bodies = [O.bodies[i] for i in self.sids]
+        self.r = np.array([b.shape.radius for b in bodies])
+        self.mass = np.array([b.state.mass for b in bodies])
+        _, self.material = np.unique([b.material.id for b in bodies], return_inverse=True)
+        self.k = self._per_sphere(self.given["k"], "k", "conductivity")
+        self.cp = self._per_sphere(self.given["Cp"], "Cp", "specific_heat")
+        self.find = ContactFinder(self.r) if self.mode == "positions" else None
 
     def _per_sphere(self, value, attr, name):
         if value is None:
@@ -219,6 +228,12 @@ class Recorder:
         why = threads_refused(heat)
         if why:
             self._exit(why, 2)
+        if self.wall is not None and not self.wall.attached:
+            self.wall.attach()
+        try:
+            self._spheres()
+        except ValueError as e:
+            self._exit(e, 2)
         try:
             self.writer = self._open(temperatures(self.sids) if heat else T0, heat)
         except Unstable as e:
@@ -270,6 +285,7 @@ class Recorder:
         attrs = {"dt": O.dt, "t0": O.time,
                  "t1": O.time + self.period_steps * self.R * O.dt,
                  "recorded_periods": self.R, "sample_every": self.sample_every,
+                 "seconds_until_t0": time.monotonic() - self.made,
                  **self.attrs, "threads": O.numThreads,
                  **({"wall_temperature": self.wall.Tw, "wall_conductivity": self.wall.kw}
                     if self.wall else {}),

@@ -33,9 +33,9 @@ class HeatedWall:
     rotation; for facets that turn rigidly about the z axis, as a drum's
     shell: checked against YADE's interactions by the recorder) or
     "interactions" (YADE's own sphere-facet interactions: any facets, any
-    motion).  Make it after :func:`~extrapolate.dem.start_heat` (it reads
-    the spheres' radius, conductivity and heat capacity from YADE), then
-    :meth:`attach` it.  ``heat``: J through the wall since it was attached.
+    motion).  :meth:`attach` it at t0, after
+    :func:`~extrapolate.dem.start_heat` (the Recorder attaches its wall).
+    ``heat``: J through the wall since it was attached.
     """
 
     def __init__(self, sids, facet_ids, temperature, conductivity, contacts="positions"):
@@ -47,35 +47,39 @@ class HeatedWall:
             raise ValueError(f"the wall conductivity must be >= 0 W/(m K), got {conductivity}")
         self.sids = check_ids(sids)
         self.Tw, self.kw, self.mode = float(temperature), float(conductivity), contacts
+        self.facet_ids = [int(f) for f in facet_ids]
+        if not self.facet_ids:
+            raise ValueError("no facet ids given")
+        for f in self.facet_ids:
+            b = O.bodies[f] if 0 <= f < len(O.bodies) else None
+            if b is None or type(b.shape).__name__ != "Facet":
+                raise ValueError(f"body {f} is not a facet")
+        self.attached = False
+
+    def attach(self):
+        """From now (the heat engine started): the spheres' radius,
+        conductivity and heat capacity read from YADE, the facets' frame
+        taken as it is, and two PyRunners into O.engines: the flux after the
+        InteractionLoop, its addition after the heat engine (once)."""
+        if self.attached:
+            return self
         bodies = [O.bodies[i] for i in self.sids]
         self.r = np.array([b.shape.radius for b in bodies])
         self.k = np.array([b.state.k for b in bodies])
         self.states = [b.state for b in bodies]      # read and written every step
         self.C = np.array([st.mass * st.Cp for st in self.states])
-        facets = []
-        for f in facet_ids:
-            b = O.bodies[int(f)]
-            if b is None or type(b.shape).__name__ != "Facet":
-                raise ValueError(f"body {f} is not a facet")
-            facets.append((b.id, np.array([b.state.pos + b.state.ori * u
-                                           for u in b.shape.vertices])))
-        if not facets:
-            raise ValueError("no facet ids given")
+        facets = [(f, np.array([b.state.pos + b.state.ori * u for u in b.shape.vertices]))
+                  for f, b in ((f, O.bodies[f]) for f in self.facet_ids)]
         self.ref = O.bodies[facets[0][0]]
         self.ori0 = self.ref.state.ori            # the facets' frame: as it is now
-        if contacts == "positions":
+        if self.mode == "positions":
             self.find = ShellContacts(np.array([v for _, v in facets]), self.r)
             # facet body id of each of the finder's facets (numbered by angle)
             angle = [math.atan2(*v.mean(axis=0)[[1, 0]]) for _, v in facets]
             self.facet_id = np.array([facets[k][0] for k in np.argsort(angle)])
         else:
             self.facet_id = np.array([f for f, _ in facets])
-        self.heat = 0.0
-        self.q = None
-
-    def attach(self):
-        """Its two PyRunners into O.engines: the flux after the
-        InteractionLoop, its addition after the heat engine."""
+        self.heat, self.q, self.attached = 0.0, None, True
         insert_after(runner(self.apply, "wall_apply", iterPeriod=1, initRun=True),
                      ("ThermalEngine",))
         insert_after(runner(self.flux, "wall_flux", iterPeriod=1, initRun=True),
