@@ -98,3 +98,25 @@ def test_bad_settings_refused_before_any_step(tmp_path):
     p = yade(EXAMPLE, f"out={tmp_path / 'missing' / 'x.h5'}", *SMALL, check=False)
     assert p.returncode != 0
     assert "does not exist" in p.stderr and "settle" not in p.stdout
+
+
+NEVER_ERASE = os.path.join(ROOT, "tests", "yade_never_erase.py")
+
+
+def test_a_law_that_keeps_parted_contacts_is_recorded_from_interactions(tmp_path):
+    """Cundall-Strack told never to erase a contact: parted spheres stay
+    real interactions (negative overlap) and YADE's engine conducts through
+    them.  Contacts from positions miss them: the recorder stops, saying to
+    record from interactions; from interactions the rows have them, and the
+    recorded period replayed with the dem scheme is YADE's T(t1) to 1e-9 K."""
+    p = yade(NEVER_ERASE, "positions", tmp_path / "p.h5", check=False)
+    assert p.returncode == 1 and "contacts='interactions'" in p.stderr
+    assert not (tmp_path / "p.h5").exists()
+    rec = tmp_path / "i.h5"
+    yade(NEVER_ERASE, "interactions", rec)
+    with h5py.File(rec) as f:
+        overlap = f["/record/contacts/overlap"][()]
+    assert (overlap < 0).sum() > 0.1 * len(overlap)
+    out = json.loads(cli("run", rec, "--periods", 1, "--scheme", "dem", "-o", tmp_path / "x.h5",
+                         "--quiet"))
+    assert out["recorded_period_max_error"] < 1e-9
