@@ -621,6 +621,36 @@ class RecordingWriter:
         f.swmr_mode = True
         self.n_samples = 0
 
+    @classmethod
+    def copy_of(cls, source, path, attrs):
+        """A writer of `path` holding the recording `source` but for its
+        reference periods, which are written anew (a twin's from the state at
+        t1): a new recording_id, complete = false, and `attrs` over the
+        source's root attributes."""
+        with h5py.File(source, "r") as src, h5py.File(path, "w", libver="latest") as dst:
+            for k, v in src.attrs.items():
+                dst.attrs[k] = v
+            for name in src:
+                if name != "reference":
+                    src.copy(src[name], dst, name)
+        self = cls.__new__(cls)
+        self.f = f = h5py.File(path, "r+", libver="latest")
+        f.attrs["recording_id"] = uuid.uuid4().hex
+        for k, v in attrs.items():
+            f.attrs[k] = v
+        f.attrs["complete"] = False
+        self.n = len(f["/particles/radius"])
+        self.thermal = "/record/t0/temperature" in f
+        self.dem_temperatures = "/record/t1/temperature" in f
+        self.wall = "/record/wall" in f
+        self._grow("/reference/time", (), float)
+        self._grow("/reference/position", (self.n, 3), float)
+        if self.dem_temperatures:
+            self._grow("/reference/temperature", (self.n,), float)
+        f.swmr_mode = True
+        self.n_samples = len(f["/record/sample_time"]) if self.thermal else 0
+        return self
+
     def _put(self, name, data):
         self.f.create_dataset(name, data=data).attrs["units"] = UNITS.get(name, "1")
 

@@ -17,7 +17,7 @@ from extrapolate.conductance import conductance
 from extrapolate.extrapolation import Settings, run
 from extrapolate.recording import RecordingError, read_recording
 from extrapolate.replay import replay
-from yade_run import DRUM, TINY, TWO_SPHERES, needs_yade, yade
+from yade_run import DRUM, KILN, TINY, TWO_SPHERES, needs_yade, yade
 
 pytestmark = [needs_yade, pytest.mark.yade]
 
@@ -408,6 +408,41 @@ def test_twins_at_t1_start_where_the_extrapolation_starts(tiny, tmp_path):
     np.testing.assert_array_equal(ref_x, a.x1)          # the DEM's own reference is not moved
     u, v = (d / np.linalg.norm(d, axis=1)[:, None] for d in starts)
     assert np.abs(np.sum(u * v, axis=1)).mean() < 0.8      # independent directions
+
+
+@pytest.mark.parametrize("scene, effects", [
+    (TINY, []),
+    (KILN, ['scene.effects=["gravity", "rotation", "rolling_resistance", "conduction", '
+            '"wall_conduction"]'])])
+def test_twins_from_the_state_at_t1_cost_only_their_reference_periods(tmp_path, scene, effects):
+    """save_t1 saves the scene at t1; from_t1 runs a twin of its reference
+    periods only.  YADE's heat engine re-applies particleT0 on its first
+    step after a load: the twin does that step's conduction itself, so that
+    a twin moved by nothing (1e-300 m) gives the DEM's reference
+    temperatures to 1e-9 K and positions to 1e-15 m over 40 steps (with the
+    heated shell too); its recorded periods are the DEM's, bit for bit.  A
+    state of another run of the recording is refused."""
+    short = ("time.tau=0.001", "time.recorded_periods=1", "time.reference_periods=2", *effects)
+    main, state = tmp_path / "main.h5", tmp_path / "t1.xml.bz2"
+    yade(DRUM, scene, main, *short, f"save_t1={state}")
+    twin = ("time.perturb_at=\"t1\"", "time.twin=1", f"from_t1={state}", *short)
+    p = yade(DRUM, scene, tmp_path / "same.h5", "time.perturbation=1e-300", *twin)
+    assert "spin-up" not in p.stdout and "record" not in p.stdout.replace("recording", "")
+    with h5py.File(main) as a, h5py.File(tmp_path / "same.h5") as b:
+        assert b.attrs["complete"] and b.attrs["recording_id"] != a.attrs["recording_id"]
+        for name in ("/record/contacts/conductance", "/record/t1/temperature"):
+            assert np.array_equal(a[name][()], b[name][()]), name
+        T, Tb = a["/reference/temperature"][()], b["/reference/temperature"][()]
+        assert np.abs(np.diff(T, axis=0)).max() > 1e-3        # K: a period conducts
+        assert np.abs(T - Tb).max() < 1e-9
+        assert np.abs(a["/reference/position"][()] - b["/reference/position"][()]).max() < 1e-15
+    yade(DRUM, scene, tmp_path / "moved.h5", "time.perturbation=1e-7", *twin)
+    with h5py.File(main) as a, h5py.File(tmp_path / "moved.h5") as b:
+        moved = np.linalg.norm(b["/reference/position"][0] - a["/record/t1/position"][()], axis=1)
+        np.testing.assert_allclose(moved, 1e-7, rtol=1e-6)
+    yade(DRUM, scene, main, *short)                          # the recording made again
+    p = yade(DRUM, scene, tmp_path / "stale.h5", "time.perturbation=1e-7", *twin, check=False)
+    assert p.returncode == 2 and "not the state at t1 of" in p.stderr
 
 
 def test_study_on_the_tiny_drum(tiny, tmp_path):

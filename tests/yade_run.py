@@ -9,6 +9,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DRUM = os.path.join(ROOT, "yade_scripts", "drum.py")
 TWO_SPHERES = os.path.join(ROOT, "yade_scripts", "two_spheres.py")
 TINY = os.path.join(ROOT, "scenes", "tiny.toml")
+KILN = os.path.join(ROOT, "scenes", "kiln.toml")
 
 needs_yade = pytest.mark.skipif(shutil.which("yade") is None, reason="YADE is not installed")
 

@@ -2,8 +2,13 @@
 # Units: SI (m, s, kg, K, Pa, W).
 #
 #   yade -n -x yade_scripts/drum.py SCENE.toml OUT.h5 [section.key=value ...]
-#   yade-batch TABLE yade_scripts/drum.py   (columns: scene, out, and any
-#                                            'section.key' overriding the scene)
+#        [bed=BED.xml.bz2] [save_t1=T1.xml.bz2]
+#   yade -n -x yade_scripts/drum.py SCENE.toml TWIN.h5 from_t1=T1.xml.bz2 \
+#        time.perturbation=1e-7 time.perturb_at='"t1"' time.twin=K
+#        (a twin from the state at t1 that save_t1 saved: its reference periods only)
+#   yade -n -x yade_scripts/drum.py SCENE.toml bed=BED.xml.bz2  (the spun-up bed only)
+#   yade-batch TABLE yade_scripts/drum.py   (columns: scene, out, bed, save_t1,
+#                                            from_t1 and any 'section.key')
 #
 # The scene script of the toolkit's TOML scenes, over its YADE library
 # (extrapolate.dem, which a user's own script uses the same way): fills the
@@ -13,7 +18,6 @@
 # wall_conduction the shell is held at wall.temperature
 # (extrapolate.dem.HeatedWall).  YADE gets exactly the engines the scene's
 # effects call for.
-import json
 import math
 import os
 import sys
@@ -40,13 +44,27 @@ from extrapolate.outputs import OutputError, partial_name, quiet_disk_full, refu
 LOG = "[drum]"
 
 
+def fail(why, status=2):
+    """One line on stderr, and the run ends with `status`."""
+    print(f"[drum] error: {why}", file=sys.stderr, flush=True)
+    sys.exit(status)
+
+
+#: file arguments besides the scene and the output: the spun-up bed (saved
+#: or loaded), the state at t1 to save, and the state at t1 a twin starts from
+FILES = ("bed", "save_t1", "from_t1")
+
+
 def arguments():
-    """(scene path, output path, overrides, bed path or "") from yade-batch's
-    table or argv (``bed=FILE``: the spun-up bed, saved or loaded)."""
-    utils.readParamsFromTable(noTableOk=True, unknownOk=True, scene="", out="", bed="")
+    """(scene path, output path, overrides, {file argument: path or ""})
+    from yade-batch's table or argv (``bed=FILE``, ``save_t1=FILE``,
+    ``from_t1=FILE``)."""
+    utils.readParamsFromTable(noTableOk=True, unknownOk=True, scene="", out="",
+                              **dict.fromkeys(FILES, ""))
     from yade.params import table
     params = {k: v for k, v in vars(table).items() if not k.startswith("_")}
-    path, out, bed = params.pop("scene", ""), params.pop("out", ""), params.pop("bed", "")
+    path, out = params.pop("scene", ""), params.pop("out", "")
+    files = {k: params.pop(k, "") for k in FILES}
     overrides = {k: v for k, v in params.items() if "." in k}
     argv = sys.argv[1:]
     if not path:
@@ -56,15 +74,15 @@ def arguments():
         if "=" not in a:
             sys.exit(f"bad override {a!r}: expected section.key=value")
         k, v = a.split("=", 1)
-        if k == "bed":
-            bed = v
+        if k in FILES:
+            files[k] = v
         else:
             overrides[k] = scenes.parse_value(v)
-    if not path or not (out or bed):
+    if not path or not (out or files["bed"]):
         sys.exit("usage: yade -n -x yade_scripts/drum.py SCENE.toml OUT.h5 [section.key=value ...] "
-                 "[bed=BED.xml.bz2]\n   or: yade -n -x yade_scripts/drum.py SCENE.toml "
-                 "bed=BED.xml.bz2 [section.key=value ...]  (make the spun-up bed only)")
-    return path, out, overrides, bed
+                 "[bed=BED.xml.bz2] [save_t1=T1.xml.bz2] [from_t1=T1.xml.bz2] (see the script's "
+                 "first lines)")
+    return path, out, overrides, files
 
 
 # ---------------------------------------------------------------- the scene
@@ -126,46 +144,28 @@ def build(sc):
     return list(fids), list(sids)
 
 
-def load_scene(path, out, overrides, bed=""):
+def load_scene(path, out, overrides, files):
     """The validated scene; exits with status 2 and one line if it is bad
-    (or if the output or the bed file is the scene file, or each other, or
-    if YADE runs on several threads a scene with the heat engine)."""
+    (or if an output is an input, or if YADE runs on several threads a
+    scene with the heat engine, or if a twin from t1 is not perturbed at t1)."""
     written = [out, partial_name(out)] if out else []
     try:
-        refuse_overwrite([path], written + ([bed] if bed else []))
-        if bed:
-            refuse_overwrite([bed], written)
+        refuse_overwrite([path], written + [f for f in files.values() if f])
+        refuse_overwrite([f for f in (files["bed"], files["from_t1"]) if f],
+                         written + ([files["save_t1"]] if files["save_t1"] else []))
         sc = scenes.load(path, overrides)
     except (scenes.SceneError, OutputError) as e:
-        print(f"[drum] error: {e}", file=sys.stderr, flush=True)
-        sys.exit(2)
+        fail(e)
+    tm = sc["time"]
     why = threads_refused("conduction" in sc["scene"]["effects"])
+    if files["from_t1"] and not (tm["perturbation"] > 0 and tm["perturb_at"] == "t1"):
+        why = ("from_t1 starts a twin from the state at t1: give time.perturbation > 0 and "
+               "time.perturb_at = \"t1\"")
+    if files["from_t1"] and (files["save_t1"] or files["bed"]):
+        why = "from_t1 (a twin from the state at t1) takes no bed= and no save_t1="
     if why:
-        print(f"[drum] error: {why}", file=sys.stderr, flush=True)
-        sys.exit(2)
+        fail(why)
     return sc
-
-
-#: time keys that change nothing before t0: runs that differ only by these
-#: share a saved bed
-AFTER_T0 = ("tau", "recorded_periods", "reference_periods", "sample_every", "position_every",
-            "perturbation", "perturb_at", "twin")
-
-
-#: what else acts from t0 only: the initial temperatures and the heated shell
-FROM_T0 = {"thermal": ("initial",), "wall": ("temperature", "conductivity")}
-
-
-def bed_key(sc):
-    """What fixes the spun-up bed: the scene but its derived values, AFTER_T0
-    and FROM_T0 (and the effect wall_conduction, which starts at t0)."""
-    s = {k: v for k, v in sc.items() if k not in ("derived", "time")}
-    s["time"] = {k: v for k, v in sc["time"].items() if k not in AFTER_T0}
-    for section, keys in FROM_T0.items():
-        s[section] = {k: v for k, v in s[section].items() if k not in keys}
-    s["scene"] = dict(s["scene"], effects=[e for e in s["scene"]["effects"]
-                                           if e != "wall_conduction"])
-    return json.dumps(s, sort_keys=True)
 
 
 def spun_up(sc, bed=""):
@@ -173,15 +173,14 @@ def spun_up(sc, bed=""):
     wall-clock seconds it took to make, in this run or the one that saved it).
 
     bed: a file of it (extrapolate.dem.save_bed).  If it exists it is loaded
-    (and must have been made from a scene with the same bed_key); else the
+    (and must have been made from a scene with the same scenes.bed_key); else the
     bed is made, saved there and loaded back, so that every run of the scene,
     the one that made it included, goes on from the same state."""
     if bed and os.path.exists(bed):
         try:
-            sids, seconds = load_bed(bed, bed_key(sc))
+            sids, seconds = load_bed(bed, scenes.bed_key(sc))
         except BedMismatch as e:
-            print(f"[drum] error: {e}", file=sys.stderr, flush=True)
-            sys.exit(2)
+            fail(e)
         return sids, True, seconds
     start = time.monotonic()
     der = sc["derived"]
@@ -193,7 +192,7 @@ def spun_up(sc, bed=""):
     run_steps("spin-up", der["spin_up_steps"] - (1 if "conduction" in effects else 0), LOG)
     seconds = time.monotonic() - start
     if bed:
-        save_bed(bed, bed_key(sc), sids, seconds)
+        save_bed(bed, scenes.bed_key(sc), sids, seconds)
     return sids, False, seconds
 
 
@@ -250,22 +249,34 @@ def inside(x, sc):
 
 
 def main():
-    path, out, overrides, bed = arguments()
-    sc = load_scene(path, out, overrides, bed)
+    path, out, overrides, files = arguments()
+    sc = load_scene(path, out, overrides, files)
+    tm, p = sc["time"], sc["particles"]
+    twin = lambda ids: perturb(ids, tm["perturbation"], sc["scene"]["seed"], tm["twin"])  # noqa: E731
+    attrs = {"scene": scenes.to_json(sc), "scene_file": os.path.abspath(path),
+             "tau_rotations": tm["tau"], "perturbation": tm["perturbation"],
+             "perturb_at": tm["perturb_at"], "twin": tm["twin"]}
+    if files["from_t1"]:
+        # a twin that costs its reference periods only, perturbed at t1
+        state = files["from_t1"]
+        try:
+            Recorder.twin(state, out, tm["reference_periods"], twin,
+                          attrs={**attrs, "from_t1": os.path.abspath(state)},
+                          check=lambda x: inside(x, sc), prefix=LOG)
+        except ValueError as e:
+            fail(e)
+        return
     wall_start = time.monotonic()
+    bed = files["bed"]
     sids, loaded, seconds_bed = spun_up(sc, bed)
     if not out:
         print(f"[drum] the spun-up bed is {bed} ({'loaded, made before' if loaded else 'made'}, "
               f"{seconds_bed:.1f} s to make)", flush=True)
         return
     T0, wall = until_t0(sc, sids)
-    tm, p = sc["time"], sc["particles"]
-    attrs = {"scene": scenes.to_json(sc), "scene_file": os.path.abspath(path),
-             "tau_rotations": tm["tau"], "perturbation": tm["perturbation"],
-             "perturb_at": tm["perturb_at"], "twin": tm["twin"],
-             "seconds_until_t0": time.monotonic() - wall_start,
-             "bed": os.path.abspath(bed) if bed else "", "bed_loaded": loaded,
-             "seconds_bed": seconds_bed}
+    attrs.update({"seconds_until_t0": time.monotonic() - wall_start,
+                  "bed": os.path.abspath(bed) if bed else "", "bed_loaded": loaded,
+                  "seconds_bed": seconds_bed})
     recorder = Recorder(out, sids, sc["derived"]["tau_steps"], tm["recorded_periods"],
                         tm["reference_periods"], tm["sample_every"], tm["position_every"],
                         law=sc["thermal"]["conductance_law"], wall=wall,
@@ -273,8 +284,8 @@ def main():
                         check=lambda x: inside(x, sc), attrs=attrs, prefix=LOG)
     twin_at_t1 = tm["perturbation"] > 0 and tm["perturb_at"] == "t1"
     # a twin at t1: the reference periods start from t1 moved, where the extrapolation starts
-    recorder.run(T0, at_t1=(lambda: perturb(sids, tm["perturbation"], sc["scene"]["seed"],
-                                            tm["twin"])) if twin_at_t1 else None)
+    recorder.run(T0, at_t1=(lambda: twin(sids)) if twin_at_t1 else None,
+                 save_t1=files["save_t1"] or None)
 
 
 if __name__ == "__main__":

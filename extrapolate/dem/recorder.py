@@ -29,6 +29,7 @@ import sys
 import time
 import traceback
 
+import h5py
 import numpy as np
 from yade import O
 
@@ -213,17 +214,91 @@ class Recorder:
 
     # ------------------------------------------------------------ running
 
-    def run(self, T0=None, at_t1=None):
+    def run(self, T0=None, at_t1=None, save_t1=None):
         """Record from now; returns the recording's path when complete.
 
         T0: (N,) K, the temperatures at t0 to record when no heat engine runs
         (with one, YADE's are recorded); None without either: motion only.
         at_t1: called at t1 before the reference periods (a twin's
         perturbation: they start from t1 moved, where the extrapolation
-        starts).  A run that stops (Ctrl-C, SIGTERM, an unstable DEM, an
+        starts).  save_t1: a file to save the scene to at t1 (before at_t1),
+        from which :meth:`twin` runs twins that cost only their reference
+        periods.  A run that stops (Ctrl-C, SIGTERM, an unstable DEM, an
         error in a PyRunner, a full disk) prints one line and ends the
         process: status 1 (2 for a full disk, whose HDF5 library state
         cannot be freed safely)."""
+        heat = self._start()
+        if save_t1 is not None:
+            refuse_overwrite([], [save_t1])
+        try:
+            self.writer = self._open(temperatures(self.sids) if heat else T0, heat)
+        except Unstable as e:
+            self._exit(e, 1)
+
+        def periods(timing):
+            x1, T1 = self._record(timing)
+            if save_t1 is not None:
+                save_state(save_t1, self)
+            if at_t1 is not None:
+                at_t1()
+                x1 = self.check(positions(self.sids))
+            self._reference(timing, x1, T1)
+        return self._guarded(periods)
+
+    @classmethod
+    def twin(cls, state, path, reference_periods, at_t1, recording=None, attrs=None,
+             check=finite, prefix="[record]"):
+        """A twin of a recording from its scene saved at t1 (`state`, by
+        run(save_t1=...)): loads it, calls at_t1(sphere ids) (the
+        perturbation), and runs `reference_periods` periods of DEM after t1
+        into `path`, a copy of the recording (by default the one the state
+        names) with its own reference periods, as a twin that ran [t0, t1]
+        again would hold.  The heat engine's first step after a load
+        re-applies its particleT0 to every sphere: that step's conduction is
+        done here instead (YADE's law on YADE's interactions of that step,
+        the same explicit step), and the spheres' T, k and Cp set back."""
+        refuse_overwrite([state], [path, partial_name(path)])
+        O.load(state)
+        sids = json.loads(O.tags["sphere_ids"])
+        recording = recording or O.tags["recording"]
+        if not os.path.exists(recording):
+            raise ValueError(f"{state} is the state at t1 of {recording}, which does not exist")
+        with h5py.File(recording, "r") as f:
+            rid, dt, tau = (f.attrs.get("recording_id"), float(f.attrs["dt"]),
+                            (float(f.attrs["t1"]) - float(f.attrs["t0"]))
+                            / int(f.attrs.get("recorded_periods", 1)))
+            if "/record/t1/temperature" not in f:
+                raise ValueError(f"{recording}: no temperatures (a DEM without a heat engine): "
+                                 "nothing for a twin to compare")
+            x1, T1 = f["/record/t1/position"][()], f["/record/t1/temperature"][()]
+        if O.tags["state_of"] != rid:
+            raise ValueError(f"{state} is not the state at t1 of {recording} (another run)")
+        if not (np.array_equal(positions(sids), x1) and np.array_equal(temperatures(sids), T1)):
+            raise ValueError(f"{state}: its positions and temperatures are not {recording}'s at t1")
+        remove(("wall_flux", "wall_apply"))              # the run's, whose functions died with it
+        wall = json.loads(O.tags["heated_wall"])
+        if wall:
+            from .walls import HeatedWall
+            wall = HeatedWall(sids, wall["facets"], wall["temperature"], wall["conductivity"],
+                              wall["contacts"])
+        self = cls(path, sids, round(tau / dt), 1, reference_periods, law=O.tags["law"],
+                   contacts=O.tags["contacts"], wall=wall or None, check=check, attrs=attrs,
+                   prefix=prefix)
+        heat = self._start()
+        if heat:
+            self._restart_heat()
+        refuse_overwrite([recording], [path, self.partial])
+        at_t1(self.sids)
+        self.writer = RecordingWriter.copy_of(recording, self.partial, self.attrs)
+
+        def periods(timing):
+            self._reference(timing, self.check(positions(self.sids)), temperatures(self.sids)
+                            if heat else None)
+        return self._guarded(periods)
+
+    def _start(self):
+        """At t0 (or after a load): checks, the wall attached, the spheres
+        read; whether a heat engine runs."""
         heat = any(type(e).__name__ == "ThermalEngine" and not e.dead for e in O.engines)
         why = threads_refused(heat)
         if why:
@@ -234,20 +309,37 @@ class Recorder:
             self._spheres()
         except ValueError as e:
             self._exit(e, 2)
-        try:
-            self.writer = self._open(temperatures(self.sids) if heat else T0, heat)
-        except Unstable as e:
-            self._exit(e, 1)
+        return heat
+
+    def _restart_heat(self):
+        """A PyRunner just after the heat engine, run once: the spheres'
+        temperatures T + dt (sum of H (T_j - T_i)) / C of this step's real
+        interactions, and their k and Cp, set back over the engine's first
+        step after a load (which conducted nothing from particleT0)."""
+        engine = [e for e in O.engines if type(e).__name__ == "ThermalEngine"][0]
+        law = "kern" if engine.useKernMethod else "yade"
+        T, k, cp, n = temperatures(self.sids), self.k.copy(), self.cp.copy(), len(self.sids)
+        C = self.mass * cp
+
+        def restart():
+            i, j, overlap = self.interactions()
+            q = conductance(self.r[i], self.r[j], k[i], k[j], overlap, law) * (T[j] - T[i])
+            new = T + O.dt * (np.bincount(i, q, n) - np.bincount(j, q, n)) / C
+            for b, t, kk, c in zip(self.sids, new, k, cp):
+                st = O.bodies[b].state
+                st.temp, st.k, st.Cp = float(t), float(kk), float(c)
+        insert_after(runner(restart, "restart_heat", iterPeriod=1, nDo=1, initRun=True),
+                     ("ThermalEngine",))
+
+    def _guarded(self, periods):
+        """periods(timing) run with the file closed (complete only if it
+        returned) and renamed into place; a stop is one line (see run)."""
         base = os.path.getsize(self.partial)
         ok, timing, full = False, {}, []
         t0 = O.time
         old = signal.signal(signal.SIGTERM, _stop_on_sigterm)
         try:
-            x1, T1 = self._record(timing)
-            if at_t1 is not None:
-                at_t1()
-                x1 = self.check(positions(self.sids))
-            self._reference(timing, x1, T1)
+            periods(timing)
             ok = True
         except (KeyboardInterrupt, OSError, RuntimeError) as e:
             if disk_full(e):
@@ -369,6 +461,24 @@ class Recorder:
               "or write elsewhere", file=sys.stderr, flush=True)
         sys.stdout.flush()
         os._exit(2)
+
+
+def save_state(path, recorder):
+    """The scene now (t1) saved to `path` (a temporary name in its folder,
+    then renamed), tagged with what :meth:`Recorder.twin` needs: the
+    recording it is the t1 of, the sphere ids, the law, the contacts' source
+    and the heated wall."""
+    wall = recorder.wall
+    O.tags["state_of"] = recorder.writer.f.attrs["recording_id"]
+    O.tags["recording"] = os.path.abspath(recorder.path)
+    O.tags["sphere_ids"] = json.dumps(recorder.sids)
+    O.tags["law"], O.tags["contacts"] = recorder.law, recorder.mode
+    O.tags["heated_wall"] = json.dumps(wall and {"facets": wall.facet_ids, "temperature": wall.Tw,
+                                                 "conductivity": wall.kw, "contacts": wall.mode})
+    tmp = os.path.join(os.path.dirname(os.path.abspath(path)),
+                       f".{os.getpid()}.{os.path.basename(path)}")
+    O.save(tmp)
+    os.replace(tmp, path)
 
 
 def stacked(samples, first):

@@ -407,3 +407,25 @@ def _check_thermal_step(scene, derived):
 def to_json(scene):
     """The scene as JSON text (stored in every recording)."""
     return json.dumps(scene, sort_keys=True)
+
+
+#: time keys that change nothing before t0: runs that differ only by these
+#: share a saved bed
+AFTER_T0 = ("tau", "recorded_periods", "reference_periods", "sample_every", "position_every",
+            "perturbation", "perturb_at", "twin")
+
+
+#: what else acts from t0 only: the initial temperatures and the heated shell
+FROM_T0 = {"thermal": ("initial",), "wall": ("temperature", "conductivity")}
+
+
+def bed_key(sc):
+    """What fixes the spun-up bed: the scene but its derived values, AFTER_T0
+    and FROM_T0 (and the effect wall_conduction, which starts at t0)."""
+    s = {k: v for k, v in sc.items() if k not in ("derived", "time")}
+    s["time"] = {k: v for k, v in sc["time"].items() if k not in AFTER_T0}
+    for section, keys in FROM_T0.items():
+        s[section] = {k: v for k, v in s[section].items() if k not in keys}
+    s["scene"] = dict(s["scene"], effects=[e for e in s["scene"]["effects"]
+                                           if e != "wall_conduction"])
+    return json.dumps(s, sort_keys=True)
