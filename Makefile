@@ -60,25 +60,39 @@ test: install
 	$(PY) -m pytest -q
 
 # The whole pipeline: the filled, settled and spun-up bed made once (kept in
-# $(OUT)/bed.xml.bz2, loaded if already there); from it the DEM and its twin
-# (moved by $(TWIN) m at t0) side by side, one per core; then extrapolation,
-# comparison, ParaView files, figures.  The DEMs are skipped when
-# $(OUT)/dem.key shows they were made, complete, from the same scene file and
-# twin (running `make demo` again redoes only what follows them).
-DEMO_KEY = twin=$(TWIN) $$(md5sum < $(SCENE))
+# $(OUT)/bed.xml.bz2, loaded if already there); from it the DEM, recording
+# $(DEMO_RECORDED) periods and saving its state at t1; from that state, as soon
+# as it is there, $(DEMO_TWINS) twins moved by $(TWIN) m at t1, each running
+# only its reference periods, beside the DEM's own; then extrapolation (the
+# default chain of the recorded periods), comparison against the DEM and its
+# twins, ParaView files, figures.  The DEMs are skipped when $(OUT)/dem.key
+# shows they were made, complete, from the same scene file and settings
+# (running `make demo` again redoes only what follows them).
+DEMO_RECORDED ?= 4
+DEMO_TWINS    ?= 1 2
+DEMO_KEY = twin=$(TWIN) recorded=$(DEMO_RECORDED) twins=$(DEMO_TWINS) $$(md5sum < $(SCENE))
+DEMO_SET = time.recorded_periods=$(DEMO_RECORDED)
 demo: install
 	mkdir -p $(OUT)
 	@if [ "$$(cat $(OUT)/dem.key 2>/dev/null)" = "$(DEMO_KEY)" ]; then \
 	  echo "the DEM runs in $(OUT) are those of this scene (dem.key): not run again"; \
 	else \
-	  rm -f $(OUT)/dem.key; \
+	  rm -f $(OUT)/dem.key $(OUT)/t1.xml.bz2 $(OUT)/twin*.h5; \
 	  $(YADE) yade_scripts/drum.py $(SCENE) bed=$(OUT)/bed.xml.bz2 || exit 1; \
-	  echo "twin DEM running beside it, log in $(OUT)/twin.log"; \
-	  $(YADE) yade_scripts/drum.py $(SCENE) $(OUT)/twin.h5 bed=$(OUT)/bed.xml.bz2 \
-	    time.perturbation=$(TWIN) > $(OUT)/twin.log 2>&1 & twin=$$!; \
 	  $(YADE) yade_scripts/drum.py $(SCENE) $(OUT)/recording.h5 bed=$(OUT)/bed.xml.bz2 \
-	    || { kill $$twin; exit 1; }; \
-	  wait $$twin || { echo "the twin DEM failed: see $(OUT)/twin.log"; exit 1; }; \
+	    $(DEMO_SET) save_t1=$(OUT)/t1.xml.bz2 & dem=$$!; \
+	  while [ ! -e $(OUT)/t1.xml.bz2 ]; do \
+	    kill -0 $$dem 2>/dev/null || { wait $$dem; echo "the DEM failed before t1"; exit 1; }; \
+	    sleep 5; \
+	  done; \
+	  twins=""; for k in $(DEMO_TWINS); do \
+	    echo "twin $$k running from the state at t1 beside the DEM, log in $(OUT)/twin$$k.log"; \
+	    $(YADE) yade_scripts/drum.py $(SCENE) $(OUT)/twin$$k.h5 from_t1=$(OUT)/t1.xml.bz2 \
+	      $(DEMO_SET) time.perturbation=$(TWIN) time.perturb_at='"t1"' time.twin=$$k \
+	      > $(OUT)/twin$$k.log 2>&1 & twins="$$twins $$!"; \
+	  done; \
+	  wait $$dem || { kill $$twins; exit 1; }; \
+	  for t in $$twins; do wait $$t || { echo "a twin DEM failed: see $(OUT)/twin*.log"; exit 1; }; done; \
 	  echo "$(DEMO_KEY)" > $(OUT)/dem.key; \
 	fi
 	$(MAKE) --no-print-directory report
@@ -86,9 +100,9 @@ demo: install
 # Everything after the DEM, from the files in $(OUT).
 report: install
 	$(PY) -m extrapolate run $(OUT)/recording.h5 --periods $(PERIODS) -o $(OUT)/extrapolation.h5 --quiet
-	for f in recording twin extrapolation; do $(PY) -m extrapolate vtk $(OUT)/$$f.h5 $(OUT)/vtk; done
-	$(PY) -m extrapolate compare $(OUT)/recording.h5 $(OUT)/extrapolation.h5 --twin $(OUT)/twin.h5 \
-	  --cells $(CELLS) --report $(OUT)/report.json
+	for f in recording $(DEMO_TWINS:%=twin%) extrapolation; do $(PY) -m extrapolate vtk $(OUT)/$$f.h5 $(OUT)/vtk; done
+	$(PY) -m extrapolate compare $(OUT)/recording.h5 $(OUT)/extrapolation.h5 \
+	  $(DEMO_TWINS:%=--twin $(OUT)/twin%.h5) --cells $(CELLS) --report $(OUT)/report.json
 	mkdir -p $(FIGURES)
 	$(PY) figures/demo.py $(OUT) --to $(FIGURES)
 

@@ -3,7 +3,7 @@ folder alone:
 
     /usr/bin/python3 figures/demo.py out/demo [--to figures]
 
-reads recording.h5, twin.h5, extrapolation.h5 and report.json (written by
+reads recording.h5, twin.h5 (or twin1.h5), extrapolation.h5 and report.json (written by
 ``make demo``) and writes demo_cross_section.png, demo_group_means.png,
 demo_errors.png and demo_timing.png.
 """
@@ -103,18 +103,19 @@ def group_means(rec, ext, twin, report, to):
     plt.close(fig)
 
 
-def errors(report, recording, ref, series, to):
-    """epsilon_rel of the paper's Eq. 9 against period, extrapolated and twin;
-    and its mean over the reference periods against particles per cell."""
+def errors(report, recording, ref, series, to, tw="twin"):
+    """epsilon_rel of the paper's Eq. 9 against period, extrapolated and the
+    twin labelled `tw`; and its mean over the reference periods against
+    particles per cell."""
     rows = [b for b in report["boundaries"] if b["k"] > 0]
     k = [b["k"] for b in rows]
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.4))
-    names = {"extrapolated": "extrapolation vs DEM", "twin": "twin DEM vs DEM (chaos)"}
-    for label, color, marker in (("extrapolated", EXT, "o"), ("twin", TWIN, "x")):
+    names = {"extrapolated": "extrapolation vs DEM", tw: "twin DEM vs DEM (chaos)"}
+    for label, color, marker in (("extrapolated", EXT, "o"), (tw, TWIN, "x")):
         y = [100 * b[label]["eps_rel"] for b in rows if label in b]
         if y:
             ax.plot(k[:len(y)], y, marker=marker, color=color)
-            ax.annotate(names[label], (k[0], y[0]), xytext=(4, 10 if label == "twin" else -16),
+            ax.annotate(names[label], (k[0], y[0]), xytext=(4, 10 if label == tw else -16),
                         textcoords="offset points", color=color)
     rp = report.get("recorded_period")
     if rp:
@@ -132,7 +133,7 @@ def errors(report, recording, ref, series, to):
     ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     ax.grid(alpha=0.3)
     # the same error for other cell counts: how much of it is cell size
-    others = {lab: series[lab] for lab in ("extrapolated", "twin") if series.get(lab)}
+    others = {lab: series[lab] for lab in ("extrapolated", tw) if series.get(lab)}
     n = report["particles"]
     counts = [c for c in (5, 10, 20, 40, 100, 200) if c <= n // 2]
     sweep = {lab: [] for lab in others}
@@ -142,7 +143,7 @@ def errors(report, recording, ref, series, to):
             sweep[lab].append(100 * np.mean([b[lab]["eps_rel"] for b in r["boundaries"]
                                              if b["k"] > 0 and lab in b]))
     per_cell = n / np.array(counts)
-    for lab, color, marker in (("extrapolated", EXT, "o"), ("twin", TWIN, "x")):
+    for lab, color, marker in (("extrapolated", EXT, "o"), (tw, TWIN, "x")):
         if lab in sweep:
             bx.plot(per_cell, sweep[lab], marker=marker, color=color)
             bx.annotate(names[lab], (per_cell[0], sweep[lab][0]), xytext=(-4, 6),
@@ -196,12 +197,14 @@ def main():
         report = json.load(f)
     rec = load_series(os.path.join(a.out, "recording.h5"))
     ext = load_series(os.path.join(a.out, "extrapolation.h5"))
-    twin_path = os.path.join(a.out, "twin.h5")
+    # the first twin of the report: twin.h5 (one twin, labelled twin) or twin1.h5
+    tw = next((lab for lab in report["others"] if lab.startswith("twin")), "twin")
+    twin_path = os.path.join(a.out, f"{tw}.h5")
     twin = load_series(twin_path) if os.path.exists(twin_path) else None
     cross_section(a.out, rec, twin, ext, report, a.to)
     group_means(rec, ext, twin, report, a.to)
     sweep = errors(report, load_recording(os.path.join(a.out, "recording.h5")), rec,
-                   {"extrapolated": ext, "twin": twin}, a.to)
+                   {"extrapolated": ext, tw: twin}, a.to, tw)
     print("mean eps_rel (%) over the reference periods by cell count "
           f"({', '.join(report['others'])}):")
     for c, v in sweep.items():

@@ -27,11 +27,17 @@ def save_bed(path, key, sids, seconds):
     wall clock it took to make), and load it back."""
     O.tags["bed_key"], O.tags["sphere_ids"] = key, json.dumps([int(i) for i in sids])
     O.tags["bed_seconds"] = repr(float(seconds))
+    save_scene(path)
+    O.load(path)
+
+
+def save_scene(path):
+    """O.save to `path`, under a temporary name in its folder, then renamed:
+    the file appears whole or not at all."""
     tmp = os.path.join(os.path.dirname(os.path.abspath(path)),
                        f".{os.getpid()}.{os.path.basename(path)}")
     O.save(tmp)
     os.replace(tmp, path)
-    O.load(path)
 
 
 def load_bed(path, key):

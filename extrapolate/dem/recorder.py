@@ -36,6 +36,7 @@ from yade import O
 from ..conductance import LAWS, conductance
 from ..outputs import disk_full, partial_name, refuse_overwrite, size_text
 from ..recording import RecordingWriter
+from .bed import save_scene
 from .bodies import check_ids, positions, temperatures
 from .contacts import ContactFinder
 from .engines import engine_settings, insert_after, remove, run_steps, runner, threads_refused
@@ -475,10 +476,7 @@ def save_state(path, recorder):
     O.tags["law"], O.tags["contacts"] = recorder.law, recorder.mode
     O.tags["heated_wall"] = json.dumps(wall and {"facets": wall.facet_ids, "temperature": wall.Tw,
                                                  "conductivity": wall.kw, "contacts": wall.mode})
-    tmp = os.path.join(os.path.dirname(os.path.abspath(path)),
-                       f".{os.getpid()}.{os.path.basename(path)}")
-    O.save(tmp)
-    os.replace(tmp, path)
+    save_scene(path)
 
 
 def stacked(samples, first):
