@@ -16,6 +16,8 @@ import os
 
 from yade import O
 
+from .engines import after_load
+
 
 class BedMismatch(ValueError):
     """The bed file was made by another scene (another key)."""
@@ -44,6 +46,7 @@ def load_bed(path, key):
     """Load the bed at `path`; returns (sphere ids, seconds it took to make).
     Raises BedMismatch unless it was saved with this `key`."""
     O.load(path)
+    after_load()
     try:
         saved = O.tags["bed_key"]
     except KeyError:                      # a scene file saved otherwise

@@ -127,7 +127,19 @@ class _Phase:
 
     @classmethod
     def show(cls):
-        cls.bar.update(O.iter - cls.start)
+        if cls.bar is not None:
+            cls.bar.update(O.iter - cls.start)
+
+
+def after_load():
+    """After O.load of a scene saved with runners of this module: the
+    progress runner's function registered again, and the others (whose
+    functions died with the process that saved it: a heated wall's) removed,
+    to be attached anew."""
+    CALLS["progress_runner"] = _Phase.show
+    O.engines = [e for e in O.engines if not (
+        type(e).__name__ == "PyRunner" and e.command.startswith(f"__import__({__name__!r}")
+        and e.label not in CALLS)]
 
 
 def run_steps(phase, steps, prefix="[dem]"):

@@ -39,7 +39,8 @@ from ..recording import RecordingWriter
 from .bed import save_scene
 from .bodies import check_ids, positions, temperatures
 from .contacts import ContactFinder
-from .engines import engine_settings, insert_after, remove, run_steps, runner, threads_refused
+from .engines import (after_load, engine_settings, insert_after, remove, run_steps, runner,
+                      threads_refused)
 
 CONTACTS = ("positions", "interactions")
 CONTACT = operator.attrgetter("id1", "id2", "geom.penetrationDepth")
@@ -277,6 +278,7 @@ class Recorder:
         if not (np.array_equal(positions(sids), x1) and np.array_equal(temperatures(sids), T1)):
             raise ValueError(f"{state}: its positions and temperatures are not {recording}'s at t1")
         remove(("wall_flux", "wall_apply"))              # the run's, whose functions died with it
+        after_load()
         wall = json.loads(O.tags["heated_wall"])
         if wall:
             from .walls import HeatedWall

@@ -1,0 +1,113 @@
+# Benchmark (not a test): where a DEM step goes, by YADE's own engine timers.
+#
+#   yade -n -x benchmarks/step_breakdown.py SCENE.toml BED.xml.bz2 [steps=2000] [repeat=3]
+#
+# From one saved bed of the scene (made by `drum.py SCENE bed=BED` if it is
+# not there), each variant runs `steps` DEM steps, in turn (A B C ... A B C
+# ..., `repeat` times: these machines change speed within a run), with
+# O.timingEnabled: mechanics only (the heat engine and its dead FlowEngine
+# left dead), the heat engine, the heat engine and the recorder sampling every
+# step (n = 1) or every tenth (n = 10), and the heat engine with the heated
+# shell.  Prints, per variant, the median microseconds per step of each engine
+# group, of the rest (Python runners such as the recorder's, YADE's loop) and
+# of the whole step (wall clock), and the whole step against mechanics only.
+# Units: microseconds per DEM step.
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(sys.argv[0]))
+ROOT = os.path.join(HERE, "..")
+sys.path.insert(0, ROOT)
+from extrapolate.dem import HeatedWall, Recorder, load_bed, start_heat  # noqa: E402
+from extrapolate.dem import scene as scenes  # noqa: E402
+from yade import O  # noqa: E402
+
+given = [a for a in sys.argv[1:] if "=" not in a]
+options = dict(a.split("=", 1) for a in sys.argv[1:] if "=" in a)
+if len(given) != 2:
+    sys.exit("usage: yade -n -x benchmarks/step_breakdown.py SCENE.toml BED.xml.bz2 "
+             "[steps=2000] [repeat=3]")
+scene_path, bed = given
+steps, repeat = int(options.get("steps", 2000)), int(options.get("repeat", 3))
+sc = scenes.load(scene_path, {})
+if "conduction" not in sc["scene"]["effects"]:
+    sys.exit("the scene has no heat engine to measure (effect conduction)")
+if not os.path.exists(bed):
+    subprocess.run(["yade", "-n", "-x", os.path.join(ROOT, "yade_scripts", "drum.py"), scene_path,
+                    f"bed={bed}"], check=True, stdout=subprocess.DEVNULL)
+
+#: engines by what they do (by label or type); the rest of a step (the
+#: recorder's runners, which it removes when done, the file, YADE's loop) is
+#: the whole step's wall clock less these
+GROUPS = {"contacts": ("InsertionSortCollider", "InteractionLoop", "ForceResetter"),
+          "heat engine": ("ThermalEngine", "FlowEngine"),
+          "heated shell": ("wall_flux", "wall_apply"),
+          "motion": ("NewtonIntegrator", "RotationEngine")}
+
+
+def shell():
+    ids = []
+    for b in O.bodies:
+        if type(b.shape).__name__ == "Facet":
+            z = [(b.state.pos + b.state.ori * u)[2] for u in b.shape.vertices]
+            if max(z) - min(z) > 1e-9:
+                ids.append(b.id)
+    return ids
+
+
+def variant(name, folder):
+    """Runs `steps` steps of the variant from the bed; {group: us/step}."""
+    sids, _ = load_bed(bed, scenes.bed_key(sc))
+    O.engines[[e.label for e in O.engines].index("spin")].angularVelocity = \
+        sc["derived"]["angular_velocity"]
+    if name != "mechanics only":
+        start_heat(sids, np.full(len(sids), sc["thermal"]["cold_temperature"]), "[bench]")
+    if name == "heated shell":
+        HeatedWall(sids, shell(), 350.0, 20.0).attach()
+    O.timingEnabled = True
+    for e in O.engines:
+        e.execTime = 0
+    wall = time.perf_counter()
+    if name.startswith("recorder"):
+        n = 1 if "n = 1" in name else 10
+        Recorder(os.path.join(folder, f"{time.time_ns()}.h5"), sids, steps, sample_every=n,
+                 position_every=400, prefix="[bench]").run()
+    else:
+        O.run(steps, True)
+    seconds = time.perf_counter() - wall
+    O.timingEnabled = False
+    out = {g: 0.0 for g in GROUPS}
+    for e in O.engines:
+        key = e.label or type(e).__name__
+        for g, members in GROUPS.items():
+            if key in members or type(e).__name__ in members:
+                out[g] += e.execTime / 1e3 / steps
+                break
+    out["whole step"] = seconds * 1e6 / steps
+    out["rest"] = out["whole step"] - sum(out[g] for g in GROUPS)
+    return out
+
+
+VARIANTS = ["mechanics only", "heat engine", "recorder n = 1", "recorder n = 10", "heated shell"]
+with tempfile.TemporaryDirectory() as folder:
+    runs = {v: [] for v in VARIANTS}
+    for r in range(repeat):
+        for v in VARIANTS:
+            runs[v].append(variant(v, folder))
+            for f in os.listdir(folder):
+                os.remove(os.path.join(folder, f))
+keys = list(GROUPS) + ["rest", "whole step"]
+print(f"{sc['particles']['count']} spheres, {steps} steps a run, {repeat} runs each, interleaved; "
+      "median microseconds per step")
+print(f"{'variant':<18}" + "".join(f"{k:>14}" for k in keys) + f"{'vs mechanics':>14}")
+base = statistics.median(r["whole step"] for r in runs["mechanics only"])
+for v in VARIANTS:
+    med = {k: statistics.median(r[k] for r in runs[v]) for k in keys}
+    print(f"{v:<18}" + "".join(f"{med[k]:14.1f}" for k in keys)
+          + f"{med['whole step'] / base:14.2f}")
