@@ -625,9 +625,10 @@ class RecordingWriter:
     def copy_of(cls, source, path, attrs):
         """A writer of `path` holding the recording `source` but for its
         reference periods, which are written anew (a twin's from the state at
-        t1): a new recording_id, complete = false, and `attrs` over the
-        source's root attributes."""
-        with h5py.File(source, "r") as src, h5py.File(path, "w", libver="latest") as dst:
+        t1; also a partial file whose DEM still runs them): a new
+        recording_id, complete = false, and `attrs` over the source's root
+        attributes."""
+        with open_hdf5(source) as src, h5py.File(path, "w", libver="latest") as dst:
             for k, v in src.attrs.items():
                 dst.attrs[k] = v
             for name in src:

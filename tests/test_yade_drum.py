@@ -420,13 +420,17 @@ def test_twins_from_the_state_at_t1_cost_only_their_reference_periods(tmp_path, 
     step after a load: the twin does that step's conduction itself, so that
     a twin moved by nothing (1e-300 m) gives the DEM's reference
     temperatures to 1e-9 K and positions to 1e-15 m over 40 steps (with the
-    heated shell too); its recorded periods are the DEM's, bit for bit.  A
-    state of another run of the recording is refused."""
+    heated shell too); its recorded periods are the DEM's, bit for bit, copied
+    from the DEM's partial file while that one still runs.  A state of
+    another run of the recording is refused."""
     short = ("time.tau=0.001", "time.recorded_periods=1", "time.reference_periods=2", *effects)
     main, state = tmp_path / "main.h5", tmp_path / "t1.xml.bz2"
     yade(DRUM, scene, main, *short, f"save_t1={state}")
     twin = ("time.perturb_at=\"t1\"", "time.twin=1", f"from_t1={state}", *short)
+    # as while the DEM still runs its reference periods: only its partial file is there
+    os.replace(main, tmp_path / "main.partial.h5")
     p = yade(DRUM, scene, tmp_path / "same.h5", "time.perturbation=1e-300", *twin)
+    os.replace(tmp_path / "main.partial.h5", main)
     assert "spin-up" not in p.stdout and "record" not in p.stdout.replace("recording", "")
     with h5py.File(main) as a, h5py.File(tmp_path / "same.h5") as b:
         assert b.attrs["complete"] and b.attrs["recording_id"] != a.attrs["recording_id"]

@@ -29,13 +29,12 @@ import sys
 import time
 import traceback
 
-import h5py
 import numpy as np
 from yade import O
 
 from ..conductance import LAWS, conductance
 from ..outputs import disk_full, partial_name, refuse_overwrite, size_text
-from ..recording import RecordingWriter
+from ..recording import RecordingWriter, open_hdf5
 from .bed import save_scene
 from .bodies import check_ids, positions, temperatures
 from .contacts import ContactFinder
@@ -254,7 +253,8 @@ class Recorder:
         run(save_t1=...)): loads it, calls at_t1(sphere ids) (the
         perturbation), and runs `reference_periods` periods of DEM after t1
         into `path`, a copy of the recording (by default the one the state
-        names) with its own reference periods, as a twin that ran [t0, t1]
+        names, or its .partial.h5 while its DEM still runs the reference
+        periods) with its own reference periods, as a twin that ran [t0, t1]
         again would hold.  The heat engine's first step after a load
         re-applies its particleT0 to every sphere: that step's conduction is
         done here instead (YADE's law on YADE's interactions of that step,
@@ -263,9 +263,11 @@ class Recorder:
         O.load(state)
         sids = json.loads(O.tags["sphere_ids"])
         recording = recording or O.tags["recording"]
+        if not os.path.exists(recording) and os.path.exists(partial_name(recording)):
+            recording = partial_name(recording)     # its DEM still runs its reference periods
         if not os.path.exists(recording):
             raise ValueError(f"{state} is the state at t1 of {recording}, which does not exist")
-        with h5py.File(recording, "r") as f:
+        with open_hdf5(recording) as f:
             rid, dt, tau = (f.attrs.get("recording_id"), float(f.attrs["dt"]),
                             (float(f.attrs["t1"]) - float(f.attrs["t0"]))
                             / int(f.attrs.get("recorded_periods", 1)))
