@@ -206,7 +206,7 @@ def main():
     sweep = errors(report, load_recording(os.path.join(a.out, "recording.h5")), rec,
                    {"extrapolated": ext, tw: twin}, a.to, tw)
     print("mean eps_rel (%) over the reference periods by cell count "
-          f"({', '.join(report['others'])}):")
+          f"(extrapolated, {tw}):")
     for c, v in sweep.items():
         print(f"  {c:>4} cells, {report['particles'] / c:6.1f} per cell: " + "  ".join(f"{x:5.1f}" for x in v))
     if report.get("timing"):
