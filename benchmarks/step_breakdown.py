@@ -75,7 +75,7 @@ def variant(name, folder):
         e.execTime = 0
     wall = time.perf_counter()
     if name.startswith("recorder"):
-        n = 1 if "n = 1" in name else 10
+        n = int(name.split("=")[1])
         Recorder(os.path.join(folder, f"{time.time_ns()}.h5"), sids, steps, sample_every=n,
                  position_every=400, prefix="[bench]").run()
     else:
