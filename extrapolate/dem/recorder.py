@@ -40,8 +40,8 @@ from .bodies import check_ids, positions, temperatures
 from .contacts import ContactFinder
 from .engines import (after_load, engine_settings, insert_after, remove, run_steps, runner,
                       threads_refused)
+from .walls import CONTACTS, HeatedWall
 
-CONTACTS = ("positions", "interactions")
 CONTACT = operator.attrgetter("id1", "id2", "geom.penetrationDepth")
 FLUSH_SECONDS = 2.0      # wall-clock seconds between two writes of buffered samples
 
@@ -283,7 +283,6 @@ class Recorder:
         after_load()
         wall = json.loads(O.tags["heated_wall"])
         if wall:
-            from .walls import HeatedWall
             wall = HeatedWall(sids, wall["facets"], wall["temperature"], wall["conductivity"],
                               wall["contacts"])
         self = cls(path, sids, round(tau / dt), 1, reference_periods, law=O.tags["law"],
