@@ -103,3 +103,18 @@ def test_lattice_inside_drum_without_overlap():
 def test_missing_file():
     with pytest.raises(scene.SceneError, match="not found"):
         scene.load("/nonexistent.toml")
+
+
+def test_the_dem_library_imports_yade_only_when_used():
+    """extrapolate.dem and its pure-numpy modules import without YADE; a
+    name of a YADE-side module is loaded on first use; an unknown name
+    raises AttributeError."""
+    import subprocess
+    import sys
+    code = ("import sys, extrapolate.dem as d, extrapolate.dem.scene, extrapolate.dem.contacts, "
+            "extrapolate.dem.wall_contacts\n"
+            "assert 'yade' not in sys.modules, 'yade imported'\n"
+            "assert 'Recorder' in d.__all__\n"
+            "try:\n    d.no_such_name\nexcept AttributeError:\n    print('ok')\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0 and p.stdout.strip() == "ok", p.stderr
