@@ -26,6 +26,7 @@ ROOT = os.path.join(HERE, "..")
 sys.path.insert(0, ROOT)
 from extrapolate.dem import HeatedWall, Recorder, load_bed, start_heat  # noqa: E402
 from extrapolate.dem import scene as scenes  # noqa: E402
+from extrapolate.dem.walls import shell_facets  # noqa: E402
 from yade import O  # noqa: E402
 
 given = [a for a in sys.argv[1:] if "=" not in a]
@@ -51,16 +52,6 @@ GROUPS = {"contacts": ("InsertionSortCollider", "InteractionLoop", "ForceResette
           "motion": ("NewtonIntegrator", "RotationEngine")}
 
 
-def shell():
-    ids = []
-    for b in O.bodies:
-        if type(b.shape).__name__ == "Facet":
-            z = [(b.state.pos + b.state.ori * u)[2] for u in b.shape.vertices]
-            if max(z) - min(z) > 1e-9:
-                ids.append(b.id)
-    return ids
-
-
 def variant(name, folder):
     """Runs `steps` steps of the variant from the bed; {group: us/step}."""
     sids, _ = load_bed(bed, scenes.bed_key(sc))
@@ -69,7 +60,7 @@ def variant(name, folder):
     if name != "mechanics only":
         start_heat(sids, np.full(len(sids), sc["thermal"]["cold_temperature"]), "[bench]")
     if name == "heated shell":
-        HeatedWall(sids, shell(), 350.0, 20.0).attach()
+        HeatedWall(sids, shell_facets(), 350.0, 20.0).attach()
     O.timingEnabled = True
     for e in O.engines:
         e.execTime = 0

@@ -614,10 +614,7 @@ class RecordingWriter:
                     self._grow(f"/record/wall/{k}", (), dt, chunk=1 << 14)
         self.wall = self.thermal and wall
         if reference:
-            self._grow("/reference/time", (), float)
-            self._grow("/reference/position", (n, 3), float)
-            if self.dem_temperatures:
-                self._grow("/reference/temperature", (n,), float)
+            self._grow_reference()
         f.swmr_mode = True
         self.n_samples = 0
 
@@ -644,13 +641,17 @@ class RecordingWriter:
         self.thermal = "/record/t0/temperature" in f
         self.dem_temperatures = "/record/t1/temperature" in f
         self.wall = "/record/wall" in f
+        self._grow_reference()
+        f.swmr_mode = True
+        self.n_samples = len(f["/record/sample_time"]) if self.thermal else 0
+        return self
+
+    def _grow_reference(self):
+        """The full DEM's reference boundaries, appended by add_reference."""
         self._grow("/reference/time", (), float)
         self._grow("/reference/position", (self.n, 3), float)
         if self.dem_temperatures:
             self._grow("/reference/temperature", (self.n,), float)
-        f.swmr_mode = True
-        self.n_samples = len(f["/record/sample_time"]) if self.thermal else 0
-        return self
 
     def _put(self, name, data):
         self.f.create_dataset(name, data=data).attrs["units"] = UNITS.get(name, "1")

@@ -39,6 +39,7 @@ from extrapolate.dem import (BedMismatch, HeatedWall, Recorder, heat_engines, lo
 from extrapolate.dem import scene as scenes  # noqa: E402
 from extrapolate.dem.engines import threads_refused  # noqa: E402
 from extrapolate.dem.recorder import Unstable  # noqa: E402
+from extrapolate.dem.walls import shell_facets  # noqa: E402
 from extrapolate.outputs import OutputError, partial_name, quiet_disk_full, refuse_overwrite  # noqa: E402
 
 LOG = "[drum]"
@@ -194,18 +195,6 @@ def spun_up(sc, bed=""):
     if bed:
         save_bed(bed, scenes.bed_key(sc), sids, seconds)
     return sids, False, seconds
-
-
-def shell_facets():
-    """Body ids of the facets that span the drum's length (the shell, not
-    the end caps)."""
-    ids = []
-    for b in O.bodies:
-        if type(b.shape).__name__ == "Facet":
-            z = [(b.state.pos + b.state.ori * u)[2] for u in b.shape.vertices]
-            if max(z) - min(z) > 1e-9:
-                ids.append(b.id)
-    return ids
 
 
 def until_t0(sc, sids):

@@ -22,7 +22,7 @@ contacts from positions), :mod:`.wall_contacts` (sphere-shell contacts) and
 
 #: public name -> the submodule that defines it
 _WHERE = {"Recorder": "recorder", "RecorderMismatch": "recorder",
-          "HeatedWall": "walls",
+          "HeatedWall": "walls", "shell_facets": "walls",
           "heat_engines": "engines", "start_heat": "engines", "thermal_state": "engines",
           "engine_settings": "engines", "run_steps": "engines", "insert_after": "engines",
           "positions": "bodies", "temperatures": "bodies", "perturb": "bodies",

@@ -61,6 +61,12 @@ def thermal_state(body):
     return body
 
 
+def live_heat_engine():
+    """The ThermalEngine of O.engines that runs (not dead), or None."""
+    return next((e for e in O.engines if type(e).__name__ == "ThermalEngine" and not e.dead),
+                None)
+
+
 def start_heat(sids, T, prefix="[dem]"):
     """The heat engine's first step (it sets particleT0, K and Cp on every
     sphere, over anything set before), then the spheres' temperatures set
@@ -133,13 +139,13 @@ class _Phase:
 
 def after_load():
     """After O.load of a scene saved with runners of this module: the
-    progress runner's function registered again, and the others (whose
-    functions died with the process that saved it: a heated wall's) removed,
+    progress runner's function registered again, and the others (which
+    called functions of the run that saved it: a heated wall's) removed,
     to be attached anew."""
     CALLS["progress_runner"] = _Phase.show
     O.engines = [e for e in O.engines if not (
         type(e).__name__ == "PyRunner" and e.command.startswith(f"__import__({__name__!r}")
-        and e.label not in CALLS)]
+        and e.label != "progress_runner")]
 
 
 def run_steps(phase, steps, prefix="[dem]"):

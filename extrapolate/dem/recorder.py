@@ -38,8 +38,8 @@ from ..recording import RecordingWriter, open_hdf5
 from .bed import save_scene
 from .bodies import check_ids, positions, temperatures
 from .contacts import ContactFinder
-from .engines import (after_load, engine_settings, insert_after, remove, run_steps, runner,
-                      threads_refused)
+from .engines import (after_load, engine_settings, insert_after, live_heat_engine, remove,
+                      run_steps, runner, threads_refused)
 from .walls import CONTACTS, HeatedWall
 
 CONTACT = operator.attrgetter("id1", "id2", "geom.penetrationDepth")
@@ -128,23 +128,26 @@ class Recorder:
         self.r = np.array([b.shape.radius for b in bodies])
         self.mass = np.array([b.state.mass for b in bodies])
         _, self.material = np.unique([b.material.id for b in bodies], return_inverse=True)
-        self.k = self._per_sphere(self.given["k"], "k", "conductivity")
-        self.cp = self._per_sphere(self.given["Cp"], "Cp", "specific_heat")
+        heat = live_heat_engine() is not None
+        self.k = self._per_sphere(self.given["k"], "k", "conductivity", heat)
+        self.cp = self._per_sphere(self.given["Cp"], "Cp", "specific_heat", heat)
         self.find = ContactFinder(self.r) if self.mode == "positions" else None
 
-    def _per_sphere(self, value, attr, name):
-        if value is None:
-            try:
-                return np.array([getattr(O.bodies[i].state, attr) for i in self.sids])
-            except AttributeError:
-                raise ValueError(f"the spheres have no ThermalState: give {name}") from None
-        v = np.broadcast_to(np.asarray(value, float), (len(self.sids),)).copy()
-        heat = [e for e in O.engines if type(e).__name__ == "ThermalEngine" and not e.dead]
-        if heat:
+    def _per_sphere(self, value, attr, name, heat):
+        """The given value per sphere, or YADE's ThermalState.`attr`; a
+        given value must be YADE's when its heat engine runs."""
+        try:
             yade_value = np.array([getattr(O.bodies[i].state, attr) for i in self.sids])
-            if not np.array_equal(v, yade_value):
-                raise ValueError(f"{name} differs from the heat engine's (ThermalState.{attr}): "
-                                 "leave it out to record the engine's")
+        except AttributeError:                   # a plain State
+            yade_value = None
+        if value is None:
+            if yade_value is None:
+                raise ValueError(f"the spheres have no ThermalState: give {name}")
+            return yade_value
+        v = np.broadcast_to(np.asarray(value, float), (len(self.sids),)).copy()
+        if heat and not np.array_equal(v, yade_value):
+            raise ValueError(f"{name} differs from the heat engine's (ThermalState.{attr}): "
+                             "leave it out to record the engine's")
         return v
 
     # ------------------------------------------------------------ sampling
@@ -279,8 +282,7 @@ class Recorder:
             raise ValueError(f"{state} is not the state at t1 of {recording} (another run)")
         if not (np.array_equal(positions(sids), x1) and np.array_equal(temperatures(sids), T1)):
             raise ValueError(f"{state}: its positions and temperatures are not {recording}'s at t1")
-        remove(("wall_flux", "wall_apply"))              # the run's, whose functions died with it
-        after_load()
+        after_load()             # the run's wall runners dropped: attached anew below
         wall = json.loads(O.tags["heated_wall"])
         if wall:
             wall = HeatedWall(sids, wall["facets"], wall["temperature"], wall["conductivity"],
@@ -303,7 +305,7 @@ class Recorder:
     def _start(self):
         """At t0 (or after a load): checks, the wall attached, the spheres
         read; whether a heat engine runs."""
-        heat = any(type(e).__name__ == "ThermalEngine" and not e.dead for e in O.engines)
+        heat = live_heat_engine() is not None
         why = threads_refused(heat)
         if why:
             self._exit(why, 2)
@@ -320,8 +322,7 @@ class Recorder:
         temperatures T + dt (sum of H (T_j - T_i)) / C of this step's real
         interactions, and their k and Cp, set back over the engine's first
         step after a load (which conducted nothing from particleT0)."""
-        engine = [e for e in O.engines if type(e).__name__ == "ThermalEngine"][0]
-        law = "kern" if engine.useKernMethod else "yade"
+        law = "kern" if live_heat_engine().useKernMethod else "yade"
         T, k, cp, n = temperatures(self.sids), self.k.copy(), self.cp.copy(), len(self.sids)
         C = self.mass * cp
 

@@ -153,3 +153,15 @@ def yade_wall_contacts(sids, facet_id):
             rows.append((a - first, where[b], I.geom.penetrationDepth))
     rows = np.array(rows, float).reshape(-1, 3)
     return rows[:, 0].astype(np.int64), rows[:, 1].astype(np.int64), rows[:, 2]
+
+
+def shell_facets():
+    """Body ids of the facets that span a length along z (a drum's shell
+    about the z axis, not its flat end caps)."""
+    ids = []
+    for b in O.bodies:
+        if type(b.shape).__name__ == "Facet":
+            z = [(b.state.pos + b.state.ori * u)[2] for u in b.shape.vertices]
+            if max(z) - min(z) > 1e-9:
+                ids.append(b.id)
+    return ids
