@@ -15,11 +15,11 @@ import tempfile
 import time
 
 
-from extrapolate import synthetic
-from extrapolate.collisions import build_table
-from extrapolate.pairing import pair
-from extrapolate.recording import read_recording
-from extrapolate.replay import SCHEMES, scheme as make_scheme
+from extrapolate.files import synthetic
+from extrapolate.method.collisions import build_table
+from extrapolate.method.pairing import pair
+from extrapolate.files.recording import read_recording
+from extrapolate.method.replay import SCHEMES, scheme as make_scheme
 
 
 def median_time(fn, repeat):

@@ -20,7 +20,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from extrapolate.replay import _pairwise  # noqa: E402
+from extrapolate.method.replay import _pairwise  # noqa: E402
 
 
 def morton_order(x, bits=10):

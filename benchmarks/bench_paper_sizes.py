@@ -6,7 +6,7 @@ contact statistics of a measured YADE recording.
         [--sizes 80000 400000] [--samples 500] [--periods 2 10] [--cache default 0]
         [--repeat 1] [--dir /tmp]
 
-The generated recordings (`extrapolate.synthetic.measured_like`) keep the
+The generated recordings (`extrapolate.files.synthetic.measured_like`) keep the
 measured coordination, pairs met per particle, collisions per pair and
 collision durations; `--samples` samples the measured period more coarsely
 (500 instead of the demo's 5,000: contacts every 100 DEM steps) so that the
@@ -30,8 +30,8 @@ import h5py
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
-from extrapolate import synthetic  # noqa: E402
-from extrapolate.table_store import storage_bytes  # noqa: E402
+from extrapolate.files import synthetic  # noqa: E402
+from extrapolate.method.table_store import storage_bytes  # noqa: E402
 from peak_memory import peak_mib  # noqa: E402
 
 PAPER = {80000: {"pairing": 551, "table": 7619, "one_period": 6},

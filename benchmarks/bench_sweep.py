@@ -25,8 +25,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from extrapolate import sweep, timing  # noqa: E402
-from extrapolate.extrapolation import Settings  # noqa: E402
+from extrapolate.analysis import sweep, timing  # noqa: E402
+from extrapolate.method.extrapolation import Settings  # noqa: E402
 
 CONDUCTIVITIES = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 20.0)
 

@@ -28,9 +28,9 @@ import time
 import h5py
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from extrapolate import recording  # noqa: E402
-from extrapolate.collisions import max_slots_for, sample_offsets, stream_table  # noqa: E402
-from extrapolate.recording import read_recording  # noqa: E402
+from extrapolate.files import recording  # noqa: E402
+from extrapolate.method.collisions import max_slots_for, sample_offsets, stream_table  # noqa: E402
+from extrapolate.files.recording import read_recording  # noqa: E402
 
 WINDOW = 1 << 22       # rows per read, as the table's build reads them
 

@@ -18,9 +18,10 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from extrapolate import chain as chains, motion, trust  # noqa: E402
-from extrapolate.compare import load_series  # noqa: E402
-from extrapolate.recording import read_recording  # noqa: E402
+from extrapolate.method import chain as chains, motion  # noqa: E402
+from extrapolate.analysis import trust  # noqa: E402
+from extrapolate.analysis.compare import load_series  # noqa: E402
+from extrapolate.files.recording import read_recording  # noqa: E402
 
 
 def large_scale_kept(s, x):

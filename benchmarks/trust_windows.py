@@ -16,11 +16,11 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from extrapolate import chain as chains  # noqa: E402
-from extrapolate.extrapolation import Settings, periods, slot_seconds, write_table  # noqa: E402
-from extrapolate.recording import read_recording  # noqa: E402
-from extrapolate.replay import scheme  # noqa: E402
-from extrapolate.table_store import TableStore  # noqa: E402
+from extrapolate.method import chain as chains  # noqa: E402
+from extrapolate.method.extrapolation import Settings, periods, slot_seconds, write_table  # noqa: E402
+from extrapolate.files.recording import read_recording  # noqa: E402
+from extrapolate.method.replay import scheme  # noqa: E402
+from extrapolate.method.table_store import TableStore  # noqa: E402
 
 
 def first(rec, h):

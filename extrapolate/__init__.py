@@ -1,8 +1,10 @@
-"""Long-time extrapolation of thermal DEM from one recorded period.
+"""Long-time extrapolation of thermal DEM from a few recorded periods.
 
-Pipeline, one module a stage: recording (HDF5 in) -> pairing (f_ext) ->
-collisions (the collision table) -> replay (temperatures) -> motion
-(positions) -> extrapolation (the driver and HDF5 out) -> cli.  The DEM
-side that writes the recording is :mod:`extrapolate.dem` (a library for
-YADE scripts; it imports YADE only when used).
+The pipeline, one subpackage a stage: :mod:`extrapolate.dem` (the YADE side
+that runs the DEM and writes the recording; it imports YADE only when used)
+-> :mod:`extrapolate.files` (the recording and extrapolation files)
+-> :mod:`extrapolate.method` (pairing, collision tables, replay, chains, the
+period loop) -> :mod:`extrapolate.analysis` (comparison with the DEM and its
+twins, heating, studies, the trust check) -> :mod:`extrapolate.cli`
+(``python3 -m extrapolate``).  docs/architecture.md draws it.
 """

@@ -26,7 +26,7 @@ hooks = sys.excepthook, sys.unraisablehook
 sys.excepthook, sys.unraisablehook = (_quiet(h) for h in hooks)
 signal.signal(signal.SIGINT, _on_sigint)
 try:
-    from . import outputs
+    from .files import outputs
     from .cli import main
 except (KeyboardInterrupt, ImportError):
     if not _interrupted:

@@ -9,12 +9,14 @@ import sys
 
 import numpy as np
 
-from . import chain as chains, compare, heating, outputs, study, sweep, trust, vtk
-from .extrapolation import Settings, run
-from .recording import RecordingError
-from .conductance import LAWS
-from .replay import SCHEMES
-from .thermal_case import ThermalCase
+from .method import chain as chains
+from .analysis import compare, heating, study, sweep, trust
+from .files import outputs, vtk
+from .method.extrapolation import Settings, run
+from .files.recording import RecordingError
+from .method.conductance import LAWS
+from .method.replay import SCHEMES
+from .method.thermal_case import ThermalCase
 
 #: fewer particles than this per Voronoi cell on average, and a cell mean is noise
 MIN_PER_CELL = 10

@@ -14,9 +14,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from extrapolate.outputs import save_figure  # noqa: E402
-from extrapolate.collisions import build_table, duration_cdf  # noqa: E402
-from extrapolate.recording import read_recording  # noqa: E402
+from extrapolate.files.outputs import save_figure  # noqa: E402
+from extrapolate.method.collisions import build_table, duration_cdf  # noqa: E402
+from extrapolate.files.recording import read_recording  # noqa: E402
 
 
 def main():

@@ -19,8 +19,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from extrapolate.outputs import save_figure  # noqa: E402
-from extrapolate.compare import compare_series, load_recording, load_series  # noqa: E402
+from extrapolate.files.outputs import save_figure  # noqa: E402
+from extrapolate.analysis.compare import compare_series, load_recording, load_series  # noqa: E402
 
 DEM, EXT, TWIN = "#1f3b73", "#d95f02", "#7f7f7f"
 HOT, COLD = "#c0392b", "#2471a3"

@@ -16,7 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from extrapolate.outputs import save_figure  # noqa: E402
+from extrapolate.files.outputs import save_figure  # noqa: E402
 
 DEM, TWIN = "#1f3b73", "#9a9a9a"
 STYLES = [("#d95f02", "--"), ("#1b9e77", "-."), ("#7570b3", ":")]

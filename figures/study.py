@@ -23,8 +23,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from extrapolate.outputs import save_figure, write_text  # noqa: E402
-from extrapolate.study import FALLS, PAPER, pareto  # noqa: E402
+from extrapolate.files.outputs import save_figure, write_text  # noqa: E402
+from extrapolate.analysis.study import FALLS, PAPER, pareto  # noqa: E402
 
 MARKERS = {"paper": "o", "exact": "s", "dem": "^"}
 CHAIN_MARKERS = {"none": "o", "random": "*", "cycle": "D"}
@@ -143,7 +143,7 @@ def summary(rows, cost):
     """Markdown: the Pareto points, the recommendation, and the paper's
     Table 8 question (table size and time per rotation against the pairing
     period, at the paper's settings), all from the measured rows."""
-    from extrapolate.study import recommend, recommend_within_spread
+    from extrapolate.analysis.study import recommend, recommend_within_spread
     x = np.array([r[cost] for r in rows])
     lines = ["| pairing period s | chain (tables) | n | max duration (steps) | scheme | replay s per "
              + ("rotation" if cost == "seconds_per_rotation" else "period")

@@ -19,7 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from extrapolate.outputs import save_figure  # noqa: E402
+from extrapolate.files.outputs import save_figure  # noqa: E402
 
 DEM, TWIN = "#1f3b73", "#7f7f7f"
 STYLE = {"random": ("#d95f02", "--"), "cycle": ("#1b9e77", "-."), "none": ("#7570b3", ":")}

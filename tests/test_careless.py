@@ -17,11 +17,12 @@ import h5py
 import numpy as np
 import pytest
 
-from extrapolate import compare, sweep, synthetic
+from extrapolate.analysis import compare, sweep
+from extrapolate.files import synthetic
 from extrapolate.dem import scene
 from extrapolate.cli import main
-from extrapolate.extrapolation import Settings
-from extrapolate.recording import RecordingError, read_recording
+from extrapolate.method.extrapolation import Settings
+from extrapolate.files.recording import RecordingError, read_recording
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 N = 120
@@ -226,7 +227,7 @@ def test_a_pair_twice_in_one_sample_is_refused(files, capsys):
 def test_unsorted_pairs_are_unique_too(files):
     """Rows of a sample in any order: a repeat is found all the same, and
     none is reported where there is none."""
-    from extrapolate.collisions import first_repeat
+    from extrapolate.method.collisions import first_repeat
     rng = np.random.default_rng(0)
     sample = np.repeat(np.arange(50), 30)
     i = rng.integers(0, 40, len(sample))
@@ -366,7 +367,7 @@ def test_a_full_disk_is_one_line(files, small_disk):
 
 DIES_AFTER_T1 = """
 import os, sys, numpy as np
-from extrapolate.recording import RecordingWriter
+from extrapolate.files.recording import RecordingWriter
 n = 50
 x = np.random.default_rng(0).uniform(0, 0.1, (n, 3))
 w = RecordingWriter(sys.argv[1], {"radius": np.full(n, 0.005), "mass": np.full(n, 1e-3),

@@ -6,10 +6,11 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial.distance import cdist
 
-from extrapolate import chain as chains, synthetic
+from extrapolate.method import chain as chains
+from extrapolate.files import synthetic
 from extrapolate.cli import main
-from extrapolate.extrapolation import Settings, run
-from extrapolate.recording import RecordingError, read_recording
+from extrapolate.method.extrapolation import Settings, run
+from extrapolate.files.recording import RecordingError, read_recording
 
 R, N, S = 3, 200, 90
 

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from extrapolate import collisions
-from extrapolate.collisions import (build_table, duration_cdf, max_slots_for, sample_offsets,
+from extrapolate.method import collisions
+from extrapolate.method.collisions import (build_table, duration_cdf, max_slots_for, sample_offsets,
                                     stream_table)
 
 

@@ -7,9 +7,10 @@ import h5py
 import numpy as np
 import pytest
 
-from extrapolate import compare, timing, vtk
+from extrapolate.analysis import compare, timing
+from extrapolate.files import vtk
 from extrapolate.cli import main
-from extrapolate.recording import RecordingWriter
+from extrapolate.files.recording import RecordingWriter
 
 N, P, TAU = 400, 4, 0.5
 

@@ -6,7 +6,7 @@ import os
 import numpy as np
 import pytest
 
-from extrapolate import conductance as laws
+from extrapolate.method import conductance as laws
 from extrapolate.dem import scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -6,11 +6,12 @@ import h5py
 import numpy as np
 import pytest
 
-from extrapolate import motion, synthetic
-from extrapolate.chain import Chain
+from extrapolate.method import motion
+from extrapolate.files import synthetic
+from extrapolate.method.chain import Chain
 from extrapolate.cli import main
-from extrapolate.extrapolation import Settings, periods, run
-from extrapolate.recording import RecordingError, read_recording
+from extrapolate.method.extrapolation import Settings, periods, run
+from extrapolate.files.recording import RecordingError, read_recording
 
 
 def roles(fext, k):
@@ -64,7 +65,7 @@ def test_periods_conserve_energy_and_follow_the_pairing(recording, tmp_path, sch
     with h5py.File(out) as f:
         table = {k: f[f"/table/{k}"][()] for k in ("i", "j", "start", "slots", "conductance")}
         slot = f["/table"].attrs["slot_seconds"]
-    from extrapolate.replay import replay
+    from extrapolate.method.replay import replay
     u, _ = replay(d["T1"][fext], d["C"], table, slot, scheme)
     expect = np.empty_like(u)
     expect[fext] = u
@@ -93,7 +94,7 @@ def test_cache_larger_than_the_memory_is_capped(recording, tmp_path, monkeypatch
     temperatures the same."""
     path, _ = recording
     run(path, tmp_path / "a.h5", Settings(periods=3), progress=False)
-    monkeypatch.setattr("extrapolate.extrapolation.memory_budget",
+    monkeypatch.setattr("extrapolate.method.extrapolation.memory_budget",
                         lambda fraction=0.5: int(fraction * 1000))
     with pytest.warns(UserWarning, match="more than the .* GiB of memory available"):
         attrs = run(path, tmp_path / "b.h5", Settings(periods=3, cache_bytes=1 << 40),

@@ -15,10 +15,11 @@ import h5py
 import numpy as np
 import pytest
 
-from extrapolate import compare, synthetic
+from extrapolate.analysis import compare
+from extrapolate.files import synthetic
 from extrapolate.dem import scene
 from extrapolate.cli import main
-from extrapolate.recording import RecordingError, read_recording
+from extrapolate.files.recording import RecordingError, read_recording
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CHUNK = 64          # rows per validation chunk here: the faults sit past the first ones
@@ -235,8 +236,8 @@ def test_outputs_that_cannot_be_written_are_refused_before_any_work(rec, tmp_pat
     2 with one line naming it, before the pairing (or the comparison) starts."""
     def no_work(*args, **kwargs):
         raise AssertionError("work started before the outputs were checked")
-    monkeypatch.setattr("extrapolate.chain.build", no_work)
-    monkeypatch.setattr("extrapolate.compare.compare", no_work)
+    monkeypatch.setattr("extrapolate.method.chain.build", no_work)
+    monkeypatch.setattr("extrapolate.analysis.compare.compare", no_work)
     missing = tmp_path / "no" / "such"
     for argv, said in (
             (["run", str(rec), "-o", str(tmp_path), "--quiet"], "is a folder"),
@@ -301,7 +302,7 @@ def test_failed_run_leaves_earlier_output(rec, tmp_path, monkeypatch, capsys, fa
 
     def broken(self, T, chunk):
         raise fault("injected")
-    monkeypatch.setattr("extrapolate.replay._Pairwise.apply", broken)
+    monkeypatch.setattr("extrapolate.method.replay._Pairwise.apply", broken)
     argv = ["run", str(rec), "-o", str(out), "--periods", "5", "--quiet"]
     if status is None:                      # not ours: a traceback is right
         with pytest.raises(RuntimeError):
@@ -398,7 +399,7 @@ def test_kernels_compile_without_a_cache_folder():
     njit then compiles without one (here: a function whose file does not
     exist, so no cache folder can be found for it)."""
     import numba
-    from extrapolate.jit import njit
+    from extrapolate.method.jit import njit
     ns = {}
     exec(compile("def f(x):\n    return 2 * x + 1\n", "/nonexistent/kernel.py", "exec"), ns)
     with pytest.raises(RuntimeError, match="cannot cache"):

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from extrapolate import observables as ob
+from extrapolate.analysis import observables as ob
 
 
 def grid(n):

@@ -4,8 +4,8 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial.distance import cdist
 
-from extrapolate.pairing import cost, groups_of, pair
-from extrapolate.synthetic import drum_bed
+from extrapolate.method.pairing import cost, groups_of, pair
+from extrapolate.files.synthetic import drum_bed
 
 
 def dense_optimum(x_t1, x_t0):

@@ -9,8 +9,8 @@ import h5py
 import numpy as np
 import pytest
 
-from extrapolate import synthetic
-from extrapolate.recording import RecordingError, RecordingWriter, read_recording
+from extrapolate.files import synthetic
+from extrapolate.files.recording import RecordingError, RecordingWriter, read_recording
 
 
 def test_round_trip(tmp_path):
@@ -71,7 +71,7 @@ def test_not_hdf5(tmp_path):
 
 WRITER = r"""
 import sys, time, numpy as np
-from extrapolate.recording import RecordingWriter
+from extrapolate.files.recording import RecordingWriter
 n = 20
 w = RecordingWriter(sys.argv[1], {"radius": np.ones(n), "mass": np.ones(n),
                     "heat_capacity": np.ones(n), "conductivity": np.ones(n)},

@@ -5,8 +5,8 @@ import warnings
 import numpy as np
 import pytest
 
-from extrapolate.collisions import build_table
-from extrapolate.replay import SCHEMES, replay, scheme as make_scheme
+from extrapolate.method.collisions import build_table
+from extrapolate.method.replay import SCHEMES, replay, scheme as make_scheme
 
 RHO, CP, K = 2500.0, 840.0, 100.0
 
@@ -182,7 +182,7 @@ def test_bad_input(args, match):
 def test_memory_budget_is_half_of_what_is_available():
     """The replay's default cache: half of MemAvailable, never more than the
     machine has."""
-    from extrapolate.table_store import memory_budget
+    from extrapolate.method.table_store import memory_budget
     info = {line.split(":")[0]: int(line.split()[1]) * 1024 for line in open("/proc/meminfo")}
     budget = memory_budget()
     assert 0 < budget <= info["MemTotal"] // 2

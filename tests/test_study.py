@@ -1,7 +1,7 @@
 """The accuracy/cost study's own logic: grid points, Pareto front, advice."""
 import numpy as np
 
-from extrapolate import study
+from extrapolate.analysis import study
 
 
 def test_points_give_dem_one_point_per_sampling_factor():
@@ -56,8 +56,8 @@ def test_points_grouped_by_table_build_the_same_table(tmp_path):
     table, and it is the table its settings ask for: pieces no longer than
     the maximum duration (one slot at least; one slot for dem), whole
     collisions without one.  Every point of the grid is in one group."""
-    from extrapolate import synthetic
-    from extrapolate.extrapolation import Settings, run
+    from extrapolate.files import synthetic
+    from extrapolate.method.extrapolation import Settings, run
     import h5py
     rec = tmp_path / "rec.h5"
     synthetic.recording(rec, n=200, samples=60, rng=2)

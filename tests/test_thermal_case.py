@@ -8,14 +8,15 @@ import h5py
 import numpy as np
 import pytest
 
-from extrapolate import compare, synthetic
+from extrapolate.analysis import compare
+from extrapolate.files import synthetic
 from extrapolate.cli import main
-from extrapolate.collisions import build_table
-from extrapolate.conductance import conductance
-from extrapolate.extrapolation import Settings, run
-from extrapolate.recording import RecordingError, read_recording
-from extrapolate.replay import replay
-from extrapolate.thermal_case import ThermalCase, initial_field
+from extrapolate.method.collisions import build_table
+from extrapolate.method.conductance import conductance
+from extrapolate.method.extrapolation import Settings, run
+from extrapolate.files.recording import RecordingError, read_recording
+from extrapolate.method.replay import replay
+from extrapolate.method.thermal_case import ThermalCase, initial_field
 
 N = 240
 
@@ -139,7 +140,7 @@ def test_sweep_is_one_run_per_case(rec, tmp_path):
     """extrapolate sweep: one file per combination, each what `run` writes
     for that case; the CSV's fall times ordered as conduction says (more
     conductive: faster)."""
-    from extrapolate import sweep
+    from extrapolate.analysis import sweep
     out = tmp_path / "sw"
     assert main(["sweep", str(rec), "-o", str(out), "--conductivity", "2000", "8000",
                  "--initial", "halves:x", "layers:y", "--periods", "30", "--workers", "2"]) == 0
@@ -163,7 +164,7 @@ def test_sweep_on_a_dask_cluster_is_the_sweep_on_processes(rec, tmp_path):
     two worker processes here, reached by its tcp address) give the files
     and CSV rows of the process pool, to the bit."""
     distributed = pytest.importorskip("distributed")
-    from extrapolate import sweep
+    from extrapolate.analysis import sweep
     cases = sweep.cases(conductivity=(2000.0, 8000.0))
     local = sweep.sweep(rec, tmp_path / "pool", Settings(periods=10), cases, workers=2,
                         progress=None)
@@ -185,7 +186,7 @@ def test_sweep_refuses_an_unreachable_scheduler(rec, tmp_path):
     """A scheduler that is not there: a clear error, and no CSV written."""
     dask = pytest.importorskip("dask")
     pytest.importorskip("distributed")
-    from extrapolate import sweep
+    from extrapolate.analysis import sweep
     with dask.config.set({"distributed.comm.timeouts.connect": "1s"}), \
             pytest.raises(OSError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:9"):
         sweep.sweep(rec, tmp_path / "x", Settings(periods=1), sweep.cases(conductivity=(1.0,)),
@@ -197,8 +198,8 @@ def test_sweep_that_would_fill_the_disk_refused_before_any_run(rec, tmp_path, mo
     """Three cases whose stored boundaries fit the disk one at a time but
     not together: refused before the first, nothing written."""
     import shutil
-    from extrapolate import sweep
-    from extrapolate.outputs import OutputError
+    from extrapolate.analysis import sweep
+    from extrapolate.files.outputs import OutputError
     one = 31 * read_recording(rec, rows=False).n * 32          # 30 periods: 31 boundaries
     monkeypatch.setattr(shutil, "disk_usage",
                         lambda path: shutil._ntuple_diskusage(10 * one, 8 * one, 2 * one))

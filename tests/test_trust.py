@@ -3,11 +3,11 @@ reference is its own table replayed), and a known bias found."""
 import numpy as np
 import pytest
 
-from extrapolate import trust
+from extrapolate.analysis import trust
 from extrapolate.cli import main
-from extrapolate.collisions import build_table, max_slots_for
-from extrapolate.recording import RecordingWriter
-from extrapolate.replay import replay
+from extrapolate.method.collisions import build_table, max_slots_for
+from extrapolate.files.recording import RecordingWriter
+from extrapolate.method.replay import replay
 
 N, S, DT = 64, 30, 1e-3
 

@@ -6,8 +6,8 @@ for every scheme."""
 import numpy as np
 import pytest
 
-from extrapolate.collisions import build_table
-from extrapolate.replay import SCHEMES, replay, scheme as make_scheme
+from extrapolate.method.collisions import build_table
+from extrapolate.method.replay import SCHEMES, replay, scheme as make_scheme
 
 T_WALL = 80.0
 
@@ -105,11 +105,11 @@ def test_wall_rows_need_a_wall_temperature():
 
 import h5py  # noqa: E402
 
-from extrapolate import synthetic  # noqa: E402
-from extrapolate.conductance import conductance, wall_conductance  # noqa: E402
-from extrapolate.extrapolation import Settings, run  # noqa: E402
-from extrapolate.recording import RecordingError, read_recording  # noqa: E402
-from extrapolate.thermal_case import ThermalCase  # noqa: E402
+from extrapolate.files import synthetic  # noqa: E402
+from extrapolate.method.conductance import conductance, wall_conductance  # noqa: E402
+from extrapolate.method.extrapolation import Settings, run  # noqa: E402
+from extrapolate.files.recording import RecordingError, read_recording  # noqa: E402
+from extrapolate.method.thermal_case import ThermalCase  # noqa: E402
 
 N, SAMPLES, DT = 150, 60, 1e-3
 
@@ -210,7 +210,7 @@ def test_bad_wall_rows_are_refused_with_their_name(walled, tmp_path, fault, mess
 
 # ------------------------------------------------------------ heating observables
 
-from extrapolate.heating import curves, reach_times  # noqa: E402
+from extrapolate.analysis.heating import curves, reach_times  # noqa: E402
 
 
 def test_reach_times_of_an_exponential_approach():

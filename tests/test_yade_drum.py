@@ -11,12 +11,12 @@ import h5py
 import numpy as np
 import pytest
 
-from extrapolate.collisions import build_table
-from extrapolate.compare import CompareError
-from extrapolate.conductance import conductance
-from extrapolate.extrapolation import Settings, run
-from extrapolate.recording import RecordingError, read_recording
-from extrapolate.replay import replay
+from extrapolate.method.collisions import build_table
+from extrapolate.analysis.compare import CompareError
+from extrapolate.method.conductance import conductance
+from extrapolate.method.extrapolation import Settings, run
+from extrapolate.files.recording import RecordingError, read_recording
+from extrapolate.method.replay import replay
 from yade_run import DRUM, KILN, TINY, TWO_SPHERES, needs_yade, yade
 
 pytestmark = [needs_yade, pytest.mark.yade]
@@ -122,7 +122,7 @@ def test_another_thermal_case_is_yades_own_run(tiny, tiny_kern, tmp_path, case):
     time at another conductivity, law or specific heat, with the hot and
     cold halves set as drum.py sets them: the recorded period replayed with
     YADE's scheme is YADE's own run of that case, to 1e-9 K."""
-    from extrapolate.thermal_case import ThermalCase
+    from extrapolate.method.thermal_case import ThermalCase
     if case == "law":
         other, given = tiny_kern, ThermalCase(law="kern", initial="halves:x")
     else:
@@ -454,8 +454,8 @@ def test_study_on_the_tiny_drum(tiny, tmp_path):
     finite and positive where it must be; the DEM's own scheme at n = 1
     with one-sample rows replays the recorded period to round-off; coarser
     sampling costs the recorded period accuracy."""
-    from extrapolate import study
-    from extrapolate.replay import SCHEMES
+    from extrapolate.analysis import study
+    from extrapolate.method.replay import SCHEMES
     grid = {"sample_factor": (1, 5), "max_duration": (1, 10, None), "scheme": tuple(SCHEMES)}
     rows = study.study([tiny], grid, cells=10, csv_path=tmp_path / "s.csv", progress=None)
     assert len(rows) == len(study.points(grid))
@@ -470,7 +470,7 @@ def test_study_on_the_tiny_drum(tiny, tmp_path):
     assert by[(5, 1, "exact")]["recorded_max_error_K"] > 10 * by[(1, 1, "exact")]["recorded_max_error_K"]
     assert (tmp_path / "s.csv").read_text().count("\n") == len(rows) + 1
     # the study's in-process extrapolation is what `extrapolate run` writes
-    from extrapolate.compare import compare, recorded_period
+    from extrapolate.analysis.compare import compare, recorded_period
     with h5py.File(tiny) as f:
         count = len(f["reference/time"]) - 1
     for n, d, s in ((1, 10, "exact"), (5, "none", "paper"), (5, "none", "dem")):
@@ -531,8 +531,8 @@ def test_study_with_twins_and_chains(tiny, tiny_r2, tmp_path):
     give (group 2 only unchained); each row what `extrapolate run` and
     `compare` give for its setting; the DEM's fall times those of compare;
     the user's DEM seconds from the recording's own timings."""
-    from extrapolate import study
-    from extrapolate.compare import compare
+    from extrapolate.analysis import study
+    from extrapolate.analysis.compare import compare
     rec, twins = tiny_r2
     grid = {"sample_factor": (1,), "max_duration": (10,), "scheme": ("exact",),
             "group": (1, 2), "chain": ("none", "random")}

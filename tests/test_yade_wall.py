@@ -8,9 +8,9 @@ import h5py
 import numpy as np
 import pytest
 
-from extrapolate.conductance import wall_conductance
-from extrapolate.extrapolation import Settings, run
-from extrapolate.recording import read_recording
+from extrapolate.method.conductance import wall_conductance
+from extrapolate.method.extrapolation import Settings, run
+from extrapolate.files.recording import read_recording
 from yade_run import DRUM, TINY, needs_yade, yade
 
 pytestmark = [needs_yade, pytest.mark.yade]

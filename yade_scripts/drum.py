@@ -40,7 +40,7 @@ from extrapolate.dem import scene as scenes  # noqa: E402
 from extrapolate.dem.engines import threads_refused  # noqa: E402
 from extrapolate.dem.recorder import Unstable  # noqa: E402
 from extrapolate.dem.walls import shell_facets  # noqa: E402
-from extrapolate.outputs import OutputError, partial_name, quiet_disk_full, refuse_overwrite  # noqa: E402
+from extrapolate.files.outputs import OutputError, partial_name, quiet_disk_full, refuse_overwrite  # noqa: E402
 
 LOG = "[drum]"
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from yade import O, FlowEngine, PyRunner, ThermalEngine, ThermalState
 
-from ..outputs import disk_full
+from ..files.outputs import disk_full
 from ..progress import Progress
 from .bodies import positions, set_temperatures
 

@@ -32,9 +32,9 @@ import traceback
 import numpy as np
 from yade import O
 
-from ..conductance import LAWS, conductance
-from ..outputs import disk_full, partial_name, refuse_overwrite, size_text
-from ..recording import RecordingWriter, open_hdf5
+from ..method.conductance import LAWS, conductance
+from ..files.outputs import disk_full, partial_name, refuse_overwrite, size_text
+from ..files.recording import RecordingWriter, open_hdf5
 from .bed import save_scene
 from .bodies import check_ids, positions, temperatures
 from .contacts import ContactFinder

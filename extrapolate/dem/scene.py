@@ -14,7 +14,7 @@ import tomllib
 
 import numpy as np
 
-from ..conductance import LAWS, conductance, wall_conductance
+from ..method.conductance import LAWS, conductance, wall_conductance
 
 EFFECTS = ("gravity", "rotation", "rolling_resistance", "conduction", "wall_conduction")
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..jit import njit
+from ..method.jit import njit
 
 
 @njit(nogil=True, inline="always")

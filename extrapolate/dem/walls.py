@@ -16,7 +16,7 @@ import math
 import numpy as np
 from yade import O
 
-from ..conductance import wall_conductance
+from ..method.conductance import wall_conductance
 from .bodies import check_ids, positions
 from .engines import insert_after, runner
 from .wall_contacts import ShellContacts

@@ -36,15 +36,16 @@ import warnings
 import h5py
 import numpy as np
 
-from . import chain as chains, motion, timing
+from ..method import chain as chains, motion
+from . import timing
 from .compare import (Series, check_twin, compare_series, load_series, recorded_period_error,
                       twin_labels)
-from .extrapolation import Settings, periods, slot_seconds, write_table
-from .outputs import refuse_overwrite, write_csv
-from .parallel import mapper
-from .recording import RecordingError, open_hdf5, read_recording
-from .replay import SCHEMES, scheme
-from .table_store import TableStore, storage_bytes
+from ..method.extrapolation import Settings, periods, slot_seconds, write_table
+from ..files.outputs import refuse_overwrite, write_csv
+from ..parallel import mapper
+from ..files.recording import RecordingError, open_hdf5, read_recording
+from ..method.replay import SCHEMES, scheme
+from ..method.table_store import TableStore, storage_bytes
 
 #: the issue's grid: sampling factors, maximum durations (DEM steps; None:
 #: collisions kept whole), schemes, groups of recorded periods per pairing

@@ -21,7 +21,7 @@ from scipy.spatial import cKDTree
 
 from . import timing
 from .observables import decay_per_period, fall_times, hot_labels, lacey, spread
-from .recording import RecordingError, open_hdf5, read_recording
+from ..files.recording import RecordingError, open_hdf5, read_recording
 
 
 class CompareError(ValueError):

@@ -14,9 +14,9 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .compare import load_series
+from ..analysis.compare import load_series
 from .outputs import refuse_overwrite, replacing
-from .progress import Progress
+from ..progress import Progress
 from .recording import open_hdf5
 
 

@@ -21,10 +21,10 @@ import numpy as np
 
 from . import chain as chains, motion, thermal_case
 from .collisions import COLUMNS, max_slots_for, stream_table
-from .observables import cycles, decay_per_period, second_eigenvalue
-from .outputs import OutputError, refuse_overwrite, replacing, size_text
-from .progress import Progress
-from .recording import RecordingError, read_recording
+from ..analysis.observables import cycles, decay_per_period, second_eigenvalue
+from ..files.outputs import OutputError, refuse_overwrite, replacing, size_text
+from ..progress import Progress
+from ..files.recording import RecordingError, read_recording
 from .replay import scheme, scheme_class
 from .table_store import TableStore, TableWriter, memory_budget
 

@@ -22,8 +22,8 @@ import uuid
 import h5py
 import numpy as np
 
-from .collisions import check_rows, first_repeat
-from .conductance import conductance, wall_conductance
+from ..method.collisions import check_rows, first_repeat
+from ..method.conductance import conductance, wall_conductance
 from .outputs import partial_name
 
 #: required root attributes of a recording

@@ -21,13 +21,13 @@ import time
 
 import numpy as np
 
-from .extrapolation import check_room, run
+from ..method.extrapolation import check_room, run
 from .observables import fall_times, hot_labels
-from .outputs import OutputError, refuse_overwrite, write_csv
-from .parallel import mapper
-from .recording import open_hdf5, read_recording
-from .table_store import memory_budget
-from .thermal_case import ThermalCase, apply
+from ..files.outputs import OutputError, refuse_overwrite, write_csv
+from ..parallel import mapper
+from ..files.recording import open_hdf5, read_recording
+from ..method.table_store import memory_budget
+from ..method.thermal_case import ThermalCase, apply
 
 FIELDS = ("file", "conductivity", "specific_heat", "law", "initial", "gap_t1_K",
           "gap_t50_s", "gap_t25_s", "spread_t50_s", "spread_t25_s", "seconds")

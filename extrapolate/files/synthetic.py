@@ -110,8 +110,8 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
     particles = {"radius": np.full(n, radius, dtype), "mass": mass.astype(dtype),
                  "body_id": np.arange(n) + 1}
     if thermal:
-        from .collisions import build_table
-        from .replay import replay
+        from ..method.collisions import build_table
+        from ..method.replay import replay
         particles["heat_capacity"] = C.astype(dtype)
         particles["conductivity"] = np.full(n, conductivity, dtype)
         Tb = [T0]
@@ -144,7 +144,7 @@ def contact_statistics(path):
     per period, contacts per particle per sample (coordination), distinct
     pairs met per particle in the period, whole-collision durations
     (samples), and the conductance's mean (W/K) and relative spread."""
-    from .collisions import build_table
+    from ..method.collisions import build_table
     from .recording import read_recording
     rec = read_recording(path)
     sample, i, j, h = rec.contacts()

@@ -24,12 +24,12 @@ import warnings
 import h5py
 import numpy as np
 
-from .extrapolation import Settings, slot_seconds, write_table
+from ..method.extrapolation import Settings, slot_seconds, write_table
 from .compare import load_series
-from .pairing import groups_of, pair
-from .recording import open_hdf5, read_recording
-from .replay import scheme
-from .table_store import TableStore
+from ..method.pairing import groups_of, pair
+from ..files.recording import open_hdf5, read_recording
+from ..method.replay import scheme
+from ..method.table_store import TableStore
 
 #: fewest reference periods the check runs on
 MIN_FIELDS = 6

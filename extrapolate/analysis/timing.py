@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .recording import open_hdf5
+from ..files.recording import open_hdf5
 
 
 class NoTiming(ValueError):

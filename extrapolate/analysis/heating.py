@@ -16,7 +16,7 @@ import numpy as np
 
 from . import timing
 from .compare import CompareError, load_series
-from .recording import open_hdf5, read_recording
+from ..files.recording import open_hdf5, read_recording
 
 FRACTIONS = (0.5, 0.9)
 

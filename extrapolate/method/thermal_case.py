@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from .conductance import LAWS
-from .recording import RecordingError
+from ..files.recording import RecordingError
 
 AXES = {"x": 0, "y": 1, "z": 2}
 #: layers of `layers:AXIS` when no count is given
