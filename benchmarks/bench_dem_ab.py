@@ -26,8 +26,9 @@ import shlex
 import subprocess
 import sys
 
-import h5py
 import numpy as np
+
+from extrapolate.files.recording import root_attributes
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DRUM = os.path.join(ROOT, "yade_scripts", "drum.py")
@@ -62,8 +63,7 @@ def main():
             out = os.path.join(a.dir, f"{name}{r}.h5")
             drum(yade, a.scene, [out, f"bed={bed}", *a.common, *extra],
                  os.path.join(a.dir, f"{name}{r}.log"))
-            with h5py.File(out, "r") as f:
-                s = list(np.atleast_1d(f.attrs["seconds_reference_periods"]))
+            s = list(np.atleast_1d(root_attributes(out)["seconds_reference_periods"]))
             plain[name] += s
             print(f"{name} run {r}: plain periods {', '.join(f'{x:.2f}' for x in s)} s", flush=True)
     ma, mb = (float(np.median(plain[k])) for k in "AB")

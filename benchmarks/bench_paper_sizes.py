@@ -26,21 +26,16 @@ import sys
 import tempfile
 import time
 
-import h5py
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 from extrapolate.files import synthetic  # noqa: E402
-from extrapolate.method.table_store import storage_bytes  # noqa: E402
+from extrapolate.files.extrapolation_file import table_bytes  # noqa: E402
+from extrapolate.files.recording import root_attributes  # noqa: E402
 from peak_memory import peak_mib  # noqa: E402
 
 PAPER = {80000: {"pairing": 551, "table": 7619, "one_period": 6},
          400000: {"pairing": 3060, "one_period": 24}}
-
-
-def _table_bytes(path):
-    with h5py.File(path) as f:
-        return storage_bytes(f["table"])
 
 
 def _run(rec, n, k, cache, tmp):
@@ -50,12 +45,11 @@ def _run(rec, n, k, cache, tmp):
     extra = [] if cache == "default" else ["--cache", cache]
     peak = peak_mib([sys.executable, "-m", "extrapolate", "run", rec, "-o", ext,
                      "--periods", str(k), "--save-every", str(k), "--quiet"] + extra)
-    with h5py.File(ext) as f:
-        a = dict(f.attrs)
+    a = root_attributes(ext)
     row = {"n": n, "periods": k, "cache": cache, "pairing": a["seconds_pairing"],
            "table": a["seconds_table"], "one_period": a["seconds_per_period"],
            "rows": int(a["table_rows"]), "in_memory": bool(a["tables_in_memory"]),
-           "table_gib": _table_bytes(ext) / 2**30, "peak_mib": peak,
+           "table_gib": table_bytes(ext) / 2**30, "peak_mib": peak,
            "drift": a["energy_relative_drift"]}
     print(f"{n}, {k} periods, cache {cache} ({time.monotonic() - t:.0f} s): " +
           ", ".join(f"{key} {v:.4g}" if isinstance(v, float) else f"{key} {v}"

@@ -16,7 +16,7 @@ import statistics
 import subprocess
 import tempfile
 
-import h5py
+from extrapolate.files.recording import read_recording, root_attributes
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -37,11 +37,11 @@ def main():
                             args.scene, out, f"time.sample_every={n}",
                             f"time.reference_periods={args.reference}", *args.set],
                            check=True, stdout=subprocess.DEVNULL)
-            with h5py.File(out) as f:
-                rec = float(f.attrs["seconds_record"])
-                ref = statistics.median(f.attrs["seconds_reference_periods"])
-                size = os.path.getsize(out) / 2**20
-                rows.append((n, rec, ref, len(f["/record/contacts/i"]), size))
+            a = root_attributes(out)
+            rec = float(a["seconds_record"])
+            ref = statistics.median(a["seconds_reference_periods"])
+            size = os.path.getsize(out) / 2**20
+            rows.append((n, rec, ref, read_recording(out, rows=False).n_contact_rows, size))
     print(f"scene {args.scene}")
     print(f"{'sample_every':>12} {'recorded s':>11} {'DEM-only s':>11} {'overhead':>9} "
           f"{'contact rows':>13} {'file MiB':>9}")

@@ -22,10 +22,11 @@ import sys
 import tempfile
 import time
 
-import h5py
 import numpy as np
 
 from peak_memory import peak_mib
+
+from extrapolate.files.recording import read_recording, root_attributes
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TINY = os.path.join(ROOT, "scenes", "tiny.toml")
@@ -45,16 +46,16 @@ def measure(n, tmp, periods):
                               "time.reference_periods=2"])
     ext_mib = peak_mib([sys.executable, "-m", "extrapolate", "run", rec, "-o", ext,
                               "--periods", str(periods), "--quiet"])
-    with h5py.File(rec) as f:
-        dem = statistics.median(f.attrs["seconds_reference_periods"])
-        row = {"particles": n, "length_m": length, "dem_period": dem,
-               "record_overhead_s": float(f.attrs["seconds_record"]) - dem,
-               "until_t0": float(f.attrs["seconds_until_t0"]), "dem_peak_mib": dem_mib,
-               "contact_rows": len(f["record/contacts/i"])}
-    with h5py.File(ext) as f:
-        row.update(pairing=float(f.attrs["seconds_pairing"]), table=float(f.attrs["seconds_table"]),
-                   replay_period=float(f.attrs["seconds_per_period"]),
-                   table_rows=int(f.attrs["table_rows"]), extrapolation_peak_mib=ext_mib)
+    a = root_attributes(rec)
+    dem = statistics.median(a["seconds_reference_periods"])
+    row = {"particles": n, "length_m": length, "dem_period": dem,
+           "record_overhead_s": float(a["seconds_record"]) - dem,
+           "until_t0": float(a["seconds_until_t0"]), "dem_peak_mib": dem_mib,
+           "contact_rows": read_recording(rec, rows=False).n_contact_rows}
+    a = root_attributes(ext)
+    row.update(pairing=float(a["seconds_pairing"]), table=float(a["seconds_table"]),
+               replay_period=float(a["seconds_per_period"]),
+               table_rows=int(a["table_rows"]), extrapolation_peak_mib=ext_mib)
     os.remove(rec)
     os.remove(ext)
     return row

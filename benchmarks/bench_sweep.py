@@ -20,13 +20,13 @@ import sys
 import tempfile
 import time
 
-import h5py
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from extrapolate.analysis import sweep, timing  # noqa: E402
 from extrapolate.method.extrapolation import Settings  # noqa: E402
+from extrapolate.files.recording import root_attributes  # noqa: E402
 
 CONDUCTIVITIES = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 20.0)
 
@@ -58,9 +58,9 @@ def main():
     p.add_argument("--on", nargs="+", choices=("pool", "dask"), default=["pool"])
     p.add_argument("--repeat", type=int, default=1)
     a = p.parse_args()
-    with h5py.File(a.recording, "r") as f:
-        until, record = timing.until_t0(f.attrs), float(np.sum(f.attrs["seconds_record"]))
-        plain = float(np.median(f.attrs["seconds_reference_periods"]))
+    attrs = root_attributes(a.recording)
+    until, record = timing.until_t0(attrs), float(np.sum(attrs["seconds_record"]))
+    plain = float(np.median(attrs["seconds_reference_periods"]))
     dem = len(CONDUCTIVITIES) * (until + record + a.periods * plain)
     for _ in range(a.repeat):
         for on in a.on:

@@ -25,8 +25,6 @@ import statistics
 import sys
 import time
 
-import h5py
-
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from extrapolate.files import recording  # noqa: E402
 from extrapolate.method.collisions import max_slots_for, sample_offsets, stream_table  # noqa: E402
@@ -50,7 +48,7 @@ def main():
             rec.contacts(start, start + WINDOW)
 
     def offsets():
-        with h5py.File(a.recording, "r", swmr=True) as f:
+        with recording.open_hdf5(a.recording) as f:
             sample_offsets(f["/record/contacts/sample"], len(rec.sample_time))
 
     def build():

@@ -20,7 +20,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from extrapolate.method import chain as chains, motion  # noqa: E402
 from extrapolate.analysis import trust  # noqa: E402
-from extrapolate.analysis.compare import load_series  # noqa: E402
+from extrapolate.files.series import load_series  # noqa: E402
 from extrapolate.files.recording import read_recording  # noqa: E402
 
 

@@ -9,10 +9,8 @@ end), none, random chains.
 import dataclasses
 import os
 import sys
-import tempfile
 import warnings
 
-import h5py
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
@@ -20,7 +18,7 @@ from extrapolate.method import chain as chains  # noqa: E402
 from extrapolate.method.extrapolation import Settings, periods, slot_seconds, write_table  # noqa: E402
 from extrapolate.files.recording import read_recording  # noqa: E402
 from extrapolate.method.replay import scheme  # noqa: E402
-from extrapolate.method.table_store import TableStore  # noqa: E402
+from extrapolate.files.table_store import TableStore, scratch  # noqa: E402
 
 
 def first(rec, h):
@@ -37,8 +35,7 @@ def late_rate(rec, mode="cycle", tables=None, K=30, seed=0, skip=8):
     chain = chains.build(rec, mode, K, seed, 1, tables)
     sch = scheme("exact", rec.heat_capacity, slot_seconds(rec, 1), None)
     sd = []
-    with tempfile.TemporaryDirectory() as tmp, h5py.File(f"{tmp}/t.h5", "w") as f, \
-            warnings.catch_warnings():
+    with scratch() as f, warnings.catch_warnings():
         warnings.simplefilter("ignore")
         stores = []
         for q, span in enumerate(chain.spans.tolist()):

@@ -9,12 +9,13 @@ import sys
 
 import numpy as np
 
-from .method import chain as chains
 from .analysis import compare, heating, study, sweep, trust
+from .errors import SettingError
 from .files import outputs, vtk
-from .method.extrapolation import Settings, run
 from .files.recording import RecordingError
+from .method import chain as chains
 from .method.conductance import LAWS
+from .method.extrapolation import Settings, run
 from .method.replay import SCHEMES
 from .method.thermal_case import ThermalCase
 
@@ -69,6 +70,26 @@ def _duration(text):
     if text.lower() in ("none", "unlimited", "inf"):
         return None
     return _positive_int(text)
+
+
+def _twin_option(p, text="recording of a twin DEM (repeat for several)"):
+    p.add_argument("--twin", metavar="TWIN.h5", action="append", default=[], help=text)
+
+
+def _report_options(p, what="report"):
+    """--report FILE, --timing-periods P of a command that reports."""
+    p.add_argument("--timing-periods", type=_positive_int, default=100, metavar="P",
+                   help="periods in the timing table's totals (default 100)")
+    p.add_argument("--report", metavar="FILE", help=f"also write the {what} as JSON to FILE")
+
+
+def _scheme_option(p, default):
+    p.add_argument("--scheme", choices=SCHEMES, default=default,
+                   help="replay scheme (default %(default)s)")
+
+
+def _quiet_option(p):
+    p.add_argument("--quiet", action="store_true", help="no progress line")
 
 
 def parser():
@@ -142,7 +163,7 @@ def parser():
                         "than this are read from disk every period (default: half the memory "
                         "available when it starts; more than all of it is capped, with a "
                         "warning)")
-    r.add_argument("--quiet", action="store_true", help="no progress line")
+    _quiet_option(r)
 
     c = sub.add_parser("compare", help="extrapolation (and a twin DEM) against the full DEM",
                        description="At every period boundary in both files: hot and cold "
@@ -151,21 +172,17 @@ def parser():
                                    "recorded period's own error; the timing table.")
     c.add_argument("recording", help="recording with reference periods (the full DEM)")
     c.add_argument("extrapolation", help="extrapolation of that recording")
-    c.add_argument("--twin", metavar="TWIN.h5", action="append", default=[],
-                   help="recording of a twin DEM (same scene, time.perturbation > 0; "
-                        "repeat for several, perturbed at t1 with time.perturb_at=\"t1\" and "
-                        "time.twin = 1, 2, ...): "
-                        "its errors are the yardstick")
+    _twin_option(c, "recording of a twin DEM (same scene, time.perturbation > 0; repeat for "
+                    "several, perturbed at t1 with time.perturb_at=\"t1\" and time.twin = 1, "
+                    "2, ...): its errors are the yardstick")
     c.add_argument("--cells", type=_positive_int, default=200,
                    help="Voronoi cells, seeds drawn among the DEM's particles (default 200)")
     c.add_argument("--seed", type=_seed, default=0, help="seed of the Voronoi seeds (default 0)")
     c.add_argument("--cell-counts", type=_positive_int, nargs="+", default=(), metavar="C",
                    help="also the mean eps_rel over the boundaries for each of these cell "
                         "counts (against the twins' median with --twin)")
-    c.add_argument("--timing-periods", type=_positive_int, default=100, metavar="P",
-                   help="periods in the timing table's totals (default 100)")
+    _report_options(c)
     c.add_argument("--json", action="store_true", help="print the report as JSON")
-    c.add_argument("--report", metavar="FILE", help="also write the report as JSON to FILE")
 
     ht = sub.add_parser("heating", help="a bed heated through its shell: DEM, twins and "
                                         "extrapolations",
@@ -178,11 +195,8 @@ def parser():
                                     "the cost table.")
     ht.add_argument("recording", help="recording with reference periods (the full DEM)")
     ht.add_argument("extrapolations", nargs="+", help="extrapolations of that recording")
-    ht.add_argument("--twin", metavar="TWIN.h5", action="append", default=[],
-                    help="recording of a twin DEM (repeat for several)")
-    ht.add_argument("--timing-periods", type=_positive_int, default=100, metavar="P",
-                    help="periods in the timing table's totals (default 100)")
-    ht.add_argument("--report", metavar="FILE", help="also write the report as JSON to FILE")
+    _twin_option(ht)
+    _report_options(ht)
 
     st = sub.add_parser("study", help="what accuracy costs: sweep pairing period, chain, n, "
                                       "maximum duration, scheme",
@@ -194,9 +208,8 @@ def parser():
                                     "Writes a CSV, prints the Pareto points and a "
                                     "recommendation.")
     st.add_argument("recordings", nargs="+", help="recordings (one, with --twin)")
-    st.add_argument("--twin", metavar="TWIN.h5", action="append", default=[],
-                    help="a twin DEM of the recording perturbed at t1 (repeat for several): "
-                         "observables against the DEM's own spread, and the recommendation")
+    _twin_option(st, "a twin DEM of the recording perturbed at t1 (repeat for several): "
+                     "observables against the DEM's own spread, and the recommendation")
     st.add_argument("--groups", type=_positive_int, nargs="+", default=None, metavar="M",
                     help="pairing periods of M recorded periods (default 1 2 4, those the "
                          "recording holds)")
@@ -232,8 +245,7 @@ def parser():
                     help="as for run --initial, one case per value")
     sw.add_argument("--periods", type=_periods, default=D.periods, metavar="K",
                     help="periods after t1 (default %(default)s)")
-    sw.add_argument("--scheme", choices=SCHEMES, default=D.scheme,
-                    help="replay scheme (default %(default)s)")
+    _scheme_option(sw, D.scheme)
     sw.add_argument("--workers", type=_positive_int, default=1,
                     help="cases extrapolated at once (default 1)")
     sw.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
@@ -251,8 +263,7 @@ def parser():
                                     "error, and the verdict; it does not say which way the "
                                     "heating times are off.")
     ck.add_argument("recording", help="recording HDF5 file (with the DEM's temperatures)")
-    ck.add_argument("--scheme", choices=SCHEMES, default=D.scheme,
-                    help="replay scheme (default %(default)s)")
+    _scheme_option(ck, D.scheme)
     ck.add_argument("--json", action="store_true", help="print the result as JSON")
 
     v = sub.add_parser("vtk", help="ParaView files of every period boundary",
@@ -261,7 +272,7 @@ def parser():
     v.add_argument("file", help="recording (its full-DEM reference) or extrapolation")
     v.add_argument("outdir", help="folder to write")
     v.add_argument("--name", default=None, help="file name prefix (default: the file's stem)")
-    v.add_argument("--quiet", action="store_true", help="no progress line")
+    _quiet_option(v)
     return p
 
 
@@ -275,6 +286,9 @@ def main(argv=None):
     try:
         with outputs.interruptible(), outputs.quiet_disk_full():
             return _command(args)
+    except SettingError as e:                 # named by its option here
+        print(f"error: {e.naming('--' + e.setting.replace('_', '-'))}", file=sys.stderr)
+        return 2
     except (compare.CompareError, RecordingError, ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -11,7 +11,6 @@ import argparse
 import json
 import os
 
-import h5py
 import matplotlib
 import matplotlib.ticker
 
@@ -20,7 +19,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from extrapolate.files.outputs import save_figure  # noqa: E402
-from extrapolate.analysis.compare import compare_series, load_recording, load_series  # noqa: E402
+from extrapolate.analysis.compare import compare_series, load_recording  # noqa: E402
+from extrapolate.files.recording import read_recording, root_attributes  # noqa: E402
+from extrapolate.files.series import load_series  # noqa: E402
 
 DEM, EXT, TWIN = "#1f3b73", "#d95f02", "#7f7f7f"
 HOT, COLD = "#c0392b", "#2471a3"
@@ -32,8 +33,7 @@ def cross_section(out, rec, twin, ext, report, to):
     ks = sorted({1, len(rec.time) // 2, len(rec.time) - 1})
     last = len(ext.time) - 1
     cols = ks + ([last] if last > ks[-1] else [])
-    with h5py.File(os.path.join(out, "recording.h5"), "r") as f:
-        radius = json.loads(f.attrs["scene"])["drum"]["radius"]
+    radius = json.loads(root_attributes(os.path.join(out, "recording.h5"))["scene"])["drum"]["radius"]
     rows = [("full DEM", rec)] + ([("twin DEM", twin)] if twin is not None else []) \
         + [("extrapolated", ext)]
     lo, hi = rec.temperature.min(), rec.temperature.max()
@@ -70,9 +70,8 @@ def group_means(rec, ext, twin, report, to):
     """Mean temperature of the initially hot and cold particles against time."""
     hot = np.array([b["full_dem"]["hot"] for b in report["boundaries"]])
     cold = np.array([b["full_dem"]["cold"] for b in report["boundaries"]])
-    with h5py.File(report["recording"], "r") as f:
-        T0 = f["record/t0/temperature"][:]
-        t0 = float(f.attrs["t0"])
+    dem = read_recording(report["recording"], rows=False)
+    T0, t0 = dem.T0, dem.t0
     is_hot = T0 > 0.5 * (T0.max() + T0.min())
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for ax, upto in zip(axes, (len(rec.time), len(ext.time))):

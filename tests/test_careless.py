@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from extrapolate.analysis import compare, sweep
-from extrapolate.files import synthetic
+from extrapolate.files import series, synthetic
 from extrapolate.dem import scene
 from extrapolate.cli import main
 from extrapolate.method.extrapolation import Settings
@@ -256,10 +256,12 @@ def test_a_twin_of_another_system_is_refused_without_scenes(files):
         with h5py.File(files / "twin.h5", "r+") as f:
             f.attrs["recording_id"] = "another run"
             mutate(f)
-            with pytest.raises(compare.CompareError, match=f"not a twin.*{said}"):
-                compare.check_twin(f, files / "twin.h5", rec)
-    with h5py.File(files / "rec2.h5", "r") as f:          # the same system, another run
-        compare.check_twin(f, files / "rec2.h5", rec)
+        with pytest.raises(compare.CompareError, match=f"not a twin.*{said}"):
+            series.check_twin(files / "twin.h5", rec)
+    # the same system, another run: accepted, with its reference boundaries
+    theirs = read_recording(files / "rec2.h5", rows=False).reference_time
+    assert np.array_equal(series.check_twin(files / "rec2.h5", rec),
+                          np.zeros(0) if theirs is None else theirs)
 
 
 def test_tables_with_the_chain_none_are_refused(files, capsys):

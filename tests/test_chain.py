@@ -170,7 +170,7 @@ def test_group_merges_recorded_periods_into_longer_ones(tmp_path):
     for g in (2, 4):
         np.testing.assert_allclose(out[g][0], out[1][0][::g], rtol=0, atol=1e-12)
         np.testing.assert_allclose(out[g][1], out[1][1][::g], rtol=1e-12)
-    with pytest.raises(ValueError, match="--group 5 is longer"):
+    with pytest.raises(ValueError, match="group 5 is longer"):
         run(path, tmp_path / "g5.h5", Settings(group=5), progress=False)
 
 
@@ -183,5 +183,5 @@ def test_tables_chains_the_last_ones_only(chained, tmp_path):
     spans, seq = _read(tmp_path / "t.h5", "/chain/spans", "/chain/sequence")
     assert spans.tolist() == [[1, 2], [2, 3]] and seq.tolist() == [0, 1] * 3
     assert attrs["recorded_period_max_error"] < 1e-12       # from T at boundary 1 to T(t1)
-    with pytest.raises(ValueError, match="--tables 4"):
+    with pytest.raises(ValueError, match="tables 4"):
         run(path, tmp_path / "u.h5", Settings(tables=4), progress=False)

@@ -182,7 +182,7 @@ def test_bad_input(args, match):
 def test_memory_budget_is_half_of_what_is_available():
     """The replay's default cache: half of MemAvailable, never more than the
     machine has."""
-    from extrapolate.method.table_store import memory_budget
+    from extrapolate.files.table_store import memory_budget
     info = {line.split(":")[0]: int(line.split()[1]) * 1024 for line in open("/proc/meminfo")}
     budget = memory_budget()
     assert 0 < budget <= info["MemTotal"] // 2

@@ -66,12 +66,12 @@ def test_points_grouped_by_table_build_the_same_table(tmp_path):
     grid = {"sample_factor": (1, 2, 5), "max_duration": (1, 2, 5, 10, None),
             "scheme": ("exact", "dem")}
     groups = study.by_table(study.points(grid), every)
-    flat = [(g, c, L, n, d, s) for (g, _), m in groups for c, L, n, d, s in m]
+    flat = [p for _, m in groups for p in m]
     assert len(flat) == len(set(flat)) and set(flat) == set(study.points(grid))
     assert len({key for key, _ in groups}) == len(groups) < len(study.points(grid))
     for key, members in groups:
         tables = []
-        for k, (c, L, n, d, s) in enumerate(members):
+        for k, (_, _, _, n, d, s) in enumerate(members):
             out = tmp_path / f"{k}.h5"
             run(rec, out, Settings(periods=0, sample_factor=n, max_duration=d, scheme=s),
                 progress=False)

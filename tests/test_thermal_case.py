@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from extrapolate.analysis import compare
+from extrapolate.files.extrapolation_file import read_extrapolation
 from extrapolate.files import synthetic
 from extrapolate.cli import main
 from extrapolate.method.collisions import build_table
@@ -100,7 +101,7 @@ def test_initial_fields():
     assert len(runs) == 2 and np.all(np.abs(np.diff(np.r_[0, runs, 101]) - 101 / 3) <= 1)
     assert T[order][0] == 30.0 and T[order][-1] == 30.0
     for bad in ("halves:w", "layers:x:1", "halves:x:2", "stripes:x", "cold.txt"):
-        with pytest.raises(ValueError, match="--initial"):
+        with pytest.raises(ValueError, match="initial"):
             ThermalCase(initial=bad).check()
 
 
@@ -132,8 +133,9 @@ def test_refusals(rec, tmp_path, capsys):
         run(bare, out, Settings(case=ThermalCase(conductivity=1.0)), progress=False)
     # the recording's own case is a plain extrapolation; another is refused by compare
     run(rec, out, Settings(periods=1, case=ThermalCase(conductivity=3.0)), progress=False)
-    with h5py.File(out) as f, pytest.raises(compare.CompareError, match="another thermal case"):
-        compare.check_extrapolation(f, out)
+    with pytest.raises(compare.CompareError, match="another thermal case"):
+        read_extrapolation(out)
+    assert read_extrapolation(out, own_case=False).attrs["complete"]
 
 
 def test_sweep_is_one_run_per_case(rec, tmp_path):
@@ -199,11 +201,11 @@ def test_sweep_that_would_fill_the_disk_refused_before_any_run(rec, tmp_path, mo
     not together: refused before the first, nothing written."""
     import shutil
     from extrapolate.analysis import sweep
-    from extrapolate.files.outputs import OutputError
+    from extrapolate.errors import SettingError
     one = 31 * read_recording(rec, rows=False).n * 32          # 30 periods: 31 boundaries
     monkeypatch.setattr(shutil, "disk_usage",
                         lambda path: shutil._ntuple_diskusage(10 * one, 8 * one, 2 * one))
-    with pytest.raises(OutputError, match="3 x 31 stored period boundaries"):
+    with pytest.raises(SettingError, match="3 x 31 stored period boundaries"):
         sweep.sweep(rec, tmp_path / "sw", Settings(periods=30),
                     sweep.cases(conductivity=(1.0, 2.0, 3.0)), progress=None)
     assert os.listdir(tmp_path / "sw") == []

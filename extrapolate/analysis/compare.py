@@ -12,146 +12,17 @@ should agree drift apart in the same measures.  Units: K, J, s, m.
 """
 from __future__ import annotations
 
-import dataclasses
-import json
 import sys
 
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..errors import FileError as CompareError
+from ..files.extrapolation_file import read_extrapolation
+from ..files.recording import RecordingError, read_recording
+from ..files.series import load_series
 from . import timing
-from .observables import decay_per_period, fall_times, hot_labels, lacey, spread
-from ..files.recording import RecordingError, open_hdf5, read_recording
-
-
-class CompareError(ValueError):
-    """Two files that cannot be compared, with the reason."""
-
-
-@dataclasses.dataclass
-class Series:
-    """Temperatures and positions at period boundaries."""
-    path: str
-    time: np.ndarray         # (K,) s
-    temperature: np.ndarray  # (K, N) K
-    position: np.ndarray     # (K, N, 3) m
-
-
-def load_series(path, made_from=None, twin_of=None):
-    """The boundaries of a recording (its full-DEM ``/reference``; in a run
-    that died, its whole boundaries) or of a complete extrapolation (its
-    ``/periods``).  made_from: a :class:`~extrapolate.recording.Recording`
-    an extrapolation must have been made from (checked by its identity);
-    twin_of: one the file must be a twin of (a recording, another run)."""
-    with open_hdf5(path) as f:
-        group = "periods" if "periods" in f else "reference" if "reference" in f else None
-        if group is None:
-            raise CompareError(f"{path}: neither /periods (an extrapolation) nor /reference "
-                               "(a recording with reference periods)")
-        if twin_of is not None:
-            check_twin(f, path, twin_of)
-        if made_from is not None and group != "periods":
-            raise CompareError(f"{path}: a recording of a DEM, not an extrapolation (no "
-                               "/periods): give the file `extrapolate run` wrote")
-        if group == "periods":
-            check_extrapolation(f, path, made_from)
-        if "temperature" not in f[group]:
-            raise CompareError(f"{path}: /{group} has no temperatures (a scene without "
-                               "conduction): nothing to compare")
-        time = f[group]["time"][:]
-        # a recording's boundary counts once its time is written (the last)
-        T = f[group]["temperature"][:len(time)]
-        if not np.all(T > 0):           # NaN fails too
-            k = np.unravel_index(int(np.flatnonzero(~(T > 0))[0]), T.shape)
-            raise CompareError(f"{path}: /{group}/temperature: temperatures are absolute, "
-                               f"finite and > 0 K; got {T[k]} at boundary {k[0]}, "
-                               f"particle {k[1]}")
-        return Series(str(path), time, T, f[group]["position"][:len(time)])
-
-
-#: scene keys a twin may differ by: how it is perturbed, and how long it runs
-TWIN_KEYS = ("perturbation", "perturb_at", "twin", "reference_periods")
-
-
-def check_twin(f, path, rec):
-    """Refuse as a twin of the Recording `rec` a file (open h5py.File f)
-    that is an extrapolation, `rec` itself (the same recording_id), or the
-    recording of another scene (where both name theirs: any key but
-    TWIN_KEYS of [time] differs)."""
-    if "periods" in f:
-        raise CompareError(f"{path}: an extrapolation, not a twin DEM (a twin is a recording "
-                           "of the same scene, perturbed)")
-    if str(f.attrs.get("recording_id")) == rec.identity:
-        raise CompareError(f"{path}: the recording {rec.path} itself (the same recording_id), "
-                           "not a twin: a twin is another DEM run")
-    _check_same_system(f, path, rec)
-    ours, theirs = (_scene_keys(text) for text in (rec.scene, str(f.attrs.get("scene", ""))))
-    if ours and theirs and ours != theirs:
-        key = next(k for k in sorted(set(ours) | set(theirs)) if ours.get(k) != theirs.get(k))
-        raise CompareError(f"{path}: the recording of another scene than {rec.path} ({key} = "
-                           f"{theirs.get(key)!r}, not {ours.get(key)!r}): a twin is the same "
-                           "scene, perturbed")
-
-
-def _check_same_system(f, path, rec):
-    """Refuse as a twin of `rec` a file (open h5py.File f) of other
-    particles, another DEM step or another wall: what a twin shares with
-    its recording whether or not either names its scene."""
-    def differs(what, theirs, ours):
-        raise CompareError(f"{path}: not a twin of {rec.path}: its {what} is {theirs}, not "
-                           f"{ours} (a twin is the same system, perturbed)")
-    n = f["particles/radius"].shape[0] if "particles/radius" in f else None
-    if n != rec.n:
-        differs("particle count", n, rec.n)
-    for name, ours in (("radius", rec.radius), ("mass", rec.mass),
-                       ("heat_capacity", rec.heat_capacity),
-                       ("conductivity", rec.conductivity)):
-        theirs = f[f"particles/{name}"][()] if f"particles/{name}" in f else None
-        if ours is not None and (theirs is None or not np.array_equal(theirs, ours)):
-            differs(f"/particles/{name}", "absent" if theirs is None else "another",
-                    "the recording's")
-    for name, ours in (("dt", rec.dt), ("wall_temperature", rec.wall_temperature),
-                       ("wall_conductivity", rec.wall_conductivity)):
-        theirs = f.attrs.get(name)
-        theirs = None if theirs is None else float(theirs)
-        if theirs != ours:
-            differs(f"attribute {name}", theirs, ours)
-
-
-def _scene_keys(text):
-    """{section.key: value} of a recording's scene (drum.py's JSON) but
-    TWIN_KEYS and the derived values; {} if it names none."""
-    try:
-        scene = json.loads(text)
-    except ValueError:
-        return {}
-    if not isinstance(scene, dict) or "scene" not in scene:
-        return {}
-    return {f"{section}.{k}": v for section, keys in scene.items() if section != "derived"
-            and isinstance(keys, dict) for k, v in keys.items()
-            if not (section == "time" and k in TWIN_KEYS)}
-
-
-def check_extrapolation(f, path, made_from=None):
-    """Refuse an extrapolation file (open h5py.File f) that did not finish,
-    or that was not made from the recording `made_from` (if given)."""
-    complete = f.attrs.get("complete")
-    if not (isinstance(complete, (bool, np.bool_)) and complete):
-        raise CompareError(f"{path}: the extrapolation is incomplete (its run stopped before "
-                           "the end): nothing to compare or export")
-    case = str(f.attrs.get("thermal_case", "{}"))
-    if case not in ("", "{}"):
-        raise CompareError(f"{path}: extrapolated for another thermal case than the "
-                           f"recording's DEM ({case}): the DEM's reference is not its reference")
-    if made_from is not None:
-        theirs = f.attrs.get("recording_id")
-        if theirs is None:
-            raise CompareError(f"{path}: no recording_id (written by an older version): "
-                               "run `extrapolate run` again")
-        if str(theirs) != made_from.identity:
-            raise CompareError(f"{path}: made from another recording ({f.attrs.get('recording')}"
-                               f", id {theirs}), not from {made_from.path} (id "
-                               f"{made_from.identity})")
+from .observables import bounds, decay_per_period, fall_times, hot_labels, inside, lacey, spread
 
 
 def matched(a, b, tol):
@@ -353,12 +224,8 @@ def recorded_period(recording, extrapolation, cells=200, seed=0):
     """:func:`recorded_period_error` from files, or None if the
     extrapolation lacks the replayed recorded period."""
     rec = load_recording(recording)
-    with open_hdf5(extrapolation) as f:
-        check_extrapolation(f, extrapolation, made_from=rec)
-        if "recorded_period/temperature" not in f:
-            return None
-        T = f["recorded_period/temperature"][:]
-    return recorded_period_error(rec, T, cells, seed)
+    T = read_extrapolation(extrapolation, made_from=rec).recorded_period
+    return None if T is None else recorded_period_error(rec, T, cells, seed)
 
 
 def recorded_period_error(rec, T, cells=200, seed=0):
@@ -416,9 +283,9 @@ def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02
             tw = np.array([_observable(b, t, name) for t in twins])
             dev = tw - dem
             unit = float(np.std(dev, ddof=1)) if len(tw) > 1 else float(abs(dev[0]))
-            lo, hi = float(min(tw.min(), dem)), float(max(tw.max(), dem))
+            lo, hi = (float(v) for v in bounds([*tw, dem]))
             row[name] = {"value": x, "full_dem": dem, "lo": lo, "hi": hi,
-                         "inside": bool(lo <= x <= hi),
+                         "inside": bool(inside(x, [*tw, dem])),
                          "spreads": (x - dem) / unit if unit else (0.0 if x == dem else None)}
         if b["k"] > 0:
             median = float(np.median([b[t]["eps_rel"] for t in twins]))
@@ -435,11 +302,12 @@ def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02
             if dem is None or x is None or None in tw:
                 times[f"{name} {key}"] = {"value": x, "full_dem": dem, "twins": tw, "inside": None}
                 continue
-            lo, hi = min(tw + [dem]), max(tw + [dem])
+            lo, hi = (float(v) for v in bounds(tw + [dem]))
             narrow = hi - lo < tolerance * dem
             mean, sd = float(np.mean(tw + [dem])), float(np.std(tw + [dem], ddof=1))
             times[f"{name} {key}"] = {
-                "value": x, "full_dem": dem, "lo": lo, "hi": hi, "inside": bool(lo <= x <= hi),
+                "value": x, "full_dem": dem, "lo": lo, "hi": hi,
+                "inside": bool(inside(x, tw + [dem])),
                 "within_tolerance_of_dem": bool(abs(x - dem) <= tolerance * dem) if narrow else None,
                 "ensemble_mean": mean, "ensemble_sd": sd,
                 "bias_in_sd": (x - mean) / sd if sd > 0 else None}

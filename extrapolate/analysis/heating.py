@@ -14,9 +14,11 @@ import sys
 
 import numpy as np
 
+from ..errors import FileError
+from ..files.recording import read_recording, root_attributes
+from ..files.series import load_series
 from . import timing
-from .compare import CompareError, load_series
-from ..files.recording import open_hdf5, read_recording
+from .observables import inside
 
 FRACTIONS = (0.5, 0.9)
 
@@ -61,7 +63,7 @@ def report(recording, extrapolations, twins=(), periods=100):
     range of the DEM and its twins, and the cost table of each."""
     rec = read_recording(recording, rows=False)
     if rec.wall_temperature is None:
-        raise CompareError(f"{recording}: no wall temperature (a scene without "
+        raise FileError(f"{recording}: no wall temperature (a scene without "
                            "wall_conduction): nothing heats the bed")
     start = float(rec.T0 @ rec.heat_capacity / rec.heat_capacity.sum())
     t_pre, T_pre = _prefix(rec)
@@ -92,8 +94,7 @@ def report(recording, extrapolations, twins=(), periods=100):
     for label, path in zip(ext_labels, extrapolations):
         e = out["series"][label]
         got = {f: [later(out["series"][k]["reach"][f]) for k in dem_labels] for f in FRACTIONS}
-        e["inside"] = {f: bool(min(got[f]) <= later(e["reach"][f]) <= max(got[f]))
-                       for f in FRACTIONS}
+        e["inside"] = {f: bool(inside(later(e["reach"][f]), got[f])) for f in FRACTIONS}
         try:
             e["cost"] = timing.table(recording, path, periods)
         except timing.NoTiming as err:           # optional in the data contract
@@ -103,8 +104,7 @@ def report(recording, extrapolations, twins=(), periods=100):
 
 
 def _label(path):
-    with open_hdf5(path) as f:
-        return f"extrapolated ({f.attrs.get('chain', 'none')})"
+    return f"extrapolated ({root_attributes(path).get('chain', 'none')})"
 
 
 def summary(out):

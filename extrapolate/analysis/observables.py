@@ -110,3 +110,16 @@ def cycles(f):
             n += 1
         out.append(n)
     return sorted(out, reverse=True)
+
+
+def bounds(runs, axis=None):
+    """(lo, hi): the least and greatest of `runs` (the values of the DEM and
+    its twins: the envelope an extrapolation should lie in), along axis."""
+    runs = np.asarray(runs, float)
+    return np.min(runs, axis=axis), np.max(runs, axis=axis)
+
+
+def inside(x, runs, axis=None):
+    """Whether x lies within :func:`bounds` (runs), bounds included."""
+    lo, hi = bounds(runs, axis)
+    return (lo <= x) & (x <= hi)

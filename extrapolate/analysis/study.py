@@ -28,26 +28,26 @@ chain that needs it.  Rows are plain dicts, written as CSV.
 from __future__ import annotations
 
 import itertools
-import tempfile
 import time
 import tracemalloc
 import warnings
+from typing import NamedTuple
 
-import h5py
 import numpy as np
 
-from ..method import chain as chains, motion
-from . import timing
-from .compare import (Series, check_twin, compare_series, load_series, recorded_period_error,
-                      twin_labels)
-from ..method.extrapolation import Settings, periods, slot_seconds, write_table
 from ..files.outputs import refuse_overwrite, write_csv
-from ..parallel import mapper
-from ..files.recording import RecordingError, open_hdf5, read_recording
+from ..files.recording import RecordingError, read_recording, root_attributes
+from ..files.series import Series, check_twin, load_series
+from ..files.table_store import TableStore, scratch, storage_bytes
+from ..method import chain as chains, motion
+from ..method.extrapolation import Settings, periods, replay_recorded, slot_seconds, write_table
 from ..method.replay import SCHEMES, scheme
-from ..method.table_store import TableStore, storage_bytes
+from ..parallel import mapper
+from . import timing
+from .compare import compare_series, recorded_period_error, twin_labels
+from .observables import inside
 
-#: the issue's grid: sampling factors, maximum durations (DEM steps; None:
+#: the default grid: sampling factors, maximum durations (DEM steps; None:
 #: collisions kept whole), schemes, groups of recorded periods per pairing
 #: period and chain modes (those a recording cannot give are left out)
 GRID = {"sample_factor": (1, 2, 5, 10, 20), "max_duration": (1, 5, 10, 20, 50, 100, None),
@@ -70,8 +70,20 @@ FIELDS = ("recording", "pairing_period_s", "tau_rotations", "group", "chain", "t
           "twins_worst_time_error", "eps_rel_twins_median", "within_spread")
 
 
+class Point(NamedTuple):
+    """One setting a study measures: the pairing period in recorded periods
+    (`group`), the chain and its tables, the sampling factor n, the
+    maximum collision duration (DEM steps; None: whole) and the scheme."""
+    group: int
+    chain: str
+    tables: int | None
+    sample_factor: int
+    max_duration: int | None
+    scheme: str
+
+
 def points(grid=GRID, recorded_periods=None):
-    """(group, chain, tables, n, max_duration, scheme) of a grid.  ``dem``
+    """The Points of a grid.  ``dem``
     ignores the maximum duration (one-slot rows), so it gets one point per
     n; a chain ``none`` has one table; given the recording's R, groups
     longer than R and chains of more tables than fit are left out (a chain
@@ -92,18 +104,19 @@ def points(grid=GRID, recorded_periods=None):
         if not SCHEMES[s].uses_max_duration:
             d = None
         if (g, c, L, n, d, s) not in out:
-            out.append((g, c, L, n, d, s))
+            out.append(Point(g, c, L, n, d, s))
     return out
 
 
 def by_table(points, recording_sample_every):
     """The points grouped by the collision tables they need (their group
     and :meth:`Settings.table_key`), in first-seen order:
-    [((group, key), [(chain, tables, n, max_duration, scheme), ...]), ...]."""
+    [((group, key), [Point, ...]), ...]."""
     groups = {}
-    for g, c, L, n, d, s in points:
-        key = Settings(sample_factor=n, max_duration=d, scheme=s).table_key(recording_sample_every)
-        groups.setdefault((g, key), []).append((c, L, n, d, s))
+    for p in points:
+        key = Settings(sample_factor=p.sample_factor, max_duration=p.max_duration,
+                       scheme=p.scheme).table_key(recording_sample_every)
+        groups.setdefault((p.group, key), []).append(p)
     return list(groups.items())
 
 
@@ -123,9 +136,7 @@ def _extrapolate(rec, chain, stores, sch, tau):
     """The chain's recorded periods replayed in order from the DEM's T at
     their start, then temperatures and positions by particle at t1 + k
     tau, k = 0..K (a Series), and the seconds of those K periods."""
-    recorded = rec.boundary_temperature(chain.spans[0, 0])
-    for store in stores:
-        recorded = sch.replay(recorded, store)
+    recorded = replay_recorded(rec, chain, sch, stores)
     ends = [rec.boundary_position(e) for _, e in chain.spans]
     T, x = [], []
     t = time.perf_counter()
@@ -151,15 +162,15 @@ def spread_in_twin_spreads(report, label, twins):
     tw = np.array([[b[t]["spread"] for t in twins] for b in rows]).reshape(len(rows), -1)
     dev = tw - dem[:, None]
     rms = np.sqrt(np.mean(dev ** 2, axis=1))
-    inside = (x >= np.minimum(tw.min(axis=1), dem)) & (x <= np.maximum(tw.max(axis=1), dem))
+    within = inside(x, np.column_stack([tw, dem]), axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         own = float(np.mean(np.abs(x - dem) / rms))
         if tw.shape[1] < 2:
-            return own, float("nan"), float(inside.mean())
+            return own, float("nan"), float(within.mean())
         others = [float(np.mean(np.abs(dev[:, k]) /
                                 np.sqrt(np.mean(np.delete(dev, k, axis=1) ** 2, axis=1))))
                   for k in range(tw.shape[1])]
-    return own, max(others), float(inside.mean())
+    return own, max(others), float(within.mean())
 
 
 def _observables(report, twins):
@@ -202,8 +213,7 @@ def build_chains(recording, group, modes, seed=0):
     reference horizon at pairing periods of `group` recorded periods: the
     pairings a study's points share, made once."""
     rec = read_recording(recording, rows=False)
-    with open_hdf5(recording) as f:
-        count = (len(f["reference/time"]) - 1) // group
+    count = (len(rec.reference_time) - 1) // group
     out = {}
     for mode, tables in modes:
         t = time.perf_counter()
@@ -230,20 +240,20 @@ def measure_table(recording, table, members, chain_of, twins=(), cells=40, seed=
     count = (len(ref.time) - 1) // group
     labels = twin_labels(len(twins)) if twins else []
     others = {lab: load_series(p, twin_of=rec) for lab, p in zip(labels, twins)}
-    with open_hdf5(recording) as f:
-        rotations = group * float(f.attrs.get("tau_rotations", np.nan))   # written by drum.py
+    rotations = group * float(root_attributes(recording).get("tau_rotations", np.nan))
     until_t0, record_s, plain_s, R = timing.dem_seconds(recording)
     recorded_s = record_s / R
     spans = chains.spans(R, group, "random")
     tau = group * rec.tau
-    with tempfile.TemporaryDirectory(dir=workdir) as tmp, h5py.File(f"{tmp}/table.h5", "w") as f:
+    with scratch(workdir) as f:
         built = []          # per span: (seconds, peak bytes, bytes on disk, rows)
         for q, span in enumerate(spans.tolist()):
             g = f.create_group(f"t{q}")
             rows, sec, peak = _traced(write_table, rec, g, n, max_slots, span=span)
             built.append((sec, peak, storage_bytes(g), rows))
         measured = {}
-        for c, L, _, d, name in members:
+        for p in members:
+            c, L, name = p.chain, p.tables, p.scheme
             if (c, L, name) in measured:
                 continue
             chain, seconds_pairing = chain_of[c, L]
@@ -282,8 +292,9 @@ def measure_table(recording, table, members, chain_of, twins=(), cells=40, seed=
                 "dem_seconds_recording": dem_recording, "seconds_user": user,
                 "seconds_full_dem": full, "gain_user": full / user,
                 **_observables(r, labels)}
-    return [dict(measured[c, L, s], max_duration="none" if d is None else d)
-            for c, L, _, d, s in members]
+    return [dict(measured[p.chain, p.tables, p.scheme],
+                 max_duration="none" if p.max_duration is None else p.max_duration)
+            for p in members]
 
 
 def _measure(args):
@@ -297,11 +308,9 @@ def _studied(path):
     rec = read_recording(path, rows=False)
     why = ("it is incomplete (the run stopped before t1)" if not rec.complete else
            "it has no temperatures (a scene without conduction)" if not rec.thermal else None)
-    if why is None:
-        with open_hdf5(path) as f:
-            if "reference/time" not in f or len(f["reference/time"]) < 2:
-                why = ("it has no reference period of full DEM after t1 (record it with "
-                       "time.reference_periods >= 1)")
+    if why is None and (rec.reference_time is None or len(rec.reference_time) < 2):
+        why = ("it has no reference period of full DEM after t1 (record it with "
+               "time.reference_periods >= 1)")
     if why:
         raise RecordingError(f"{path}: cannot be studied: {why}")
     return rec.sample_every, rec.recorded_periods
@@ -311,12 +320,9 @@ def _check_twins(recording, twins):
     """Twins must be other runs with the recording's reference boundaries
     (perturbed at t1)."""
     rec = read_recording(recording, rows=False)
-    with open_hdf5(recording) as f:
-        t = f["reference/time"][()]
+    t = rec.reference_time
     for p in twins:
-        with open_hdf5(p) as f:
-            check_twin(f, p, rec)
-            tt = f["reference/time"][()] if "reference/time" in f else np.zeros(0)
+        tt = check_twin(p, rec)
         if len(tt) != len(t) or not np.allclose(tt, t, rtol=0, atol=1e-9):
             raise RecordingError(f"{p}: its reference boundaries are not those of {recording} "
                                  "(a twin for the study is the same scene perturbed at t1, "
@@ -333,7 +339,7 @@ def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, pro
     measures tables in parallel processes (timings then share the cores)."""
     twins = [str(t) for t in twins]
     if twins and len(recordings) != 1:
-        raise ValueError("twins are those of one recording: give one recording with --twin")
+        raise ValueError("twins are those of one recording: give one recording with them")
     if csv_path is not None:
         refuse_overwrite([*recordings, *twins], [csv_path])
     jobs = []
@@ -347,8 +353,8 @@ def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, pro
                              "periods fits it (choose fewer)")
         tables = by_table(chosen, sample_every)
         for g in sorted({group for (group, _), _ in tables}):
-            modes = sorted({(c, L) for (group, _), members in tables if group == g
-                            for c, L, *_ in members}, key=str)
+            modes = sorted({(p.chain, p.tables) for (group, _), members in tables if group == g
+                            for p in members}, key=str)
             chain_of = build_chains(rec, g, modes, seed)
             jobs += [(rec, table, members, chain_of, twins, cells, seed)
                      for table, members in tables if table[0] == g]

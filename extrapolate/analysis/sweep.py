@@ -21,13 +21,14 @@ import time
 
 import numpy as np
 
-from ..method.extrapolation import check_room, run
-from .observables import fall_times, hot_labels
+from ..files.extrapolation_file import read_extrapolation
 from ..files.outputs import OutputError, refuse_overwrite, write_csv
-from ..parallel import mapper
-from ..files.recording import open_hdf5, read_recording
-from ..method.table_store import memory_budget
+from ..files.recording import read_recording
+from ..files.table_store import memory_budget
+from ..method.extrapolation import check_room, run
 from ..method.thermal_case import ThermalCase, apply
+from ..parallel import mapper
+from .observables import fall_times, hot_labels
 
 FIELDS = ("file", "conductivity", "specific_heat", "law", "initial", "gap_t1_K",
           "gap_t50_s", "gap_t25_s", "spread_t50_s", "spread_t25_s", "seconds")
@@ -73,10 +74,10 @@ def summary(recording, path, case):
     if case.given:
         rec = apply(rec, case)
     hot = hot_labels(rec.T0)
-    with open_hdf5(path) as f:
-        t, T = f["/periods/time"][()], f["/periods/temperature"][()]
-        seconds = sum(float(v) for k, v in f.attrs.items()
-                      if k.startswith("seconds_") and k != "seconds_per_period")
+    e = read_extrapolation(path, own_case=False, temperatures=True)
+    t, T = e.time, e.temperature
+    seconds = sum(float(v) for k, v in e.attrs.items()
+                  if k.startswith("seconds_") and k != "seconds_per_period")
     gap = (np.abs(T[:, hot].mean(axis=1) - T[:, ~hot].mean(axis=1)) if 0 < hot.sum() < len(hot)
            else np.full(len(t), np.nan))           # a uniform T(t0) has no hot/cold gap
     g, s = fall_times(t, gap, (0.5, 0.25)), fall_times(t, T.std(axis=1), (0.5, 0.25))
@@ -99,7 +100,7 @@ def _dask(scheduler):
     try:
         from distributed import Client
     except ImportError:
-        raise RuntimeError("--scheduler needs Dask's distributed package "
+        raise RuntimeError("a Dask scheduler needs Dask's distributed package "
                            "(Debian: apt-get install python3-distributed)") from None
     try:
         client = Client(scheduler)

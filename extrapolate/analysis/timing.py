@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..files.recording import open_hdf5
+from ..files.recording import root_attributes
 
 
 class NoTiming(ValueError):
@@ -17,12 +17,12 @@ class NoTiming(ValueError):
 
 
 def _attrs(path, names):
-    with open_hdf5(path) as f:
-        missing = [n for n in names if n not in f.attrs]
-        if missing:
-            raise NoTiming(f"{path}: no timing attribute {', '.join(missing)} "
-                             "(written by this project's YADE script and `extrapolate run`)")
-        return {n: np.asarray(f.attrs[n]) for n in names}
+    a = root_attributes(path)
+    missing = [n for n in names if n not in a]
+    if missing:
+        raise NoTiming(f"{path}: no timing attribute {', '.join(missing)} "
+                         "(written by this project's YADE script and `extrapolate run`)")
+    return {n: np.asarray(a[n]) for n in names}
 
 
 def until_t0(attrs):
@@ -39,13 +39,12 @@ def dem_seconds(path):
     """(until t0, the R recorded periods with their recorder, one plain
     period: the median of the reference periods), s, of the DEM that made
     a recording (drum.py's attributes), and R; NaN where not recorded."""
-    with open_hdf5(path) as f:
-        a = f.attrs
-        until = until_t0(a) if "seconds_until_t0" in a else float("nan")
-        record = float(a["seconds_record"]) if "seconds_record" in a else float("nan")
-        plain = (float(np.median(a["seconds_reference_periods"]))
-                 if "seconds_reference_periods" in a else float("nan"))
-        return until, record, plain, int(a.get("recorded_periods", 1))
+    a = root_attributes(path)
+    until = until_t0(a) if "seconds_until_t0" in a else float("nan")
+    record = float(a["seconds_record"]) if "seconds_record" in a else float("nan")
+    plain = (float(np.median(a["seconds_reference_periods"]))
+             if "seconds_reference_periods" in a else float("nan"))
+    return until, record, plain, int(a.get("recorded_periods", 1))
 
 
 def table(recording, extrapolation, periods=100):

@@ -18,18 +18,16 @@ docs/trust.md).
 from __future__ import annotations
 
 import dataclasses
-import tempfile
 import warnings
 
-import h5py
 import numpy as np
 
+from ..files.recording import read_recording
+from ..files.series import load_series
+from ..files.table_store import TableStore, scratch
 from ..method.extrapolation import Settings, slot_seconds, write_table
-from .compare import load_series
 from ..method.pairing import groups_of, pair
-from ..files.recording import open_hdf5, read_recording
 from ..method.replay import scheme
-from ..method.table_store import TableStore
 
 #: fewest reference periods the check runs on
 MIN_FIELDS = 6
@@ -86,19 +84,17 @@ def bias(replayed, own):
 
 class _Tables:
     """The collision table of each recorded period of `rec` (the
-    extrapolation's default settings), in a temporary file, and the scheme
-    that replays them."""
+    extrapolation's default settings), in the HDF5 file `file`, and the
+    scheme that replays them."""
 
-    def __init__(self, rec, scheme_name="exact"):
+    def __init__(self, rec, file, scheme_name="exact"):
         self.rec = rec
         self.scheme = scheme(scheme_name, rec.heat_capacity, slot_seconds(rec, 1),
                              rec.wall_temperature)
-        self._tmp = tempfile.TemporaryDirectory()
-        self._file = h5py.File(f"{self._tmp.name}/tables.h5", "w")
         key = Settings(scheme=scheme_name).table_key(rec.sample_every)
         self.stores = []
         for q in range(rec.recorded_periods):
-            g = self._file.create_group(f"t{q}")
+            g = file.create_group(f"t{q}")
             write_table(rec, g, *key, span=(q, q + 1))
             self.stores.append(TableStore(g, self.scheme))
         self.groups = groups_of(rec.radius, rec.material)
@@ -112,10 +108,6 @@ class _Tables:
             warnings.simplefilter("ignore")
             end = self.scheme.replay(start, self.stores[q])
         return log_decay(start, end, self.rec.heat_capacity)
-
-    def close(self):
-        self._file.close()
-        self._tmp.cleanup()
 
 
 def check(recording, scheme_name="exact", max_reference=None):
@@ -131,23 +123,19 @@ def check(recording, scheme_name="exact", max_reference=None):
     if rec.wall_temperature is not None:
         raise ValueError(f"{recording}: a wall held at a temperature: the check measures the "
                          "decay of the bed's spread, which the wall feeds (not done yet)")
-    with open_hdf5(recording) as f:
-        has_reference = "reference/temperature" in f
-    ref = load_series(recording) if has_reference else None
+    ref = load_series(recording) if rec.reference_time is not None else None
     n_ref = 0 if ref is None else min(len(ref.time), max_reference or len(ref.time))
     if n_ref < MIN_FIELDS + 1:
         raise ValueError(f"{recording}: {max(n_ref - 1, 0)} reference periods: the check "
                          f"needs at least {MIN_FIELDS} (time.reference_periods; plain DEM, "
                          "no twins), 20 to resolve a few per cent")
     ref_x, ref_T = ref.position[:n_ref], ref.temperature[:n_ref]
-    tables = _Tables(rec, scheme_name)
-    try:
+    with scratch() as file:
+        tables = _Tables(rec, file, scheme_name)
         C = rec.heat_capacity
         own = [log_decay(ref_T[k], ref_T[k + 1], C) for k in range(n_ref - 1)]
         reference = bias([[tables.through(ref_x[k], ref_T[k], q)
                            for q in range(rec.recorded_periods)] for k in range(n_ref - 1)], own)
-    finally:
-        tables.close()
     return {"reference": reference, "verdict": verdict(reference)}
 
 

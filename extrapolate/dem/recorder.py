@@ -32,9 +32,9 @@ import traceback
 import numpy as np
 from yade import O
 
-from ..method.conductance import LAWS, conductance
 from ..files.outputs import disk_full, partial_name, refuse_overwrite, size_text
-from ..files.recording import RecordingWriter, open_hdf5
+from ..files.recording import RecordingWriter, read_recording
+from ..method.conductance import LAWS, conductance
 from .bed import save_scene
 from .bodies import check_ids, positions, temperatures
 from .contacts import ContactFinder
@@ -270,15 +270,12 @@ class Recorder:
             recording = partial_name(recording)     # its DEM still runs its reference periods
         if not os.path.exists(recording):
             raise ValueError(f"{state} is the state at t1 of {recording}, which does not exist")
-        with open_hdf5(recording) as f:
-            rid, dt, tau = (f.attrs.get("recording_id"), float(f.attrs["dt"]),
-                            (float(f.attrs["t1"]) - float(f.attrs["t0"]))
-                            / int(f.attrs.get("recorded_periods", 1)))
-            if "/record/t1/temperature" not in f:
-                raise ValueError(f"{recording}: no temperatures (a DEM without a heat engine): "
-                                 "nothing for a twin to compare")
-            x1, T1 = f["/record/t1/position"][()], f["/record/t1/temperature"][()]
-        if O.tags["state_of"] != rid:
+        rec = read_recording(recording, rows=False)
+        if rec.T1 is None:
+            raise ValueError(f"{recording}: no temperatures (a DEM without a heat engine): "
+                             "nothing for a twin to compare")
+        dt, tau, x1, T1 = rec.dt, rec.tau, rec.x1, rec.T1
+        if O.tags["state_of"] != rec.identity:
             raise ValueError(f"{state} is not the state at t1 of {recording} (another run)")
         if not (np.array_equal(positions(sids), x1) and np.array_equal(temperatures(sids), T1)):
             raise ValueError(f"{state}: its positions and temperatures are not {recording}'s at t1")

@@ -100,6 +100,13 @@ def open_hdf5(path):
         raise RecordingError(f"{path}: not a readable HDF5 file ({reason})") from None
 
 
+def root_attributes(path):
+    """{name: value} of the root attributes of any of the project's HDF5
+    files (a recording, a twin, an extrapolation)."""
+    with open_hdf5(path) as f:
+        return dict(f.attrs)
+
+
 #: contact rows checked at a time: memory stays near 20 bytes x this
 CHECK_ROWS = 1 << 22
 #: relative tolerance on sample times and on the period against the samples' span
@@ -149,6 +156,7 @@ class Recording:
     wall_conductivity: float | None = None      # W/(m K)
     wall_offsets: np.ndarray | None = None      # (S + 1,) int, as offsets
     n_wall_rows: int = 0
+    reference_time: np.ndarray | None = None    # (P + 1,) s, the full DEM's boundaries after t1
 
     @property
     def n(self) -> int:
@@ -436,115 +444,122 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
                     if "/particles/material" in f else np.zeros(n, int))
         if "/particles/body_id" in f:
             c.array("/particles/body_id", (n,), kinds="iu")
-        rec = Recording(path=str(path), dt=dt, t0=t0, t1=t1, sample_every=every,
-                        complete=complete, radius=radius, mass=mass, heat_capacity=None,
-                        conductivity=None, material=np.asarray(material), x0=x0, x1=x1,
-                        T0=None, T1=None, sample_time=None, n_contact_rows=0,
-                        scene=str(f.attrs.get("scene", "")))
+        fields = dict(path=str(path), dt=dt, t0=t0, t1=t1, sample_every=every,
+                      complete=complete, radius=radius, mass=mass, heat_capacity=None,
+                      conductivity=None, material=np.asarray(material), x0=x0, x1=x1,
+                      T0=None, T1=None, sample_time=None, n_contact_rows=0,
+                      scene=str(f.attrs.get("scene", "")))
         for name in ("/reference/position", "/reference/temperature"):
             if name in f and f[name].shape[1:] != ((n, 3) if name.endswith("position") else (n,)):
                 raise c.error(name, f"has shape {f[name].shape}, expected (P+1, {n}"
                                     f"{', 3' if name.endswith('position') else ''})")
         if thermal:
-            rec.heat_capacity = c.array("/particles/heat_capacity", (n,), sign=">0").astype(float)
-            rec.conductivity = c.array("/particles/conductivity", (n,), sign=">=0").astype(float)
-            # absolute temperatures: a value <= 0 K is not one (Celsius, or a sign lost)
-            rec.T0 = c.array("/record/t0/temperature", (n,), sign=">0").astype(float)
+            fields.update(
+                heat_capacity=c.array("/particles/heat_capacity", (n,), sign=">0").astype(float),
+                conductivity=c.array("/particles/conductivity", (n,), sign=">=0").astype(float),
+                # absolute temperatures: a value <= 0 K is not one (Celsius, or a sign lost)
+                T0=c.array("/record/t0/temperature", (n,), sign=">0").astype(float),
+                sample_time=_check_samples(c, t0, t1 - t0, every * dt, complete),
+                has_overlap="overlap" in f["/record/contacts"])
             if T1_TEMPERATURE in f:
-                rec.T1 = c.array(T1_TEMPERATURE, (n,), finite=complete,
-                                 sign=">0").astype(float)
-            _check_samples(c, rec)
-            rec.has_overlap = "overlap" in f["/record/contacts"]
-            _check_wall(c, rec, rows, complete, int(chunk_rows))
+                fields["T1"] = c.array(T1_TEMPERATURE, (n,), finite=complete,
+                                       sign=">0").astype(float)
+            samples = len(fields["sample_time"])
+            fields.update(_check_wall(c, samples, rows, complete, int(chunk_rows)))
             if rows:
-                rec.n_contact_rows, rec.offsets = c.samples(len(rec.sample_time), complete,
-                                                            int(chunk_rows))
+                fields["n_contact_rows"], fields["offsets"] = c.samples(samples, complete,
+                                                                        int(chunk_rows))
             else:
                 lengths = [len(f[f"/record/contacts/{k}"]) for k in ("sample", "i", "j",
                                                                      "conductance")]
-                rec.n_contact_rows = min(lengths)
+                fields["n_contact_rows"] = min(lengths)
+        if "/reference/time" in f:
+            fields["reference_time"] = f["/reference/time"][()]
         rid = f.attrs.get("recording_id")
-        rec.identity = str(rid) if rid is not None else fingerprint(x0, x1, rec.T0, rec.T1)
-        _check_boundaries(c, rec)
-        return rec
+        fields["identity"] = (str(rid) if rid is not None else
+                              fingerprint(x0, x1, fields["T0"], fields["T1"]))
+        fields.update(_check_boundaries(c, n, t0, t1, complete, fields["T1"] is not None))
+        return Recording(**fields)
 
 
-def _check_wall(c, rec, rows, complete, chunk):
+def _check_wall(c, samples, rows, complete, chunk):
     """A wall at a fixed temperature: attr wall_temperature (K) and the
-    rows of /record/wall (sample, i, conductance; overlap optional), or
-    neither (adiabatic walls)."""
+    rows of /record/wall (sample, i, conductance; overlap optional) of
+    `samples` contact samples, or neither (adiabatic walls).  Returns the
+    Recording's wall fields ({} for adiabatic walls)."""
     has_rows, has_T = "/record/wall" in c.f, "wall_temperature" in c.f.attrs
     if not (has_rows or has_T):
-        return
+        return {}
     if not (has_rows and has_T):
-        raise RecordingError(f"{rec.path}: " + (
+        raise RecordingError(f"{c.path}: " + (
             "missing root attribute 'wall_temperature' (K), needed by the rows of /record/wall"
             if has_rows else "missing group '/record/wall' (the wall contacts), needed with "
                              "root attribute 'wall_temperature'"))
     for name in ("sample", "i", "conductance"):
         if name not in c.f["/record/wall"]:
-            raise RecordingError(f"{rec.path}: missing dataset '/record/wall/{name}'")
-    rec.wall_temperature = c.number("wall_temperature")
-    if rec.wall_temperature <= 0:
-        raise c.error("root attribute 'wall_temperature'",
-                      f"must be > 0 K (an absolute temperature), got {rec.wall_temperature}")
+            raise RecordingError(f"{c.path}: missing dataset '/record/wall/{name}'")
+    wall = {"wall_temperature": c.number("wall_temperature")}
+    if wall["wall_temperature"] <= 0:
+        raise c.error("root attribute 'wall_temperature'", "must be > 0 K (an absolute "
+                      f"temperature), got {wall['wall_temperature']}")
     if "wall_conductivity" in c.f.attrs:
-        rec.wall_conductivity = c.number("wall_conductivity")
-        if rec.wall_conductivity < 0:
+        wall["wall_conductivity"] = c.number("wall_conductivity")
+        if wall["wall_conductivity"] < 0:
             raise c.error("root attribute 'wall_conductivity'",
-                          f"must be >= 0 W/(m K), got {rec.wall_conductivity}")
-    rec.has_wall_overlap = "overlap" in c.f["/record/wall"]
+                          f"must be >= 0 W/(m K), got {wall['wall_conductivity']}")
+    wall["has_wall_overlap"] = "overlap" in c.f["/record/wall"]
     if rows:
-        rec.n_wall_rows, rec.wall_offsets = c.samples(len(rec.sample_time), complete, chunk,
-                                                      "/record/wall")
+        wall["n_wall_rows"], wall["wall_offsets"] = c.samples(samples, complete, chunk,
+                                                              "/record/wall")
     else:
-        rec.n_wall_rows = min(len(c.f[f"/record/wall/{k}"]) for k in ("sample", "i",
-                                                                        "conductance"))
+        wall["n_wall_rows"] = min(len(c.f[f"/record/wall/{k}"]) for k in ("sample", "i",
+                                                                          "conductance"))
+    return wall
 
 
-def _check_boundaries(c, rec):
-    """attr recorded_periods R (default 1) and, for R >= 2, the state at
-    the R - 1 inner boundaries t0 + r tau."""
+def _check_boundaries(c, n, t0, t1, complete, with_T):
+    """attr recorded_periods R (default 1) and, for R >= 2, the state of
+    the n particles at the R - 1 inner boundaries t0 + r tau (temperatures
+    too if with_T).  Returns the Recording's fields of them."""
     if "recorded_periods" not in c.f.attrs:
-        return
+        return {}
     R = c.number("recorded_periods", integer=True)
     if R < 1:
         raise c.error("root attribute 'recorded_periods'", f"must be >= 1, got {R}")
-    rec.recorded_periods = R
     if R == 1:
-        return
-    with_T = rec.T1 is not None
+        return {"recorded_periods": R}
+    tau = (t1 - t0) / R
     names = ["/record/boundaries/time", "/record/boundaries/position"] + (
         ["/record/boundaries/temperature"] if with_T else [])
     for name in names:
         if name not in c.f:
-            raise RecordingError(f"{rec.path}: missing dataset '{name}' (a recording of "
+            raise RecordingError(f"{c.path}: missing dataset '{name}' (a recording of "
                                  f"recorded_periods = {R} periods needs the inner boundaries)")
-    want = R - 1 if rec.complete else min(R - 1, len(c.f[names[0]]))
+    want = R - 1 if complete else min(R - 1, len(c.f[names[0]]))
     t = c.array(names[0], (want,)).astype(float)
-    expected = rec.t0 + rec.tau * np.arange(1, want + 1)
-    off = np.abs(t - expected) > TIME_TOLERANCE * rec.tau
+    expected = t0 + tau * np.arange(1, want + 1)
+    off = np.abs(t - expected) > TIME_TOLERANCE * tau
     if off.any():
         k = int(np.flatnonzero(off)[0])
         raise c.error(names[0], f"boundary {k + 1} at {t[k]} s, not t0 + {k + 1} tau = "
                                 f"{expected[k]} s (tau = (t1 - t0) / recorded_periods)")
-    rec.inner_x = c.array(names[1], (want, rec.n, 3)).astype(float)
+    out = {"recorded_periods": R, "inner_x": c.array(names[1], (want, n, 3)).astype(float)}
     if with_T:
-        rec.inner_T = c.array(names[2], (want, rec.n), sign=">0").astype(float)
+        out["inner_T"] = c.array(names[2], (want, n), sign=">0").astype(float)
+    return out
 
 
-def _check_samples(c, rec):
-    """Sample times: S finite times from t0, one sample spacing
-    (sample_every x dt) apart, spanning the period t1 - t0 (whole in a
-    complete file, at most in an unfinished one)."""
-    spacing = rec.sample_every * rec.dt
+def _check_samples(c, t0, span_s, spacing, complete):
+    """Sample times: S finite times from t0, one sample spacing (s,
+    sample_every x dt) apart, spanning span_s = t1 - t0 (whole in a
+    complete file, at most in an unfinished one).  Returns them, (S,) s."""
     d = c.f["/record/sample_time"]
     if d.ndim != 1:
         raise c.error("/record/sample_time", f"must be 1-D, has shape {d.shape}")
     st = c.array("/record/sample_time", d.shape).astype(float)
     tol = TIME_TOLERANCE * spacing
-    if len(st) and abs(st[0] - rec.t0) > tol:
-        raise c.error("/record/sample_time", f"starts at {st[0]} s, not at t0 = {rec.t0} s")
+    if len(st) and abs(st[0] - t0) > tol:
+        raise c.error("/record/sample_time", f"starts at {st[0]} s, not at t0 = {t0} s")
     gaps = np.diff(st)
     off = np.abs(gaps - spacing) > tol
     if off.any():
@@ -552,11 +567,11 @@ def _check_samples(c, rec):
         raise c.error("/record/sample_time", f"samples {k} and {k + 1} are {gaps[k]:.6g} s "
                       f"apart, not sample_every x dt = {spacing:.6g} s")
     span = len(st) * spacing
-    if span > rec.tau + spacing + tol or (rec.complete and span < rec.tau - spacing - tol):
+    if span > span_s + spacing + tol or (complete and span < span_s - spacing - tol):
         raise c.error("root attribute 't1'",
-                      f"t1 - t0 = {rec.tau:.6g} s, but the {len(st)} samples of /record/sample_time, "
+                      f"t1 - t0 = {span_s:.6g} s, but the {len(st)} samples of /record/sample_time, "
                       f"sample_every x dt = {spacing:.6g} s each, span {span:.6g} s")
-    rec.sample_time = st
+    return st
 
 
 class RecordingWriter:

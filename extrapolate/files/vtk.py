@@ -14,10 +14,9 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ..analysis.compare import load_series
-from .outputs import refuse_overwrite, replacing
 from ..progress import Progress
-from .recording import open_hdf5
+from .outputs import refuse_overwrite, replacing
+from .series import load_series
 
 
 def _array(name, values, components=1, fmt="%.9g"):
@@ -54,7 +53,9 @@ def export(path, outdir, name, radius=None, progress=True):
     an earlier series as it was.  progress: a progress line on stderr."""
     s = load_series(path)
     if radius is None:
-        radius = _radius(path)
+        if s.radius is None:
+            raise ValueError(f"{path}: no /particles/radius")
+        radius = s.radius
     os.makedirs(outdir, exist_ok=True)
     files = [f"{name}_{k:04d}.vtp" for k in range(len(s.time))]
     pvd = os.path.join(outdir, f"{name}.pvd")
@@ -73,9 +74,3 @@ def export(path, outdir, name, radius=None, progress=True):
                     "<Collection>\n" + "\n".join(entries) + "\n</Collection>\n</VTKFile>\n")
     return pvd
 
-
-def _radius(path):
-    with open_hdf5(path) as f:
-        if "particles/radius" not in f:
-            raise ValueError(f"{path}: no /particles/radius")
-        return f["particles/radius"][:]

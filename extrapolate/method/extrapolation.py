@@ -4,8 +4,9 @@ writes one extrapolation file from one recording.
 Stages, each timed (wall-clock seconds in the root attributes
 ``seconds_*``): pairing, collision table, replay of the recorded period (a
 check: it should give T(t1)), and K periods of replay.  The output's names
-are in ``docs/data-contract.md``.  The file is written under a temporary
-name and renamed into place when complete (:mod:`extrapolate.outputs`).
+are in ``docs/data-contract.md``.  The file is written through
+:class:`~extrapolate.files.extrapolation_file.ExtrapolationWriter`, under a
+temporary name renamed into place when complete.
 """
 from __future__ import annotations
 
@@ -16,17 +17,18 @@ import shutil
 import time
 import warnings
 
-import h5py
 import numpy as np
 
+from ..analysis.observables import cycles, decay_per_period, second_eigenvalue
+from ..errors import SettingError
+from ..files.extrapolation_file import writing
+from ..files.outputs import refuse_overwrite, size_text
+from ..files.recording import RecordingError, read_recording
+from ..files.table_store import TableStore, TableWriter, memory_budget
+from ..progress import Progress
 from . import chain as chains, motion, thermal_case
 from .collisions import COLUMNS, max_slots_for, stream_table
-from ..analysis.observables import cycles, decay_per_period, second_eigenvalue
-from ..files.outputs import OutputError, refuse_overwrite, replacing, size_text
-from ..progress import Progress
-from ..files.recording import RecordingError, read_recording
 from .replay import scheme, scheme_class
-from .table_store import TableStore, TableWriter, memory_budget
 
 
 #: bytes of one collision-table row on disk
@@ -76,15 +78,15 @@ class Settings:
             raise RecordingError(f"{rec.path}: the recording is incomplete (its DEM stopped "
                                  f"{when}; attribute complete is false): run the DEM again")
         if self.group > rec.recorded_periods:
-            raise ValueError(f"--group {self.group} is longer than the {rec.recorded_periods} "
-                             f"recorded periods of {rec.path}")
+            raise SettingError("group", f"{{setting}} {self.group} is longer than the "
+                               f"{rec.recorded_periods} recorded periods of {rec.path}")
         if self.tables is not None and not 1 <= self.tables <= rec.recorded_periods // self.group:
-            raise ValueError(f"--tables {self.tables}: {rec.path} holds "
-                             f"{rec.recorded_periods // self.group} tables of {self.group} "
-                             "recorded periods")
+            raise SettingError("tables", f"{{setting}} {self.tables}: {rec.path} holds "
+                               f"{rec.recorded_periods // self.group} tables of {self.group} "
+                               "recorded periods")
         if rec.thermal and self.sample_factor > len(rec.sample_time):
-            raise ValueError(f"--sample-factor {self.sample_factor} is larger than the "
-                             f"{len(rec.sample_time)} contact samples of {rec.path}")
+            raise SettingError("sample_factor", f"{{setting}} {self.sample_factor} is larger "
+                               f"than the {len(rec.sample_time)} contact samples of {rec.path}")
 
     def saved(self):
         """The period boundaries k stored: every save_every-th, and the last."""
@@ -180,10 +182,9 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
     tables = TABLE_ROW_BYTES * (rec.n_contact_rows + rec.n_wall_rows) // s.sample_factor
     mode = chains.mode_for(s.chain, s.tables or rec.recorded_periods // s.group)
     seconds = {}
-    with replacing(out_path, need=f"its stored period boundaries need {size_text(need)} and "
-                                  f"its collision tables up to {size_text(tables)}, HDF5's "
-                                  "own overhead on top") as tmp, \
-            h5py.File(tmp, "w") as f:
+    with writing(out_path, need=f"its stored period boundaries need {size_text(need)} and "
+                                f"its collision tables up to {size_text(tables)}, HDF5's "
+                                "own overhead on top") as f:
         f.attrs.update({"recording": str(recording_path), "recording_id": rec.identity,
                         "periods": s.periods, "sample_factor": s.sample_factor,
                         "scheme": s.scheme, "pairing_period": s.group * rec.tau, "t1": rec.t1,
@@ -201,7 +202,13 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
             with _timed(seconds, "table"):
                 stores = _write_tables(f, rec, chain, s, sch)
             with _timed(seconds, "recorded_period"):
-                _write_recorded_periods(f, rec, chain, s, sch, stores, replayed_t1)
+                T = replay_recorded(rec, chain, sch, stores,
+                                    lead_in=lambda: _lead_in(f, rec, chain, s, sch))
+                f.recorded_period(T)
+                if replayed_t1:               # where the case's extrapolation starts
+                    rec = dataclasses.replace(rec, T1=T)
+                else:
+                    f.attrs["recorded_period_max_error"] = float(np.abs(T - rec.T1).max())
             warning = sch.warning()               # of one pass over the tables
             if warning:
                 f.attrs["unhonoured"] = sch.unhonoured
@@ -229,29 +236,23 @@ def check_room(folder, n, thermal, s, files=1):
     need = files * count * n * 8 * (4 if thermal else 3)
     free = shutil.disk_usage(folder).free
     if need > free:
-        raise OutputError(f"{files} x {count} stored period boundaries of {n} particles need "
-                          f"{need / 2**30:.3g} GiB, and the disk of {folder} has "
-                          f"{free / 2**30:.3g} GiB free: store fewer (--save-every)")
+        raise SettingError("save_every", f"{files} x {count} stored period boundaries of {n} "
+                           f"particles need {need / 2**30:.3g} GiB, and the disk of {folder} "
+                           f"has {free / 2**30:.3g} GiB free: store fewer ({{setting}})")
     return need
 
 
-def _write_recorded_periods(f, rec, chain, s, sch, stores, replayed_t1):
-    """The recorded periods of the tables replayed in order from the DEM's
-    T at their start, in /recorded_period; for another thermal case (from
-    its T(t0)) that T(t1) is where its extrapolation starts (rec.T1)."""
+def replay_recorded(rec, chain, sch, stores, lead_in=None):
+    """The chain's tables replayed in order from the DEM's T at the start of
+    the first (for another thermal case, which has no T there, from
+    lead_in(): T replayed from its T(t0) through the periods before):
+    T (N,) K at their end, to compare with the DEM's T(t1)."""
     T = rec.boundary_temperature(chain.spans[0, 0])
-    if T is None:       # another thermal case: from its T(t0), through the periods before
-        T = _lead_in(f, rec, chain, s, sch)
+    if T is None:
+        T = lead_in()
     for store in stores:
         T = sch.replay(T, store)
-    if replayed_t1:
-        rec.T1 = T
-    else:
-        f.attrs["recorded_period_max_error"] = float(np.abs(T - rec.T1).max())
-    _put(f, "/recorded_period/temperature", T, "K", meaning=(
-        "the recorded periods of the tables replayed in order from the DEM's "
-        "temperatures at their start (for another thermal case, from its T(t0)): "
-        "compared with the DEM's T(t1), what sampling and collision splitting cost"))
+    return T
 
 
 def _write_periods(f, rec, chain, stores, sch, s, seconds, progress):
@@ -261,12 +262,8 @@ def _write_periods(f, rec, chain, stores, sch, s, seconds, progress):
     particle; std(T) at every boundary)."""
     tau = s.group * rec.tau
     saved = s.saved()
-    _put(f, "/particles/radius", rec.radius, "m")
-    f["/periods/k"] = np.array(saved)
-    _put(f, "/periods/time", rec.t1 + tau * np.array(saved, float), "s")
-    pos = _put(f, "/periods/position", None, "m", shape=(len(saved), rec.n, 3))
-    temp = (None if not rec.thermal else
-            _put(f, "/periods/temperature", None, "K", shape=(len(saved), rec.n)))
+    pos, temp = f.periods(rec.radius, saved, rec.t1 + tau * np.array(saved, float),
+                          rec.thermal)
     ends = [rec.boundary_position(e) for _, e in chain.spans]
     bar = Progress(s.periods, "periods", enabled=progress)
     row, spreads, T = 0, [], None
@@ -307,25 +304,17 @@ def _write_balance(f, rec, chain, stores, sch, T, spreads, heat, mode):
 def _write_chain(f, rec, chain):
     """The pairings (and, for a chain of several tables, its plan)."""
     f_ext = chain.first_map
-    _put(f, "/pairing/f_ext", f_ext, "1", meaning=(
-        "f_ext[j] = i: particle i, at t1, takes the place particle j had at the start of the "
-        "first table and plays j's recorded role in the next period"))
     start = rec.boundary_position(chain.spans[0, 0])
-    _put(f, "/pairing/distance", np.linalg.norm(rec.x1[f_ext] - start, axis=1), "m")
+    f.pairing(f_ext, np.linalg.norm(rec.x1[f_ext] - start, axis=1))
     loops = cycles(f_ext)        # one map, repeated, moves particles along these only
     f.attrs.update(pairing_cycles=len(loops), pairing_longest_cycle=loops[0])
-    if len(chain.spans) > 1:
-        f["/chain/spans"] = chain.spans
-        f["/chain/sequence"] = chain.sequence
-        moves = sorted(chain.pairing)
-        f["/chain/transitions"] = np.array(moves, np.int64).reshape(-1, 2)
-        f["/chain/pairing"] = np.array([chain.pairing[m] for m in moves])
+    f.chain(chain)
 
 
 def _table(f, name, rec, s, sch, span, cache_bytes):
     """The collision table of the recorded periods `span` written to the
     group `name` of f, as a TableStore for the scheme sch."""
-    g = f.create_group(name)
+    g = f.table_group(name)
     write_table(rec, g, *s.table_key(rec.sample_every), s.chunk_rows, span=span)
     return TableStore(g, sch, s.chunk_rows, cache_bytes)
 
@@ -347,7 +336,7 @@ def _write_tables(f, rec, chain, s, sch):
     else:                            # tables kept beyond the memory would get the run killed
         budget, available = s.cache_bytes, memory_budget(1.0)
         if budget > available:
-            warnings.warn(f"--cache {budget / 2**30:.3g} GiB is more than the "
+            warnings.warn(f"a table cache of {budget / 2**30:.3g} GiB is more than the "
                           f"{available / 2**30:.3g} GiB of memory available: the tables are "
                           "kept in memory up to that", stacklevel=3)
             budget = available
@@ -356,14 +345,3 @@ def _write_tables(f, rec, chain, s, sch):
     f.attrs["table_rows"] = sum(t.rows for t in stores)
     f.attrs["tables_in_memory"] = all(t.cached for t in stores)
     return stores
-
-
-def _put(f, name, data, units, meaning=None, shape=None):
-    """A dataset with its units: `data`, or an empty one of `shape`
-    (float64, one chunk per period boundary) to fill."""
-    d = (f.create_dataset(name, data=data) if shape is None else
-         f.create_dataset(name, shape=shape, dtype=np.float64, chunks=(1,) + shape[1:]))
-    d.attrs["units"] = units
-    if meaning:
-        d.attrs["meaning"] = meaning
-    return d

@@ -8,10 +8,9 @@ The optimum is exact, not approximate, and found on a sparse graph:
 
 1. candidate edges: each place's k nearest particles (k-d tree);
 2. a min-cost perfect matching on them by successive shortest augmenting
-   paths (numba; scipy 1.10's ``min_weight_full_bipartite_matching`` was
-   measured 10-100x slower on these graphs and can loop forever on
-   infeasible ones, scipy issue 17269; its Hopcroft-Karp took 37 s where
-   this takes 0.08 s); k is doubled until a perfect matching exists;
+   paths (numba: scipy's ``min_weight_full_bipartite_matching`` is 10-100
+   times slower on these graphs and can loop forever on infeasible ones,
+   scipy issue 17269); k is doubled until a perfect matching exists;
 3. a certificate of global optimality from LP duality: potentials u (places)
    and v (particles) with u_j + v_i = c_ji on the matching and
    u_j + v_i <= c_ji on candidate edges come from one shortest-path solve on

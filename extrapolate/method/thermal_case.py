@@ -16,8 +16,9 @@ import math
 
 import numpy as np
 
-from .conductance import LAWS
+from ..errors import SettingError
 from ..files.recording import RecordingError
+from .conductance import LAWS
 
 AXES = {"x": 0, "y": 1, "z": 2}
 #: layers of `layers:AXIS` when no count is given
@@ -63,10 +64,10 @@ def _parse(spec):
     kind, _, rest = spec.partition(":")
     axis, _, count = rest.partition(":")
     if kind not in ("halves", "layers") or axis not in AXES or (count and kind == "halves"):
-        raise ValueError(f"--initial {spec!r}: expected halves:AXIS, layers:AXIS[:COUNT] "
+        raise SettingError("initial", f"{{setting}} {spec!r}: expected halves:AXIS, layers:AXIS[:COUNT] "
                          "(AXIS x, y or z) or a .npy file of temperatures")
     if count and not (count.isdigit() and int(count) >= 2):
-        raise ValueError(f"--initial {spec!r}: the count of layers must be a whole number >= 2")
+        raise SettingError("initial", f"{{setting}} {spec!r}: the count of layers must be a whole number >= 2")
     return kind, AXES[axis], int(count) if count else LAYERS
 
 
@@ -100,13 +101,13 @@ def initial_field(spec, x0, hot, cold):
         try:
             T = np.load(spec)
         except (OSError, ValueError) as e:
-            raise ValueError(f"--initial {spec}: cannot be read ({e})") from None
+            raise SettingError("initial", f"{{setting}} {spec}: cannot be read ({e})") from None
         if T.shape != (n,) or T.dtype.kind not in "iuf" or not np.all(np.isfinite(T)):
-            raise ValueError(f"--initial {spec}: expected {n} finite temperatures (K), got "
+            raise SettingError("initial", f"{{setting}} {spec}: expected {n} finite temperatures (K), got "
                              f"shape {T.shape}, dtype {T.dtype}")
         if np.any(T <= 0):
             k = int(np.flatnonzero(T <= 0)[0])
-            raise ValueError(f"--initial {spec}: temperatures are absolute, > 0 K; got {T[k]} "
+            raise SettingError("initial", f"{{setting}} {spec}: temperatures are absolute, > 0 K; got {T[k]} "
                              f"at index {k}")
         return T.astype(np.float64)
     c = x0[:, axis]

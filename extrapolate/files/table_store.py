@@ -1,7 +1,7 @@
 """A collision table on disk, read back in chunks.
 
 The table lives in an HDF5 group (``/table`` of an extrapolation file) with
-one dataset per column of :data:`extrapolate.collisions.COLUMNS`.  Replay
+one dataset per column of :data:`extrapolate.method.collisions.COLUMNS`.  Replay
 reads it chunk by chunk every period, so memory is bounded by the chunk size,
 not by the length of the table; a table smaller than ``cache_bytes`` (by
 default half the memory available, :func:`memory_budget`) is read and
@@ -9,12 +9,23 @@ prepared once and kept.
 """
 from __future__ import annotations
 
+import contextlib
+import tempfile
+
 import h5py
 import numpy as np
 
-from .collisions import COLUMNS
+from ..method.collisions import COLUMNS
 
 UNITS = {"i": "1", "j": "1", "start": "slot", "slots": "slot", "conductance": "W/K"}
+
+
+@contextlib.contextmanager
+def scratch(folder=None):
+    """An HDF5 file for tables that are not kept, in a temporary folder
+    (inside `folder`, if given) removed with it when the block ends."""
+    with tempfile.TemporaryDirectory(dir=folder) as tmp, h5py.File(f"{tmp}/tables.h5", "w") as f:
+        yield f
 
 
 class TableWriter:

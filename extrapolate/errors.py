@@ -1,0 +1,21 @@
+"""The library's errors that callers tell apart: a file that cannot serve
+where it is given, and a setting out of its range (named as the library
+names it; the command line names its option instead)."""
+
+
+class FileError(ValueError):
+    """A file that cannot serve where it is given, with the reason."""
+
+
+class SettingError(ValueError):
+    """A setting that cannot be used: `setting` is its name (as in
+    :class:`~extrapolate.method.extrapolation.Settings`), `text` the
+    reason, where ``{setting}`` stands for the name."""
+
+    def __init__(self, setting, text):
+        self.setting, self.text = setting, text
+        super().__init__(self.naming(setting))
+
+    def naming(self, name):
+        """The message with the setting called `name`."""
+        return self.text.replace("{setting}", name)
