@@ -15,17 +15,19 @@ from extrapolate.files.recording import RecordingWriter
 N, P, TAU = 400, 4, 0.5
 
 
-def _reference(path, rng=0):
+def _reference(path, rng=0, radius=None):
     """A recording with P + 1 reference boundaries: particles in a slab,
     hot on the left, temperatures relaxing towards 20 K at a rate that
-    differs per particle (so cell means and exchanges are not trivial)."""
+    differs per particle (so cell means and exchanges are not trivial);
+    radius (N,) m (default 5 mm each)."""
     rng = np.random.default_rng(rng)
     x = rng.uniform(0, 0.1, (P + 1, N, 3))
     T0 = np.where(x[0, :, 0] < 0.05, 30.0, 10.0)
     rate = rng.uniform(0.1, 0.5, N)
     T = 20 + (T0 - 20) * np.exp(-rate * np.arange(P + 1)[:, None])
     C = np.full(N, 1.1)
-    w = RecordingWriter(path, {"radius": np.full(N, 0.005), "mass": C / 840,
+    radius = np.full(N, 0.005) if radius is None else radius
+    w = RecordingWriter(path, {"radius": radius, "mass": C / 840,
                                "heat_capacity": C, "conductivity": np.full(N, 2.0)},
                         {"dt": 1e-4, "t0": 1.0, "t1": 1.0 + TAU, "sample_every": int(TAU / 1e-4)},
                         x[0], T0, reference=True)
@@ -304,3 +306,46 @@ def test_a_twin_of_another_scene_is_refused(ref, tmp_path):
     with pytest.raises(compare.CompareError,
                        match=r"another scene .*particles.conductivity = 3.0, not 2.0"):
         compare.compare(path, others, cells=20)
+
+
+def test_size_classes_are_compared_by_class(tmp_path):
+    """A two-size bed: per class mean temperatures and segregation, the same
+    for an identical field, and the class gap and segregation found where
+    the small particles are moved into the core; a one-size bed has none
+    of these keys; the envelope judges them against twins."""
+    radius = np.where(np.arange(N) % 2, 0.004, 0.005)
+    path = tmp_path / "rec.h5"
+    x, T, hot, C = _reference(path, radius=radius)
+    small = radius == 0.004
+    _other(tmp_path / "same.h5", x, T)
+    core = x.copy()
+    centre = x[:, :, :2].mean(axis=1, keepdims=True)
+    core[:, small, :2] = centre + 0.2 * (x[:, small, :2] - centre)    # small ones in the core
+    hotter = T + np.where(small, 3.0, 0.0)                              # and 3 K hotter
+    _other(tmp_path / "core.h5", core, hotter)
+    r = compare.compare(path, {"e": tmp_path / "same.h5", "c": tmp_path / "core.h5"}, cells=20)
+    for row in r["boundaries"][1:]:
+        k = row["k"]
+        dem = row["full_dem"]
+        assert row["e"]["class_means"] == dem["class_means"] == pytest.approx(
+            [T[k, small].mean(), T[k, ~small].mean()])
+        assert row["e"]["segregation"] == dem["segregation"]
+        assert row["c"]["class_means"][0] == pytest.approx(dem["class_means"][0] + 3.0)
+        assert row["c"]["class_gap"] == pytest.approx(abs(row["c"]["class_means"][0]
+                                                          - row["c"]["class_means"][1]))
+        assert row["c"]["segregation"][0] < 0.5 < 0.9 < dem["segregation"][0]
+    one = compare.compare(tmp_path / "rec.h5", {"e": tmp_path / "same.h5"}, cells=20)
+    assert "class_means" in one["boundaries"][1]["full_dem"]
+    plain = tmp_path / "plain"
+    plain.mkdir()
+    _reference(plain / "rec.h5")
+    _other(plain / "same.h5", x, T)
+    assert "class_means" not in compare.compare(plain / "rec.h5", {"e": plain / "same.h5"},
+                                                cells=20)["boundaries"][1]["full_dem"]
+    # twins: the envelope judges the class gap and the small class's segregation too
+    ft = r["fall_times"]
+    env = compare.envelope(dict(r, others=["twin1", "extrapolated"], boundaries=[
+        {**b, "twin1": b["e"], "extrapolated": b["c"]} for b in r["boundaries"]],
+        fall_times={"full_dem": ft["full_dem"], "twin1": ft["e"], "extrapolated": ft["c"]}))
+    assert {"class_gap", "segregation"} <= set(env["boundaries"][1])
+    assert not env["boundaries"][1]["segregation"]["inside"]

@@ -74,3 +74,26 @@ def test_second_eigenvalue_of_a_known_map():
     n, a = 12, 0.3
     period = lambda T: np.roll(T.mean() + (1 - a) * (T - T.mean()), 1)  # noqa: E731
     assert ob.second_eigenvalue(period, n) == pytest.approx(1 - a, rel=1e-10)
+
+
+def test_segregation_of_size_classes():
+    """Labels mixed at random over a disc: each class at the bed's mean
+    distance from its centroid (within 5 %); the small ones inside r < 0.5
+    and the large outside: their distances over the bed's, known in closed
+    form for a uniform disc (mean distance 2/3 R; inner disc of radius R/2:
+    1/3 R; the annulus: 7/9 R)."""
+    from extrapolate.analysis.observables import class_means, segregation, size_labels
+    rng = np.random.default_rng(4)
+    n = 200000
+    rho, phi = np.sqrt(rng.uniform(size=n)), rng.uniform(0, 2 * np.pi, n)
+    x = np.column_stack([rho * np.cos(phi), rho * np.sin(phi), rng.uniform(size=n)])
+    mixed = size_labels(rng.choice([0.002, 0.004], n))
+    assert np.allclose(segregation(x, mixed), 1.0, atol=0.01)
+    inner = size_labels(np.where(rho < 0.5, 0.002, 0.004))
+    share = 0.25                                      # of a uniform disc inside R/2
+    assert segregation(x, inner) == pytest.approx(
+        [(1 / 3) / (2 / 3), (7 / 9) / (2 / 3)], rel=0.01)
+    assert share * segregation(x, inner)[0] + (1 - share) * segregation(x, inner)[1] \
+        == pytest.approx(1.0, rel=0.01)
+    T = np.where(inner == 0, 300.0, 280.0)
+    assert class_means(T, inner) == [300.0, 280.0]

@@ -118,3 +118,99 @@ def test_the_dem_library_imports_yade_only_when_used():
             "try:\n    d.no_such_name\nexcept AttributeError:\n    print('ok')\n")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0 and p.stdout.strip() == "ok", p.stderr
+
+
+# ------------------------------------------------------------------ size mixtures
+
+MIXTURE = os.path.join(ROOT, "scenes", "mixture.toml")
+
+
+def mixture():
+    with open(MIXTURE, "rb") as f:
+        return tomllib.load(f)
+
+
+def test_size_classes_by_volume_and_by_number():
+    """Half the volume each at radius ratio 2: eight small spheres per large
+    one; by number: the fractions themselves; counts always sum to N."""
+    assert scene.size_classes(scene.load(MIXTURE)) == [(0.0025, 800), (0.005, 100)]
+    s = mixture()
+    s["particles"]["fraction_by"] = "number"
+    s["particles"]["count"] = 301
+    classes = scene.size_classes(scene.validate(s))
+    assert [n for _, n in classes] in ([150, 151], [151, 150])
+    assert scene.size_classes(scene.load(TINY)) == [(0.005, 200)]
+
+
+def test_mixture_fill_is_clear_mixed_and_inside():
+    """The random fill of a mixture: every class's count, no two spheres
+    closer than a tenth of a radius, every sphere inside the polygonal
+    shell and between the end caps, the sizes spread over the whole drum
+    (the small ones' mean height within 10 % of the drum radius of the
+    large ones'), and the same fill from the same seed."""
+    import numpy as np
+    from scipy.spatial.distance import pdist, squareform
+    s = scene.load(MIXTURE)
+    x, r = scene.fill(s, np.random.default_rng(1))
+    assert sorted(np.unique(r, return_counts=True)[1]) == [100, 800]
+    d = squareform(pdist(x)) - (r[:, None] + r[None, :])
+    np.fill_diagonal(d, np.inf)
+    assert d.min() >= 0.1 * r.min()
+    R, L = s["drum"]["radius"], s["drum"]["length"]
+    assert np.all(np.hypot(x[:, 0], x[:, 1]) + r <= R * np.cos(np.pi / s["drum"]["segments"]))
+    assert np.all(x[:, 2] - r > 0) and np.all(x[:, 2] + r < L)
+    small, large = r == r.min(), r == r.max()
+    assert abs(x[small, 1].mean() - x[large, 1].mean()) < 0.1 * R
+    x2, r2 = scene.fill(s, np.random.default_rng(1))
+    assert np.array_equal(x, x2) and np.array_equal(r, r2)
+
+
+def test_mixture_limits_take_the_smallest_and_largest_size():
+    """The DEM step's limit is the small spheres' Rayleigh time, the lattice
+    and drum checks the large ones' size, the heat step's the tightest
+    class: the same as a one-size scene of the size that sets each."""
+    s = scene.load(MIXTURE)
+    one = mixture()
+    del one["particles"]["classes"], one["particles"]["fraction_by"]
+    one["particles"]["radius"] = 0.0025
+    one["particles"]["count"] = 100
+    small = scene.validate(one)
+    assert scene.rayleigh_time(s) == scene.rayleigh_time(small)
+    assert scene.radius_range(s) == (0.0025, 0.005)
+    # the largest conductance pairs a sphere with the largest class
+    assert scene.max_conductance(s, 0.0025) > scene.max_conductance(small)
+    s2 = mixture()
+    s2["time"]["dt"] = 1e-3                    # far above both limits
+    with pytest.raises(scene.SceneError, match="time.dt"):
+        scene.validate(s2)
+
+
+@pytest.mark.parametrize("change, said", [
+    (lambda p: p.update(radius=0.005), "radius.*or particles.classes.*not both"),
+    (lambda p: p["classes"][0].update(fraction=0.6), "sum to 1.1"),
+    (lambda p: p["classes"][1].update(radius=0.0025), "repeat"),
+    (lambda p: p["classes"][0].update(radius=-1.0), r"classes\[0\].radius must be"),
+    (lambda p: p["classes"][0].update(colour="red"), r"classes\[0\] must be a table"),
+    (lambda p: p.update(classes=[{"radius": 0.001 * (k + 1), "fraction": 1 / 17}
+                                 for k in range(17)]), "1 to 16 size classes"),
+    (lambda p: p.update(count=3), "gets no particle"),
+    (lambda p: p.update(fraction_by="mass"), "fraction_by"),
+])
+def test_bad_size_classes_are_refused(change, said):
+    s = mixture()
+    change(s["particles"])
+    with pytest.raises(scene.SceneError, match=said):
+        scene.validate(s)
+
+
+def test_a_mixture_that_does_not_fit_is_refused():
+    """Too many for the drum's volume, or for a loose random fill of it."""
+    s = mixture()
+    s["particles"]["count"] = 20000
+    with pytest.raises(scene.SceneError, match="would fill"):
+        scene.validate(s)
+    s = mixture()
+    s["drum"].update(radius=0.03, length=0.03)
+    s["particles"]["count"] = 350             # 79 % of the drum settled: no loose fill
+    with pytest.raises(scene.SceneError, match="fill does not fit the drum: .* placed"):
+        scene.validate(s)

@@ -120,11 +120,8 @@ def build(sc):
     facets = geom.facetCylinder((0, 0, d["length"] / 2), d["radius"], d["length"],
                                 segmentsNumber=d["segments"], wallMask=7, material=wmat)
     fids = O.bodies.append(facets)
-    rng = np.random.default_rng(sc["scene"]["seed"])
-    sites = scenes.lattice_sites(sc)[:p["count"]]
-    # small random offsets break the lattice's symmetry (the fill is loose)
-    sites = sites + rng.uniform(-0.02, 0.02, sites.shape) * p["radius"]
-    spheres = [utils.sphere(tuple(x), p["radius"], material=pmat) for x in sites]
+    sites, radii = scenes.fill(sc, np.random.default_rng(sc["scene"]["seed"]))
+    spheres = [utils.sphere(tuple(x), r, material=pmat) for x, r in zip(sites, radii.tolist())]
     sids = O.bodies.append([thermal_state(b) for b in spheres] if conduction else spheres)
     engines = [
         ForceResetter(),

@@ -22,7 +22,8 @@ from ..files.extrapolation_file import read_extrapolation
 from ..files.recording import RecordingError, read_recording
 from ..files.series import load_series
 from . import timing
-from .observables import bounds, decay_per_period, fall_times, hot_labels, inside, lacey, spread
+from .observables import (bounds, class_means, decay_per_period, fall_times, hot_labels, inside,
+                          lacey, segregation, size_labels, spread)
 
 
 def matched(a, b, tol):
@@ -121,10 +122,20 @@ def compare_series(rec, ref, others, cells=200, seed=0):
     per label, its group means, eps_abs (K), eps_rel, group_error (the
     larger error of the two group means over the gap), the Eq. 10 error and
     the energy drift; drifts are |sum C T - sum C T(t1) of the DEM| / sum C
-    T(t1) of the DEM.
+    T(t1) of the DEM.  A bed of several sizes also gets, per series and
+    boundary, each size class's mean temperature (``class_means``, K,
+    smallest first), the largest difference between them (``class_gap``,
+    K) and each class's :func:`~extrapolate.analysis.observables.segregation`.
     """
     C = rec.heat_capacity
     hot = hot_particles(rec)
+    sizes = size_labels(rec.radius)
+    by_size = sizes.max() > 0
+
+    def classes(T, x):
+        means = class_means(T, sizes)
+        return {"class_means": means, "class_gap": max(means) - min(means),
+                "segregation": segregation(x, sizes)}
     for label, s in others.items():
         if s.temperature.shape[1] != rec.n:
             raise CompareError(f"{s.path}: {s.temperature.shape[1]} particles, the recording "
@@ -146,6 +157,8 @@ def compare_series(rec, ref, others, cells=200, seed=0):
                "full_dem": {"hot": h, "cold": c, "energy_drift": drift,
                             "spread": spread(ref.temperature[a]),
                             "lacey": lacey(ref.position[a], hot, tree)}}
+        if by_size:
+            row["full_dem"].update(classes(ref.temperature[a], ref.position[a]))
         ref_means, n_ref = cell_means(ref.position[a], ref.temperature[a], tree, cells)
         counts.append(n_ref)
         for label, s in others.items():
@@ -160,6 +173,8 @@ def compare_series(rec, ref, others, cells=200, seed=0):
                    "cells_used": used,
                    "energy_drift": abs(float(C @ T) - energy0) / abs(energy0),
                    "spread": spread(T), "lacey": lacey(x, hot, tree)}
+            if by_size:
+                out.update(classes(T, x))
             if label in last:           # Eq. 10 since this series' previous boundary
                 pa, pb = last[label]
                 e_dem = exchanged(ref.temperature[pa], ref.temperature[a], C)
@@ -246,8 +261,18 @@ def twin_labels(count):
 
 
 def _observable(b, label, name):
-    """Boundary b's value of `name` (gap, spread, lacey) for the series `label`."""
-    return abs(b[label]["hot"] - b[label]["cold"]) if name == "gap" else b[label][name]
+    """Boundary b's value of `name` (gap, spread, lacey, class_gap;
+    segregation: the smallest class's) for the series `label`."""
+    if name == "gap":
+        return abs(b[label]["hot"] - b[label]["cold"])
+    return b[label][name][0] if name == "segregation" else b[label][name]
+
+
+def _observables(report):
+    """The names :func:`envelope` judges: those of every bed, and a size
+    mixture's class gap and segregation."""
+    mixture = "class_gap" in report["boundaries"][0]["full_dem"]
+    return ("gap", "spread", "lacey") + (("class_gap", "segregation") if mixture else ())
 
 
 def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02):
@@ -277,7 +302,7 @@ def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02
         if label not in b or not all(t in b for t in twins):
             continue
         row = {"k": b["k"], "time": b["time"]}
-        for name in ("gap", "spread", "lacey"):
+        for name in _observables(report):
             dem = _observable(b, "full_dem", name)
             x = _observable(b, label, name)
             tw = np.array([_observable(b, t, name) for t in twins])
@@ -363,6 +388,14 @@ def summary(r):
                      f"{e.get('exchange_error', float('nan')):>8.2%} "
                      f"{e['group_error']:>7.2%}") if e else " " * 48
         lines.append(line)
+    last = r["boundaries"][-1]
+    if "class_means" in last["full_dem"]:
+        lines.append(f"size classes (smallest first) at t = {last['time']:.2f} s: mean K / "
+                     "segregation (class's distance from the bed's centroid over the bed's): "
+                     + "; ".join(f"{lab} " + ", ".join(
+                         f"{m:.3f} / {s:.3f}" for m, s in zip(last[lab]["class_means"],
+                                                              last[lab]["segregation"]))
+                         for lab in ["full_dem", *labels] if lab in last))
     ft = r.get("fall_times", {})
     for name, what in (("gap", "hot-cold gap"), ("spread", "std(T)")):
         show = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
@@ -375,7 +408,7 @@ def summary(r):
         lines.append(f"against the DEM and its {len(env['twins'])} twin(s), over {len(rows)} "
                      "boundaries: " + "; ".join(
                          f"{name} inside the envelope at {sum(b[name]['inside'] for b in rows)}"
-                         for name in ("gap", "spread", "lacey"))
+                         for name in _observables(r))
                      + f"; eps_rel at or below the twins' median at "
                      f"{sum(b['eps_rel']['at_or_below'] for b in rows if 'eps_rel' in b)} of "
                      f"{sum('eps_rel' in b for b in rows)}")

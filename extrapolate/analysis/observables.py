@@ -123,3 +123,24 @@ def inside(x, runs, axis=None):
     """Whether x lies within :func:`bounds` (runs), bounds included."""
     lo, hi = bounds(runs, axis)
     return (lo <= x) & (x <= hi)
+
+
+def size_labels(radius):
+    """(N,) int: the index of each particle's radius among the distinct
+    radii (m), smallest first: its size class."""
+    return np.unique(radius, return_inverse=True)[1]
+
+
+def class_means(T, labels):
+    """[mean T (K) of each size class], classes as :func:`size_labels`."""
+    return [float(T[labels == k].mean()) for k in range(labels.max() + 1)]
+
+
+def segregation(x, labels):
+    """[per size class: the mean distance of its particles from the bed's
+    centroid in the drum's cross-section (x, y; m), over that of the whole
+    bed]: 1 for every class of a mixed bed; below 1 for a class gathered in
+    the core (radial segregation), above 1 for one at the periphery."""
+    xy = x[:, :2] - x[:, :2].mean(axis=0)
+    d = np.hypot(xy[:, 0], xy[:, 1])
+    return [float(d[labels == k].mean() / d.mean()) for k in range(labels.max() + 1)]

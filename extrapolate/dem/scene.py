@@ -44,6 +44,8 @@ SCHEMA = {
         "conductivity": (float, "W/(m K)", "> 0"),
         "specific_heat": (float, "J/(kg K)", "> 0"),
         "contact_law": (str, "", CONTACT_LAWS),
+        "classes": (list, "", None),
+        "fraction_by": (str, "", ("number", "volume")),
     },
     "wall": {
         "friction": (float, "", ">= 0"),
@@ -116,7 +118,13 @@ DEFAULTS = {"time.perturbation": 0.0, "time.perturb_at": "t0", "time.twin": 0,
 #: keys a scene may leave out and that then stay out (so that the scenes,
 #: recordings and saved beds made before the key existed keep their text),
 #: with the value they stand for: read them with :func:`key_value`
-OPTIONAL = {"particles.contact_law": "hertz_mindlin"}
+OPTIONAL = {"particles.contact_law": "hertz_mindlin", "particles.classes": None,
+            "particles.fraction_by": "volume"}
+#: a size mixture: particles.classes, a list of {radius (m), fraction}
+#: tables (fractions by particles.fraction_by, summing to 1), instead of
+#: particles.radius; at most this many classes (each is paired within
+#: itself: a continuous distribution is to be binned into a few classes)
+MAX_CLASSES = 16
 #: keys needed only by an effect: the shell's temperature (K) and
 #: conductivity (W/(m K)) by wall_conduction (the end caps stay adiabatic)
 BY_EFFECT = {"wall.temperature": "wall_conduction", "wall.conductivity": "wall_conduction"}
@@ -138,6 +146,8 @@ MAX_COORDINATION = 12
 MAX_RELATIVE_OVERLAP = 0.05
 #: lattice spacing of the initial fill, in diameters
 FILL_SPACING = 1.05
+#: a size mixture's random fill: candidate places tried per particle, in batches
+FILL_TRIES, FILL_BATCH = 20000, 100
 GRAVITY = 9.81   # m/s^2
 
 
@@ -214,7 +224,8 @@ def validate(scene):
         for key, (typ, unit, ok) in keys.items():
             effect = BY_EFFECT.get(f"{section}.{key}")
             if key not in got and (f"{section}.{key}" in OPTIONAL or (
-                    effect is not None and effect not in scene["scene"]["effects"])):
+                    effect is not None and effect not in scene["scene"]["effects"])
+                    or (f"{section}.{key}" == "particles.radius" and "classes" in got)):
                 continue
             if key not in got:
                 raise SceneError(f"missing scene key {section}.{key}"
@@ -231,6 +242,7 @@ def validate(scene):
                 raise SceneError(f"scene key {section}.{key} = {v!r}"
                                  + (f" {unit}" if unit else "") + " is out of range: it must "
                                  f"be {_allowed_text(ok, unit)}")
+    _check_classes(scene["particles"])
     effects = scene["scene"]["effects"]
     for e in effects:
         if e not in EFFECTS:
@@ -258,27 +270,101 @@ def validate(scene):
     return scene
 
 
+def _check_classes(p):
+    """particles.classes: radius or classes, not both; each class a table
+    {radius > 0 m, fraction > 0}, radii distinct, fractions summing to 1,
+    at least one particle each."""
+    if "classes" not in p:
+        return
+    if "radius" in p:
+        raise SceneError("give particles.radius (one size) or particles.classes (a size "
+                         "mixture), not both")
+    classes = p["classes"]
+    if not 1 <= len(classes) <= MAX_CLASSES:
+        raise SceneError(f"particles.classes must list 1 to {MAX_CLASSES} size classes, got "
+                         f"{len(classes)} (a continuous distribution: bin it into classes)")
+    for k, c in enumerate(classes):
+        if not isinstance(c, dict) or set(c) != {"radius", "fraction"}:
+            raise SceneError(f"particles.classes[{k}] must be a table of radius (m) and "
+                             f"fraction, got {c!r}")
+        for key in ("radius", "fraction"):
+            v = c[key]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                    or v <= 0:
+                raise SceneError(f"particles.classes[{k}].{key} must be a finite number > 0, "
+                                 f"got {v!r}")
+            c[key] = float(v)
+    radii = [c["radius"] for c in classes]
+    if len(set(radii)) < len(radii):
+        raise SceneError(f"particles.classes: radii {radii} repeat one (a class is one radius)")
+    total = sum(c["fraction"] for c in classes)
+    if abs(total - 1) > 1e-9:
+        raise SceneError(f"particles.classes: the fractions sum to {total}, not 1")
+    for (r, n) in size_classes({"particles": p}):
+        if n < 1:
+            raise SceneError(f"particles.classes: the class of radius {r} m gets no particle of "
+                             f"{p['count']} ({p.get('fraction_by', 'volume')} fractions)")
+
+
+def size_classes(scene):
+    """[(radius m, count), ...]: the scene's size classes (one for
+    particles.radius), counts rounded to sum to particles.count (fractions
+    by number, or by volume: count fractions proportional to fraction / r^3)."""
+    p = scene["particles"]
+    if "classes" not in p:
+        return [(p["radius"], p["count"])]
+    r = np.array([c["radius"] for c in p["classes"]])
+    f = np.array([c["fraction"] for c in p["classes"]])
+    if p.get("fraction_by", OPTIONAL["particles.fraction_by"]) == "volume":
+        f = f / r ** 3
+    want = p["count"] * f / f.sum()
+    n = np.floor(want).astype(int)
+    n[np.argsort(n - want)[:p["count"] - n.sum()]] += 1     # largest remainders
+    return [(float(a), int(b)) for a, b in zip(r, n)]
+
+
+def radius_range(scene):
+    """(smallest, largest) radius, m."""
+    radii = [r for r, _ in size_classes(scene)]
+    return min(radii), max(radii)
+
+
 def _steps(seconds, dt):
     return int(round(seconds / dt))
+
+
+def _mass(p, r):
+    """kg, of a sphere of radius r (m) of the particles' density."""
+    volume = 4 / 3 * math.pi * r ** 3
+    return p["density"] * volume
 
 
 def _derive(scene):
     p, t, d = scene["particles"], scene["time"], scene["drum"]
     dt, period = t["dt"], d["rotation_period"]
-    volume = 4 / 3 * math.pi * p["radius"] ** 3
-    mass = p["density"] * volume
+    classes = size_classes(scene)
+    volume = sum(n * (4 / 3 * math.pi * r ** 3) for r, n in classes)
     tau_steps = _steps(t["tau"] * period, dt)
-    return {
-        "particle_mass": mass,                               # kg
-        "heat_capacity": mass * p["specific_heat"],          # J/K
+    out = {
         "angular_velocity": 2 * math.pi / period,            # rad/s
         "settle_steps": _steps(t["settle"], dt),
         "spin_up_steps": _steps(t["spin_up"] * period, dt),
         "tau_steps": tau_steps,
         "tau": tau_steps * dt,                               # s
         "record_steps": tau_steps * t["recorded_periods"],   # [t0, t1]
-        "fill_fraction": p["count"] * volume / 0.6 / (math.pi * d["radius"] ** 2 * d["length"]),
+        "fill_fraction": volume / 0.6 / (math.pi * d["radius"] ** 2 * d["length"]),
     }
+    if len(classes) == 1:
+        mass = _mass(p, p["radius"])
+        out.update(particle_mass=mass,                       # kg
+                   heat_capacity=mass * p["specific_heat"],  # J/K
+                   fill_fraction=p["count"] * (4 / 3 * math.pi * p["radius"] ** 3) / 0.6
+                   / (math.pi * d["radius"] ** 2 * d["length"]))
+    else:
+        out["classes"] = [{"radius": r, "count": n,          # m, particles
+                           "heat_capacity": _mass(p, r) * p["specific_heat"]}   # J/K
+                          for r, n in classes]
+    return out
 
 
 def lattice_sites(scene):
@@ -287,7 +373,7 @@ def lattice_sites(scene):
     A cubic lattice of spacing FILL_SPACING diameters inside the cylinder
     (axis z from 0 to length, centred on x = y = 0), keeping one radius plus a
     gap from the wall and the end caps."""
-    r, R, L = scene["particles"]["radius"], scene["drum"]["radius"], scene["drum"]["length"]
+    r, R, L = radius_range(scene)[1], scene["drum"]["radius"], scene["drum"]["length"]
     s = FILL_SPACING * 2 * r
     inner = R - r * (1 + 2 * (FILL_SPACING - 1)) - _facet_sag(scene)
     g = np.arange(-inner, inner + 1e-12, s)
@@ -296,6 +382,43 @@ def lattice_sites(scene):
     sites = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
     sites = sites[np.hypot(sites[:, 0], sites[:, 1]) <= inner]
     return sites[np.lexsort((sites[:, 0], sites[:, 2], sites[:, 1]))]
+
+
+def fill(scene, rng):
+    """(sites (N, 3) m, radii (N,) m): where the particles start, loose,
+    before they settle.  One size: the lowest sites of :func:`lattice_sites`,
+    moved by up to 2 % of the radius at random (rng) to break the lattice's
+    symmetry.  A size mixture: placed at random in the drum (rng), the
+    largest first, each kept clear of the wall, the end caps and the others
+    by a tenth of its radius: the classes mixed at random."""
+    classes = size_classes(scene)
+    if len(classes) == 1:
+        r, n = classes[0]
+        sites = lattice_sites(scene)[:n]
+        return sites + rng.uniform(-0.02, 0.02, sites.shape) * r, np.full(n, r)
+    radii = np.sort(np.repeat([r for r, _ in classes], [n for _, n in classes]))[::-1]
+    R, L = scene["drum"]["radius"] - _facet_sag(scene), scene["drum"]["length"]
+    x = np.empty((len(radii), 3))
+    for k, r in enumerate(radii.tolist()):
+        gap, rho_max = 0.1 * r, R - 1.1 * r
+        if rho_max <= 0 or L - 2.2 * r <= 0:
+            raise SceneError(f"particles of radius {r} m do not fit a drum of radius "
+                             f"{scene['drum']['radius']} m and length {L} m")
+        for _ in range(FILL_TRIES // FILL_BATCH):
+            rho = rho_max * np.sqrt(rng.uniform(size=FILL_BATCH))
+            phi = rng.uniform(0, 2 * np.pi, FILL_BATCH)
+            c = np.column_stack([rho * np.cos(phi), rho * np.sin(phi),
+                                 rng.uniform(1.1 * r, L - 1.1 * r, FILL_BATCH)])
+            d = np.linalg.norm(c[:, None, :] - x[None, :k], axis=2)
+            ok = np.flatnonzero(np.all(d >= radii[:k] + r + gap, axis=1))
+            if len(ok):
+                x[k] = c[ok[0]]
+                break
+        else:
+            raise SceneError(f"the fill does not fit the drum: {k} of {len(radii)} particles "
+                             f"placed, none more of radius {r} m in {FILL_TRIES} tries (a "
+                             "larger drum, or fewer particles)")
+    return x, radii
 
 
 def _facet_sag(scene):
@@ -327,24 +450,26 @@ def _check_period(scene, derived):
 
 def _check_fill(scene, derived):
     n = scene["particles"]["count"]
-    r, R, L = scene["particles"]["radius"], scene["drum"]["radius"], scene["drum"]["length"]
+    r, R, L = radius_range(scene)[1], scene["drum"]["radius"], scene["drum"]["length"]
     if 2 * r * FILL_SPACING > L - 2 * r:
         raise SceneError(f"particles of radius {r} m do not fit a drum {L} m long")
-    sites = len(lattice_sites(scene))
-    if sites < n:
+    mixture = len(size_classes(scene)) > 1
+    if not mixture and len(lattice_sites(scene)) < n:
         raise SceneError(f"the fill does not fit the drum: {n} particles of radius {r} m, "
-                         f"room for {sites} in the initial lattice of a drum of radius {R} m "
-                         f"and length {L} m")
+                         f"room for {len(lattice_sites(scene))} in the initial lattice of a "
+                         f"drum of radius {R} m and length {L} m")
     if derived["fill_fraction"] > 0.9:
         raise SceneError(f"the settled bed would fill {derived['fill_fraction']:.0%} of the drum "
                          "(at most 90%)")
+    if mixture:
+        fill(scene, np.random.default_rng(scene["scene"]["seed"]))     # raises if it does not
 
 
 def rayleigh_time(scene):
-    """Rayleigh time step of the particles, s."""
+    """Rayleigh time step of the (smallest) particles, s."""
     p = scene["particles"]
     shear = p["young"] / (2 * (1 + p["poisson"]))
-    return math.pi * p["radius"] * math.sqrt(p["density"] / shear) / (0.1631 * p["poisson"] + 0.8766)
+    return math.pi * radius_range(scene)[0] * math.sqrt(p["density"] / shear) / (0.1631 * p["poisson"] + 0.8766)
 
 
 def _check_dem_step(scene, derived):
@@ -355,24 +480,29 @@ def _check_dem_step(scene, derived):
                          f"({RAYLEIGH_FRACTION} x the Rayleigh time)")
 
 
-def max_conductance(scene):
+def max_conductance(scene, radius=None):
     """Upper bound of one contact's conductance, W/K, for the scene's law:
-    two of its spheres at the largest overlap assumed."""
+    two of its spheres at the largest overlap assumed (a sphere of
+    `radius`, m, against each class, if given)."""
     p = scene["particles"]
-    r, k = p["radius"], p["conductivity"]
-    return float(conductance(r, r, k, k, 2 * r * MAX_RELATIVE_OVERLAP,
-                             scene["thermal"]["conductance_law"]))
+    k, law = p["conductivity"], scene["thermal"]["conductance_law"]
+    if radius is None:
+        radius = radius_range(scene)[1]
+    return max(float(conductance(radius, r, k, k, 2 * min(radius, r) * MAX_RELATIVE_OVERLAP,
+                                 law)) for r, _ in size_classes(scene))
 
 
 def rolling_stiffness(scene):
     """Rolling stiffness (N m/rad) of the elastic-plastic rolling model,
     k_r = 2.25 k_n mu_r^2 R*^2 (Ai et al. 2011), with the Hertz normal
     stiffness k_n at an overlap of 1e-3 radii between two of the scene's
-    spheres (R* = r / 2, E* = E / (2 (1 - nu^2)))."""
+    (smallest) spheres (R* = r / 2, E* = E / (2 (1 - nu^2))): YADE takes
+    one rolling stiffness for every contact."""
     p = scene["particles"]
-    r_eff = p["radius"] / 2
+    r = radius_range(scene)[0]
+    r_eff = r / 2
     e_eff = p["young"] / (2 * (1 - p["poisson"] ** 2))
-    kn = 2 * e_eff * math.sqrt(r_eff * 1e-3 * p["radius"])
+    kn = 2 * e_eff * math.sqrt(r_eff * 1e-3 * r)
     return 2.25 * kn * p["rolling_friction"] ** 2 * r_eff ** 2
 
 
@@ -385,19 +515,25 @@ def outside_drum(x, scene):
         (z > scene["drum"]["length"])
 
 
-def shell_conductance(scene):
-    """Conductance of one sphere-shell contact, W/K (0 without wall_conduction)."""
+def shell_conductance(scene, radius=None):
+    """Conductance of one sphere-shell contact, W/K, of a sphere of `radius`
+    (m; default the largest) (0 without wall_conduction)."""
     if "wall_conduction" not in scene["scene"]["effects"]:
         return 0.0
     p, w = scene["particles"], scene["wall"]
-    return float(wall_conductance(p["radius"], p["conductivity"], w["conductivity"], 0.0))
+    if radius is None:
+        radius = radius_range(scene)[1]
+    return float(wall_conductance(radius, p["conductivity"], w["conductivity"], 0.0))
 
 
 def _check_thermal_step(scene, derived):
     dt = scene["time"]["dt"]
-    # a sphere against the shell touches two facets at most
-    total = MAX_COORDINATION * max_conductance(scene) + 2 * shell_conductance(scene)
-    limit = THERMAL_FRACTION * derived["heat_capacity"] / total
+    # per size class: its heat capacity against its largest conductances (a
+    # sphere against the shell touches two facets at most); the tightest
+    p = scene["particles"]
+    limit = min(THERMAL_FRACTION * (_mass(p, r) * p["specific_heat"])
+                / (MAX_COORDINATION * max_conductance(scene, r) + 2 * shell_conductance(scene, r))
+                for r, _ in size_classes(scene))
     if dt > limit:
         raise SceneError(f"time.dt = {dt} s is above the explicit heat-conduction limit "
                          f"{limit:.3g} s (C / ({MAX_COORDINATION} H_max + 2 H_wall)); the "
