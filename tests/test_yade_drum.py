@@ -206,6 +206,26 @@ def test_the_linear_contact_law(tmp_path):
     assert p.returncode == 2 and "has none" in p.stderr
 
 
+def test_a_size_mixture(tmp_path):
+    """scenes/mixture.toml at 90 spheres: YADE gets each class's radius and
+    count, the contacts found from positions pass the recorder's check
+    against YADE's interactions (spheres of two radii), the recorded period
+    replays YADE's T(t1), and the pairing keeps every particle's size."""
+    out = tmp_path / "mix.h5"
+    yade(DRUM, os.path.join(os.path.dirname(TINY), "mixture.toml"), out, "particles.count=90",
+         "drum.rotation_period=0.2", "time.settle=0.02", "time.spin_up=1.0", "time.tau=0.1",
+         "time.recorded_periods=1", "time.reference_periods=0")
+    rec = read_recording(out, rows=False)
+    radii, counts = np.unique(rec.radius, return_counts=True)
+    assert radii.tolist() == [0.0025, 0.005] and counts.tolist() == [80, 10]
+    x = tmp_path / "x.h5"
+    attrs = run(out, x, Settings(periods=2, scheme="dem"), progress=False)
+    assert attrs["recorded_period_max_error"] < 1e-9
+    with h5py.File(x) as f:
+        f_ext = f["/pairing/f_ext"][()]
+    np.testing.assert_array_equal(rec.radius[f_ext], rec.radius)
+
+
 EFFECT_CASES = {
     "everything": ["gravity", "rotation", "rolling_resistance", "conduction"],
     "no conduction": ["gravity", "rotation", "rolling_resistance"],
