@@ -7,8 +7,10 @@
 # ..., `repeat` times: these machines change speed within a run), with
 # O.timingEnabled: mechanics only (the heat engine and its dead FlowEngine
 # left dead), the heat engine, the heat engine and the recorder sampling every
-# step (n = 1) or every tenth (n = 10), and the heat engine with the heated
-# shell.  Prints, per variant, the median microseconds per step of each engine
+# step (n = 1) or every tenth (n = 10), the recorder at n = 10 with the heated
+# shell exchanging at its pace (every tenth step, a step of 10 dt) or every
+# step, and the heat engine with the heated shell alone (every step).
+# Prints, per variant, the median microseconds per step of each engine
 # group, of the rest (Python runners such as the recorder's, YADE's loop) and
 # of the whole step (wall clock), and the whole step against mechanics only.
 # Units: microseconds per DEM step.
@@ -61,14 +63,18 @@ def variant(name, folder):
         start_heat(sids, np.full(len(sids), sc["thermal"]["cold_temperature"]), "[bench]")
     if name == "heated shell":
         HeatedWall(sids, shell_facets(), 350.0, 20.0).attach()
+    shell = None
+    if name.startswith("recorder") and "shell" in name:
+        shell = HeatedWall(sids, shell_facets(), 350.0, 20.0,
+                           every=1 if "every step" in name else 10)
     O.timingEnabled = True
     for e in O.engines:
         e.execTime = 0
     wall = time.perf_counter()
     if name.startswith("recorder"):
-        n = int(name.split("=")[1])
+        n = int(name.split("=")[1].split()[0])
         Recorder(os.path.join(folder, f"{time.time_ns()}.h5"), sids, steps, sample_every=n,
-                 position_every=400, prefix="[bench]").run()
+                 position_every=400, wall=shell, prefix="[bench]").run()
     else:
         O.run(steps, True)
     seconds = time.perf_counter() - wall
@@ -85,7 +91,8 @@ def variant(name, folder):
     return out
 
 
-VARIANTS = ["mechanics only", "heat engine", "recorder n = 1", "recorder n = 10", "heated shell"]
+VARIANTS = ["mechanics only", "heat engine", "recorder n = 1", "recorder n = 10",
+            "recorder n = 10 + shell", "recorder n = 10 + shell every step", "heated shell"]
 with tempfile.TemporaryDirectory() as folder:
     runs = {v: [] for v in VARIANTS}
     for r in range(repeat):
@@ -96,9 +103,15 @@ with tempfile.TemporaryDirectory() as folder:
 keys = list(GROUPS) + ["rest", "whole step"]
 print(f"{sc['particles']['count']} spheres, {steps} steps a run, {repeat} runs each, interleaved; "
       "median microseconds per step")
-print(f"{'variant':<18}" + "".join(f"{k:>14}" for k in keys) + f"{'vs mechanics':>14}")
+print(f"{'variant':<36}" + "".join(f"{k:>14}" for k in keys) + f"{'vs mechanics':>14}")
 base = statistics.median(r["whole step"] for r in runs["mechanics only"])
 for v in VARIANTS:
     med = {k: statistics.median(r[k] for r in runs[v]) for k in keys}
-    print(f"{v:<18}" + "".join(f"{med[k]:14.1f}" for k in keys)
+    print(f"{v:<36}" + "".join(f"{med[k]:14.1f}" for k in keys)
           + f"{med['whole step'] / base:14.2f}")
+# the heated shell's cost on a recording at n = 10, round by round (A B side by side)
+for v in ("recorder n = 10 + shell", "recorder n = 10 + shell every step"):
+    ratio = statistics.median(a["whole step"] / b["whole step"]
+                              for a, b in zip(runs[v], runs["recorder n = 10"]))
+    print(f"{v}: {ratio - 1:+.1%} a step over the recorder at n = 10 without the shell "
+          f"(median of {repeat} rounds)")

@@ -214,3 +214,19 @@ def test_a_mixture_that_does_not_fit_is_refused():
     s["particles"]["count"] = 350             # 79 % of the drum settled: no loose fill
     with pytest.raises(scene.SceneError, match="fill does not fit the drum: .* placed"):
         scene.validate(s)
+
+
+def test_the_shell_exchange_at_the_recorders_pace_is_stable():
+    """The heated shell exchanges once every sample_every steps, with a step
+    of sample_every x dt: refused where that step overshoots the wall's
+    temperature (C / (2 H_wall)), accepted one step below."""
+    s = scene.load(os.path.join(ROOT, "scenes", "kiln.toml"),
+                   {"wall.conductivity": 1e4, "time.sample_every": 1})
+    C = s["derived"]["heat_capacity"]
+    limit = C / (2 * scene.shell_conductance(s))               # s
+    n = int(limit / s["time"]["dt"])
+    assert scene.load(os.path.join(ROOT, "scenes", "kiln.toml"),
+                      {"wall.conductivity": 1e4, "time.sample_every": n})
+    with pytest.raises(scene.SceneError, match="time.sample_every = .*explicit limit"):
+        scene.load(os.path.join(ROOT, "scenes", "kiln.toml"),
+                   {"wall.conductivity": 1e4, "time.sample_every": n + 1})

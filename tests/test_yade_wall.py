@@ -19,17 +19,26 @@ T_W, K_W, R, K, CP, RHO = 80.0, 50.0, 0.005, 100.0, 840.0, 2500.0
 HEATED = ("wall.temperature=80.0", "wall.conductivity=50.0", 'thermal.initial="uniform"')
 
 
-def test_one_sphere_on_the_heated_shell_follows_the_exponential(tmp_path):
+@pytest.mark.parametrize("every", [1, 5])
+def test_one_sphere_on_the_heated_shell_follows_the_exponential(tmp_path, every):
     """A single sphere settled on the drum's shell (no rotation): every
     sample has its one wall row, of the law's conductance per facet it
     touches (H = 2 (k + k_w) r); its temperature approaches T_w as
     T_w + (T0 - T_w) exp(-H t / C), to the explicit step's error, and as the
-    explicit product (1 - H dt / C)^steps to round-off."""
+    explicit product (1 - H n dt / C) over the samples to round-off: the
+    shell exchanges at the recorder's pace, once every n = sample_every
+    steps with a step of n dt; the recorded period replays it (dem scheme)
+    to round-off."""
     out = tmp_path / "one.h5"
     yade(DRUM, TINY, out, 'scene.effects=["gravity", "conduction", "wall_conduction"]',
          "particles.count=1", "time.settle=0.3", "time.spin_up=0.0", "time.tau=0.25",
-         "time.recorded_periods=4", "time.reference_periods=0", *HEATED)
+         "time.recorded_periods=4", "time.reference_periods=0", f"time.sample_every={every}",
+         *HEATED)
     rec = read_recording(out)
+    with h5py.File(out) as f:
+        assert f.attrs.get("wall_exchange_every", 1) == every
+    attrs = run(out, tmp_path / "x.h5", Settings(periods=1, scheme="dem"), progress=False)
+    assert attrs["recorded_period_max_error"] < 1e-9
     sample, i, j, H = rec.sample_rows(0, len(rec.sample_time))
     H_w = float(wall_conductance(R, K, K_W, 0.0))
     assert np.array_equal(sample, np.arange(len(rec.sample_time)))     # resting: always touching
@@ -50,7 +59,7 @@ def test_one_sphere_on_the_heated_shell_follows_the_exponential(tmp_path):
     t = dt * np.arange(0, 4 * per_period + 1, per_period)
     exact = T_W + (rec.T0[0] - T_W) * np.exp(-np.concatenate([[0], np.cumsum(
         [H[r * per_period:(r + 1) * per_period].sum() for r in range(4)])]) * dt / C)
-    np.testing.assert_allclose(T, exact, rtol=1e-4)
+    np.testing.assert_allclose(T, exact, rtol=1e-4 * every)     # first order in the step
     assert (T_W - T[-1]) / (T_W - T[0]) < 0.5                          # a real approach
     assert t[-1] == pytest.approx(1.0)
 

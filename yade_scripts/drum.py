@@ -218,8 +218,9 @@ def until_t0(sc, sids):
         T0 = halves(positions(sids))
     wall = None
     if "wall_conduction" in effects:
+        # the shell's exchange at the recorder's pace: once every sample_every steps
         wall = HeatedWall(sids, shell_facets(), sc["wall"]["temperature"],
-                          sc["wall"]["conductivity"]).attach()
+                          sc["wall"]["conductivity"], every=tm["sample_every"]).attach()
     if tm["perturbation"] > 0 and tm["perturb_at"] == "t0":
         perturb(sids, tm["perturbation"], sc["scene"]["seed"], tm["twin"])
     return T0, wall

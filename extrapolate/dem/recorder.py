@@ -108,6 +108,10 @@ class Recorder:
             raise ValueError(f"unknown conductance law {law!r}; choose one of {', '.join(LAWS)}")
         if contacts not in CONTACTS:
             raise ValueError(f"contacts must be one of {', '.join(CONTACTS)}, got {contacts!r}")
+        if wall is not None and wall.every not in (1, sample_every):
+            raise ValueError(f"the wall exchanges heat every {wall.every} steps and the recorder "
+                             f"samples every {sample_every}: the wall's rows are those it "
+                             "applied only at every step or at the recorder's pace")
         self.path, self.partial = path, partial_name(path)
         refuse_overwrite([], [path, self.partial])
         self.sids = check_ids(sids)
@@ -283,7 +287,7 @@ class Recorder:
         wall = json.loads(O.tags["heated_wall"])
         if wall:
             wall = HeatedWall(sids, wall["facets"], wall["temperature"], wall["conductivity"],
-                              wall["contacts"])
+                              wall["contacts"], wall.get("every", 1))
         self = cls(path, sids, round(tau / dt), 1, reference_periods, law=O.tags["law"],
                    contacts=O.tags["contacts"], wall=wall or None, check=check, attrs=attrs,
                    prefix=prefix)
@@ -383,6 +387,8 @@ class Recorder:
                  **self.attrs, "threads": O.numThreads,
                  **({"wall_temperature": self.wall.Tw, "wall_conductivity": self.wall.kw}
                     if self.wall else {}),
+                 **({"wall_exchange_every": self.wall.every}
+                    if self.wall and self.wall.every > 1 else {}),
                  "engines": json.dumps(engine_settings())}
         return RecordingWriter(self.partial, particles, attrs, x0, T0, reference=self.P > 0,
                                dem_temperatures=heat, wall=self.wall is not None)
@@ -476,7 +482,8 @@ def save_state(path, recorder):
     O.tags["sphere_ids"] = json.dumps(recorder.sids)
     O.tags["law"], O.tags["contacts"] = recorder.law, recorder.mode
     O.tags["heated_wall"] = json.dumps(wall and {"facets": wall.facet_ids, "temperature": wall.Tw,
-                                                 "conductivity": wall.kw, "contacts": wall.mode})
+                                                 "conductivity": wall.kw, "contacts": wall.mode,
+                                                 "every": wall.every})
     save_scene(path)
 
 

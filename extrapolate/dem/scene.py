@@ -538,6 +538,15 @@ def _check_thermal_step(scene, derived):
         raise SceneError(f"time.dt = {dt} s is above the explicit heat-conduction limit "
                          f"{limit:.3g} s (C / ({MAX_COORDINATION} H_max + 2 H_wall)); the "
                          "heat engine would break the maximum principle")
+    # the shell's exchange, once every sample_every steps (the recorder's pace)
+    n = scene["time"]["sample_every"]
+    if "wall_conduction" in scene["scene"]["effects"] and n > 1:
+        step = min(_mass(p, r) * p["specific_heat"] / (2 * shell_conductance(scene, r))
+                   for r, _ in size_classes(scene))
+        if n * dt > THERMAL_FRACTION * step:
+            raise SceneError(f"time.sample_every = {n}: the shell's exchange, once every "
+                             f"{n} steps of {dt} s, is above its explicit limit {step:.3g} s "
+                             "(C / (2 H_wall)): sample more often")
 
 
 def to_json(scene):

@@ -1,13 +1,15 @@
 """Heat exchanged between the spheres and facets held at a temperature.
 
 YADE's heat engine conducts between spheres only (facets are adiabatic).
-:class:`HeatedWall` adds, every step, the exchange of each sphere touching
-one of a set of facets with a wall held at T_w (infinite heat capacity),
-with the law against a body of infinite radius (2 (k + k_w) r), in the same
-explicit step as the engine: the flux is computed from this step's
-temperatures before the engine runs (after the InteractionLoop) and added
-after it, so that T(n+1) = T(n) + dt (sphere fluxes + wall fluxes)(T(n)) / C,
-the replay's dem scheme with the wall's rows.
+:class:`HeatedWall` adds the exchange of each sphere touching one of a set
+of facets with a wall held at T_w (infinite heat capacity), with the law
+against a body of infinite radius (2 (k + k_w) r), in the engine's explicit
+step: the flux is computed from the step's temperatures before the engine
+runs (after the InteractionLoop) and added after it.  Every step (every=1),
+T(n+1) = T(n) + dt (sphere fluxes + wall fluxes)(T(n)) / C, the replay's
+dem scheme with the wall's rows; or once every `every` steps, with a heat
+step of every x dt: the pace of a recorder sampling every `every` steps,
+whose wall rows are then the exchanges the DEM applied, each over its slot.
 """
 from __future__ import annotations
 
@@ -33,18 +35,23 @@ class HeatedWall:
     rotation; for facets that turn rigidly about the z axis, as a drum's
     shell: checked against YADE's interactions by the recorder) or
     "interactions" (YADE's own sphere-facet interactions: any facets, any
-    motion).  :meth:`attach` it at t0, after
-    :func:`~extrapolate.dem.start_heat` (the Recorder attaches its wall).
-    ``heat``: J through the wall since it was attached.
+    motion).  every: DEM steps between exchanges, each of
+    every x dt (a recorder's sample_every: the same pace).  :meth:`attach`
+    it at t0, after :func:`~extrapolate.dem.start_heat` (the Recorder
+    attaches its wall).  ``heat``: J through the wall since it was attached.
     """
 
-    def __init__(self, sids, facet_ids, temperature, conductivity, contacts="positions"):
+    def __init__(self, sids, facet_ids, temperature, conductivity, contacts="positions",
+                 every=1):
         if contacts not in CONTACTS:
             raise ValueError(f"contacts must be one of {', '.join(CONTACTS)}, got {contacts!r}")
         if not temperature > 0:
             raise ValueError(f"the wall temperature is absolute: > 0 K, got {temperature}")
         if not conductivity >= 0:
             raise ValueError(f"the wall conductivity must be >= 0 W/(m K), got {conductivity}")
+        if int(every) != every or every < 1:
+            raise ValueError(f"every must be a whole number of DEM steps >= 1, got {every!r}")
+        self.every = int(every)
         self.sids = check_ids(sids)
         self.Tw, self.kw, self.mode = float(temperature), float(conductivity), contacts
         self.facet_ids = [int(f) for f in facet_ids]
@@ -68,6 +75,12 @@ class HeatedWall:
         self.k = np.array([b.state.k for b in bodies])
         self.states = [b.state for b in bodies]      # read and written every step
         self.C = np.array([st.mass * st.Cp for st in self.states])
+        # a sphere touches two facets at most: their exchange must not overshoot T_w
+        most = 2 * self.every * O.dt * wall_conductance(self.r, self.k, self.kw, 0.0) / self.C
+        if most.max() > 1:
+            raise ValueError(f"a heat step of {self.every} x {O.dt:.3g} s against the wall "
+                             f"overshoots its temperature (every x dt x 2 H_wall / C = "
+                             f"{most.max():.3g} > 1): exchange more often (every)")
         facets = [(f, np.array([b.state.pos + b.state.ori * u for u in b.shape.vertices]))
                   for f, b in ((f, O.bodies[f]) for f in self.facet_ids)]
         self.ref = O.bodies[facets[0][0]]
@@ -80,9 +93,9 @@ class HeatedWall:
         else:
             self.facet_id = np.array([f for f, _ in facets])
         self.heat, self.q, self.attached = 0.0, None, True
-        insert_after(runner(self.apply, "wall_apply", iterPeriod=1, initRun=True),
+        insert_after(runner(self.apply, "wall_apply", iterPeriod=self.every, initRun=True),
                      ("ThermalEngine",))
-        insert_after(runner(self.flux, "wall_flux", iterPeriod=1, initRun=True),
+        insert_after(runner(self.flux, "wall_flux", iterPeriod=self.every, initRun=True),
                      ("InteractionLoop",))
         return self
 
@@ -101,7 +114,7 @@ class HeatedWall:
 
     def flux(self):
         """After the InteractionLoop, before the heat engine: this step's
-        wall contacts and the heat each sphere gets over dt, J."""
+        wall contacts and the heat each sphere gets over every x dt, J."""
         self.x = positions(self.sids)            # this step's, for the recorder too
         i, facet, overlap = self.contacts = self._contacts()
         h = wall_conductance(self.r[i], self.k[i], self.kw, overlap)
@@ -111,7 +124,7 @@ class HeatedWall:
         self.found = (rows, H, np.maximum.reduceat(overlap, at) if len(i) else np.zeros(0))
         states = self.states
         T = np.array([states[k].temp for k in rows.tolist()])
-        q = O.dt * H * (self.Tw - T)
+        q = self.every * O.dt * H * (self.Tw - T)
         self.q = (rows.tolist(), (q / self.C[rows]).tolist(), float(q.sum()))
 
     def apply(self):
