@@ -230,3 +230,42 @@ def test_the_shell_exchange_at_the_recorders_pace_is_stable():
     with pytest.raises(scene.SceneError, match="time.sample_every = .*explicit limit"):
         scene.load(os.path.join(ROOT, "scenes", "kiln.toml"),
                    {"wall.conductivity": 1e4, "time.sample_every": n + 1})
+
+
+LIFTERS = os.path.join(ROOT, "scenes", "lifters.toml")
+
+
+def test_lifter_plates_and_the_fill_around_them():
+    """Six plates at 60 degree intervals, each in a plane through the axis,
+    from inside the shell to lifter_height from it, along the whole length;
+    the fill keeps every sphere clear of them; a scene without lifters has
+    none."""
+    import numpy as np
+    s = scene.load(LIFTERS)
+    plates = scene.lifter_plates(s)
+    R, L, h = s["drum"]["radius"], s["drum"]["length"], s["drum"]["lifter_height"]
+    assert len(plates) == 6
+    for k, p in enumerate(plates):
+        angle = np.arctan2(p[:, 1], p[:, 0])
+        assert np.allclose(np.cos(angle - 2 * np.pi * k / 6), 1.0)      # one plane
+        rho = np.hypot(p[:, 0], p[:, 1])
+        assert rho.min() == pytest.approx(R - h) and R * 0.99 < rho.max() < R
+        assert sorted(set(p[:, 2])) == [0.0, L]
+    x, r = scene.fill(s, np.random.default_rng(1))
+    assert len(x) == s["particles"]["count"] and scene.clear_of_lifters(x, r, s).all()
+    assert not scene.clear_of_lifters(plates[0][:2].mean(axis=0, keepdims=True), 0.005, s)[0]
+    assert scene.lifter_plates(scene.load(TINY)) == []
+
+
+@pytest.mark.parametrize("change, said", [
+    (lambda d: d.pop("lifters"), "drum.lifter_height without drum.lifters"),
+    (lambda d: d.pop("lifter_height"), "missing scene key drum.lifter_height"),
+    (lambda d: d.update(lifter_height=0.04), "more than half the drum radius"),
+    (lambda d: d.update(lifter_thermal="cold"), "lifter_thermal"),
+])
+def test_bad_lifters_are_refused(change, said):
+    with open(LIFTERS, "rb") as f:
+        s = tomllib.load(f)
+    change(s["drum"])
+    with pytest.raises(scene.SceneError, match=said):
+        scene.validate(s)

@@ -119,3 +119,28 @@ def test_the_heating_report_follows_the_dem(heated, tmp_path):
     rep2 = json.load(open(tmp_path / "h2.json"))
     assert rep2["series"]["extrapolated (none)"]["cost"] is None
     assert rep2["series"]["extrapolated (none)"]["reach"] == e["reach"]
+
+
+def test_lifters_conduct_as_the_scene_says(tmp_path):
+    """scenes/lifters.toml, shortened, with its shell heated, the lifters
+    held at the wall temperature or adiabatic: the DEM's sum C T grows by
+    the heat through the wall to round-off; the recorded period replays
+    YADE's T(t1) with the wall's rows; heated lifters let in more heat than
+    adiabatic ones (the same flow: the key acts from t0)."""
+    heat = {}
+    for thermal in ("wall", "adiabatic"):
+        out = tmp_path / f"{thermal}.h5"
+        yade(DRUM, str(TINY).replace("tiny.toml", "lifters.toml"), out,
+             'scene.effects=["gravity", "rotation", "rolling_resistance", "conduction", '
+             '"wall_conduction"]', "time.settle=0.1", "time.tau=0.1", "time.recorded_periods=1",
+             "time.reference_periods=0", f'drum.lifter_thermal="{thermal}"', *HEATED)
+        with h5py.File(out) as f:
+            C = f["/particles/heat_capacity"][()]
+            T0, T1 = f["/record/t0/temperature"][()], f["/record/t1/temperature"][()]
+            heat[thermal] = float(f.attrs["dem_wall_heat"])
+        assert heat[thermal] > 0
+        assert abs(C @ T1 - C @ T0 - heat[thermal]) <= 1e-12 * (C @ T1)
+        attrs = run(out, tmp_path / f"x-{thermal}.h5", Settings(periods=1, scheme="dem"),
+                    progress=False)
+        assert attrs["recorded_period_max_error"] < 1e-9
+    assert heat["wall"] > heat["adiabatic"]

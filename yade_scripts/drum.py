@@ -119,6 +119,10 @@ def build(sc):
                                        frictionAngle=math.atan(w["friction"]), label="wall"))
     facets = geom.facetCylinder((0, 0, d["length"] / 2), d["radius"], d["length"],
                                 segmentsNumber=d["segments"], wallMask=7, material=wmat)
+    # lifters: plates of two facets each, turning with the shell
+    for a, b, c, e in scenes.lifter_plates(sc):
+        facets += [utils.facet([tuple(a), tuple(b), tuple(c)], material=wmat),
+                   utils.facet([tuple(a), tuple(c), tuple(e)], material=wmat)]
     fids = O.bodies.append(facets)
     sites, radii = scenes.fill(sc, np.random.default_rng(sc["scene"]["seed"]))
     spheres = [utils.sphere(tuple(x), r, material=pmat) for x, r in zip(sites, radii.tolist())]
@@ -218,12 +222,29 @@ def until_t0(sc, sids):
         T0 = halves(positions(sids))
     wall = None
     if "wall_conduction" in effects:
-        # the shell's exchange at the recorder's pace: once every sample_every steps
-        wall = HeatedWall(sids, shell_facets(), sc["wall"]["temperature"],
-                          sc["wall"]["conductivity"], every=tm["sample_every"]).attach()
+        # the shell's exchange at the recorder's pace: once every sample_every steps;
+        # lifters held at the wall temperature, or adiabatic
+        lifters = lifter_facets(sc)
+        heated = scenes.key_value(sc, "drum.lifter_thermal") == "wall"
+        wall = HeatedWall(sids, [f for f in shell_facets() if heated or f not in lifters],
+                          sc["wall"]["temperature"], sc["wall"]["conductivity"],
+                          # contacts from positions know the shell only
+                          contacts="interactions" if lifters and heated else "positions",
+                          every=tm["sample_every"]).attach()
     if tm["perturbation"] > 0 and tm["perturb_at"] == "t0":
         perturb(sids, tm["perturbation"], sc["scene"]["seed"], tm["twin"])
     return T0, wall
+
+
+def lifter_facets(sc):
+    """Body ids of the lifters' facets: those along the drum's length (as
+    the shell's) with a corner inside the shell."""
+    shell = sc["drum"]["radius"] * math.cos(math.pi / sc["drum"]["segments"])
+    def radius(b, u):
+        v = b.state.pos + b.state.ori * u
+        return math.hypot(v[0], v[1])
+    return {f for f in shell_facets()
+            if min(radius(O.bodies[f], u) for u in O.bodies[f].shape.vertices) < 0.99 * shell}
 
 
 def inside(x, sc):

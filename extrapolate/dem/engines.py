@@ -162,8 +162,11 @@ def run_steps(phase, steps, prefix="[dem]"):
     _Phase.bar = Progress(max(1, steps), f"{prefix} {phase}:", every=0, lines=True,
                           clock=lambda: f"t = {O.time:.4f} s")
     _Phase.start = O.iter
-    if steps > 0:
-        O.run(steps, True)
+    try:
+        if steps > 0:
+            O.run(steps, True)
+    finally:
+        _Phase.bar = None          # steps run by anything else are not this phase's
     if _PAUSED:
         raise _PAUSED.pop()
 

@@ -60,6 +60,9 @@ SCHEMA = {
         "length": (float, "m", "> 0"),
         "rotation_period": (float, "s", "> 0"),
         "segments": (int, "", "[8, 10000]"),
+        "lifters": (int, "", "[0, 64]"),
+        "lifter_height": (float, "m", "> 0"),
+        "lifter_thermal": (str, "", ("wall", "adiabatic")),
     },
     "thermal": {
         "hot_temperature": (float, "K", "> 0"),
@@ -119,7 +122,8 @@ DEFAULTS = {"time.perturbation": 0.0, "time.perturb_at": "t0", "time.twin": 0,
 #: recordings and saved beds made before the key existed keep their text),
 #: with the value they stand for: read them with :func:`key_value`
 OPTIONAL = {"particles.contact_law": "hertz_mindlin", "particles.classes": None,
-            "particles.fraction_by": "volume"}
+            "particles.fraction_by": "volume", "drum.lifters": 0, "drum.lifter_height": None,
+            "drum.lifter_thermal": "wall"}
 #: a size mixture: particles.classes, a list of {radius (m), fraction}
 #: tables (fractions by particles.fraction_by, summing to 1), instead of
 #: particles.radius; at most this many classes (each is paired within
@@ -243,6 +247,7 @@ def validate(scene):
                                  + (f" {unit}" if unit else "") + " is out of range: it must "
                                  f"be {_allowed_text(ok, unit)}")
     _check_classes(scene["particles"])
+    _check_lifters(scene)
     effects = scene["scene"]["effects"]
     for e in effects:
         if e not in EFFECTS:
@@ -304,6 +309,53 @@ def _check_classes(p):
         if n < 1:
             raise SceneError(f"particles.classes: the class of radius {r} m gets no particle of "
                              f"{p['count']} ({p.get('fraction_by', 'volume')} fractions)")
+
+
+def _check_lifters(scene):
+    """drum.lifters N >= 1 needs drum.lifter_height, at most half the drum's
+    radius; lifter keys without lifters are refused."""
+    d = scene["drum"]
+    if not d.get("lifters", 0):
+        extra = [k for k in ("lifter_height", "lifter_thermal") if k in d]
+        if extra:
+            raise SceneError(f"drum.{extra[0]} without drum.lifters >= 1")
+        return
+    if "lifter_height" not in d:
+        raise SceneError("missing scene key drum.lifter_height (m), needed by drum.lifters")
+    if d["lifter_height"] > 0.5 * d["radius"]:
+        raise SceneError(f"drum.lifter_height = {d['lifter_height']} m is more than half the "
+                         f"drum radius {d['radius']} m")
+
+
+def lifter_plates(scene):
+    """[(4, 3) m]: each lifter's corners, a flat plate in a plane through
+    the axis (zero thickness: two facets), from inside the shell (its
+    facets' mid-radius) to drum.lifter_height from the shell, along the whole
+    length; lifter k at the angle 2 pi k / drum.lifters."""
+    d = scene["drum"]
+    n = d.get("lifters", 0)
+    outer = d["radius"] * math.cos(math.pi / d["segments"])
+    inner = d["radius"] - d.get("lifter_height") if n else outer
+    plates = []
+    for k in range(n):
+        c, s = math.cos(2 * math.pi * k / n), math.sin(2 * math.pi * k / n)
+        plates.append(np.array([[outer * c, outer * s, 0.0], [inner * c, inner * s, 0.0],
+                                [inner * c, inner * s, d["length"]],
+                                [outer * c, outer * s, d["length"]]]))
+    return plates
+
+
+def clear_of_lifters(x, r, scene):
+    """(N,) bool: spheres (centres x (N, 3) m, radii r m) farther than a
+    tenth of their radius beyond touching from every lifter plate."""
+    ok = np.ones(len(x), bool)
+    for p in lifter_plates(scene):
+        a, b = p[0, :2], p[1, :2]                   # the plate in the cross-section
+        ab = b - a
+        t = np.clip((x[:, :2] - a) @ ab / (ab @ ab), 0, 1)
+        d = np.linalg.norm(x[:, :2] - (a + t[:, None] * ab), axis=1)
+        ok &= d > 1.1 * np.broadcast_to(r, len(x))
+    return ok
 
 
 def size_classes(scene):
@@ -394,7 +446,10 @@ def fill(scene, rng):
     classes = size_classes(scene)
     if len(classes) == 1:
         r, n = classes[0]
-        sites = lattice_sites(scene)[:n]
+        sites = lattice_sites(scene)
+        if scene["drum"].get("lifters", 0):
+            sites = sites[clear_of_lifters(sites, r, scene)]
+        sites = sites[:n]
         return sites + rng.uniform(-0.02, 0.02, sites.shape) * r, np.full(n, r)
     radii = np.sort(np.repeat([r for r, _ in classes], [n for _, n in classes]))[::-1]
     R, L = scene["drum"]["radius"] - _facet_sag(scene), scene["drum"]["length"]
@@ -410,7 +465,8 @@ def fill(scene, rng):
             c = np.column_stack([rho * np.cos(phi), rho * np.sin(phi),
                                  rng.uniform(1.1 * r, L - 1.1 * r, FILL_BATCH)])
             d = np.linalg.norm(c[:, None, :] - x[None, :k], axis=2)
-            ok = np.flatnonzero(np.all(d >= radii[:k] + r + gap, axis=1))
+            ok = np.flatnonzero(np.all(d >= radii[:k] + r + gap, axis=1)
+                                & clear_of_lifters(c, r, scene))
             if len(ok):
                 x[k] = c[ok[0]]
                 break
@@ -454,9 +510,12 @@ def _check_fill(scene, derived):
     if 2 * r * FILL_SPACING > L - 2 * r:
         raise SceneError(f"particles of radius {r} m do not fit a drum {L} m long")
     mixture = len(size_classes(scene)) > 1
-    if not mixture and len(lattice_sites(scene)) < n:
+    sites = lattice_sites(scene)
+    if scene["drum"].get("lifters", 0):
+        sites = sites[clear_of_lifters(sites, r, scene)]
+    if not mixture and len(sites) < n:
         raise SceneError(f"the fill does not fit the drum: {n} particles of radius {r} m, "
-                         f"room for {len(lattice_sites(scene))} in the initial lattice of a "
+                         f"room for {len(sites)} in the initial lattice of a "
                          f"drum of radius {R} m and length {L} m")
     if derived["fill_fraction"] > 0.9:
         raise SceneError(f"the settled bed would fill {derived['fill_fraction']:.0%} of the drum "
@@ -561,7 +620,8 @@ AFTER_T0 = ("tau", "recorded_periods", "reference_periods", "sample_every", "pos
 
 
 #: what else acts from t0 only: the initial temperatures and the heated shell
-FROM_T0 = {"thermal": ("initial",), "wall": ("temperature", "conductivity")}
+FROM_T0 = {"thermal": ("initial",), "wall": ("temperature", "conductivity"),
+           "drum": ("lifter_thermal",)}
 
 
 def bed_key(sc):
