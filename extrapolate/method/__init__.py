@@ -1,10 +1,10 @@
-"""The method: from a recording to temperatures, period after period.
+"""The method: from a recording to temperatures, period after period, on arrays.
 
 pairing (the bijection f_ext between a period's end and a start), collisions
-(the recorded contacts as a table of collisions), table_store (a table's
-columns on disk), replay (the schemes that integrate conduction through a
-table), chain (which recorded period follows which), motion (positions
-carried by the pairing), conductance (the contact laws), thermal_case (a
-new initial field or material on the same recording), extrapolation (the
-settings, the period kernel and `run`, which writes the extrapolation file).
+(the recorded contacts as a table of collisions), replay (the schemes that
+integrate conduction through a table), chain (which recorded period follows
+which), motion (positions carried by the pairing), conductance (the contact
+laws), thermal_case (a new initial field or material on the same
+recording), extrapolation (the settings, the period kernel, the replay of
+the recorded periods and `run`, which writes the extrapolation file).
 """
