@@ -64,7 +64,7 @@ def report(recording, extrapolations, twins=(), periods=100):
     rec = read_recording(recording, rows=False)
     if rec.wall_temperature is None:
         raise FileError(f"{recording}: no wall temperature (a scene without "
-                           "wall_conduction): nothing heats the bed")
+                        "wall_conduction): nothing heats the bed")
     start = float(rec.T0 @ rec.heat_capacity / rec.heat_capacity.sum())
     t_pre, T_pre = _prefix(rec)
     out = {"recording": str(recording), "wall_temperature": rec.wall_temperature,

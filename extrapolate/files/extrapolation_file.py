@@ -51,20 +51,20 @@ def check_extrapolation(f, path, made_from=None, own_case=True):
     complete = f.attrs.get("complete")
     if not (isinstance(complete, (bool, np.bool_)) and complete):
         raise FileError(f"{path}: the extrapolation is incomplete (its run stopped before "
-                           "the end): nothing to compare or export")
+                        "the end): nothing to compare or export")
     case = str(f.attrs.get("thermal_case", "{}"))
     if own_case and case not in ("", "{}"):
         raise FileError(f"{path}: extrapolated for another thermal case than the "
-                           f"recording's DEM ({case}): the DEM's reference is not its reference")
+                        f"recording's DEM ({case}): the DEM's reference is not its reference")
     if made_from is not None:
         theirs = f.attrs.get("recording_id")
         if theirs is None:
             raise FileError(f"{path}: no recording_id (written by an older version): "
-                               "run `extrapolate run` again")
+                            "run `extrapolate run` again")
         if str(theirs) != made_from.identity:
             raise FileError(f"{path}: made from another recording ({f.attrs.get('recording')}"
-                               f", id {theirs}), not from {made_from.path} (id "
-                               f"{made_from.identity})")
+                            f", id {theirs}), not from {made_from.path} (id "
+                            f"{made_from.identity})")
 
 
 class ExtrapolationWriter:

@@ -35,25 +35,25 @@ def load_series(path, made_from=None, twin_of=None):
         group = "periods" if "periods" in f else "reference" if "reference" in f else None
         if group is None:
             raise FileError(f"{path}: neither /periods (an extrapolation) nor /reference "
-                               "(a recording with reference periods)")
+                            "(a recording with reference periods)")
         if twin_of is not None:
             _check_twin(f, path, twin_of)
         if made_from is not None and group != "periods":
             raise FileError(f"{path}: a recording of a DEM, not an extrapolation (no "
-                               "/periods): give the file `extrapolate run` wrote")
+                            "/periods): give the file `extrapolate run` wrote")
         if group == "periods":
             check_extrapolation(f, path, made_from)
         if "temperature" not in f[group]:
             raise FileError(f"{path}: /{group} has no temperatures (a scene without "
-                               "conduction): nothing to compare")
+                            "conduction): nothing to compare")
         time = f[group]["time"][:]
         # a recording's boundary counts once its time is written (the last)
         T = f[group]["temperature"][:len(time)]
         if not np.all(T > 0):           # NaN fails too
             k = np.unravel_index(int(np.flatnonzero(~(T > 0))[0]), T.shape)
             raise FileError(f"{path}: /{group}/temperature: temperatures are absolute, "
-                               f"finite and > 0 K; got {T[k]} at boundary {k[0]}, "
-                               f"particle {k[1]}")
+                            f"finite and > 0 K; got {T[k]} at boundary {k[0]}, "
+                            f"particle {k[1]}")
         radius = f["particles/radius"][:] if "particles/radius" in f else None
         return Series(str(path), time, T, f[group]["position"][:len(time)], radius)
 
@@ -77,17 +77,17 @@ def _check_twin(f, path, rec):
     TWIN_KEYS of [time] differs)."""
     if "periods" in f:
         raise FileError(f"{path}: an extrapolation, not a twin DEM (a twin is a recording "
-                           "of the same scene, perturbed)")
+                        "of the same scene, perturbed)")
     if str(f.attrs.get("recording_id")) == rec.identity:
         raise FileError(f"{path}: the recording {rec.path} itself (the same recording_id), "
-                           "not a twin: a twin is another DEM run")
+                        "not a twin: a twin is another DEM run")
     _check_same_system(f, path, rec)
     ours, theirs = (_scene_keys(text) for text in (rec.scene, str(f.attrs.get("scene", ""))))
     if ours and theirs and ours != theirs:
         key = next(k for k in sorted(set(ours) | set(theirs)) if ours.get(k) != theirs.get(k))
         raise FileError(f"{path}: the recording of another scene than {rec.path} ({key} = "
-                           f"{theirs.get(key)!r}, not {ours.get(key)!r}): a twin is the same "
-                           "scene, perturbed")
+                        f"{theirs.get(key)!r}, not {ours.get(key)!r}): a twin is the same "
+                        "scene, perturbed")
 
 
 def _check_same_system(f, path, rec):
@@ -96,7 +96,7 @@ def _check_same_system(f, path, rec):
     its recording whether or not either names its scene."""
     def differs(what, theirs, ours):
         raise FileError(f"{path}: not a twin of {rec.path}: its {what} is {theirs}, not "
-                           f"{ours} (a twin is the same system, perturbed)")
+                        f"{ours} (a twin is the same system, perturbed)")
     n = f["particles/radius"].shape[0] if "particles/radius" in f else None
     if n != rec.n:
         differs("particle count", n, rec.n)

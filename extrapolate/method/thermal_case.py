@@ -64,10 +64,11 @@ def _parse(spec):
     kind, _, rest = spec.partition(":")
     axis, _, count = rest.partition(":")
     if kind not in ("halves", "layers") or axis not in AXES or (count and kind == "halves"):
-        raise SettingError("initial", f"{{setting}} {spec!r}: expected halves:AXIS, layers:AXIS[:COUNT] "
-                         "(AXIS x, y or z) or a .npy file of temperatures")
+        raise SettingError("initial", f"{{setting}} {spec!r}: expected halves:AXIS, "
+                           "layers:AXIS[:COUNT] (AXIS x, y or z) or a .npy file of temperatures")
     if count and not (count.isdigit() and int(count) >= 2):
-        raise SettingError("initial", f"{{setting}} {spec!r}: the count of layers must be a whole number >= 2")
+        raise SettingError("initial", f"{{setting}} {spec!r}: the count of layers must be a "
+                           "whole number >= 2")
     return kind, AXES[axis], int(count) if count else LAYERS
 
 
@@ -103,12 +104,12 @@ def initial_field(spec, x0, hot, cold):
         except (OSError, ValueError) as e:
             raise SettingError("initial", f"{{setting}} {spec}: cannot be read ({e})") from None
         if T.shape != (n,) or T.dtype.kind not in "iuf" or not np.all(np.isfinite(T)):
-            raise SettingError("initial", f"{{setting}} {spec}: expected {n} finite temperatures (K), got "
-                             f"shape {T.shape}, dtype {T.dtype}")
+            raise SettingError("initial", f"{{setting}} {spec}: expected {n} finite "
+                               f"temperatures (K), got shape {T.shape}, dtype {T.dtype}")
         if np.any(T <= 0):
             k = int(np.flatnonzero(T <= 0)[0])
-            raise SettingError("initial", f"{{setting}} {spec}: temperatures are absolute, > 0 K; got {T[k]} "
-                             f"at index {k}")
+            raise SettingError("initial", f"{{setting}} {spec}: temperatures are absolute, "
+                               f"> 0 K; got {T[k]} at index {k}")
         return T.astype(np.float64)
     c = x0[:, axis]
     if kind == "halves":
