@@ -208,11 +208,48 @@ def _num(v):
     return float("nan") if v is None else float(v)
 
 
-def build_chains(recording, group, modes, seed=0):
-    """{(mode, tables): (Chain, seconds to build it)} for the recording's
+class Studied(NamedTuple):
+    """A recording as a study uses it, read once: the Recording, its
+    reference boundaries (the full DEM), its twins' ({label: Series}), its
+    period in rotations and the DEM's seconds (:func:`timing.dem_seconds`)."""
+    path: str
+    rec: object
+    ref: Series
+    others: dict
+    tau_rotations: float
+    dem_seconds: tuple
+
+
+def load_studied(path, twins=()):
+    """The recording at `path` and its twins, read and checked once: the
+    recording complete, thermal, with reference periods to compare with;
+    each twin another run with the recording's reference boundaries."""
+    rec = read_recording(path)
+    why = ("it is incomplete (the run stopped before t1)" if not rec.complete else
+           "it has no temperatures (a scene without conduction)" if not rec.thermal else None)
+    if why is None and (rec.reference_time is None or len(rec.reference_time) < 2):
+        why = ("it has no reference period of full DEM after t1 (record it with "
+               "time.reference_periods >= 1)")
+    if why:
+        raise RecordingError(f"{path}: cannot be studied: {why}")
+    t = rec.reference_time
+    for p in twins:
+        tt = check_twin(p, rec)
+        if len(tt) != len(t) or not np.allclose(tt, t, rtol=0, atol=1e-9):
+            raise RecordingError(f"{p}: its reference boundaries are not those of {path} "
+                                 "(a twin for the study is the same scene perturbed at t1, "
+                                 "time.perturb_at = \"t1\", with as many reference periods)")
+    others = {lab: load_series(p, twin_of=rec)
+              for lab, p in zip(twin_labels(len(twins)) if twins else [], twins)}
+    return Studied(str(path), rec, load_series(path), others,
+                   float(root_attributes(path).get("tau_rotations", np.nan)),   # drum.py's
+                   timing.dem_seconds(path))
+
+
+def build_chains(rec, group, modes, seed=0):
+    """{(mode, tables): (Chain, seconds to build it)} for the Recording's
     reference horizon at pairing periods of `group` recorded periods: the
     pairings a study's points share, made once."""
-    rec = read_recording(recording, rows=False)
     count = (len(rec.reference_time) - 1) // group
     out = {}
     for mode, tables in modes:
@@ -222,9 +259,9 @@ def build_chains(recording, group, modes, seed=0):
     return out
 
 
-def measure_table(recording, table, members, chain_of, twins=(), cells=40, seed=0,
-                  workdir=None):
-    """The points `members` that share the tables `table` = (group, key):
+def measure_table(studied, table, members, chain_of, cells=40, seed=0, workdir=None):
+    """The points `members` that share the tables `table` = (group, key) of
+    the recording `studied` (:func:`load_studied`):
     the tables of every span of `group` recorded periods are built once
     (their seconds and peak memory are every member's that uses them),
     then each chain and scheme extrapolates the recording over its
@@ -235,13 +272,11 @@ def measure_table(recording, table, members, chain_of, twins=(), cells=40, seed=
     tables): (Chain, its seconds)} (:func:`build_chains`).  Returns one row (FIELDS)
     per member."""
     group, (n, max_slots) = table
-    rec = read_recording(recording)
-    ref = load_series(recording)
+    recording, rec, ref, others = studied.path, studied.rec, studied.ref, studied.others
     count = (len(ref.time) - 1) // group
-    labels = twin_labels(len(twins)) if twins else []
-    others = {lab: load_series(p, twin_of=rec) for lab, p in zip(labels, twins)}
-    rotations = group * float(root_attributes(recording).get("tau_rotations", np.nan))
-    until_t0, record_s, plain_s, R = timing.dem_seconds(recording)
+    labels = list(others)
+    rotations = group * studied.tau_rotations
+    until_t0, record_s, plain_s, R = studied.dem_seconds
     recorded_s = record_s / R
     spans = chains.spans(R, group, "random")
     tau = group * rec.tau
@@ -301,34 +336,6 @@ def _measure(args):
     return measure_table(*args)
 
 
-def _studied(path):
-    """(DEM steps between samples, recorded periods R) of a recording the
-    study can use: complete, thermal, with reference periods to compare
-    with."""
-    rec = read_recording(path, rows=False)
-    why = ("it is incomplete (the run stopped before t1)" if not rec.complete else
-           "it has no temperatures (a scene without conduction)" if not rec.thermal else None)
-    if why is None and (rec.reference_time is None or len(rec.reference_time) < 2):
-        why = ("it has no reference period of full DEM after t1 (record it with "
-               "time.reference_periods >= 1)")
-    if why:
-        raise RecordingError(f"{path}: cannot be studied: {why}")
-    return rec.sample_every, rec.recorded_periods
-
-
-def _check_twins(recording, twins):
-    """Twins must be other runs with the recording's reference boundaries
-    (perturbed at t1)."""
-    rec = read_recording(recording, rows=False)
-    t = rec.reference_time
-    for p in twins:
-        tt = check_twin(p, rec)
-        if len(tt) != len(t) or not np.allclose(tt, t, rtol=0, atol=1e-9):
-            raise RecordingError(f"{p}: its reference boundaries are not those of {recording} "
-                                 "(a twin for the study is the same scene perturbed at t1, "
-                                 "time.perturb_at = \"t1\", with as many reference periods)")
-
-
 def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, progress=print,
           twins=()):
     """Every point of `grid` for every recording; the rows, also written
@@ -343,12 +350,13 @@ def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, pro
     if csv_path is not None:
         refuse_overwrite([*recordings, *twins], [csv_path])
     jobs = []
-    for rec in recordings:
-        sample_every, R = _studied(rec)
-        _check_twins(rec, twins)
+    for path in recordings:
+        studied = load_studied(path, twins)
+        rec = studied.rec
+        sample_every, R = rec.sample_every, rec.recorded_periods
         chosen = points(grid, R)
         if not chosen:
-            raise ValueError(f"{rec}: holds {R} recorded period{'s' * (R > 1)}: no pairing "
+            raise ValueError(f"{path}: holds {R} recorded period{'s' * (R > 1)}: no pairing "
                              f"period of {', '.join(map(str, grid.get('group', (1,))))} recorded "
                              "periods fits it (choose fewer)")
         tables = by_table(chosen, sample_every)
@@ -356,7 +364,7 @@ def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, pro
             modes = sorted({(p.chain, p.tables) for (group, _), members in tables if group == g
                             for p in members}, key=str)
             chain_of = build_chains(rec, g, modes, seed)
-            jobs += [(rec, table, members, chain_of, twins, cells, seed)
+            jobs += [(studied, table, members, chain_of, cells, seed)
                      for table, members in tables if table[0] == g]
     total = sum(len(j[2]) for j in jobs)
     rows = []
