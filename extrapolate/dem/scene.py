@@ -13,6 +13,7 @@ import math
 import tomllib
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..method.conductance import LAWS, conductance, wall_conductance
 
@@ -454,7 +455,10 @@ def fill(scene, rng):
     radii = np.sort(np.repeat([r for r, _ in classes], [n for _, n in classes]))[::-1]
     R, L = scene["drum"]["radius"] - _facet_sag(scene), scene["drum"]["length"]
     x = np.empty((len(radii), 3))
+    tree, m = None, 0       # the first m placed in a k-d tree, the rest checked one by one
     for k, r in enumerate(radii.tolist()):
+        if k - m > max(64, m):
+            tree, m = cKDTree(x[:k]), k
         gap, rho_max = 0.1 * r, R - 1.1 * r
         if rho_max <= 0 or L - 2.2 * r <= 0:
             raise SceneError(f"particles of radius {r} m do not fit a drum of radius "
@@ -464,12 +468,17 @@ def fill(scene, rng):
             phi = rng.uniform(0, 2 * np.pi, FILL_BATCH)
             c = np.column_stack([rho * np.cos(phi), rho * np.sin(phi),
                                  rng.uniform(1.1 * r, L - 1.1 * r, FILL_BATCH)])
-            d = np.linalg.norm(c[:, None, :] - x[None, :k], axis=2)
-            ok = np.flatnonzero(np.all(d >= radii[:k] + r + gap, axis=1)
-                                & clear_of_lifters(c, r, scene))
-            if len(ok):
-                x[k] = c[ok[0]]
-                break
+            # within reach: every placed sphere that could be too close
+            near = (tree.query_ball_point(c, radii[0] + r + gap + 1e-9 * R) if tree is not None
+                    else [[]] * len(c))
+            for i in np.flatnonzero(clear_of_lifters(c, r, scene)).tolist():
+                j = np.concatenate([np.asarray(near[i], np.int64), np.arange(m, k)])
+                if np.all(np.linalg.norm(c[i] - x[j], axis=1) >= radii[j] + r + gap):
+                    x[k] = c[i]
+                    break
+            else:
+                continue
+            break
         else:
             raise SceneError(f"the fill does not fit the drum: {k} of {len(radii)} particles "
                              f"placed, none more of radius {r} m in {FILL_TRIES} tries (a "
