@@ -21,7 +21,7 @@ def _attrs(path, names):
     missing = [n for n in names if n not in a]
     if missing:
         raise NoTiming(f"{path}: no timing attribute {', '.join(missing)} "
-                         "(written by this project's YADE script and `extrapolate run`)")
+                       "(written by this project's YADE script and `extrapolate run`)")
     return {n: np.asarray(a[n]) for n in names}
 
 

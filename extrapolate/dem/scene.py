@@ -410,9 +410,7 @@ def _derive(scene):
     if len(classes) == 1:
         mass = _mass(p, p["radius"])
         out.update(particle_mass=mass,                       # kg
-                   heat_capacity=mass * p["specific_heat"],  # J/K
-                   fill_fraction=p["count"] * (4 / 3 * math.pi * p["radius"] ** 3) / 0.6
-                   / (math.pi * d["radius"] ** 2 * d["length"]))
+                   heat_capacity=mass * p["specific_heat"])  # J/K
     else:
         out["classes"] = [{"radius": r, "count": n,          # m, particles
                            "heat_capacity": _mass(p, r) * p["specific_heat"]}   # J/K
@@ -447,10 +445,7 @@ def fill(scene, rng):
     classes = size_classes(scene)
     if len(classes) == 1:
         r, n = classes[0]
-        sites = lattice_sites(scene)
-        if scene["drum"].get("lifters", 0):
-            sites = sites[clear_of_lifters(sites, r, scene)]
-        sites = sites[:n]
+        sites = free_sites(scene)[:n]
         return sites + rng.uniform(-0.02, 0.02, sites.shape) * r, np.full(n, r)
     radii = np.sort(np.repeat([r for r, _ in classes], [n for _, n in classes]))[::-1]
     R, L = scene["drum"]["radius"] - _facet_sag(scene), scene["drum"]["length"]
@@ -486,6 +481,14 @@ def fill(scene, rng):
     return x, radii
 
 
+def free_sites(scene):
+    """:func:`lattice_sites` clear of the lifters, lowest first."""
+    sites = lattice_sites(scene)
+    if scene["drum"].get("lifters", 0):
+        sites = sites[clear_of_lifters(sites, radius_range(scene)[1], scene)]
+    return sites
+
+
 def _facet_sag(scene):
     """How far the polygonal drum wall comes inside the ideal circle, m."""
     return scene["drum"]["radius"] * (1 - math.cos(math.pi / scene["drum"]["segments"]))
@@ -519,9 +522,7 @@ def _check_fill(scene, derived):
     if 2 * r * FILL_SPACING > L - 2 * r:
         raise SceneError(f"particles of radius {r} m do not fit a drum {L} m long")
     mixture = len(size_classes(scene)) > 1
-    sites = lattice_sites(scene)
-    if scene["drum"].get("lifters", 0):
-        sites = sites[clear_of_lifters(sites, r, scene)]
+    sites = free_sites(scene)
     if not mixture and len(sites) < n:
         raise SceneError(f"the fill does not fit the drum: {n} particles of radius {r} m, "
                          f"room for {len(sites)} in the initial lattice of a "
