@@ -11,7 +11,7 @@ import numpy as np
 
 from .analysis import compare, heating, study, sweep, trust
 from .errors import SettingError
-from .files import outputs, vtk
+from .files import outputs, parts, vtk
 from .files.recording import RecordingError
 from .method import chain as chains
 from .method.conductance import LAWS
@@ -268,6 +268,17 @@ def parser():
     _scheme_option(ck, D.scheme)
     ck.add_argument("--json", action="store_true", help="print the result as JSON")
 
+    mg = sub.add_parser("merge", help="merge the parts of a recording made on YADE's MPI",
+                        description="Merge OUT.part-0.h5 (rank 0's head) and OUT.part-k.h5 "
+                                    "(each worker's contacts and positions, "
+                                    "yade_scripts/drum_mpi.py) into the recording OUT.h5, "
+                                    "streamed: CHUNK contact samples at a time. The parts "
+                                    "are removed once it is complete, unless --keep-parts.")
+    mg.add_argument("recording", help="the recording to write, OUT.h5 (its parts beside it)")
+    mg.add_argument("--chunk", type=int, default=64, metavar="CHUNK",
+                    help="contact samples merged at a time (default: %(default)s)")
+    mg.add_argument("--keep-parts", action="store_true", help="leave the parts on disk")
+
     v = sub.add_parser("vtk", help="ParaView files of every period boundary",
                        description="Write one .vtp per period boundary (positions in m, "
                                    "temperature in K, radius in m) and a .pvd time series.")
@@ -364,6 +375,11 @@ def _command(args):
                               for k, v in out.items()}, indent=1))
         else:
             print(out["verdict"])
+        return 0
+    if args.command == "merge":
+        if args.chunk < 1:
+            raise ValueError(f"--chunk must be >= 1 sample, got {args.chunk}")
+        print(f"wrote {parts.merge(args.recording, args.chunk, not args.keep_parts)} (complete)")
         return 0
     if args.command == "vtk":
         name = args.name or os.path.splitext(os.path.basename(args.file))[0]

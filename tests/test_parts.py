@@ -1,0 +1,139 @@
+"""A recording made in parts (one per MPI rank) and their streamed merge:
+exactly the recording of the whole bed, whatever the chunk sizes; bad parts
+refused by name.  No YADE: the workers are simulated on a moving bed."""
+import h5py
+import numpy as np
+import pytest
+
+from extrapolate.dem.contacts import ContactFinder
+from extrapolate.dem.decomposition import owned, slabs
+from extrapolate.files import parts
+from extrapolate.files.recording import RecordingError, RecordingWriter, read_recording
+from extrapolate.files.synthetic import drum_bed
+from extrapolate.method.conductance import conductance
+
+DT, EVERY, R = 1e-4, 2, 2
+STEPS = 12                              # samples of one period
+
+
+def trajectory(n=300, samples=2 * STEPS + 1, rng=0):
+    """(samples, n, 3) m: a bed whose spheres (radius 5 mm, 5.5 mm apart at
+    closest) jiggle by 0.2 mm a sample, and their radii (m)."""
+    rng = np.random.default_rng(rng)
+    x, _ = drum_bed(n, rng=rng)
+    steps = rng.normal(scale=2e-4, size=(samples, n, 3))
+    steps[0] = 0
+    return x + np.cumsum(steps, axis=0), rng.uniform(0.0045, 0.0055, n)
+
+
+def whole_recording(path, X, r, k, cp):
+    """The recording a single process writes of trajectory X (reference)."""
+    n, S = X.shape[1], R * STEPS
+    particles = {"radius": r, "mass": 2500 * 4 / 3 * np.pi * r**3,
+                 "heat_capacity": 840 * 2500 * 4 / 3 * np.pi * r**3, "conductivity": k,
+                 "body_id": np.arange(n), "material": np.zeros(n, np.int32)}
+    attrs = {"dt": DT, "t0": 0.0, "t1": S * EVERY * DT, "recorded_periods": R,
+             "sample_every": EVERY}
+    T0 = np.where(X[0, :, 0] < np.median(X[0, :, 0]), 30.0, 10.0)
+    w = RecordingWriter(path, particles, attrs, X[0], T0, dem_temperatures=False)
+    find = ContactFinder(r)
+    for s in range(S):
+        i, j, o = find(X[s])
+        w.add_samples([s * EVERY * DT], np.full(len(i), s), i, j,
+                      conductance(r[i], r[j], k[i], k[j], o, "yade"), o)
+        w.add_position(s * EVERY * DT, X[s])
+        if s and s % STEPS == 0:
+            w.add_boundary(s * EVERY * DT, X[s])
+    w.set_t1(X[S])
+    w.close(complete=True)
+    return particles, attrs, T0
+
+
+def write_parts(out, X, r, particles, attrs, T0, workers):
+    """The head and the workers' parts, each worker finding the contacts of
+    its spheres and of the others' within reach (as mpy's mirror bodies),
+    and keeping those it owns."""
+    sub = slabs(X[0], workers)
+    parts.write_head(out, workers + 1, particles, attrs, X[0], T0, "yade")
+    reach = 2 * r.max() + 1e-3
+    for rank in range(1, workers + 1):
+        local = np.flatnonzero(sub == rank)
+        w = parts.PartWriter(out, rank, workers + 1, local)
+        for s in range(R * STEPS):
+            d = np.linalg.norm(X[s][:, None, :] - X[s][None, local, :], axis=2).min(axis=1)
+            seen = np.flatnonzero(d < reach)              # its own and its neighbours
+            i, j, o = ContactFinder(r[seen])(X[s][seen])
+            a, b = seen[i], seen[j]
+            m = owned(sub, a, b, rank)
+            w.add_samples([s * EVERY * DT], np.full(m.sum(), s), a[m], b[m], o[m])
+            w.add_position("positions", s * EVERY * DT, X[s][local])
+            if s and s % STEPS == 0:
+                w.add_position("boundaries", s * EVERY * DT, X[s][local])
+        w.set_t1(X[R * STEPS][local])
+        w.close(True)
+
+
+@pytest.fixture(scope="module")
+def bed():
+    X, r = trajectory()
+    return X, r, np.full(len(r), 20.0), 840.0
+
+
+@pytest.mark.parametrize("workers, chunk, rows", [(3, 5, 7), (2, 64, 1 << 20), (5, 1, 1)])
+def test_merged_parts_are_the_recording_of_the_whole_bed(tmp_path, bed, monkeypatch,
+                                                         workers, chunk, rows):
+    X, r, k, cp = bed
+    ref = tmp_path / "whole.h5"
+    particles, attrs, T0 = whole_recording(ref, X, r, k, cp)
+    out = str(tmp_path / "rec.h5")
+    write_parts(out, X, r, particles, attrs, T0, workers)
+    # contacts across slabs exist, so the owner rule is exercised
+    sub = slabs(X[0], workers)
+    i, j, _ = ContactFinder(r)(X[0])
+    assert (sub[i] != sub[j]).sum() > 10
+    monkeypatch.setattr(parts, "ROWS", rows)
+    assert parts.merge(out, chunk_samples=chunk) == out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rec.h5", "whole.h5"]  # parts gone
+    with h5py.File(ref) as f, h5py.File(out) as g:
+        for name in ("record/contacts/sample", "record/contacts/i", "record/contacts/j",
+                     "record/contacts/conductance", "record/contacts/overlap",
+                     "record/sample_time", "record/positions/position", "record/positions/time",
+                     "record/boundaries/position", "record/boundaries/time",
+                     "record/t0/position", "record/t1/position", "record/t0/temperature",
+                     "particles/radius", "particles/heat_capacity"):
+            np.testing.assert_array_equal(f[name][:], g[name][:], err_msg=name)
+        assert g.attrs["conductance_law"] == "yade" and g.attrs["complete"]
+    rec = read_recording(out)
+    assert rec.complete and rec.T1 is None and rec.n_contact_rows > 1000
+
+
+def test_bad_parts_are_refused_by_name_and_nothing_is_written(tmp_path, bed):
+    X, r, k, cp = bed
+    particles, attrs, T0 = whole_recording(tmp_path / "whole.h5", X, r, k, cp)
+    out = str(tmp_path / "rec.h5")
+    write_parts(out, X, r, particles, attrs, T0, 3)
+    part2 = parts.part_name(out, 2)
+    with h5py.File(part2, "r+") as f:
+        f.attrs["complete"] = False                     # its rank's run died
+    with pytest.raises(RecordingError, match=r"rec\.part-2\.h5: incomplete part"):
+        parts.merge(out)
+    with h5py.File(part2, "r+") as f:
+        f.attrs["complete"] = True
+        f["local"][0] = f["local"][1]                   # a particle twice, one missing
+    with pytest.raises(RecordingError, match="not each of the 300 particles once"):
+        parts.merge(out)
+    import os
+    os.remove(part2)
+    with pytest.raises(RecordingError, match=r"parts \[0, 1, 3\] on disk"):
+        parts.merge(out)
+    assert not os.path.exists(out) and not os.path.exists(str(tmp_path / "rec.partial.h5"))
+
+
+def test_slabs_hold_as_many_spheres_each_in_order_along_the_axis():
+    x = np.random.default_rng(1).uniform(size=(1003, 3))
+    sub = slabs(x, 4)
+    assert sorted(np.bincount(sub)[1:]) == [250, 251, 251, 251]
+    z = [x[sub == s, 2] for s in range(1, 5)]
+    assert all(a.max() <= b.min() for a, b in zip(z, z[1:]))
+    with pytest.raises(ValueError, match="workers"):
+        slabs(x, 0)
