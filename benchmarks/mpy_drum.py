@@ -18,6 +18,11 @@ m) after the run, and the wall-clock seconds per timed step.
 mpy's default (`ERASE_REMOTE = True`) erases from each worker the master's
 bodies that were not near its subdomain at the last parallel collision
 detection; --keep-remote sets it False (every worker keeps every facet).
+In either case the shell does not turn in the workers (they move their own
+bodies only, and receive no states from the master): their spheres meet a
+24-gon standing still whose surface moves.  `extrapolate.dem.subdomains`
+(the MPI recorder) moves the master's bodies in each worker; this script,
+kept as it was measured, does not (docs/results.md).
 """
 import json
 import math

@@ -11,17 +11,21 @@ rest of the package stays importable without it):
   contacts (from positions, or from YADE's interactions for any contact
   law) and the reference periods after them into the data contract's file
   (docs/data-contract.md), crash-safely;
+- :class:`SubdomainRecorder`: the same recording, mechanics only, on
+  YADE's MPI (a part per rank, merged at t1; ``yade_scripts/drum_mpi.py``);
 - :class:`HeatedWall`: heat exchanged with a set of facets held at T_w;
 - :func:`save_bed`, :func:`load_bed`: a spun-up bed that several runs
   share; :func:`perturb`: a twin's displacement.
 
 Pure-numpy helpers that need no YADE: :mod:`.contacts` (sphere-sphere
-contacts from positions), :mod:`.wall_contacts` (sphere-shell contacts) and
+contacts from positions), :mod:`.wall_contacts` (sphere-shell contacts),
+:mod:`.decomposition` (the MPI slabs, and which rank writes a contact) and
 :mod:`.scene` (the TOML scenes of ``yade_scripts/drum.py``).  Units: SI.
 """
 
 #: public name -> the submodule that defines it
 _WHERE = {"Recorder": "recorder", "RecorderMismatch": "recorder",
+          "SubdomainRecorder": "subdomains",
           "HeatedWall": "walls", "shell_facets": "walls",
           "heat_engines": "engines", "start_heat": "engines", "thermal_state": "engines",
           "engine_settings": "engines", "run_steps": "engines", "insert_after": "engines",

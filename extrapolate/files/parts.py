@@ -238,7 +238,9 @@ def merge(out, chunk_samples=64, remove_parts=True):
             writer.f.close()
             os.remove(partial_name(out))
             raise
-        writer.close(complete=True)
+        # the recorded periods' wall clock: the slowest worker's
+        writer.close(complete=True, seconds_record=max(
+            float(f.attrs.get("seconds_record", np.nan)) for f in workers))
     finally:
         for f in files:
             f.close()
