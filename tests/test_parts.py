@@ -137,3 +137,16 @@ def test_slabs_hold_as_many_spheres_each_in_order_along_the_axis():
     assert all(a.max() <= b.min() for a, b in zip(z, z[1:]))
     with pytest.raises(ValueError, match="workers"):
         slabs(x, 0)
+
+
+def test_merge_command_merges_and_refuses_in_one_line(tmp_path, bed, capsys):
+    from extrapolate.cli import main
+    X, r, k, cp = bed
+    out = str(tmp_path / "rec.h5")
+    assert main(["merge", out]) == 2                       # no parts yet
+    assert "no head part" in capsys.readouterr().err
+    particles, attrs, T0 = whole_recording(tmp_path / "whole.h5", X, r, k, cp)
+    write_parts(out, X, r, particles, attrs, T0, 2)
+    assert main(["merge", out, "--chunk", "0"]) == 2
+    assert main(["merge", out, "--keep-parts"]) == 0
+    assert read_recording(out).complete and len(parts.part_names(out)) == 3
