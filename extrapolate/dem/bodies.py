@@ -33,6 +33,24 @@ def positions(sids):
     return x[sids[0]:sids[-1] + 1]
 
 
+def sphere_data(sids):
+    """The spheres' radius (N,) m, mass (N,) kg and material index (N,)
+    (0, 1, ... in the order of YADE's material ids), now."""
+    bodies = [O.bodies[i] for i in sids]
+    _, material = np.unique([b.material.id for b in bodies], return_inverse=True)
+    return (np.array([b.shape.radius for b in bodies]),
+            np.array([b.state.mass for b in bodies]), material)
+
+
+def particles(sids, radius, mass, material, conductivity, specific_heat):
+    """The recording's /particles (docs/data-contract.md): radius m, mass kg,
+    YADE body id, material, heat capacity J/K (mass x specific heat, J/(kg
+    K)) and conductivity W/(m K), each (N,)."""
+    return {"radius": radius, "mass": mass, "body_id": np.array(sids),
+            "material": material.astype(np.int32),
+            "heat_capacity": mass * specific_heat, "conductivity": conductivity}
+
+
 def temperatures(sids):
     """(N,) K, the spheres' temperatures (ThermalState.temp)."""
     return np.array([O.bodies[i].state.temp for i in sids])

@@ -36,7 +36,7 @@ from ..files.outputs import disk_full, partial_name, refuse_overwrite, size_text
 from ..files.recording import RecordingWriter, read_recording
 from ..method.conductance import LAWS, conductance
 from .bed import save_scene
-from .bodies import check_ids, positions, temperatures
+from .bodies import check_ids, particles, positions, sphere_data, temperatures
 from .contacts import ContactFinder
 from .engines import (after_load, engine_settings, insert_after, live_heat_engine, remove,
                       run_steps, runner, threads_refused)
@@ -128,10 +128,7 @@ class Recorder:
 
     def _spheres(self):
         """The spheres' radius, mass, material, conductivity and specific heat, now."""
-        bodies = [O.bodies[i] for i in self.sids]
-        self.r = np.array([b.shape.radius for b in bodies])
-        self.mass = np.array([b.state.mass for b in bodies])
-        _, self.material = np.unique([b.material.id for b in bodies], return_inverse=True)
+        self.r, self.mass, self.material = sphere_data(self.sids)
         heat = live_heat_engine() is not None
         self.k = self._per_sphere(self.given["k"], "k", "conductivity", heat)
         self.cp = self._per_sphere(self.given["Cp"], "Cp", "specific_heat", heat)
@@ -377,9 +374,6 @@ class Recorder:
     def _open(self, T0, heat):
         """The recording's writer, with everything known at t0."""
         x0 = self.check(positions(self.sids))
-        particles = {"radius": self.r, "mass": self.mass, "body_id": np.array(self.sids),
-                     "material": self.material.astype(np.int32),
-                     "heat_capacity": self.mass * self.cp, "conductivity": self.k}
         attrs = {"dt": O.dt, "t0": O.time,
                  "t1": O.time + self.period_steps * self.R * O.dt,
                  "recorded_periods": self.R, "sample_every": self.sample_every,
@@ -390,7 +384,9 @@ class Recorder:
                  **({"wall_exchange_every": self.wall.every}
                     if self.wall and self.wall.every > 1 else {}),
                  "engines": json.dumps(engine_settings())}
-        return RecordingWriter(self.partial, particles, attrs, x0, T0, reference=self.P > 0,
+        return RecordingWriter(self.partial, particles(self.sids, self.r, self.mass, self.material,
+                                                       self.k, self.cp),
+                               attrs, x0, T0, reference=self.P > 0,
                                dem_temperatures=heat, wall=self.wall is not None)
 
     def _record(self, timing):

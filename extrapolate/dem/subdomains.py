@@ -29,7 +29,7 @@ from yade import O, Quaternion
 
 from ..files.parts import PartWriter, merge, write_head
 from ..method.conductance import LAWS
-from .bodies import check_ids, positions
+from .bodies import check_ids, particles, positions, sphere_data
 from .contacts import ContactFinder
 from .decomposition import owned, slabs
 from .engines import engine_settings, insert_after, live_heat_engine, runner
@@ -129,10 +129,7 @@ class SubdomainRecorder:
         self.sub = slabs(positions(self.sids), self.size - 1)
         for b, s in zip(self.sids, self.sub):
             O.bodies[b].subdomain = int(s)
-        bodies = [O.bodies[i] for i in self.sids]
-        self.r = np.array([b.shape.radius for b in bodies])
-        mass = np.array([b.state.mass for b in bodies])
-        _, material = np.unique([b.material.id for b in bodies], return_inverse=True)
+        self.r, mass, material = sphere_data(self.sids)
         self.local = np.flatnonzero(self.sub == self.rank)
         self.walls = [b.id for b in O.bodies if b.subdomain == 0 and not b.isSubdomain]
         self.writer, self.it0 = None, None
@@ -158,10 +155,9 @@ class SubdomainRecorder:
                      "seconds_until_t0": time.monotonic() - self.made, **self.attrs,
                      "threads": O.numThreads, "mpi_ranks": self.size,
                      "mpi_lead_steps": self.lead_steps, "engines": json.dumps(self.engines)}
-            particles = {"radius": self.r, "mass": mass, "body_id": np.array(self.sids),
-                         "material": material.astype(np.int32),
-                         "heat_capacity": mass * self.cp, "conductivity": self.k}
-            write_head(self.path, self.size, particles, attrs, x0, T0(x0), self.law)
+            write_head(self.path, self.size,
+                       particles(self.sids, self.r, mass, material, self.k, self.cp),
+                       attrs, x0, T0(x0), self.law)
         else:
             self.writer = PartWriter(self.path, self.rank, self.size, self.local)
         self.buf, self.times, self.count, self.it0 = [], [], 0, O.iter
