@@ -12,10 +12,12 @@ Parts and merge: :mod:`extrapolate.files.parts`.
 
 Mechanics only: the heat engine is not run (its conduction is done by the
 extrapolation from the recorded overlaps), so the recording carries T(t0)
-and no T(t1).  mpy's ``ERASE_REMOTE`` is set False: with its default, the
-workers drop facets that the turning shell then brings to their spheres,
-which leave the drum (docs/results.md).  Measured there: on this machine's
-two cores mpy is slower than one process at 20,000 spheres.
+and no T(t1).  What mpy needs here (measured, docs/results.md): its
+``ERASE_REMOTE`` set False (with its default, spheres leave the drum); rank
+0's walls moved in each worker (mpy's workers leave them standing); and t0
+`lead_steps` after the split, which renews the contacts across ranks.  On
+this machine's two cores, two workers are x1.10 faster than one process at
+20,000 spheres, one worker x1.51 slower.
 """
 from __future__ import annotations
 
