@@ -37,7 +37,7 @@ import numpy as np
 
 from ..method.conductance import LAWS, conductance
 from .outputs import partial_name, refuse_overwrite
-from .recording import RecordingError, RecordingWriter
+from .recording import RecordingError, RecordingWriter, append, grow, open_hdf5
 
 ROWS = 1 << 20          # contact rows read from a part at a time
 
@@ -55,24 +55,13 @@ def part_names(out):
 
 
 class _Grower:
-    """An HDF5 file of growing datasets, complete = false until closed."""
+    """An HDF5 file (written as its .partial name), complete = false until closed."""
 
     def __init__(self, path):
         self.path, self.partial = path, partial_name(path)
         refuse_overwrite([], [path, self.partial])
         self.f = h5py.File(self.partial, "w", libver="latest")
         self.f.attrs["complete"] = False
-
-    def grow(self, name, shape, dtype):
-        self.f.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape, dtype=dtype,
-                              chunks=(max(1, (1 << 16) // int(np.prod(shape) or 1)),) + shape)
-
-    def append(self, name, rows):
-        rows = np.asarray(rows)
-        d = self.f[name]
-        n0 = d.shape[0]
-        d.resize(n0 + rows.shape[0], axis=0)
-        d[n0:] = rows
 
     def close(self, complete):
         """Closes the file; a complete one is renamed to its final name."""
@@ -107,28 +96,28 @@ class PartWriter(_Grower):
         self.f.attrs.update({"part": int(part), "parts": int(parts)})
         self.n = len(local)
         self.f["local"] = np.asarray(local, np.int64)
-        self.grow("sample_time", (), float)
+        grow(self.f, "sample_time", (), float)
         for k, dt in (("sample", np.int64), ("i", np.int32), ("j", np.int32),
                       ("overlap", float)):
-            self.grow(f"contacts/{k}", (), dt)
+            grow(self.f, f"contacts/{k}", (), dt)
         for g in ("positions", "boundaries"):
-            self.grow(f"{g}/time", (), float)
-            self.grow(f"{g}/position", (self.n, 3), float)
+            grow(self.f, f"{g}/time", (), float)
+            grow(self.f, f"{g}/position", (self.n, 3), float)
         self.n_samples = 0
 
     def add_samples(self, times, sample, i, j, overlap):
         """Whole samples: times (S,) s; rows with sample index in
         [n_samples, n_samples + S), ordered by sample."""
         for k, v in (("sample", sample), ("i", i), ("j", j), ("overlap", overlap)):
-            self.append(f"contacts/{k}", v)
-        self.append("sample_time", times)
+            append(self.f, f"contacts/{k}", v)
+        append(self.f, "sample_time", times)
         self.n_samples += len(times)
 
     def add_position(self, group, t, x):
         """The part's positions x (n, 3) m at t (s), into `group`
         ("positions" or "boundaries")."""
-        self.append(f"{group}/position", np.asarray(x, float)[None])
-        self.append(f"{group}/time", [t])
+        append(self.f, f"{group}/position", np.asarray(x, float)[None])
+        append(self.f, f"{group}/time", [t])
 
     def set_t1(self, x1):
         self.f["t1/position"] = np.asarray(x1, float)
@@ -168,8 +157,11 @@ def _open_parts(out):
     files = []
     try:
         for p in names:
-            f = h5py.File(p, "r")
+            f = open_hdf5(p)
             files.append(f)
+            if "part" not in f.attrs:
+                raise RecordingError(f"{p}: not a part of a recording made on MPI (no "
+                                     "attribute 'part')")
             if not f.attrs.get("complete", False):
                 raise RecordingError(f"{p}: incomplete part (its rank's run died)")
         parts = int(files[0].attrs["parts"])

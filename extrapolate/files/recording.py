@@ -574,6 +574,27 @@ def _check_samples(c, t0, span_s, spacing, complete):
     return st
 
 
+def grow(f, name, shape, dtype, chunk=None):
+    """The empty dataset `name` of the open file f, of rows of `shape`, that
+    :func:`append` extends (chunks of `chunk` rows, by default about 64 Ki
+    values)."""
+    chunk = chunk or max(1, (1 << 16) // int(np.prod(shape) or 1))
+    return f.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape, dtype=dtype,
+                            chunks=(chunk,) + shape)
+
+
+def append(f, name, rows):
+    """`rows` (an array of rows) appended to the dataset `name` of f, flushed."""
+    d = f[name]
+    rows = np.asarray(rows)
+    if rows.shape[0] == 0:
+        return
+    n0 = d.shape[0]
+    d.resize(n0 + rows.shape[0], axis=0)
+    d[n0:] = rows
+    d.flush()
+
+
 class RecordingWriter:
     """Write a recording incrementally and crash-safely (see module docstring).
 
@@ -672,20 +693,10 @@ class RecordingWriter:
         self.f.create_dataset(name, data=data).attrs["units"] = UNITS.get(name, "1")
 
     def _grow(self, name, shape, dtype, chunk=None):
-        chunk = chunk or max(1, (1 << 16) // int(np.prod(shape) or 1))
-        d = self.f.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape,
-                                  dtype=dtype, chunks=(chunk,) + shape)
-        d.attrs["units"] = UNITS.get(name, "1")
+        grow(self.f, name, shape, dtype, chunk).attrs["units"] = UNITS.get(name, "1")
 
     def _append(self, name, rows):
-        d = self.f[name]
-        rows = np.asarray(rows)
-        if rows.shape[0] == 0:
-            return
-        n0 = d.shape[0]
-        d.resize(n0 + rows.shape[0], axis=0)
-        d[n0:] = rows
-        d.flush()
+        append(self.f, name, rows)
 
     def add_samples(self, times, sample, i, j, conductance, overlap, wall=None):
         """Append whole contact samples: times (S,) s; rows with sample index
