@@ -123,6 +123,14 @@ def test_bad_parts_are_refused_by_name_and_nothing_is_written(tmp_path, bed):
     with pytest.raises(RecordingError, match="not each of the 300 particles once"):
         parts.merge(out)
     import os
+    good = open(part2, "rb").read()
+    open(part2, "wb").write(good[:20000])                 # truncated
+    with pytest.raises(RecordingError, match=r"rec\.part-2\.h5: not a readable HDF5 file"):
+        parts.merge(out)
+    os.remove(part2)
+    os.symlink(tmp_path / "whole.h5", part2)               # a recording, not a part
+    with pytest.raises(RecordingError, match=r"rec\.part-2\.h5: not a part of a recording"):
+        parts.merge(out)
     os.remove(part2)
     with pytest.raises(RecordingError, match=r"parts \[0, 1, 3\] on disk"):
         parts.merge(out)
