@@ -33,14 +33,15 @@ from yade import (O, FrictMat, ForceResetter, InsertionSortCollider, Interaction
 # under `yade -x` __file__ is YADE's own; sys.argv[0] is this script.  The
 # project is importable without being installed.
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(sys.argv[0])), ".."))
-from extrapolate.dem import (BedMismatch, HeatedWall, Recorder, heat_engines, load_bed,  # noqa: E402
+from extrapolate.dem import (HeatedWall, Recorder, heat_engines, load_bed,  # noqa: E402
                              perturb, positions, run_steps, save_bed, start_heat, temperatures,
                              thermal_state)
 from extrapolate.dem import scene as scenes  # noqa: E402
 from extrapolate.dem.engines import threads_refused  # noqa: E402
 from extrapolate.dem.recorder import Unstable  # noqa: E402
 from extrapolate.dem.walls import shell_facets  # noqa: E402
-from extrapolate.files.outputs import OutputError, partial_name, quiet_disk_full, refuse_overwrite  # noqa: E402
+from extrapolate.files.outputs import (OutputError, distinct, partial_name, quiet_disk_full,  # noqa: E402
+                                       refuse_overwrite)
 
 LOG = "[drum]"
 
@@ -153,6 +154,8 @@ def load_scene(path, out, overrides, files):
     written = [out, partial_name(out)] if out else []
     try:
         refuse_overwrite([path], written + [f for f in files.values() if f])
+        distinct({"the output": out, "its partial file": out and partial_name(out),
+                  **{f"{k}=": v for k, v in files.items()}})
         refuse_overwrite([f for f in (files["bed"], files["from_t1"]) if f],
                          written + ([files["save_t1"]] if files["save_t1"] else []))
         sc = scenes.load(path, overrides)
@@ -181,7 +184,7 @@ def spun_up(sc, bed=""):
     if bed and os.path.exists(bed):
         try:
             sids, seconds = load_bed(bed, scenes.bed_key(sc))
-        except BedMismatch as e:
+        except ValueError as e:          # another scene's bed, or no bed file
             fail(e)
         return sids, True, seconds
     start = time.monotonic()
@@ -271,7 +274,8 @@ def main():
         try:
             Recorder.twin(state, out, tm["reference_periods"], twin,
                           attrs={**attrs, "from_t1": os.path.abspath(state)},
-                          check=lambda x: inside(x, sc), prefix=LOG)
+                          check=lambda x: inside(x, sc), prefix=LOG,
+                          same_scene=lambda recorded: scenes.twin_refused(sc, recorded))
         except ValueError as e:
             fail(e)
         return

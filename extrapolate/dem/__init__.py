@@ -35,6 +35,10 @@ _WHERE = {"Recorder": "recorder", "RecorderMismatch": "recorder",
 __all__ = sorted(_WHERE)
 
 
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
+
 def __getattr__(name):
     if name not in _WHERE:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

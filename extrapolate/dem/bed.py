@@ -42,10 +42,24 @@ def save_scene(path):
     os.replace(tmp, path)
 
 
+def load_scene(path, what="a scene"):
+    """O.load(path), or ValueError in one line naming `path` when it is
+    missing or not a scene YADE saved (YADE raises RuntimeError,
+    MemoryError, ... with its own words); `what` says what it was to be."""
+    if not os.path.isfile(path):
+        raise ValueError(f"{path}: no such file ({what} saved by YADE, O.save)")
+    try:
+        O.load(path)
+    except Exception as e:                    # YADE's error types vary with the damage
+        raise ValueError(f"{path}: not {what} YADE can load (truncated, or another kind of "
+                         f"file: {type(e).__name__} {e})".replace(" )", ")")) from None
+
+
 def load_bed(path, key):
     """Load the bed at `path`; returns (sphere ids, seconds it took to make).
-    Raises BedMismatch unless it was saved with this `key`."""
-    O.load(path)
+    Raises BedMismatch unless it was saved with this `key` (ValueError for
+    a file that is no saved scene)."""
+    load_scene(path, "a spun-up bed")
     after_load()
     try:
         saved = O.tags["bed_key"]

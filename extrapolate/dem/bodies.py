@@ -18,9 +18,13 @@ def check_ids(sids):
     if sids != list(range(sids[0], sids[0] + len(sids))):
         raise ValueError("the sphere ids must be consecutive body ids (append the spheres "
                          "as one list: O.bodies.append([...]))")
-    if sids[-1] >= len(O.bodies) or any(
-            type(O.bodies[i].shape).__name__ != "Sphere" for i in sids):
-        raise ValueError("every sphere id must be the body id of a sphere of this scene")
+    if sids[0] < 0 or sids[-1] >= len(O.bodies):
+        raise ValueError(f"sphere ids {sids[0]}..{sids[-1]}: this scene's bodies are "
+                         f"0..{len(O.bodies) - 1}")
+    other = [i for i in sids if type(O.bodies[i].shape).__name__ != "Sphere"]
+    if other:
+        raise ValueError(f"{len(other)} of the ids are not spheres (body {other[0]} is a "
+                         f"{type(O.bodies[other[0]].shape).__name__}): give the spheres' ids only")
     return sids
 
 

@@ -70,16 +70,26 @@ def live_heat_engine():
 def start_heat(sids, T, prefix="[dem]"):
     """The heat engine's first step (it sets particleT0, K and Cp on every
     sphere, over anything set before), then the spheres' temperatures set
-    to T: (N,) K, or a function of their positions (N, 3) m after that step
+    to T: (N,) K, one temperature for all (K), or a function of their positions (N, 3) m after that step
     that returns them.  Takes one DEM step."""
     heat = [e for e in O.engines if type(e).__name__ == "ThermalEngine"]
     if len(heat) != 1:
         raise ValueError(f"O.engines has {len(heat)} ThermalEngines, not one (heat_engines())")
+    if not callable(T):
+        T = np.asarray(T, float)
+        if T.ndim == 0:
+            T = np.full(len(sids), float(T))           # one temperature for every sphere
+    check = lambda T: T.shape == (len(sids),) and (np.isfinite(T) & (T > 0)).all()  # noqa: E731
+    if not callable(T) and not check(T):
+        raise ValueError(f"T must be one or {len(sids)} finite absolute temperatures > 0 K, got "
+                         f"shape {T.shape}")
     heat[0].dead = False
     run_steps("heat engine's first step", 1, prefix)
-    T = np.asarray(T(positions(sids)) if callable(T) else T, float)
-    if T.shape != (len(sids),) or not (T > 0).all():
-        raise ValueError(f"T must be ({len(sids)},) absolute temperatures > 0 K")
+    if callable(T):
+        T = np.asarray(T(positions(sids)), float)
+        if not check(T):
+            raise ValueError(f"T(positions) must return {len(sids)} finite absolute "
+                             f"temperatures > 0 K, got shape {T.shape}")
     set_temperatures(sids, T)
 
 
@@ -192,6 +202,44 @@ def engine_settings():
         elif name == "RotationEngine":
             out["angular_velocity"] = float(e.angularVelocity)
     return out
+
+
+#: why a Recorder is refused while the DEM runs in the background
+RUNNING = ("O.run() is running in the background: make the Recorder and call its run() with the "
+           "DEM paused (O.pause(), O.wait()); it runs the steps it records itself")
+
+
+def dead_heat_engine():
+    """Why a recording is refused when O.engines has a ThermalEngine that
+    never started (start_heat not called), or None."""
+    if any(type(e).__name__ == "ThermalEngine" and e.dead for e in O.engines):
+        return ("O.engines has a ThermalEngine that has not started: call start_heat(sids, T0) "
+                "before Recorder.run() (the engine's first step, then T(t0))")
+    return None
+
+
+def engines_refused():
+    """Why O.engines cannot be recorded, or None: a heat engine on several
+    threads (whether started or not), a heat engine before the
+    InteractionLoop (it would conduct through the previous step's contacts,
+    which the recorder does not see), or a variable time step (the
+    recording's samples are DEM steps of one O.dt)."""
+    names = [type(e).__name__ for e in O.engines]
+    heat = [k for k, n in enumerate(names) if n == "ThermalEngine"]
+    if heat and O.numThreads > 1:
+        return threads_refused(True)
+    loop = names.index("InteractionLoop") if "InteractionLoop" in names else None
+    if heat and loop is not None and heat[0] < loop:
+        return ("O.engines has the ThermalEngine before the InteractionLoop: put "
+                "heat_engines(...) after it (the engine must conduct through the contacts of "
+                "its own step, the ones the recorder samples)")
+    stepper = next((n for e, n in zip(O.engines, names) if "TimeStepper" in n and not e.dead),
+                   None)
+    if stepper:
+        return (f"O.engines has a {stepper} (a variable time step): a "
+                "recording's samples are steps of one O.dt; set O.dt and remove it (or make it "
+                "dead) before recording")
+    return None
 
 
 def threads_refused(heat):

@@ -35,11 +35,11 @@ from yade import O
 from ..files.outputs import disk_full, partial_name, refuse_overwrite, size_text
 from ..files.recording import RecordingWriter, read_recording
 from ..method.conductance import LAWS, conductance
-from .bed import save_scene
+from .bed import load_scene, save_scene
 from .bodies import check_ids, particles, positions, sphere_data, temperatures
 from .contacts import ContactFinder
-from .engines import (after_load, engine_settings, insert_after, live_heat_engine, remove,
-                      run_steps, runner, threads_refused)
+from .engines import (RUNNING, after_load, dead_heat_engine, engine_settings, engines_refused,
+                      insert_after, live_heat_engine, remove, run_steps, runner, threads_refused)
 from .walls import CONTACTS, HeatedWall
 
 CONTACT = operator.attrgetter("id1", "id2", "geom.penetrationDepth")
@@ -113,8 +113,11 @@ class Recorder:
                              f"samples every {sample_every}: the wall's rows are those it "
                              "applied only at every step or at the recorder's pace")
         self.path, self.partial = path, partial_name(path)
-        refuse_overwrite([], [path, self.partial])
+        refuse_overwrite(running_script(), [path, self.partial])
         self.sids = check_ids(sids)
+        why = engines_refused() or (O.running and RUNNING)
+        if why:
+            raise ValueError(why)
         self.period_steps, self.R, self.P = int(period_steps), int(recorded_periods), \
             int(reference_periods)
         self.sample_every, self.position_every = int(sample_every), int(position_every)
@@ -232,9 +235,21 @@ class Recorder:
         error in a PyRunner, a full disk) prints one line and ends the
         process: status 1 (2 for a full disk, whose HDF5 library state
         cannot be freed safely)."""
-        heat = self._start()
+        if self.writer is not None:
+            self._exit("Recorder.run() was called before: a Recorder records once (make a new "
+                       "one, with another output, to record again)", 2)
         if save_t1 is not None:
-            refuse_overwrite([], [save_t1])
+            try:
+                refuse_overwrite([self.path, self.partial, *running_script()], [save_t1])
+            except ValueError as e:
+                self._exit(f"save_t1: {e}", 2)
+        heat = self._start()
+        if not heat and T0 is not None:
+            T0 = np.asarray(T0, float)
+            if T0.shape != (len(self.sids),) or not (np.isfinite(T0) & (T0 > 0)).all():
+                self._exit(f"T0 must be {len(self.sids)} finite absolute temperatures > 0 K "
+                           f"(one per sphere), got shape {T0.shape} from {T0.min():g} to "
+                           f"{T0.max():g} K" if T0.size else "T0 is empty", 2)
         try:
             self.writer = self._open(temperatures(self.sids) if heat else T0, heat)
         except Unstable as e:
@@ -252,21 +267,29 @@ class Recorder:
 
     @classmethod
     def twin(cls, state, path, reference_periods, at_t1, recording=None, attrs=None,
-             check=finite, prefix="[record]"):
+             check=finite, prefix="[record]", same_scene=None):
         """A twin of a recording from its scene saved at t1 (`state`, by
         run(save_t1=...)): loads it, calls at_t1(sphere ids) (the
         perturbation), and runs `reference_periods` periods of DEM after t1
         into `path`, a copy of the recording (by default the one the state
         names, or its .partial.h5 while its DEM still runs the reference
         periods) with its own reference periods, as a twin that ran [t0, t1]
-        again would hold.  The heat engine's first step after a load
+        again would hold.  same_scene: a function of the recording's
+        scene attribute (text) that returns why this twin's settings are
+        not that scene's, or None (checked before any step).  The heat
+        engine's first step after a load
         re-applies its particleT0 to every sphere: that step's conduction is
         done here instead (YADE's law on YADE's interactions of that step,
         the same explicit step), and the spheres' T, k and Cp set back."""
         refuse_overwrite([state], [path, partial_name(path)])
-        O.load(state)
-        sids = json.loads(O.tags["sphere_ids"])
-        recording = recording or O.tags["recording"]
+        load_scene(state, "the state at t1")
+        try:
+            sids = json.loads(O.tags["sphere_ids"])
+            recording = recording or O.tags["recording"]
+            O.tags["state_of"]
+        except KeyError:
+            raise ValueError(f"{state}: a scene YADE saved, but not a state at t1 (save_t1=, "
+                             "Recorder.run(save_t1=...))") from None
         if not os.path.exists(recording) and os.path.exists(partial_name(recording)):
             recording = partial_name(recording)     # its DEM still runs its reference periods
         if not os.path.exists(recording):
@@ -278,6 +301,9 @@ class Recorder:
         dt, tau, x1, T1 = rec.dt, rec.tau, rec.x1, rec.T1
         if O.tags["state_of"] != rec.identity:
             raise ValueError(f"{state} is not the state at t1 of {recording} (another run)")
+        why = same_scene and same_scene(rec.scene)
+        if why:
+            raise ValueError(f"{state} is the state at t1 of {recording}: {why}")
         if not (np.array_equal(positions(sids), x1) and np.array_equal(temperatures(sids), T1)):
             raise ValueError(f"{state}: its positions and temperatures are not {recording}'s at t1")
         after_load()             # the run's wall runners dropped: attached anew below
@@ -304,7 +330,8 @@ class Recorder:
         """At t0 (or after a load): checks, the wall attached, the spheres
         read; whether a heat engine runs."""
         heat = live_heat_engine() is not None
-        why = threads_refused(heat)
+        why = (threads_refused(heat) or engines_refused() or (O.running and RUNNING)
+               or (not heat and dead_heat_engine()))
         if why:
             self._exit(why, 2)
         if self.wall is not None and not self.wall.attached:
@@ -436,7 +463,8 @@ class Recorder:
         """One line for a run stopped by Ctrl-C, SIGTERM, an unstable DEM or an
         error in a PyRunner (YADE's "PyRunner error."; ours are named by the
         recorder), with the traceback of an error that is not ours."""
-        why = self.failure or e
+        why = self.failure or str(e) or ("Ctrl-C" if isinstance(e, KeyboardInterrupt)
+                                         else type(e).__name__)
         if isinstance(e, RuntimeError) and not isinstance(e, Unstable) and why is e:
             traceback.print_exc()                # not one of ours: show where
         print(f"{self.prefix} stopped ({why}): {self.partial} keeps every complete sample, "
@@ -465,6 +493,13 @@ class Recorder:
               "or write elsewhere", file=sys.stderr, flush=True)
         sys.stdout.flush()
         os._exit(2)
+
+
+def running_script():
+    """[the path of the script YADE runs] (sys.argv[0], under ``yade -x``),
+    or [] in an interactive session: an input no output may replace."""
+    script = sys.argv[0] if sys.argv else ""
+    return [script] if script and os.path.isfile(script) else []
 
 
 def save_state(path, recorder):

@@ -96,6 +96,18 @@ def refuse_overwrite(inputs, outputs):
             raise OutputError(f"output {out}: its folder {folder} does not exist")
 
 
+def distinct(named):
+    """Raise OutputError if two of the files `named` ({what: path}; empty
+    or None paths skipped) are one file (after links): a run's outputs and
+    inputs must each have a file of their own."""
+    given = [(what, p) for what, p in named.items() if p]
+    for k, (wa, a) in enumerate(given):
+        for wb, b in given[k + 1:]:
+            if _same(a, b) or os.path.abspath(a) == os.path.abspath(b):
+                raise OutputError(f"{wa} and {wb} are the same file, {a}: each needs its own "
+                                  "name")
+
+
 def partial_name(path):
     """Where a file that must stay readable if its writer dies is written
     until it is complete (the DEM's recording): beside `path`, with

@@ -1,0 +1,136 @@
+"""Careless use of the YADE library and of drum.py's saved states: every
+mistake that can be seen before the DEM runs is refused then, in one line
+naming the remedy, and nothing a user keeps is replaced."""
+import hashlib
+import os
+import shutil
+import subprocess
+
+import h5py
+import pytest
+
+from extrapolate.files.recording import read_recording
+from yade_run import DRUM, ROOT, TINY, needs_yade, yade
+
+pytestmark = [needs_yade, pytest.mark.yade]
+
+MISUSE = os.path.join(ROOT, "tests", "yade_misuse.py")
+
+
+def digest(path):
+    return hashlib.sha256(open(path, "rb").read()).hexdigest()
+
+
+def misuse(case, out, *flags):
+    return subprocess.run(["yade", *flags, "-n", "-x", MISUSE, case, str(out)],
+                          capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.parametrize("case, flags, status, words", [
+    ("heat_first", (), 3, "before the InteractionLoop"),
+    ("stepper", (), 3, "GlobalStiffnessTimeStepper"),
+    ("facet", (), 3, "is a Facet"),
+    ("threads", ("-j2",), 3, "run without -j"),
+    ("background", (), 3, "O.run() is running"),
+    ("no_start_heat", (), 2, "call start_heat"),
+    ("negative_T0", (), 2, "T0 must be"),
+    ("save_t1_is_output", (), 2, "save_t1"),
+])
+def test_mistakes_refused_before_the_dem_records(tmp_path, case, flags, status, words):
+    """A heat engine before the InteractionLoop, a variable time step, a
+    facet among the spheres, a heat engine on two threads, the DEM running
+    in the background: refused when the Recorder is made.  No start_heat, a
+    negative T0, save_t1 named as the recording: refused by run() before
+    its first recorded step.  Nothing is written."""
+    out = tmp_path / "rec.h5"
+    p = misuse(case, out, *flags)
+    assert p.returncode == status, p.stderr[-2000:]
+    assert words in p.stderr and "Traceback" not in p.stderr
+    assert "record [t0, t1]" not in p.stdout
+    assert not out.exists() and not (tmp_path / "rec.partial.h5").exists()
+
+
+def test_the_running_script_is_not_an_output(tmp_path):
+    """A Recorder whose output is the script YADE runs is refused, and the
+    script is kept byte for byte."""
+    script = tmp_path / "mine.py"
+    shutil.copy(MISUSE, script)
+    before = digest(script)
+    p = subprocess.run(["yade", "-n", "-x", str(script), "script_output", str(tmp_path / "x.h5")],
+                       capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, MISUSE_ROOT=ROOT))
+    assert p.returncode == 3 and "refusing to write over it" in p.stderr
+    assert digest(script) == before
+
+
+def test_a_recorder_records_once(tmp_path):
+    """A second run() of the same Recorder is refused: the first, complete
+    recording stays as it was."""
+    out = tmp_path / "rec.h5"
+    p = misuse("run_twice", out)
+    assert "first run complete" in p.stdout
+    assert p.returncode == 2 and "records once" in p.stderr
+    assert read_recording(out).complete and not (tmp_path / "rec.partial.h5").exists()
+
+
+def test_start_heat_takes_one_temperature_for_all(tmp_path):
+    p = misuse("start_heat_scalar", tmp_path / "x.h5")
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert "temperatures 300.0 300.0 200" in p.stdout
+
+
+@pytest.fixture(scope="module")
+def saved_t1(tmp_path_factory):
+    d = tmp_path_factory.mktemp("t1")
+    yade(DRUM, TINY, d / "rec.h5", f"save_t1={d / 't1.xml.bz2'}", "time.reference_periods=1")
+    return d
+
+
+@pytest.mark.parametrize("name", ["rec.h5", "rec.partial.h5"])
+def test_save_t1_named_as_the_recording_is_refused(saved_t1, tmp_path, name):
+    """save_t1= the recording (or its partial file): refused before any
+    step; the earlier recording is kept byte for byte."""
+    shutil.copy(saved_t1 / "rec.h5", tmp_path / "rec.h5")
+    before = digest(tmp_path / "rec.h5")
+    p = yade(DRUM, TINY, tmp_path / "rec.h5", f"save_t1={tmp_path / name}", check=False)
+    assert p.returncode == 2 and "same file" in p.stderr and "settle" not in p.stdout
+    assert digest(tmp_path / "rec.h5") == before
+
+
+TWIN = ("time.perturbation=1e-7", 'time.perturb_at="t1"', "time.twin=1")
+
+
+@pytest.mark.parametrize("make, words", [
+    (None, "no such file"),
+    (lambda p: p.write_text("not a scene"), "not the state at t1 YADE can load"),
+    (lambda p: h5py.File(p, "w").close(), "not the state at t1 YADE can load"),
+    ("truncated", "not the state at t1 YADE can load"),
+    ("bed", "not a state at t1"),
+])
+def test_from_t1_of_a_bad_file_is_one_line(saved_t1, tmp_path, make, words):
+    state = tmp_path / "t1.xml.bz2"
+    if make == "truncated":
+        data = (saved_t1 / "t1.xml.bz2").read_bytes()
+        state.write_bytes(data[:len(data) // 2])
+    elif make == "bed":
+        yade(DRUM, TINY, f"bed={state}")
+    elif make is not None:
+        make(state)
+    p = yade(DRUM, TINY, tmp_path / "twin.h5", f"from_t1={state}", *TWIN, check=False)
+    assert p.returncode == 2, p.stderr[-2000:]
+    assert words in p.stderr and "Traceback" not in p.stderr
+    assert not (tmp_path / "twin.h5").exists()
+
+
+@pytest.mark.parametrize("setting, key", [
+    ("particles.conductivity=50.0", "particles.conductivity"),
+    ("time.dt=4e-05", "time.dt"),
+    ('thermal.conductance_law="kern"', "thermal.conductance_law"),
+])
+def test_a_twin_with_another_scene_is_refused(saved_t1, tmp_path, setting, key):
+    """A twin runs the saved state's scene: a scene given with another
+    value is refused, naming the key, before any step."""
+    p = yade(DRUM, TINY, tmp_path / "twin.h5", f"from_t1={saved_t1 / 't1.xml.bz2'}", *TWIN,
+             setting, check=False)
+    assert p.returncode == 2 and key in p.stderr and "reference period" not in p.stdout
+    assert not (tmp_path / "twin.h5").exists()
