@@ -177,8 +177,10 @@ def parser():
     _twin_option(c, "recording of a twin DEM (same scene, time.perturbation > 0; repeat for "
                     "several, perturbed at t1 with time.perturb_at=\"t1\" and time.twin = 1, "
                     "2, ...): its errors are the yardstick")
-    c.add_argument("--cells", type=_positive_int, default=200,
-                   help="Voronoi cells, seeds drawn among the DEM's particles (default 200)")
+    c.add_argument("--cells", type=_positive_int, default=None,
+                   help=f"Voronoi cells, seeds drawn among the DEM's particles (default "
+                        f"{compare.CELLS}, or one per {compare.PER_CELL} particles on a smaller "
+                        "bed)")
     c.add_argument("--seed", type=_seed, default=0, help="seed of the Voronoi seeds (default 0)")
     c.add_argument("--cell-counts", type=_positive_int, nargs="+", default=(), metavar="C",
                    help="also the mean eps_rel over the boundaries for each of these cell "

@@ -6,6 +6,7 @@ right and are not are refused; a bad value or a full disk is one line and
 exit status 2, never a traceback.
 """
 import hashlib
+import json
 import os
 import shutil
 import signal
@@ -121,7 +122,7 @@ def test_initial_fields_of_one_name_in_two_folders_get_two_files(files):
                     sweep.cases(conductivity=[2.0, 2.0]), progress=None)
 
 
-def test_an_interrupted_parallel_sweep_leaves_no_partial_file(tmp_path):
+def test_an_interrupted_parallel_sweep_leaves_no_partial_file(tmp_path, wait_for):
     """SIGTERM while two workers each write a case: no .part file, no
     hidden folder, and the earlier sweep's files as they were."""
     synthetic.recording(tmp_path / "big.h5", n=2000, samples=200, rng=3)
@@ -132,15 +133,10 @@ def test_an_interrupted_parallel_sweep_leaves_no_partial_file(tmp_path):
     p = subprocess.Popen([sys.executable, "-m", "extrapolate", "sweep", str(tmp_path / "big.h5"),
                           "-o", str(out), "--periods", "3000", "--conductivity", "20", "50",
                           "--workers", "2"], cwd=ROOT, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:     # until both workers write their files
-        parts = [f for _, _, fs in os.walk(out) for f in fs if f.endswith(".part")]
-        if len(parts) >= 2:
-            break
-        time.sleep(0.05)
-    assert len(parts) >= 2
+    wait_for(lambda: len([f for _, _, fs in os.walk(out) for f in fs if f.endswith(".part")])
+             >= 2, p, "both workers writing their files")
     p.send_signal(signal.SIGTERM)
-    _, err = p.communicate(timeout=60)
+    _, err = p.communicate(timeout=600)
     assert p.returncode == 143 and "Traceback" not in err
     assert tree(out) == before and sorted(os.listdir(out)) == sorted(before)
 
@@ -419,3 +415,60 @@ def test_messages_name_what_to_change(files, capsys):
         read_recording(files / "rec.h5")
     assert main(["run", str(files), "-o", str(files / "e.h5")]) == 2
     assert "a folder, not an HDF5 file" in capsys.readouterr().err
+
+
+# ------------------------------------------------------- last turn's pieces
+
+def test_sweep_of_a_motion_only_recording_is_one_line(tmp_path, capsys):
+    """A recording of the motion only (no contacts, no temperatures): the
+    sweep is refused in one line (it was a TypeError after the run)."""
+    synthetic.recording(tmp_path / "m.h5", n=60, samples=20, thermal=False)
+    assert main(["sweep", str(tmp_path / "m.h5"), "-o", str(tmp_path / "s"), "--periods", "2"]) == 2
+    assert "motion only" in capsys.readouterr().err
+    assert not (tmp_path / "s" / "sweep.csv").exists()
+
+
+def _with_reference(path, T_ref, drop=()):
+    """A synthetic recording at `path` given /reference boundaries (at t1
+    + k tau, positions of t1) with the temperatures T_ref (P+1, N) K,
+    without the datasets named in `drop`."""
+    synthetic.recording(path, n=N, samples=40, rng=1)
+    with h5py.File(path, "a") as f:
+        t1, tau = f.attrs["t1"], f.attrs["t1"] - f.attrs["t0"]
+        x1 = f["/record/t1/position"][()]
+        g = f.create_group("reference")
+        data = {"time": t1 + tau * np.arange(len(T_ref)), "temperature": T_ref,
+                "position": np.repeat(x1[None], len(T_ref), 0)}
+        for k, v in data.items():
+            if k not in drop:
+                g[k] = v
+
+
+def test_check_of_a_bed_at_one_temperature_is_one_line(tmp_path, capsys):
+    """A bed at one temperature has no spread to decay: refused, not
+    `+nan% +- nan%`."""
+    _with_reference(tmp_path / "r.h5", np.full((12, N), 20.0))
+    assert main(["check", str(tmp_path / "r.h5")]) == 2
+    err = capsys.readouterr().err
+    assert "at one temperature" in err and "nan" not in err
+
+
+def test_a_reference_without_positions_is_one_line(tmp_path, capsys):
+    rng = np.random.default_rng(0)
+    _with_reference(tmp_path / "r.h5", 20 + rng.random((12, N)), drop=("position",))
+    assert main(["check", str(tmp_path / "r.h5")]) == 2
+    assert "no position" in capsys.readouterr().err
+
+
+def test_compare_of_a_small_bed_takes_fewer_cells(tmp_path, capsys):
+    """compare's default cells fit the bed (one per 10 particles below
+    2,000); too many cells asked is named by its option, --cells."""
+    rng = np.random.default_rng(0)
+    rec = tmp_path / "r.h5"
+    _with_reference(rec, 20 + rng.random((3, N)))
+    assert main(["run", str(rec), "-o", str(tmp_path / "e.h5"), "--periods", "2", "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["compare", str(rec), str(tmp_path / "e.h5"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["cells"] == N // 10
+    assert main(["compare", str(rec), str(tmp_path / "e.h5"), "--cells", str(N + 1)]) == 2
+    assert "--cells must be between 1 and the number of particles" in capsys.readouterr().err

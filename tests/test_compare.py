@@ -7,6 +7,8 @@ import h5py
 import numpy as np
 import pytest
 
+from extrapolate.errors import SettingError
+
 from extrapolate.analysis import compare, timing
 from extrapolate.files import vtk
 from extrapolate.cli import main
@@ -138,7 +140,7 @@ def test_seeded_cells_repeat_and_bad_cells_refused(ref, tmp_path):
     ea = [r["e"]["eps_abs"] for r in a["boundaries"]]
     assert ea == [r["e"]["eps_abs"] for r in b["boundaries"]]
     assert ea != [r["e"]["eps_abs"] for r in c["boundaries"]]
-    with pytest.raises(compare.CompareError, match="cells"):
+    with pytest.raises(SettingError, match="cells must be between 1 and the number"):
         compare.compare(path, {"e": tmp_path / "n.h5"}, cells=N + 1)
 
 

@@ -9,7 +9,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import h5py
 import numpy as np
@@ -411,7 +410,7 @@ def test_kernels_compile_without_a_cache_folder():
 
 @pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143),
                                          (signal.SIGKILL, -9)])
-def test_killed_run_leaves_earlier_output(pristine, tmp_path, sig, status):
+def test_killed_run_leaves_earlier_output(pristine, tmp_path, sig, status, wait_for):
     rec = tmp_path / "rec.h5"
     rec.write_bytes(pristine.read_bytes())
     out, before = _earlier(rec, tmp_path)
@@ -422,13 +421,15 @@ def test_killed_run_leaves_earlier_output(pristine, tmp_path, sig, status):
                          # leaves it ignored: give the child the default disposition
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     os.set_blocking(p.stderr.fileno(), False)
-    seen, deadline = b"", time.monotonic() + 60
-    while b"periods" not in seen and time.monotonic() < deadline:   # the replay has started
-        time.sleep(0.1)
-        seen += p.stderr.read() or b""
-    assert b"periods" in seen, seen
+    seen = [b""]
+
+    def replaying():                        # the replay has started: its progress line
+        seen[0] += p.stderr.read() or b""
+        return b"periods" in seen[0]
+    wait_for(replaying, p, "the first progress line")
+    seen = seen[0]
     p.send_signal(sig)
-    p.wait(timeout=30)
+    p.wait(timeout=600)
     os.set_blocking(p.stderr.fileno(), True)
     err = (seen + p.stderr.read()).decode()
     assert p.returncode == status, err

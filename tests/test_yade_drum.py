@@ -5,7 +5,6 @@ import os
 import shutil
 import signal
 import subprocess
-import time
 
 import h5py
 import numpy as np
@@ -346,7 +345,7 @@ def test_heat_engine_on_several_threads_refused_before_any_step(tmp_path):
         assert f.attrs["threads"] == 2
 
 
-def test_interrupted_run_leaves_readable_file(tmp_path):
+def test_interrupted_run_leaves_readable_file(tmp_path, wait_for):
     """SIGTERM during the recording: OUT.partial.h5 keeps every whole
     sample (complete = false), and the earlier OUT.h5 is as it was."""
     out, partial = tmp_path / "int.h5", tmp_path / "int.partial.h5"
@@ -354,17 +353,14 @@ def test_interrupted_run_leaves_readable_file(tmp_path):
     p = subprocess.Popen(["yade", "-n", "-x", DRUM, TINY, str(out), "time.tau=5",
                           "time.settle=0.01", "drum.rotation_period=0.2"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:                 # wait for samples on disk
-        time.sleep(1)
-        if partial.exists():
-            try:
-                if len(read_recording(partial).sample_time) > 0:
-                    break
-            except Exception:
-                pass
+    def samples_on_disk():
+        try:
+            return partial.exists() and len(read_recording(partial).sample_time) > 0
+        except Exception:          # being written: read again
+            return False
+    wait_for(samples_on_disk, p, "samples on disk", poll=1.0)
     p.send_signal(signal.SIGTERM)
-    _, err = p.communicate(timeout=60)
+    _, err = p.communicate(timeout=600)
     assert p.returncode != 0 and "complete = false" in err and f"{out} is as it was" in err
     assert out.read_bytes() == b"an earlier recording"
     rec = read_recording(partial)
@@ -586,3 +582,15 @@ def test_study_with_twins_and_chains(tiny, tiny_r2, tmp_path):
         f["reference/time"].resize(len(f["reference/time"]) - 1, axis=0)
     with pytest.raises(RecordingError, match="reference boundaries"):
         study.study([rec], grid, cells=10, twins=[short], progress=None)
+
+
+def test_a_chain_that_does_not_fit_is_refused_not_dropped(tiny_r2, tmp_path):
+    """study --chains blocks none --tables 7 on two recorded periods: no
+    blocks chain of 7 tables fits; refused by name before any table is
+    built (it was left out without a word)."""
+    from extrapolate.analysis import study
+    grid = {"sample_factor": (1,), "max_duration": (10,), "scheme": ("exact",),
+            "chain": ("blocks", "none"), "tables": (7,)}
+    with pytest.raises(ValueError, match="no chain blocks of 7 tables fits"):
+        study.study([tiny_r2[0]], grid, cells=10, csv_path=tmp_path / "s.csv", progress=None)
+    assert not (tmp_path / "s.csv").exists()

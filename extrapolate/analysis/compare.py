@@ -18,6 +18,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..errors import FileError as CompareError
+from ..errors import SettingError
 from ..files.extrapolation_file import read_extrapolation
 from ..files.recording import RecordingError, read_recording
 from ..files.series import load_series
@@ -45,8 +46,8 @@ def seeds(x, cells, rng):
     """Voronoi seeds drawn in the bed: `cells` distinct particle centres of
     x (N, 3), m, chosen by rng; a seeded rng makes them repeatable."""
     if not 1 <= cells <= len(x):
-        raise CompareError(f"cells must be between 1 and the number of particles "
-                           f"({len(x)}), got {cells}")
+        raise SettingError("cells", f"{{setting}} must be between 1 and the number of particles "
+                                    f"({len(x)}), got {cells}")
     return x[rng.choice(len(x), cells, replace=False)]
 
 
@@ -84,13 +85,24 @@ def hot_particles(rec):
     return hot
 
 
-def compare(recording, others, cells=200, seed=0, cell_counts=()):
+#: Voronoi cells by default, and the fewest particles a cell holds on average then
+CELLS, PER_CELL = 200, 10
+
+
+def default_cells(n):
+    """The Voronoi cells of a bed of n particles by default: CELLS, or
+    fewer on a bed of fewer than CELLS x PER_CELL particles (n // PER_CELL)."""
+    return max(1, min(CELLS, n // PER_CELL))
+
+
+def compare(recording, others, cells=None, seed=0, cell_counts=()):
     """:func:`compare_series` from files: the recording (with reference
     periods) and {label: path} of extrapolations (complete, made from that
     recording) or twin recordings.  cell_counts: also the mean eps_rel of
     every series over the boundaries after t1 for each of these Voronoi cell
-    counts (``eps_rel_by_cells``)."""
+    counts (``eps_rel_by_cells``).  cells: None for :func:`default_cells`."""
     rec = load_recording(recording)
+    cells = default_cells(rec.n) if cells is None else cells
     ref = load_series(recording)
     series = {label: load_series(p, made_from=None if label.startswith("twin") else rec,
                                  twin_of=rec if label.startswith("twin") else None)
@@ -343,7 +355,7 @@ def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02
             "eps_rel_by_cells": by_cells}
 
 
-def report(recording, extrapolation, twins=(), cells=200, seed=0, cell_counts=(),
+def report(recording, extrapolation, twins=(), cells=None, seed=0, cell_counts=(),
            timing_periods=100):
     """The report of ``extrapolate compare``: :func:`compare` of the
     extrapolation and the twins (paths), the envelope of the twins, the
@@ -352,7 +364,8 @@ def report(recording, extrapolation, twins=(), cells=200, seed=0, cell_counts=()
     others = {"extrapolated": extrapolation, **dict(zip(twin_labels(len(twins)), twins))}
     out = compare(recording, others, cells=cells, seed=seed, cell_counts=cell_counts)
     out["envelope"] = envelope(out)
-    out["recorded_period"] = recorded_period(recording, extrapolation, cells=cells, seed=seed)
+    out["recorded_period"] = recorded_period(recording, extrapolation, cells=out["cells"],
+                                             seed=seed)
     try:
         out["timing"] = timing.table(recording, extrapolation, timing_periods)
     except timing.NoTiming as e:

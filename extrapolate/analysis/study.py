@@ -359,6 +359,13 @@ def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, pro
             raise ValueError(f"{path}: holds {R} recorded period{'s' * (R > 1)}: no pairing "
                              f"period of {', '.join(map(str, grid.get('group', (1,))))} recorded "
                              "periods fits it (choose fewer)")
+        dropped = [c for c in grid.get("chain", ()) if c != "none"
+                   and not any(p.chain == c for p in chosen)
+                   and any(R // g >= 2 for g in grid.get("group", (1,)))]
+        if dropped:
+            raise ValueError(f"{path}: holds {R} recorded periods: no chain {dropped[0]} of "
+                             f"{', '.join(map(str, grid.get('tables', ())))} tables fits it "
+                             f"(a pairing period of M recorded periods gives R // M tables)")
         tables = by_table(chosen, sample_every)
         for g in sorted({group for (group, _), _ in tables}):
             modes = sorted({(p.chain, p.tables) for (group, _), members in tables if group == g

@@ -141,6 +141,9 @@ def sweep(recording, outdir, settings, case_list, workers=1, progress=print, sch
     refuse_overwrite([recording, *(c.initial for c in case_list)], outs + [table])
     rec = read_recording(recording, rows=False)
     settings.check_for(rec)
+    if rec.T0 is None:         # (T(t0) is there whenever contacts are)
+        raise ValueError(f"{recording}: no contacts and no temperatures (a recording of the "
+                         "motion only): no thermal case to sweep")
     for c in case_list:        # each case's values against the recording, before any run
         if c.given or (rec.thermal and rec.T1 is None):
             apply(rec, c)

@@ -160,6 +160,9 @@ def check(recording, scheme_name="exact", max_reference=None):
                          f"needs at least {MIN_FIELDS} (time.reference_periods; plain DEM, "
                          "no twins), 20 to resolve a few per cent")
     ref_x, ref_T = ref.position[:n_ref], ref.temperature[:n_ref]
+    if not np.ptp(ref_T[0]) > 1e-12 * ref_T[0].max():
+        raise ValueError(f"{recording}: the bed is at one temperature at t1 "
+                         f"({ref_T[0].max():g} K): its spread has nothing to decay, nothing to check")
     with scratch() as file:
         tables = _Tables(rec, file, scheme_name)
         C = rec.heat_capacity

@@ -16,6 +16,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..method.conductance import LAWS, conductance, wall_conductance
+from ..files.series import scene_keys
 
 EFFECTS = ("gravity", "rotation", "rolling_resistance", "conduction", "wall_conduction")
 
@@ -634,35 +635,12 @@ FROM_T0 = {"thermal": ("initial",), "wall": ("temperature", "conductivity"),
            "drum": ("lifter_thermal",)}
 
 
-#: what a twin from the state at t1 may set otherwise than its recording
-TWIN_KEYS = ("time.reference_periods", "time.perturbation", "time.perturb_at", "time.twin")
-
-
-def _flat(sc, prefix=""):
-    out = {}
-    for k, v in sc.items():
-        if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
-
-
-def twin_differences(sc, recorded):
-    """The keys (section.key, sorted) in which the scene `sc` differs from
-    `recorded` (the JSON text a recording stores, its attribute "scene"),
-    but TWIN_KEYS and the derived values: a twin from the state at t1
-    runs the recording's scene, so these are settings it would not obey."""
-    a = _flat({k: v for k, v in sc.items() if k != "derived"})
-    b = _flat({k: v for k, v in json.loads(recorded).items() if k != "derived"})
-    return sorted(k for k in set(a) | set(b) if k not in TWIN_KEYS and a.get(k) != b.get(k))
-
-
 def twin_refused(sc, recorded):
     """Why a twin from the state at t1 with the scene `sc` is refused (its
     recording's scene `recorded`, JSON text; "" for none stored), or None."""
-    keys = twin_differences(sc, recorded) if recorded else []
-    if keys:
+    ours, theirs = scene_keys(to_json(sc)), scene_keys(recorded)
+    keys = sorted(k for k in set(ours) | set(theirs) if ours.get(k) != theirs.get(k))
+    if theirs and keys:
         return (f"its scene differs in {', '.join(keys)}: a twin runs the saved state's scene "
                 "and takes only time.reference_periods, perturbation, perturb_at and twin")
     return None

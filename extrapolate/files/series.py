@@ -46,6 +46,10 @@ def load_series(path, made_from=None, twin_of=None):
         if "temperature" not in f[group]:
             raise FileError(f"{path}: /{group} has no temperatures (a scene without "
                             "conduction): nothing to compare")
+        for name in ("time", "position"):
+            if name not in f[group]:
+                raise FileError(f"{path}: /{group} has temperatures but no {name} "
+                                "(docs/data-contract.md)")
         time = f[group]["time"][:]
         # a recording's boundary counts once its time is written (the last)
         T = f[group]["temperature"][:len(time)]
@@ -82,7 +86,7 @@ def _check_twin(f, path, rec):
         raise FileError(f"{path}: the recording {rec.path} itself (the same recording_id), "
                         "not a twin: a twin is another DEM run")
     _check_same_system(f, path, rec)
-    ours, theirs = (_scene_keys(text) for text in (rec.scene, str(f.attrs.get("scene", ""))))
+    ours, theirs = (scene_keys(text) for text in (rec.scene, str(f.attrs.get("scene", ""))))
     if ours and theirs and ours != theirs:
         key = next(k for k in sorted(set(ours) | set(theirs)) if ours.get(k) != theirs.get(k))
         raise FileError(f"{path}: the recording of another scene than {rec.path} ({key} = "
@@ -115,7 +119,7 @@ def _check_same_system(f, path, rec):
             differs(f"attribute {name}", theirs, ours)
 
 
-def _scene_keys(text):
+def scene_keys(text):
     """{section.key: value} of a recording's scene (drum.py's JSON) but
     TWIN_KEYS and the derived values; {} if it names none."""
     try:

@@ -1,0 +1,31 @@
+"""Helpers the test files share."""
+import time
+
+import pytest
+
+#: seconds after which a wait is taken for a hang rather than a slow machine
+HANG = 1800.0
+
+
+def _wait_for(condition, process, what, poll=0.05):
+    """Wait until condition() is true (an event, not a time: a busy machine
+    only makes it later); fails if `process` (a Popen) ends first, or after
+    HANG seconds (a hang).  Returns condition()'s last value."""
+    start = time.monotonic()
+    while True:
+        value = condition()
+        if value:
+            return value
+        if process.poll() is not None:
+            out = process.communicate()
+            pytest.fail(f"the process ended (status {process.returncode}) before {what}: "
+                        f"{out[-1][-2000:] if out[-1] else ''}")
+        if time.monotonic() - start > HANG:
+            pytest.fail(f"no {what} after {HANG:.0f} s: taken for a hang")
+        time.sleep(poll)
+
+
+@pytest.fixture
+def wait_for():
+    """wait_for(condition, process, what): see :func:`_wait_for`."""
+    return _wait_for
