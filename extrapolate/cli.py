@@ -58,6 +58,17 @@ def _gib(text):
     return int(v * 2**30)
 
 
+def _fraction(text):
+    """A fraction strictly between 0 and 1."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not 0 < v < 1:
+        raise argparse.ArgumentTypeError(f"must be a fraction between 0 and 1, got {text}")
+    return v
+
+
 def _seed(text):
     """A seed of numpy's generators, stored as a 64-bit attribute."""
     v = _int(text)
@@ -165,6 +176,9 @@ def parser():
                         "than this are read from disk every period (default: half the memory "
                         "available when it starts; more than all of it is capped, with a "
                         "warning)")
+    r.add_argument("--no-interval", dest="interval", action="store_false",
+                   help="do not compute the interval of the heating times (a jackknife over "
+                        "the recorded periods: a few extrapolations of 30 periods)")
     _quiet_option(r)
 
     c = sub.add_parser("compare", help="extrapolation (and a twin DEM) against the full DEM",
@@ -259,15 +273,23 @@ def parser():
 
     ck = sub.add_parser("check", help="whether the extrapolation of a recording can be trusted",
                         description="Whether the extrapolation's assumption holds on this "
-                                    "drum (docs/trust.md): the DEM's fields after t1, paired "
-                                    "onto each recorded period and replayed through it, decay "
-                                    "as through the DEM's own next period. Needs 6 reference "
-                                    "periods or more (20 resolve a few per cent; plain DEM, "
-                                    "no twins). Prints the bias of the decay, its standard "
-                                    "error, and the verdict; it does not say which way the "
-                                    "heating times are off.")
+                                    "drum, and the interval of its heating times "
+                                    "(docs/trust.md), from the recording alone: the DEM's "
+                                    "field at each recorded boundary, paired onto the other "
+                                    "recorded periods and replayed through them, against the "
+                                    "DEM's own next period; the jackknife of the cycle's late "
+                                    "decay over the recorded periods (4 or more; 8 resolve a "
+                                    "few per cent). With 6 reference periods or more (plain "
+                                    "DEM after t1) the same from the DEM's fields after t1, "
+                                    "which also sees a flow that changes after t1.")
     ck.add_argument("recording", help="recording HDF5 file (with the DEM's temperatures)")
     _scheme_option(ck, D.scheme)
+    ck.add_argument("--horizon", type=_positive_int, default=None, metavar="K",
+                    help="periods the answer is wanted over: prints the recorded periods a "
+                         "tolerance needs, their DEM seconds and the gain over the full DEM")
+    ck.add_argument("--tolerance", type=_fraction, default=trust.TOLERANCE, metavar="F",
+                    help="relative error of the late heating times asked for (one standard "
+                         "deviation; default %(default)s)")
     ck.add_argument("--json", action="store_true", help="print the result as JSON")
 
     mg = sub.add_parser("merge", help="merge the parts of a recording made on YADE's MPI",
@@ -371,7 +393,8 @@ def _command(args):
         print(f"wrote {len(rows)} extrapolations and sweep.csv in {args.outdir}")
         return 0
     if args.command == "check":
-        out = trust.check(args.recording, args.scheme)
+        out = trust.check(args.recording, args.scheme, horizon=args.horizon,
+                          tolerance=args.tolerance)
         if args.json:
             print(json.dumps({k: (dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v)
                               for k, v in out.items()}, indent=1))
@@ -408,5 +431,17 @@ def _command(args):
              if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured",
                               "pairing_", "spread_decay", "period_map", "chain",
                               "tables_in_memory", "wall_"))}
+    if args.interval and attrs.get("thermal_case", "{}") in ("{}", "") and attrs.get(
+            "wall_temperature") is None:
+        shown.update(_answer(args.recording, args.output, args.scheme))
     print(json.dumps(shown, indent=1))
     return 0
+
+
+def _answer(recording, extrapolation, scheme):
+    """run's heating times after t1 with their interval, as JSON-ready text."""
+    a = trust.answer(recording, extrapolation, scheme)
+    times = {k: ("not reached" if not np.isfinite(t) else f"{t:.4g} s" if d is None else
+                 trust.plus_minus(t, a["sampling"])) for k, (t, d) in a["times"].items()}
+    return {"heating_times_after_t1": times,
+            "interval_relative": a["sampling"] if a["why"] is None else a["why"]}

@@ -33,8 +33,11 @@ import warnings
 import numpy as np
 
 from ..files.recording import read_recording
+from ..files.extrapolation_file import read_extrapolation, read_spans
 from ..files.series import load_series
 from ..files.table_store import TableStore, scratch
+from . import timing
+from .observables import fall_times, hot_labels
 from ..method.extrapolation import Settings, slot_seconds, write_table
 from ..method.pairing import groups_of, pair
 from ..method.replay import scheme
@@ -138,13 +141,157 @@ class _Tables:
         return log_decay(start, end, self.rec.heat_capacity)
 
 
-def check(recording, scheme_name="exact", max_reference=None):
-    """The check of `recording` (a path): {"reference": Bias, "sampling":
-    the sampling error of its recorded periods (relative, one standard
-    deviation; None with fewer than 2 x BATCH reference periods), "verdict":
-    text}.  Needs the DEM's temperatures and at least MIN_FIELDS + 1
-    reference boundaries (max_reference: use at most that many)."""
-    rec = read_recording(recording)
+#: fewest recorded periods the check from the recording alone runs on
+MIN_RECORDED = 4
+#: recorded periods per batch of its sampling error
+RECORDED_BATCH = 2
+
+
+@dataclasses.dataclass
+class CrossCheck:
+    """The check from the recorded periods alone (a cross-validation): the
+    DEM's field at the start of each recorded period b, paired onto the
+    start of every other recorded period q and replayed through it.
+
+    decays : (R, R) log decays of field b through table q (nan for q = b);
+    own : (R,) the DEM's own decay of period b, from its field at b.
+    bias : the Bias of the replays against the DEM's own periods;
+    effects : (R,) each table's decay relative to the mean of the tables,
+        on common fields (table q's mean of decays[b, q] / mean_q' decays[b, q'] - 1);
+    sampling : the relative standard error of the mean decay of the R
+        tables, from their effects (batch means of RECORDED_BATCH tables:
+        the correlation of neighbouring periods counted); None below
+        2 x RECORDED_BATCH recorded periods."""
+    decays: np.ndarray
+    own: np.ndarray
+    bias: Bias
+    effects: np.ndarray
+    sampling: float | None
+
+
+def table_effects(decays):
+    """(R,) each table's decay relative to the tables' mean on common
+    fields: decays (R, R), field b (rows) through table q (columns), nan
+    where a field is not replayed (its own table)."""
+    field_mean = np.nanmean(decays, axis=1, keepdims=True)
+    return np.nanmean(decays / field_mean - 1, axis=0)
+
+
+def table_sampling_error(effects, batch=RECORDED_BATCH):
+    """The relative standard error of the mean decay of the tables whose
+    effects (relative, in recorded order) are `effects`: the standard
+    deviation of batch means of `batch` consecutive tables times
+    sqrt(batch), over sqrt(R); None with fewer than two batches."""
+    effects = np.asarray(effects, float)
+    n = len(effects) // batch
+    if n < 2:
+        return None
+    means = effects[:n * batch].reshape(n, batch).mean(1)
+    return float(means.std(ddof=1) * np.sqrt(batch) / np.sqrt(len(effects)))
+
+
+def cross_check(rec, tables, window=None):
+    """The CrossCheck of the Recording `rec` (with the DEM's temperatures at
+    its boundaries) over the recorded periods `window` (a range; default
+    all), `tables` a _Tables of rec."""
+    window = range(rec.recorded_periods) if window is None else window
+    C, R = rec.heat_capacity, len(window)
+    decays = np.full((R, R), np.nan)
+    own = np.empty(R)
+    for a, b in enumerate(window):
+        x, T = rec.boundary_position(b), rec.boundary_temperature(b)
+        own[a] = log_decay(T, rec.boundary_temperature(b + 1), C)
+        for c, q in enumerate(window):
+            if q != b:
+                decays[a, c] = tables.through(x, T, q)
+    effects = table_effects(decays)
+    return CrossCheck(decays, own, bias([row[~np.isnan(row)] for row in decays], own),
+                      effects, table_sampling_error(effects))
+
+
+#: periods the cycles of the jackknife run, and the first ones left out of their late decay
+JACKKNIFE_PERIODS, JACKKNIFE_SKIP = 30, 8
+
+
+def late_decay(T, C, wall=None, skip=JACKKNIFE_SKIP):
+    """The decay rate per period, over the boundaries of T (K + 1, N) K
+    after the first `skip`, of log std(T) (heat-capacity weighted), or with
+    a wall at `wall` K of the log of the bed's mean distance to it."""
+    m = T @ C / C.sum()
+    y = (np.abs(wall - m) if wall is not None else
+         np.sqrt(((T - m[:, None]) ** 2) @ C / C.sum()))
+    return float(np.polyfit(np.arange(skip, len(y)), np.log(y[skip:]), 1)[0])
+
+
+def cycle_of(rec, tables, kept, count=JACKKNIFE_PERIODS):
+    """(count + 1, N) K: the recorded periods `kept` (increasing) cycled
+    `count` periods from the DEM's field at the end of the last of them,
+    each step from one to the next by the identity where they are
+    consecutive, by an optimal pairing where they are not."""
+    from ..method.extrapolation import periods
+    from ..method import chain as chains
+    kept = list(kept)
+    L = len(kept)
+    sp = np.array([[q, q + 1] for q in kept])
+    ch = chains.Chain(sp, np.arange(count) % L, {})
+    for a in range(L):
+        b = (a + 1) % L
+        ch.pairing[a, b] = (np.arange(rec.n) if kept[b] == kept[a] + 1 else
+                            pair(rec.boundary_position(kept[a] + 1),
+                                 rec.boundary_position(kept[b]), tables.groups))
+    stores = [tables.stores[q] for q in kept]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return np.array([t.copy() for _, _, _, t in
+                         periods(rec.boundary_temperature(kept[-1] + 1), ch, stores,
+                                 tables.scheme)])
+
+
+def jackknife(rec, tables, window=None, block=1, count=JACKKNIFE_PERIODS):
+    """The relative standard error of the late decay of the cycle of the
+    recorded periods `window` (default all) from its sample of periods: a
+    jackknife over blocks of `block` consecutive periods left out in turn
+    (each cycle of the others from its own end).  Returns (late decay of the
+    whole window's cycle, its relative standard error; None with fewer than
+    two blocks)."""
+    window = list(range(rec.recorded_periods) if window is None else window)
+    C, wall = rec.heat_capacity, rec.wall_temperature
+    whole = late_decay(cycle_of(rec, tables, window, count), C, wall)
+    n = len(window) // block
+    if n < 2:
+        return whole, None
+    left = [late_decay(cycle_of(rec, tables, window[:k * block] + window[(k + 1) * block:],
+                                count), C, wall) for k in range(n)]
+    se = np.sqrt((n - 1) / n * np.sum((np.array(left) - np.mean(left)) ** 2))
+    return whole, float(se / abs(whole))
+
+
+#: recorded periods per block left out by the jackknife of the interval
+JACKKNIFE_BLOCK = 2
+
+
+@dataclasses.dataclass
+class Recorded:
+    """The check from the recorded periods alone: `bias`, the Bias of the
+    cross-validation (:func:`cross_check`); `late_decay`, the late decay of
+    log std(T) per period of the cycle of the recorded periods (the default
+    extrapolation's); `sampling`, its relative standard error from the
+    sample of recorded periods (:func:`jackknife`, blocks of
+    JACKKNIFE_BLOCK; None below two blocks): the relative half-width, one
+    standard deviation, of the interval on late heating times."""
+    bias: Bias
+    late_decay: float
+    sampling: float | None
+
+
+def recorded_check(rec, tables):
+    """The Recorded check of the Recording `rec` with `tables` (_Tables)."""
+    late, sampling = jackknife(rec, tables, block=JACKKNIFE_BLOCK)
+    return Recorded(cross_check(rec, tables).bias, late, sampling)
+
+
+def _checkable(rec, recording):
+    """Refuse a recording the check cannot read (ValueError, one line)."""
     if not rec.complete:
         raise ValueError(f"{recording}: incomplete: nothing to check")
     if not rec.thermal or rec.T1 is None:
@@ -153,25 +300,164 @@ def check(recording, scheme_name="exact", max_reference=None):
     if rec.wall_temperature is not None:
         raise ValueError(f"{recording}: a wall held at a temperature: the check measures the "
                          "decay of the bed's spread, which the wall feeds (not done yet)")
+    if not np.ptp(rec.T1) > 1e-12 * rec.T1.max():
+        raise ValueError(f"{recording}: the bed is at one temperature at t1 "
+                         f"({rec.T1.max():g} K): its spread has nothing to decay, nothing to check")
+
+
+def interval(recording, scheme_name="exact"):
+    """(late decay per period, its relative standard error) of the cycle
+    of the recording's recorded periods (:func:`jackknife`, blocks of
+    JACKKNIFE_BLOCK): the late heating times of the default extrapolation
+    carry that relative error (one standard deviation).  None where the
+    recording has no DEM temperatures at fewer than 2 x JACKKNIFE_BLOCK
+    recorded boundaries, or a bed at one temperature."""
+    rec = read_recording(recording)
+    if (not rec.complete or rec.T1 is None or rec.inner_T is None
+            or rec.recorded_periods < 2 * JACKKNIFE_BLOCK
+            or (rec.wall_temperature is None and not np.ptp(rec.T1) > 1e-12 * rec.T1.max())):
+        return None
+    with scratch() as file:
+        return jackknife(rec, _Tables(rec, file, scheme_name), block=JACKKNIFE_BLOCK)
+
+
+def interval_applies(attrs, rec_periods, tables):
+    """Whether an extrapolation (its root attributes) is the default one the
+    interval was measured for: the cycle of every recorded period, one a
+    period, the recording's own thermal case."""
+    return (attrs.get("chain") == "cycle" and int(attrs.get("group", 1)) == 1
+            and int(attrs.get("recorded_periods", 0)) == rec_periods
+            and str(attrs.get("thermal_case", "{}")) in ("{}", "") and tables == rec_periods)
+
+
+#: the fractions of their value at t1 whose times `run` prints, for the gap and std(T)
+ANSWER_FRACTIONS = (0.5, 0.25, 0.1)
+
+
+def answer(recording, extrapolation, scheme_name="exact"):
+    """The heating times of an extrapolation (a path, of `recording`) with
+    their interval: {"sampling": relative, one standard deviation (None: no
+    interval, see "why"), "late_decay": per period, "times": {"gap 50%":
+    [s after t1, +- s], "std 50%": ..., ...} (NaN: not reached in the
+    extrapolated periods), "why": text or None}.  The interval is the
+    jackknife's (:func:`interval`) for the default chain only."""
+    rec = read_recording(recording, rows=False)
+    e = read_extrapolation(extrapolation, made_from=rec, own_case=False, temperatures=True)
+    tables = len(read_spans(extrapolation))
+    why = None
+    if rec.T0 is None:
+        return {"sampling": None, "late_decay": None, "times": {}, "why": "motion only"}
+    iv = None
+    if not interval_applies(e.attrs, rec.recorded_periods, tables):
+        why = "the interval is measured for the default chain (a cycle of every recorded period)"
+    else:
+        iv = interval(recording, scheme_name)
+        if iv is None or iv[1] is None:
+            why = (f"an interval needs the DEM's temperatures at {2 * JACKKNIFE_BLOCK} recorded "
+                   "periods or more")
+    sigma = None if why else iv[1]
+    t = e.time - e.time[0]
+    hot = hot_labels(rec.T0)
+    times = {}
+    for name, series in (("gap", e.temperature[:, hot].mean(1) - e.temperature[:, ~hot].mean(1)),
+                         ("std", e.temperature.std(1))):
+        for f, v in fall_times(t, np.abs(series), ANSWER_FRACTIONS).items():
+            times[f"{name} {f:.0%}"] = [v, None if sigma is None else sigma * v]
+    return {"sampling": sigma, "late_decay": None if why else iv[0], "times": times, "why": why}
+
+
+def plus_minus(t, sigma, unit="s"):
+    """A time and its interval as text: '4.76 +- 0.15 s' (sigma relative)."""
+    return f"{t:.4g} +- {sigma * t:.2g} {unit}"
+
+
+def check(recording, scheme_name="exact", max_reference=None, horizon=None, tolerance=TOLERANCE):
+    """The check of `recording` (a path): {"recorded": the Recorded check
+    (None below MIN_RECORDED recorded periods), "reference": the Bias from
+    its reference periods (None with fewer than MIN_FIELDS), "sampling":
+    the sampling error from the reference periods (relative, one standard
+    deviation; None with fewer than 2 x BATCH), "cost": :func:`cost` for
+    `horizon` periods (None: not asked), "verdict": text}.  Needs the DEM's
+    temperatures, and MIN_RECORDED recorded periods or MIN_FIELDS + 1
+    reference boundaries (max_reference: use at most that many)."""
+    rec = read_recording(recording)
+    _checkable(rec, recording)
     ref = load_series(recording) if rec.reference_time is not None else None
     n_ref = 0 if ref is None else min(len(ref.time), max_reference or len(ref.time))
-    if n_ref < MIN_FIELDS + 1:
-        raise ValueError(f"{recording}: {max(n_ref - 1, 0)} reference periods: the check "
-                         f"needs at least {MIN_FIELDS} (time.reference_periods; plain DEM, "
-                         "no twins), 20 to resolve a few per cent")
-    ref_x, ref_T = ref.position[:n_ref], ref.temperature[:n_ref]
-    if not np.ptp(ref_T[0]) > 1e-12 * ref_T[0].max():
-        raise ValueError(f"{recording}: the bed is at one temperature at t1 "
-                         f"({ref_T[0].max():g} K): its spread has nothing to decay, nothing to check")
+    recorded_ok = rec.recorded_periods >= MIN_RECORDED and rec.inner_T is not None
+    if n_ref < MIN_FIELDS + 1 and not recorded_ok:
+        raise ValueError(f"{recording}: {rec.recorded_periods} recorded and "
+                         f"{max(n_ref - 1, 0)} reference periods: the check needs at least "
+                         f"{MIN_RECORDED} recorded periods (time.recorded_periods; 8 or more "
+                         f"resolve a few per cent) or {MIN_FIELDS} reference periods")
+    out = {"recorded": None, "reference": None, "sampling": None, "cost": None}
+    lines = []
     with scratch() as file:
         tables = _Tables(rec, file, scheme_name)
-        C = rec.heat_capacity
-        own = [log_decay(ref_T[k], ref_T[k + 1], C) for k in range(n_ref - 1)]
-        reference = bias([[tables.through(ref_x[k], ref_T[k], q)
-                           for q in range(rec.recorded_periods)] for k in range(n_ref - 1)], own)
-    sampling = sampling_error(own, rec.recorded_periods)
-    return {"reference": reference, "sampling": sampling,
-            "verdict": verdict(reference) + "\n" + sampling_verdict(sampling, rec.recorded_periods)}
+        if recorded_ok:
+            out["recorded"] = recorded_check(rec, tables)
+            lines += [verdict(out["recorded"].bias, "recorded"),
+                      interval_verdict(out["recorded"], rec.recorded_periods, tolerance)]
+        if n_ref >= MIN_FIELDS + 1:
+            ref_x, ref_T, C = ref.position[:n_ref], ref.temperature[:n_ref], rec.heat_capacity
+            own = [log_decay(ref_T[k], ref_T[k + 1], C) for k in range(n_ref - 1)]
+            out["reference"] = bias([[tables.through(ref_x[k], ref_T[k], q)
+                                      for q in range(rec.recorded_periods)]
+                                     for k in range(n_ref - 1)], own)
+            out["sampling"] = sampling_error(own, rec.recorded_periods)
+            lines += [verdict(out["reference"]),
+                      sampling_verdict(out["sampling"], rec.recorded_periods)]
+    sigma = out["recorded"] and out["recorded"].sampling
+    if horizon is not None and sigma:
+        out["cost"] = cost(recording, rec.recorded_periods, sigma, horizon, tolerance)
+        lines.append(cost_verdict(out["cost"]))
+    out["verdict"] = "\n".join(lines)
+    return out
+
+
+def cost(recording, recorded_periods, sampling, horizon, tolerance=TOLERANCE):
+    """What an answer within `tolerance` (relative, one standard deviation
+    of the late heating times) costs on this drum over `horizon` periods:
+    {"needed": recorded periods (R (sampling / tolerance)^2, at least R),
+    "seconds_recorded": s of DEM (until t0, and the recorded periods at this
+    recording's pace a period), "seconds_full": s of the full DEM over the
+    horizon (until t0, R + horizon plain periods: the reference periods'
+    median, or the recorded pace where there are none), "gain", "plain":
+    whether the plain period was measured}; seconds NaN without timings."""
+    until, record, plain, R = timing.dem_seconds(recording)
+    per_recorded = record / R
+    measured = bool(np.isfinite(plain))
+    plain = plain if measured else per_recorded
+    needed = max(recorded_periods, math.ceil(recorded_periods * (sampling / tolerance) ** 2))
+    spent = until + needed * per_recorded
+    full = until + (needed + horizon) * plain
+    return {"horizon": horizon, "tolerance": tolerance, "needed": needed,
+            "seconds_recorded": spent, "seconds_full": full, "gain": full / spent,
+            "plain": measured}
+
+
+def cost_verdict(c):
+    """One line of :func:`cost`."""
+    plain = "" if c["plain"] else " (no plain periods measured: the recorded pace stands for them)"
+    return (f"for {c['horizon']} periods within {c['tolerance']:.0%}: record {c['needed']} "
+            f"periods, {c['seconds_recorded']:.4g} s of DEM with t0, against "
+            f"{c['seconds_full']:.4g} s for the full DEM{plain}: {c['gain']:.3g}x")
+
+
+def interval_verdict(r, recorded_periods, target=TOLERANCE):
+    """One line: the interval the recorded periods give the late heating
+    times (the jackknife), and the recorded periods that would bring it to
+    `target`."""
+    if r.sampling is None:
+        return (f"the sampling error of the {recorded_periods} recorded periods needs at least "
+                f"{2 * JACKKNIFE_BLOCK} of them")
+    needed = math.ceil(recorded_periods * (r.sampling / target) ** 2)
+    more = (f"about {needed} recorded periods would bring it to {target:.0%}" if needed >
+            recorded_periods else f"within {target:.0%}")
+    return (f"the {recorded_periods} recorded periods give the extrapolation's late heating "
+            f"times an interval of +-{r.sampling:.1%} (one standard deviation, a jackknife over "
+            f"the recorded periods; the late decay {r.late_decay:+.4f} log std(T) a period); "
+            f"{more}")
 
 
 def sampling_verdict(error, recorded_periods, target=TOLERANCE):
@@ -190,14 +476,20 @@ def sampling_verdict(error, recorded_periods, target=TOLERANCE):
             f"(docs/trust.md, ten recordings: up to 2.2 times it); {more}")
 
 
-def verdict(b):
-    """One line: whether the extrapolation's assumption holds on this drum."""
+def verdict(b, fields="reference"):
+    """One line: whether the extrapolation's assumption holds on this drum,
+    from the DEM's fields after t1 (`fields` "reference") or at the
+    recorded boundaries ("recorded": each through the other recorded
+    periods)."""
     v = b.verdict()
     said = {"consistent": f"the assumption holds to within {TOLERANCE:.0%}",
             "undecided": "not resolved: more reference periods would tell"}.get(
         v, f"the recorded periods conduct {v} than the flow after them: the "
            "extrapolation's assumption does not hold here, and its heating times can be off "
            "by more than that, early or late: check them against twins")
-    return (f"the DEM's fields after t1, replayed through the recorded periods, decay "
-            f"{b.bias:+.1%} +- {b.error:.1%} against the DEM's own next period ({b.count} "
-            f"reference periods): {said}")
+    where = ("the DEM's fields after t1, replayed through the recorded periods" if fields ==
+             "reference" else "the DEM's field at each recorded boundary, replayed through "
+             "the other recorded periods")
+    count = f"{b.count} {'reference' if fields == 'reference' else 'recorded'} periods"
+    return (f"{where}, decay {b.bias:+.1%} +- {b.error:.1%} against the DEM's own next "
+            f"period ({count}): {said}")

@@ -44,6 +44,13 @@ def read_extrapolation(path, made_from=None, own_case=True, temperatures=False):
         return out
 
 
+def read_spans(path):
+    """(L, 2) int: the recorded periods [s, e) of each table an
+    extrapolation chained (/chain/spans; one table where it has none)."""
+    with open_hdf5(path) as f:
+        return f["chain/spans"][()] if "chain/spans" in f else np.array([[0, 1]])
+
+
 def check_extrapolation(f, path, made_from=None, own_case=True):
     """Refuse an extrapolation file (open h5py.File f) that did not finish,
     that was not made from the recording `made_from` (if given), or (if

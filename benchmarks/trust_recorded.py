@@ -1,0 +1,198 @@
+"""The check from the recording alone against the check from reference
+periods and against what windows of the recording actually do
+(docs/trust.md, section 12), from folders of DEM runs (recording.h5 with
+recorded periods, reference periods, twin*.h5).
+
+    /usr/bin/python3 benchmarks/trust_recorded.py out/tiny16 out/agit16 ... [--windows 4 8]
+
+Printed per folder:
+(1) the cross-validation (extrapolate check from the recorded periods
+    alone): its bias and sampling error, beside the reference check's;
+(2) for disjoint windows of L recorded periods: the late decay of the
+    window's cycle (from the DEM's field at the window's end, over the
+    reference periods' length) against the DEM ensemble's, the window's own
+    cross-validated sampling error, and the reference periods' estimate for
+    L periods; the ratio of the windows' RMS error to each estimate;
+(3) the default (the cycle of all R): its heating times against the DEM and
+    twins' mean, and the interval the sampling error gives them.
+"""
+import argparse
+import glob
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from extrapolate.analysis import trust  # noqa: E402
+from extrapolate.analysis.observables import fall_times  # noqa: E402
+from extrapolate.files.recording import read_recording  # noqa: E402
+from extrapolate.files.series import load_series  # noqa: E402
+from extrapolate.files.table_store import scratch  # noqa: E402
+from trust_sampling import Replays, late_decay, weighted_std  # noqa: E402
+
+FRACTIONS = (0.5, 0.25)
+
+
+def gap(T, hot):
+    return T[..., hot].mean(-1) - T[..., ~hot].mean(-1)
+
+
+def heating_times(t, T, C, hot):
+    """{name: s} times after t[0] for the gap and std(T) to fall to FRACTIONS."""
+    out = {}
+    for name, series in (("gap", gap(T, hot)), ("std", weighted_std(T, C))):
+        ft = fall_times(t - t[0], series, FRACTIONS)
+        out.update({f"{name} {f:.0%}": ft[f] for f in FRACTIONS})
+    return out
+
+
+def folder_report(folder, windows):
+    path = os.path.join(folder, "recording.h5")
+    rec = read_recording(path)
+    R, C = rec.recorded_periods, rec.heat_capacity
+    hot = rec.T0 > 0.5 * (rec.T0.max() + rec.T0.min())
+    twins = sorted(f for f in glob.glob(os.path.join(folder, "twin*.h5"))
+                   if not f.endswith(".partial.h5"))
+    dem = [load_series(f) for f in [path] + twins]
+    K = min(len(s.time) for s in dem) - 1
+    sd_dem = [weighted_std(s.temperature[:K + 1], C) for s in dem]
+    rates = np.array([late_decay(sd) for sd in sd_dem])
+    ref = trust.check(path)
+    out = {"folder": folder, "R": R, "K": K, "twins": len(twins)}
+    with scratch() as file:
+        tables = trust._Tables(rec, file)
+        cc = trust.cross_check(rec, tables)
+        out.update(ref_bias=ref["reference"].bias, ref_bias_err=ref["reference"].error,
+                   ref_verdict=ref["reference"].verdict(), ref_sampling=ref["sampling"],
+                   cc_bias=cc.bias.bias, cc_bias_err=cc.bias.error, cc_verdict=cc.bias.verdict(),
+                   cc_sampling=cc.sampling)
+        own_ref = [trust.log_decay(a, b, C) for a, b in zip(dem[0].temperature[:-1],
+                                                           dem[0].temperature[1:])]
+        rp = Replays(rec, file.create_group("cycles"))
+        out["windows"] = {}
+        for L in windows:
+            rows = []
+            for a in range(0, R - L + 1, L):
+                jk = [trust.jackknife(rec, tables, range(a, a + L), b, K)[1] for b in (1, 2)]
+                late = late_decay(weighted_std(rp.cycle(a, L, K), C))
+                rows.append((late / rates.mean() - 1, *[np.nan if j is None else j for j in jk]))
+            rows = np.array(rows, float)
+            out["windows"][L] = {"count": len(rows), "errors": rows[:, 0],
+                                 "rms": float(np.sqrt(np.mean(rows[:, 0] ** 2))),
+                                 "cc": float(np.sqrt(np.nanmean(rows[:, 1] ** 2))),
+                                 "jk2": float(np.sqrt(np.nanmean(rows[:, 2] ** 2))),
+                                 "ref": trust.sampling_error(own_ref, L)}
+        ext = rp.cycle(0, R, K)
+        # held out: the DEM's decay over [e, e + M) predicted by the cycle of the M
+        # recorded periods before e, from the DEM's field at e
+        out["held_out"] = {}
+        for M in windows:
+            errs = []
+            for e in range(M, R - M + 1):
+                pred = rp.cycle(e - M, M, M)
+                d_pred = trust.log_decay(pred[0], pred[-1], C)
+                d_dem = trust.log_decay(rec.boundary_temperature(e),
+                                        rec.boundary_temperature(e + M), C)
+                errs.append(d_pred / d_dem - 1)
+            out["held_out"][M] = np.array(errs)
+        # windows ending at e = R, R - L, ...: their cycle from the DEM's field at e
+        # against the DEM from e (the twins' spread at t1 its scatter), each with
+        # its own cross-validated check
+        theirs = [heating_times(s.time[:K + 1], s.temperature[:K + 1], C, hot) for s in dem]
+        spread = {k: np.std([h[k] for h in theirs], ddof=1) / np.mean([h[k] for h in theirs])
+                  for k in theirs[0] if all(h[k] is not None for h in theirs)}
+        out["cover"] = []
+        for L in windows:
+            for e in range(R, L - 1, -L):
+                w = trust.cross_check(rec, tables, range(e - L, e))
+                jk = trust.jackknife(rec, tables, range(e - L, e), 2, K)[1]
+                t = np.concatenate([rec.t0 + rec.tau * np.arange(e, R), dem[0].time])
+                T = np.concatenate([np.reshape([rec.boundary_temperature(b) for b in range(e, R)],
+                                               (R - e, rec.n)), dem[0].temperature])
+                mine = heating_times(t, rp.cycle(e - L, L, len(t) - 1), C, hot)
+                truth = heating_times(t, T, C, hot)
+                for k, v in mine.items():
+                    if v is not None and truth[k] is not None and k in spread and \
+                            np.isfinite(v) and np.isfinite(truth[k]):
+                        out["cover"].append((L, e, k, v, truth[k], spread[k] * truth[k],
+                                             jk, w.bias.bias, w.bias.error))
+    t = dem[0].time[:K + 1]
+    mine = heating_times(t, ext, C, hot)
+    out["heating"] = {k: (v, np.mean([h[k] for h in theirs]),
+                          np.std([h[k] for h in theirs], ddof=1)) for k, v in mine.items()}
+    out["late"] = (late_decay(weighted_std(ext, C)) / rates.mean() - 1,
+                   rates.std(ddof=1) / abs(rates.mean()))
+    return out
+
+
+def show(r):
+    print(f"{r['folder']}: R = {r['R']} recorded, {r['K']} reference periods, {r['twins']} twins")
+    print(f"  bias: cross-validated {r['cc_bias']:+.1%} +- {r['cc_bias_err']:.1%} "
+          f"({r['cc_verdict']}); reference {r['ref_bias']:+.1%} +- {r['ref_bias_err']:.1%} "
+          f"({r['ref_verdict']})")
+    cs, rs = r["cc_sampling"], r["ref_sampling"]
+    print(f"  sampling error of the {r['R']} recorded periods: cross-validated "
+          f"+-{cs:.1%}, reference +-{rs:.1%}" if cs is not None and rs is not None else
+          f"  sampling error: cross-validated {cs}, reference {rs}")
+    for L, w in r["windows"].items():
+        ref = "-" if w["ref"] is None else f"{w['ref']:.1%}"
+        print(f"  {w['count']} windows of {L}: late decay off by "
+              + " ".join(f"{e:+.1%}" for e in w["errors"])
+              + f"; RMS {w['rms']:.1%}, jackknife estimate (blocks of 1) {w['cc']:.1%} "
+              f"(x{w['rms'] / w['cc']:.2f}), (blocks of 2) {w['jk2']:.1%}, reference {ref}"
+              + ("" if w["ref"] is None else f" (x{w['rms'] / w['ref']:.2f})"))
+    for M, errs in r["held_out"].items():
+        if len(errs):
+            print(f"  held out, {M} periods predicted by the {M} before ({len(errs)} "
+                  f"overlapping): decay off by mean {errs.mean():+.1%}, RMS "
+                  f"{np.sqrt(np.mean(errs ** 2)):.1%}: " + " ".join(f"{e:+.1%}" for e in errs))
+    sigma = cs
+    late, spread = r["late"]
+    print(f"  the default (cycle of {r['R']}): late decay {late:+.1%} from the ensemble's "
+          f"(its spread {spread:.1%})")
+    for k, (v, m, sd) in r["heating"].items():
+        if v is None or m is None:
+            continue
+        half = 2 * np.hypot(sigma * v, sd / np.sqrt(r["twins"] + 1)) if sigma else float("nan")
+        print(f"    {k}: {v:.3g} +- {sigma * v:.2g} s, DEM and twins {m:.3g} (sd {sd:.2g}): "
+              f"{v / m - 1:+.1%}; inside 2 sigma: {abs(v - m) <= half}")
+
+
+def coverage(rows, sigma):
+    """Of the rows (L, e, name, extrapolated s, DEM s, DEM scatter s,
+    sampling, bias, bias error), the share whose DEM time is inside
+    +-2 sqrt((sigma t)^2 + scatter^2), sigma(row) relative."""
+    inside = [abs(v - m) <= 2 * np.hypot(sigma(r) * v, sd) for r in rows
+              for (_, _, _, v, m, sd, *_) in [r]]
+    return float(np.mean(inside)) if inside else float("nan")
+
+
+SIGMAS = {"jackknife": lambda r: r[6] or 0.0,
+          "sampling and bias": lambda r: np.sqrt((r[6] or 0.0) ** 2 + r[7] ** 2 + r[8] ** 2)}
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("folders", nargs="+")
+    p.add_argument("--windows", type=int, nargs="+", default=[4, 8])
+    a = p.parse_args()
+    rows = []
+    for f in a.folders:
+        r = folder_report(f, a.windows)
+        show(r)
+        for L in a.windows:
+            mine = [c for c in r["cover"] if c[0] == L]
+            print(f"  windows of {L} ending at {sorted({c[1] for c in mine})}: heating times "
+                  "off by " + " ".join(f"{c[3] / c[4] - 1:+.1%}" for c in mine) + "; inside: "
+                  + ", ".join(f"{name} {coverage(mine, fn):.0%}" for name, fn in SIGMAS.items()))
+        rows += r["cover"]
+    for L in a.windows:
+        mine = [c for c in rows if c[0] == L]
+        print(f"all folders, windows of {L} ({len(mine)} heating times): inside +-2 sigma: "
+              + ", ".join(f"{name} {coverage(mine, fn):.0%}" for name, fn in SIGMAS.items()))
+
+
+if __name__ == "__main__":
+    main()
