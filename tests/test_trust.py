@@ -1,5 +1,8 @@
 """The trust checks: exact where the answer is known (a rigid bed whose
 reference is its own table replayed), and a known bias found."""
+import json
+
+import h5py
 import numpy as np
 import pytest
 
@@ -12,13 +15,16 @@ from extrapolate.method.replay import replay
 N, S, DT = 64, 30, 1e-3
 
 
-def rigid(path, reference_factor=1.0, recorded=1, P=8, spreads=None):
+def rigid(path, reference_factor=1.0, recorded=1, P=8, spreads=None, factors=None):
     """A bed that does not move (the pairing is the identity): every
     neighbour pair touches at every sample; the reference periods are its
     own table replayed again and again, with the conductances times
     `reference_factor` (1: the flow after t1 is the recorded one); or, with
     `spreads` (P factors), T(t1)'s deviations from its mean scaled by their
-    running product, so that period k's decay is 2 log spreads[k]."""
+    running product, so that period k's decay is 2 log spreads[k].
+    factors: (recorded,) the conductances of each recorded period times
+    these (default all 1)."""
+    factors = np.ones(recorded) if factors is None else np.asarray(factors, float)
     g = np.arange(4) * 0.0101
     x = np.array([(a, b, c) for a in g for b in g for c in g], float)
     assert len(x) == N
@@ -29,11 +35,11 @@ def rigid(path, reference_factor=1.0, recorded=1, P=8, spreads=None):
     samples = S * recorded
     sample = np.repeat(np.arange(samples), len(i))
     ii, jj = np.tile(i, samples), np.tile(j, samples)
-    h = np.full(len(ii), 0.2)
+    h = 0.2 * factors[sample // S]
 
-    def table(factor, s):
-        keep = sample < s
-        return build_table(sample[keep], ii[keep], jj[keep], factor * h[keep],
+    def table(factor, s, first=0):
+        keep = (sample >= first) & (sample < s)
+        return build_table(sample[keep] - first, ii[keep], jj[keep], factor * h[keep],
                            max_slots=max_slots_for(10, 1))
 
     T1 = replay(T0, C, table(1.0, samples), DT, "exact")[0]
@@ -44,10 +50,10 @@ def rigid(path, reference_factor=1.0, recorded=1, P=8, spreads=None):
     w.add_samples(1.0 + np.arange(samples) * DT, sample, ii, jj, h, np.zeros(len(h)))
     T = T0
     for r in range(1, recorded):
-        T = replay(T, C, table(1.0, S), DT, "exact")[0]
+        T = replay(T, C, table(1.0, r * S, (r - 1) * S), DT, "exact")[0]
         w.add_boundary(1.0 + r * S * DT, x, T)
     w.set_t1(x, T1)
-    T, one = T1, table(reference_factor, S)
+    T, one = T1, table(reference_factor / factors[0], S)
     mean = C @ T1 / C.sum()
     for k in range(P + 1):
         w.add_reference(1.0 + (samples + k * S) * DT, x, T)
@@ -83,7 +89,8 @@ def test_the_command_prints_its_verdict(tmp_path, capsys):
     assert "conduct faster than the flow after them" in capsys.readouterr().out
     rigid(tmp_path / "short.h5", P=3)
     assert main(["check", str(tmp_path / "short.h5")]) == 2
-    assert "3 reference periods: the check needs at least 6" in capsys.readouterr().err
+    assert "1 recorded and 3 reference periods: the check needs at least 4 recorded periods" \
+        in capsys.readouterr().err
 
 
 def test_sampling_error_of_independent_periods():
@@ -132,3 +139,109 @@ def test_the_check_finds_the_sampling_error_of_the_reference(tmp_path):
     rigid(tmp_path / "short.h5", P=8)
     assert trust.check(tmp_path / "short.h5")["sampling"] is None
     assert "needs at least 10 reference periods" in trust.check(tmp_path / "short.h5")["verdict"]
+
+
+# ------------------------------------------------ the check from the recording alone
+
+def test_the_cross_validation_of_a_repeating_bed_has_no_bias(tmp_path):
+    """Rigid bed, every recorded period the same table: each field replayed
+    through another period is its own next period, to round-off; the
+    tables' effects and the jackknife's error are zero."""
+    rigid(tmp_path / "rec.h5", recorded=8, P=0)
+    out = trust.check(tmp_path / "rec.h5")
+    r = out["recorded"]
+    assert abs(r.bias.bias) < 1e-9 and r.bias.verdict() == "consistent" and r.bias.count == 8
+    assert r.sampling < 1e-9 and out["reference"] is None and out["sampling"] is None
+    assert "interval of +-0.0%" in out["verdict"]
+
+
+def two_spheres(path, factors, h=0.05, C=0.5):
+    """Two spheres in contact at every sample of R = len(factors) recorded
+    periods, period q conducting h x factors[q] (W/K); equal heat
+    capacities C (J/K).  The exact scheme gives their gap's decay by
+    exp(-2 h c_q S DT / C) a period: std(T) (half the gap) decays by
+    2 h c_q S DT / C in log."""
+    factors = np.asarray(factors, float)
+    R = len(factors)
+    x = np.array([[0.0, 0.0, 0.0], [0.0099, 0.0, 0.0]])
+    T = np.array([30.0, 10.0])
+    w = RecordingWriter(path, {"radius": np.full(2, 0.005), "mass": np.full(2, C / 840),
+                               "heat_capacity": np.full(2, C), "conductivity": np.full(2, 2.0)},
+                        {"dt": DT, "t0": 1.0, "t1": 1.0 + R * S * DT, "sample_every": 1,
+                         "recorded_periods": R}, x, T)
+    n = R * S
+    w.add_samples(1.0 + np.arange(n) * DT, np.arange(n), np.zeros(n, int), np.ones(n, int),
+                  h * np.repeat(factors, S), np.full(n, 1e-4))
+    for r in range(R):
+        T = T.mean() + (T - T.mean()) * np.exp(-2 * h * factors[r] * S * DT / C)
+        if r < R - 1:
+            w.add_boundary(1.0 + (r + 1) * S * DT, x, T)
+    w.set_t1(x, T)
+    w.close()
+    return 2 * h * S * DT / C            # log decay a period at factor 1
+
+
+def test_the_jackknife_is_the_standard_error_of_the_tables_mean(tmp_path):
+    """Two spheres whose recorded periods conduct with factors c_q: the
+    cycle of any of them decays, in log std(T), by the mean of their c_q
+    times one period's, exactly: so the late decay is -k mean(c), and the
+    jackknife over blocks of two is the jackknife standard error of the
+    mean of c over blocks of two, relative; the tables' effects, on common
+    fields, are c_q / mean(c) - 1."""
+    c = np.array([1.0, 1.3, 0.8, 1.1, 0.9, 1.2, 1.0, 0.7])
+    k = two_spheres(tmp_path / "rec.h5", c)
+    r = trust.check(tmp_path / "rec.h5")["recorded"]
+    assert r.late_decay == pytest.approx(-k * c.mean(), rel=1e-9)
+    blocks = c.reshape(4, 2).mean(1)
+    left = np.array([(c.sum() - 2 * b) / 6 for b in blocks])     # the mean without block k
+    expected = np.sqrt(3 / 4 * ((left - left.mean()) ** 2).sum()) / c.mean()
+    assert r.sampling == pytest.approx(expected, rel=1e-9)
+    from extrapolate.files.recording import read_recording
+    from extrapolate.files.table_store import scratch
+    rec = read_recording(tmp_path / "rec.h5")
+    with scratch() as f:
+        cc = trust.cross_check(rec, trust._Tables(rec, f))
+    expected_effects = [np.mean([c[q] / np.mean(np.delete(c, b)) - 1 for b in range(8) if b != q])
+                        for q in range(8)]
+    np.testing.assert_allclose(cc.effects, expected_effects, rtol=1e-9)
+
+
+def test_the_check_and_its_cost_from_the_recording_alone(tmp_path, capsys):
+    """No reference periods: the check prints the cross-validation, the
+    interval and, for a horizon, the recorded periods a tolerance needs;
+    a recording of fewer than four periods and no reference is refused."""
+    c = np.array([1.0, 1.3, 0.8, 1.1, 0.9, 1.2, 1.0, 0.7])
+    rigid(tmp_path / "rec.h5", recorded=8, P=0, factors=c)
+    with h5py.File(tmp_path / "rec.h5", "a") as f:
+        f.attrs.update(seconds_until_t0=10.0, seconds_record=16.0)
+    assert main(["check", str(tmp_path / "rec.h5"), "--horizon", "1000", "--tolerance",
+                 "0.01", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    sigma = out["recorded"]["sampling"]
+    needed = int(np.ceil(8 * (sigma / 0.01) ** 2))
+    assert out["cost"]["needed"] == needed and not out["cost"]["plain"]
+    assert out["cost"]["seconds_recorded"] == pytest.approx(10.0 + 2.0 * needed)
+    assert out["cost"]["seconds_full"] == pytest.approx(10.0 + 2.0 * (needed + 1000))
+    rigid(tmp_path / "three.h5", recorded=3, P=0)
+    assert main(["check", str(tmp_path / "three.h5")]) == 2
+    assert "at least 4 recorded periods" in capsys.readouterr().err
+
+
+def test_run_prints_its_heating_times_with_their_interval(tmp_path, capsys):
+    """run of the default chain: each heating time after t1 with the
+    jackknife's interval (the same relative error on each); another chain:
+    the times without one, and why."""
+    c = np.array([1.0, 1.3, 0.8, 1.1, 0.9, 1.2, 1.0, 0.7])
+    rigid(tmp_path / "rec.h5", recorded=8, P=0, factors=c)
+    sigma = trust.check(tmp_path / "rec.h5")["recorded"].sampling
+    assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "e.h5"), "--periods",
+                 "300", "--quiet"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["interval_relative"] == pytest.approx(sigma, rel=1e-12)
+    t, _, d, unit = out["heating_times_after_t1"]["gap 50%"].split()
+    assert unit == "s" and float(d) == pytest.approx(sigma * float(t), rel=0.05)
+    assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "r.h5"), "--periods",
+                 "300", "--quiet", "--chain", "random"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert "default chain" in out["interval_relative"]
+    assert "+-" not in out["heating_times_after_t1"]["gap 50%"]

@@ -371,7 +371,28 @@ def report(recording, extrapolation, twins=(), cells=None, seed=0, cell_counts=(
     except timing.NoTiming as e:
         out["timing"] = None
         print(f"warning: no timing table: {e}", file=sys.stderr)
+    out["interval"] = _interval(recording, extrapolation, out)
     return out
+
+
+def _interval(recording, extrapolation, out):
+    """The interval of the extrapolation's heating times (trust.answer's
+    sampling error; None where it is not measured, with why), and, against
+    the DEM and twins, whether their mean is inside +-2 sigma widened by
+    the standard error of their mean (added to the envelope's fall times)."""
+    from .trust import answer
+    a = answer(recording, extrapolation)
+    sigma = a["sampling"]
+    start = out["boundaries"][0]["time"]      # t1: the interval is on the time after it
+    if sigma is not None and out.get("envelope"):
+        for v in out["envelope"]["fall_times"].values():
+            if v["inside"] is None:
+                continue
+            n = len(out["envelope"]["twins"]) + 1
+            v["interval"] = sigma * (v["value"] - start)
+            v["mean_in_interval"] = bool(abs(v["value"] - v["ensemble_mean"]) <= 2 * np.hypot(
+                v["interval"], v["ensemble_sd"] / np.sqrt(n)))
+    return {"sampling": sigma, "why": a["why"], "start": start}
 
 
 def summary(r):
@@ -410,11 +431,23 @@ def summary(r):
                                                               last[lab]["segregation"]))
                          for lab in ["full_dem", *labels] if lab in last))
     ft = r.get("fall_times", {})
+    iv = r.get("interval")
+    sigma = (iv or {}).get("sampling")
     for name, what in (("gap", "hot-cold gap"), ("spread", "std(T)")):
-        show = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
+        def show(v, lab):
+            if v is None:
+                return "-"
+            return (f"{v:.3g} +- {sigma * (v - iv['start']):.2g}" if sigma and lab == "extrapolated"
+                    else f"{v:.3g}")
         lines.append(f"time (s) for the {what} to fall to 50 % / 25 % of its start: " + ", ".join(
-            f"{lab} {show(ft[lab][name]['0.5'])} / {show(ft[lab][name]['0.25'])}"
+            f"{lab} {show(ft[lab][name]['0.5'], lab)} / {show(ft[lab][name]['0.25'], lab)}"
             for lab in ft))
+    if iv:
+        lines.append(f"interval of the extrapolated times: +-{iv['sampling']:.1%} of the time "
+                     "after t1 (one standard "
+                     "deviation: a jackknife over the recorded periods; extrapolate check says "
+                     "whether to trust it)" if iv["sampling"] else
+                     f"no interval of the extrapolated times: {iv['why']}")
     env = r.get("envelope")
     if env:
         rows = env["boundaries"]
@@ -431,9 +464,14 @@ def summary(r):
                          + ("" if v["at_or_below"] else " (ABOVE)"))
         for key, v in env["fall_times"].items():
             if v["inside"] is not None:
-                lines.append(f"  time for the {key} fraction: {v['value']:.3g} s, DEM and twins "
+                value = (f"{v['value']:.3g} +- {v['interval']:.2g} s" if "interval" in v else
+                         f"{v['value']:.3g} s")
+                within = ("" if "mean_in_interval" not in v else
+                          "; their mean " + ("inside" if v["mean_in_interval"] else "OUTSIDE")
+                          + " its 2-sigma interval")
+                lines.append(f"  time for the {key} fraction: {value}, DEM and twins "
                              f"{v['lo']:.3g}-{v['hi']:.3g} s: "
-                             + ("inside" if v["inside"] else "OUTSIDE")
+                             + ("inside" if v["inside"] else "OUTSIDE") + within
                              + ("" if v["bias_in_sd"] is None else
                                 f"; {v['bias_in_sd']:+.1f} of their standard deviations from "
                                 f"their mean {v['ensemble_mean']:.3g} s"))
@@ -446,5 +484,10 @@ def summary(r):
                           ("total", f"total, {t['periods']} periods")):
             lines.append(f"{name:<24} {d[key]:>10.4g} {e[key]:>13.4g}")
         lines.append(f"gain: {t['gain_per_period']:.0f}x per period, "
-                     f"{t['gain_total']:.1f}x over {t['periods']} periods")
+                     f"{t['gain_total']:.1f}x over {t['periods']} periods, counting the DEM "
+                     f"until t1 ({t['recorded_periods']} recorded periods: the check and the "
+                     "interval need no more)"
+                     + (f"; {t['gain_with_reference_check']:.1f}x counting also the "
+                        f"{t['dem_periods_measured']} reference periods of plain DEM the check "
+                        "from reference periods uses" if t["dem_periods_measured"] else ""))
     return "\n".join(lines)

@@ -15,6 +15,7 @@ import sys
 import numpy as np
 
 from ..errors import FileError
+from ..files.extrapolation_file import read_spans
 from ..files.recording import read_recording, root_attributes
 from ..files.series import load_series
 from . import timing
@@ -95,12 +96,37 @@ def report(recording, extrapolations, twins=(), periods=100):
         e = out["series"][label]
         got = {f: [later(out["series"][k]["reach"][f]) for k in dem_labels] for f in FRACTIONS}
         e["inside"] = {f: bool(inside(later(e["reach"][f]), got[f])) for f in FRACTIONS}
+        e["interval"] = _interval(recording, path, rec, e["reach"], got)
         try:
             e["cost"] = timing.table(recording, path, periods)
         except timing.NoTiming as err:           # optional in the data contract
             e["cost"] = None
             print(f"warning: no cost table for {label}: {err}", file=sys.stderr)
     return out
+
+
+def _interval(recording, extrapolation, rec, reach, dem):
+    """{"sampling": relative (None: not measured, see "why"), "half": {f:
+    s, one standard deviation of the reach time after t1}, "mean_inside":
+    {f: whether the DEM and twins' mean reach time is inside +-2 sigma
+    widened by its standard error}}.  reach: the extrapolation's reach
+    times (s from t0); dem: {f: the DEM's and twins' (inf: not reached)}."""
+    from .trust import interval, interval_applies
+    attrs = root_attributes(extrapolation)
+    tables = len(read_spans(extrapolation))
+    iv = interval(recording) if interval_applies(attrs, rec.recorded_periods, tables) else None
+    if iv is None or iv[1] is None:
+        return {"sampling": None, "why": "measured for the default chain (a cycle of every "
+                "recorded period) of 4 recorded periods or more", "half": {}, "mean_inside": {}}
+    sigma = iv[1]
+    half = {f: sigma * (reach[f] - rec.t1) for f in FRACTIONS if np.isfinite(reach[f])}
+    inside_ = {}
+    for f, h in half.items():
+        times = np.array(dem[f], float)
+        if np.isfinite(times).all() and len(times) > 1:
+            se = times.std(ddof=1) / np.sqrt(len(times))
+            inside_[f] = bool(abs(reach[f] - times.mean()) <= 2 * np.hypot(h, se))
+    return {"sampling": sigma, "why": None, "half": half, "mean_inside": inside_}
 
 
 def _label(path):
@@ -122,6 +148,15 @@ def summary(out):
             for x in f)
                      + f"{d.get('max_mean_error_K', 0.0):>20.4f}{d['peak_spread_K']:>12.3f}"
                      + f"{'' if inside is None else ' '.join('yes' if inside[x] else 'no' for x in f):>9}")
+        iv = d.get("interval")
+        if iv and iv["sampling"]:
+            lines.append(f"{'':<26}interval (+-{iv['sampling']:.1%} of the time after t1, one "
+                         "standard deviation): " + "; ".join(
+                             f"to {int(100 * x)} % {d['reach'][x]:.3f} +- {iv['half'][x]:.2g} s"
+                             + ("" if x not in iv["mean_inside"] else
+                                " (DEM and twins' mean " + ("inside" if iv["mean_inside"][x]
+                                                            else "OUTSIDE") + " 2 sigma)")
+                             for x in f if x in iv["half"]))
         cost = d.get("cost")
         if cost:
             lines.append(f"{'':<26}cost for {cost['periods']} periods: full DEM "

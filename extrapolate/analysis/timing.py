@@ -65,7 +65,11 @@ def table(recording, extrapolation, periods=100):
            "table": float(e["seconds_table"]), "one_period": float(e["seconds_per_period"])}
     for d in (dem, ext):
         d["total"] = d["until_t1"] + d["pairing"] + d["table"] + periods * d["one_period"]
+    measured = len(np.atleast_1d(r["seconds_reference_periods"]))
     return {"periods": periods, "full_dem": dem, "extrapolated": ext,
-            "dem_periods_measured": len(np.atleast_1d(r["seconds_reference_periods"])),
+            "dem_periods_measured": measured, "recorded_periods": R,
             "gain_per_period": dem["one_period"] / ext["one_period"],
-            "gain_total": dem["total"] / ext["total"]}
+            "gain_total": dem["total"] / ext["total"],
+            # with the reference check, its plain periods are DEM the answer needed too
+            "gain_with_reference_check": dem["total"] / (
+                ext["total"] + float(np.sum(r["seconds_reference_periods"])))}

@@ -209,59 +209,72 @@ def cross_check(rec, tables, window=None):
                       effects, table_sampling_error(effects))
 
 
-#: periods the cycles of the jackknife run, and the first ones left out of their late decay
+#: periods the cycles of the jackknife run (at least two rounds), and the first ones left
+#: out of their late decay
 JACKKNIFE_PERIODS, JACKKNIFE_SKIP = 30, 8
 
 
-def late_decay(T, C, wall=None, skip=JACKKNIFE_SKIP):
+def late_decay(T, C, wall=None, skip=JACKKNIFE_SKIP, cycle=None):
     """The decay rate per period, over the boundaries of T (K + 1, N) K
     after the first `skip`, of log std(T) (heat-capacity weighted), or with
-    a wall at `wall` K of the log of the bed's mean distance to it."""
+    a wall at `wall` K of the log of the bed's mean distance to it: over
+    whole rounds of a cycle of `cycle` periods (as many as fit), or fitted
+    by a line (cycle None, or not one round)."""
     m = T @ C / C.sum()
-    y = (np.abs(wall - m) if wall is not None else
-         np.sqrt(((T - m[:, None]) ** 2) @ C / C.sum()))
-    return float(np.polyfit(np.arange(skip, len(y)), np.log(y[skip:]), 1)[0])
+    y = np.log(np.abs(wall - m) if wall is not None else
+               np.sqrt(((T - m[:, None]) ** 2) @ C / C.sum()))
+    rounds = 0 if cycle is None else (len(y) - 1 - skip) // cycle
+    if rounds:
+        end = skip + rounds * cycle
+        return float((y[end] - y[skip]) / (end - skip))
+    return float(np.polyfit(np.arange(skip, len(y)), y[skip:], 1)[0])
 
 
 def cycle_of(rec, tables, kept, count=JACKKNIFE_PERIODS):
-    """(count + 1, N) K: the recorded periods `kept` (increasing) cycled
-    `count` periods from the DEM's field at the end of the last of them,
-    each step from one to the next by the identity where they are
-    consecutive, by an optimal pairing where they are not."""
-    from ..method.extrapolation import periods
-    from ..method import chain as chains
-    kept = list(kept)
+    """(count + 1, N) K: from the DEM's field at t1, the recorded periods
+    `kept` (increasing) cycled `count` periods, as the default
+    extrapolation cycles them all: paired from t1 onto the start of the
+    first, from one to the next by the identity where they are consecutive
+    and by an optimal pairing where they are not."""
+    kept, R = list(kept), rec.recorded_periods
     L = len(kept)
-    sp = np.array([[q, q + 1] for q in kept])
-    ch = chains.Chain(sp, np.arange(count) % L, {})
-    for a in range(L):
-        b = (a + 1) % L
-        ch.pairing[a, b] = (np.arange(rec.n) if kept[b] == kept[a] + 1 else
-                            pair(rec.boundary_position(kept[a] + 1),
-                                 rec.boundary_position(kept[b]), tables.groups))
-    stores = [tables.stores[q] for q in kept]
+
+    def moved(a, b):            # from boundary a to boundary b: f[j] = i
+        return np.arange(rec.n) if a == b else pair(rec.boundary_position(a),
+                                                     rec.boundary_position(b), tables.groups)
+    steps = [moved(kept[q - 1] + 1, kept[q]) for q in range(L)]   # steps[0]: the wrap
+    p = moved(R, kept[0])                  # p[j]: the particle playing role j
+    T = np.array(rec.T1, float)
+    out = [T.copy()]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return np.array([t.copy() for _, _, _, t in
-                         periods(rec.boundary_temperature(kept[-1] + 1), ch, stores,
-                                 tables.scheme)])
+        for k in range(count):
+            q = k % L
+            if k:
+                p = p[steps[q]]
+            T[p] = tables.scheme.replay(T[p], tables.stores[kept[q]])
+            out.append(T.copy())
+    return np.array(out)
 
 
 def jackknife(rec, tables, window=None, block=1, count=JACKKNIFE_PERIODS):
     """The relative standard error of the late decay of the cycle of the
     recorded periods `window` (default all) from its sample of periods: a
     jackknife over blocks of `block` consecutive periods left out in turn
-    (each cycle of the others from its own end).  Returns (late decay of the
+    (each the cycle of the others from t1, :func:`cycle_of`).  Returns (late decay of the
     whole window's cycle, its relative standard error; None with fewer than
     two blocks)."""
     window = list(range(rec.recorded_periods) if window is None else window)
     C, wall = rec.heat_capacity, rec.wall_temperature
-    whole = late_decay(cycle_of(rec, tables, window, count), C, wall)
+    count = max(count, JACKKNIFE_SKIP + 2 * len(window))     # two rounds at least
+
+    def decay(kept):
+        return late_decay(cycle_of(rec, tables, kept, count), C, wall, cycle=len(kept))
+    whole = decay(window)
     n = len(window) // block
     if n < 2:
         return whole, None
-    left = [late_decay(cycle_of(rec, tables, window[:k * block] + window[(k + 1) * block:],
-                                count), C, wall) for k in range(n)]
+    left = [decay(window[:k * block] + window[(k + 1) * block:]) for k in range(n)]
     se = np.sqrt((n - 1) / n * np.sum((np.array(left) - np.mean(left)) ** 2))
     return whole, float(se / abs(whole))
 
@@ -400,6 +413,10 @@ def check(recording, scheme_name="exact", max_reference=None, horizon=None, tole
                       interval_verdict(out["recorded"], rec.recorded_periods, tolerance)]
         if n_ref >= MIN_FIELDS + 1:
             ref_x, ref_T, C = ref.position[:n_ref], ref.temperature[:n_ref], rec.heat_capacity
+            if not np.ptp(ref_T[0]) > 1e-12 * ref_T[0].max():
+                raise ValueError(f"{recording}: the bed is at one temperature at t1 in "
+                                 f"/reference ({ref_T[0].max():g} K): its spread has nothing "
+                                 "to decay, nothing to check")
             own = [log_decay(ref_T[k], ref_T[k + 1], C) for k in range(n_ref - 1)]
             out["reference"] = bias([[tables.through(ref_x[k], ref_T[k], q)
                                       for q in range(rec.recorded_periods)]
