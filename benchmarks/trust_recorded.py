@@ -75,7 +75,8 @@ def folder_report(folder, windows):
         for L in windows:
             rows = []
             for a in range(0, R - L + 1, L):
-                jk = [trust.jackknife(rec, tables, range(a, a + L), b, K)[1] for b in (1, 2)]
+                jk = [trust.jackknife(rec, tables, range(a, a + L), b, K, ("std",))["std"][1]
+                      for b in (1, 2)]
                 late = late_decay(weighted_std(rp.cycle(a, L, K), C))
                 rows.append((late / rates.mean() - 1, *[np.nan if j is None else j for j in jk]))
             rows = np.array(rows, float)
@@ -83,6 +84,7 @@ def folder_report(folder, windows):
                                  "rms": float(np.sqrt(np.mean(rows[:, 0] ** 2))),
                                  "cc": float(np.sqrt(np.nanmean(rows[:, 1] ** 2))),
                                  "jk2": float(np.sqrt(np.nanmean(rows[:, 2] ** 2))),
+                                 "jk2_each": rows[:, 2],
                                  "ref": trust.sampling_error(own_ref, L)}
         ext = rp.cycle(0, R, K)
         # held out: the DEM's decay over [e, e + M) predicted by the cycle of the M
@@ -107,17 +109,24 @@ def folder_report(folder, windows):
         for L in windows:
             for e in range(R, L - 1, -L):
                 w = trust.cross_check(rec, tables, range(e - L, e))
-                jk = trust.jackknife(rec, tables, range(e - L, e), 2, K)[1]
+                jks = trust.jackknife(rec, tables, range(e - L, e), 2, K)
                 t = np.concatenate([rec.t0 + rec.tau * np.arange(e, R), dem[0].time])
                 T = np.concatenate([np.reshape([rec.boundary_temperature(b) for b in range(e, R)],
                                                (R - e, rec.n)), dem[0].temperature])
                 mine = heating_times(t, rp.cycle(e - L, L, len(t) - 1), C, hot)
                 truth = heating_times(t, T, C, hot)
                 for k, v in mine.items():
-                    if v is not None and truth[k] is not None and k in spread and \
-                            np.isfinite(v) and np.isfinite(truth[k]):
+                    if v is None or truth[k] is None or k not in spread or not (
+                            np.isfinite(v) and np.isfinite(truth[k])):
+                        continue
+                    jk = jks["gap" if k.startswith("gap") else "std"][1]
+                    if e == R:        # from t1: against the DEM and twins' mean, its error
+                        m = np.mean([h[k] for h in theirs])
+                        out["cover"].append((L, e, k, v, m, spread[k] * m / np.sqrt(len(dem)),
+                                             jk, w.bias.bias, w.bias.error, R))
+                    else:             # from inside the recording: the DEM alone, its scatter
                         out["cover"].append((L, e, k, v, truth[k], spread[k] * truth[k],
-                                             jk, w.bias.bias, w.bias.error))
+                                             jk, w.bias.bias, w.bias.error, R))
     t = dem[0].time[:K + 1]
     mine = heating_times(t, ext, C, hot)
     out["heating"] = {k: (v, np.mean([h[k] for h in theirs]),
@@ -160,17 +169,26 @@ def show(r):
               f"{v / m - 1:+.1%}; inside 2 sigma: {abs(v - m) <= half}")
 
 
-def coverage(rows, sigma):
+def coverage(rows, sigma, width):
     """Of the rows (L, e, name, extrapolated s, DEM s, DEM scatter s,
-    sampling, bias, bias error), the share whose DEM time is inside
-    +-2 sqrt((sigma t)^2 + scatter^2), sigma(row) relative."""
-    inside = [abs(v - m) <= 2 * np.hypot(sigma(r) * v, sd) for r in rows
+    jackknife, bias, bias error), the share whose DEM time is inside
+    +-width(row) sqrt((sigma(row) t)^2 + scatter^2), sigma relative."""
+    inside = [abs(v - m) <= width(r) * np.hypot(sigma(r) * v, sd) for r in rows
               for (_, _, _, v, m, sd, *_) in [r]]
     return float(np.mean(inside)) if inside else float("nan")
 
 
-SIGMAS = {"jackknife": lambda r: r[6] or 0.0,
-          "sampling and bias": lambda r: np.sqrt((r[6] or 0.0) ** 2 + r[7] ** 2 + r[8] ** 2)}
+def student(r):
+    """The 97.5 % quantile of Student's t with the jackknife's degrees of
+    freedom (L / 2 blocks - 1)."""
+    from scipy.stats import t
+    return float(t.ppf(0.975, r[0] // 2 - 1))
+
+
+SIGMAS = {"2 sigma": (lambda r: r[6] or 0.0, lambda r: 2.0),
+          "t quantile": (lambda r: r[6] or 0.0, student),
+          "2 sigma with the bias": (lambda r: np.sqrt((r[6] or 0.0) ** 2 + r[7] ** 2 + r[8] ** 2),
+                                    lambda r: 2.0)}
 
 
 def main():
@@ -178,20 +196,30 @@ def main():
     p.add_argument("folders", nargs="+")
     p.add_argument("--windows", type=int, nargs="+", default=[4, 8])
     a = p.parse_args()
-    rows = []
+    rows, reports = [], []
     for f in a.folders:
         r = folder_report(f, a.windows)
+        reports.append(r)
         show(r)
         for L in a.windows:
             mine = [c for c in r["cover"] if c[0] == L]
             print(f"  windows of {L} ending at {sorted({c[1] for c in mine})}: heating times "
                   "off by " + " ".join(f"{c[3] / c[4] - 1:+.1%}" for c in mine) + "; inside: "
-                  + ", ".join(f"{name} {coverage(mine, fn):.0%}" for name, fn in SIGMAS.items()))
+                  + ", ".join(f"{name} {coverage(mine, *fn):.0%}" for name, fn in SIGMAS.items()))
         rows += r["cover"]
     for L in a.windows:
         mine = [c for c in rows if c[0] == L]
-        print(f"all folders, windows of {L} ({len(mine)} heating times): inside +-2 sigma: "
-              + ", ".join(f"{name} {coverage(mine, fn):.0%}" for name, fn in SIGMAS.items()))
+        for label, part in (("from t1", [c for c in mine if c[1] == c[9]]),
+                            ("from inside the recording", [c for c in mine if c[1] != c[9]])):
+            if part:
+                print(f"all folders, windows of {L} {label} ({len(part)} heating times): inside: "
+                      + ", ".join(f"{name} {coverage(part, *fn):.0%}"
+                                  for name, fn in SIGMAS.items()))
+        z = [w["errors"] / w["jk2_each"] for r in reports for w in [r["windows"][L]]]
+        z = np.concatenate(z)
+        z = z[np.isfinite(z)]
+        print(f"all folders, windows of {L}: late decay error over the jackknife's, RMS "
+              f"{np.sqrt(np.mean(z ** 2)):.2f} over {len(z)} windows")
 
 
 if __name__ == "__main__":

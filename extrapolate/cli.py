@@ -442,6 +442,6 @@ def _answer(recording, extrapolation, scheme):
     """run's heating times after t1 with their interval, as JSON-ready text."""
     a = trust.answer(recording, extrapolation, scheme)
     times = {k: ("not reached" if not np.isfinite(t) else f"{t:.4g} s" if d is None else
-                 trust.plus_minus(t, a["sampling"])) for k, (t, d) in a["times"].items()}
+                 f"{t:.4g} +- {d:.2g} s") for k, (t, d) in a["times"].items()}
     return {"heating_times_after_t1": times,
             "interval_relative": a["sampling"] if a["why"] is None else a["why"]}

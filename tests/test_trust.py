@@ -192,6 +192,7 @@ def test_the_jackknife_is_the_standard_error_of_the_tables_mean(tmp_path):
     k = two_spheres(tmp_path / "rec.h5", c)
     r = trust.check(tmp_path / "rec.h5")["recorded"]
     assert r.late_decay == pytest.approx(-k * c.mean(), rel=1e-9)
+    assert r.sampling_gap == pytest.approx(r.sampling, rel=1e-9)     # the gap is 2 std(T)
     blocks = c.reshape(4, 2).mean(1)
     left = np.array([(c.sum() - 2 * b) / 6 for b in blocks])     # the mean without block k
     expected = np.sqrt(3 / 4 * ((left - left.mean()) ** 2).sum()) / c.mean()
@@ -237,8 +238,8 @@ def test_run_prints_its_heating_times_with_their_interval(tmp_path, capsys):
     assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "e.h5"), "--periods",
                  "300", "--quiet"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["interval_relative"] == pytest.approx(sigma, rel=1e-12)
-    t, _, d, unit = out["heating_times_after_t1"]["gap 50%"].split()
+    assert out["interval_relative"]["std"] == pytest.approx(sigma, rel=1e-12)
+    t, _, d, unit = out["heating_times_after_t1"]["std 50%"].split()
     assert unit == "s" and float(d) == pytest.approx(sigma * float(t), rel=0.05)
     assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "r.h5"), "--periods",
                  "300", "--quiet", "--chain", "random"]) == 0

@@ -115,10 +115,10 @@ def _interval(recording, extrapolation, rec, reach, dem):
     attrs = root_attributes(extrapolation)
     tables = len(read_spans(extrapolation))
     iv = interval(recording) if interval_applies(attrs, rec.recorded_periods, tables) else None
-    if iv is None or iv[1] is None:
+    if iv is None or iv["wall"][1] is None:
         return {"sampling": None, "why": "measured for the default chain (a cycle of every "
                 "recorded period) of 4 recorded periods or more", "half": {}, "mean_inside": {}}
-    sigma = iv[1]
+    sigma = iv["wall"][1]
     half = {f: sigma * (reach[f] - rec.t1) for f in FRACTIONS if np.isfinite(reach[f])}
     inside_ = {}
     for f, h in half.items():

@@ -214,20 +214,38 @@ def cross_check(rec, tables, window=None):
 JACKKNIFE_PERIODS, JACKKNIFE_SKIP = 30, 8
 
 
-def late_decay(T, C, wall=None, skip=JACKKNIFE_SKIP, cycle=None):
-    """The decay rate per period, over the boundaries of T (K + 1, N) K
-    after the first `skip`, of log std(T) (heat-capacity weighted), or with
-    a wall at `wall` K of the log of the bed's mean distance to it: over
-    whole rounds of a cycle of `cycle` periods (as many as fit), or fitted
-    by a line (cycle None, or not one round)."""
+def observable(T, rec, name):
+    """(K + 1,) the observable `name` of temperatures T (K + 1, N) K of the
+    recording's particles: "std", std(T) heat-capacity weighted; "gap", the
+    initially hot particles' mean minus the cold ones' (absolute); "wall",
+    the bed's mean distance to the wall temperature (K)."""
+    C = rec.heat_capacity
+    if name == "gap":
+        hot = hot_labels(rec.T0)
+        return np.abs(T[:, hot].mean(1) - T[:, ~hot].mean(1))
     m = T @ C / C.sum()
-    y = np.log(np.abs(wall - m) if wall is not None else
-               np.sqrt(((T - m[:, None]) ** 2) @ C / C.sum()))
+    if name == "wall":
+        return np.abs(rec.wall_temperature - m)
+    return np.sqrt(((T - m[:, None]) ** 2) @ C / C.sum())
+
+
+def late_decay(y, skip=JACKKNIFE_SKIP, cycle=None):
+    """The decay rate of log y per boundary (y: an observable, one value a
+    period boundary) after the first `skip`: over whole rounds of a cycle
+    of `cycle` periods (as many as fit), or fitted by a line (cycle None,
+    or not one round)."""
+    y = np.log(np.asarray(y, float))
     rounds = 0 if cycle is None else (len(y) - 1 - skip) // cycle
     if rounds:
         end = skip + rounds * cycle
         return float((y[end] - y[skip]) / (end - skip))
     return float(np.polyfit(np.arange(skip, len(y)), y[skip:], 1)[0])
+
+
+def observables_of(rec):
+    """The observables whose heating times the interval covers: the wall's
+    with a heated wall, else std(T) and the hot-cold gap."""
+    return ("wall",) if rec.wall_temperature is not None else ("std", "gap")
 
 
 def cycle_of(rec, tables, kept, count=JACKKNIFE_PERIODS):
@@ -257,26 +275,28 @@ def cycle_of(rec, tables, kept, count=JACKKNIFE_PERIODS):
     return np.array(out)
 
 
-def jackknife(rec, tables, window=None, block=1, count=JACKKNIFE_PERIODS):
+def jackknife(rec, tables, window=None, block=1, count=JACKKNIFE_PERIODS, names=None):
     """The relative standard error of the late decay of the cycle of the
     recorded periods `window` (default all) from its sample of periods: a
     jackknife over blocks of `block` consecutive periods left out in turn
-    (each the cycle of the others from t1, :func:`cycle_of`).  Returns (late decay of the
-    whole window's cycle, its relative standard error; None with fewer than
-    two blocks)."""
+    (each the cycle of the others from t1, :func:`cycle_of`).  Returns
+    {observable: (late decay of the whole window's cycle, its relative
+    standard error; None with fewer than two blocks)} for the observables
+    `names` (default :func:`observables_of`)."""
     window = list(range(rec.recorded_periods) if window is None else window)
-    C, wall = rec.heat_capacity, rec.wall_temperature
+    names = observables_of(rec) if names is None else names
     count = max(count, JACKKNIFE_SKIP + 2 * len(window))     # two rounds at least
 
-    def decay(kept):
-        return late_decay(cycle_of(rec, tables, kept, count), C, wall, cycle=len(kept))
-    whole = decay(window)
+    def decays(kept):
+        T = cycle_of(rec, tables, kept, count)
+        return np.array([late_decay(observable(T, rec, n), cycle=len(kept)) for n in names])
+    whole = decays(window)
     n = len(window) // block
     if n < 2:
-        return whole, None
-    left = [decay(window[:k * block] + window[(k + 1) * block:]) for k in range(n)]
-    se = np.sqrt((n - 1) / n * np.sum((np.array(left) - np.mean(left)) ** 2))
-    return whole, float(se / abs(whole))
+        return {name: (float(w), None) for name, w in zip(names, whole)}
+    left = np.array([decays(window[:k * block] + window[(k + 1) * block:]) for k in range(n)])
+    se = np.sqrt((n - 1) / n * np.sum((left - left.mean(0)) ** 2, axis=0))
+    return {name: (float(w), float(e / abs(w))) for name, w, e in zip(names, whole, se)}
 
 
 #: recorded periods per block left out by the jackknife of the interval
@@ -291,16 +311,18 @@ class Recorded:
     extrapolation's); `sampling`, its relative standard error from the
     sample of recorded periods (:func:`jackknife`, blocks of
     JACKKNIFE_BLOCK; None below two blocks): the relative half-width, one
-    standard deviation, of the interval on late heating times."""
+    standard deviation, of the interval on late heating times of std(T);
+    `sampling_gap`: the same for the hot-cold gap."""
     bias: Bias
     late_decay: float
     sampling: float | None
+    sampling_gap: float | None
 
 
 def recorded_check(rec, tables):
     """The Recorded check of the Recording `rec` with `tables` (_Tables)."""
-    late, sampling = jackknife(rec, tables, block=JACKKNIFE_BLOCK)
-    return Recorded(cross_check(rec, tables).bias, late, sampling)
+    jk = jackknife(rec, tables, block=JACKKNIFE_BLOCK, names=("std", "gap"))
+    return Recorded(cross_check(rec, tables).bias, *jk["std"], jk["gap"][1])
 
 
 def _checkable(rec, recording):
@@ -319,10 +341,11 @@ def _checkable(rec, recording):
 
 
 def interval(recording, scheme_name="exact"):
-    """(late decay per period, its relative standard error) of the cycle
-    of the recording's recorded periods (:func:`jackknife`, blocks of
-    JACKKNIFE_BLOCK): the late heating times of the default extrapolation
-    carry that relative error (one standard deviation).  None where the
+    """{observable: (late decay per period, its relative standard error)}
+    of the cycle of the recording's recorded periods (:func:`jackknife`,
+    blocks of JACKKNIFE_BLOCK): the late heating times of the default
+    extrapolation in that observable carry that relative error (one
+    standard deviation).  None where the
     recording has no DEM temperatures at fewer than 2 x JACKKNIFE_BLOCK
     recorded boundaries, or a bed at one temperature."""
     rec = read_recording(recording)
@@ -349,8 +372,9 @@ ANSWER_FRACTIONS = (0.5, 0.25, 0.1)
 
 def answer(recording, extrapolation, scheme_name="exact"):
     """The heating times of an extrapolation (a path, of `recording`) with
-    their interval: {"sampling": relative, one standard deviation (None: no
-    interval, see "why"), "late_decay": per period, "times": {"gap 50%":
+    their interval: {"sampling": {observable: relative, one standard
+    deviation} (empty: no
+    interval, see "why"), by observable ("std", "gap"), "times": {"gap 50%":
     [s after t1, +- s], "std 50%": ..., ...} (NaN: not reached in the
     extrapolated periods), "why": text or None}.  The interval is the
     jackknife's (:func:`interval`) for the default chain only."""
@@ -359,24 +383,24 @@ def answer(recording, extrapolation, scheme_name="exact"):
     tables = len(read_spans(extrapolation))
     why = None
     if rec.T0 is None:
-        return {"sampling": None, "late_decay": None, "times": {}, "why": "motion only"}
+        return {"sampling": {}, "times": {}, "why": "motion only"}
     iv = None
     if not interval_applies(e.attrs, rec.recorded_periods, tables):
         why = "the interval is measured for the default chain (a cycle of every recorded period)"
     else:
         iv = interval(recording, scheme_name)
-        if iv is None or iv[1] is None:
+        if iv is None or iv["std"][1] is None:
             why = (f"an interval needs the DEM's temperatures at {2 * JACKKNIFE_BLOCK} recorded "
                    "periods or more")
-    sigma = None if why else iv[1]
+    sigma = {} if why else {name: v[1] for name, v in iv.items()}
     t = e.time - e.time[0]
     hot = hot_labels(rec.T0)
     times = {}
     for name, series in (("gap", e.temperature[:, hot].mean(1) - e.temperature[:, ~hot].mean(1)),
                          ("std", e.temperature.std(1))):
         for f, v in fall_times(t, np.abs(series), ANSWER_FRACTIONS).items():
-            times[f"{name} {f:.0%}"] = [v, None if sigma is None else sigma * v]
-    return {"sampling": sigma, "late_decay": None if why else iv[0], "times": times, "why": why}
+            times[f"{name} {f:.0%}"] = [v, sigma[name] * v if sigma else None]
+    return {"sampling": sigma, "times": times, "why": why}
 
 
 def plus_minus(t, sigma, unit="s"):
@@ -471,10 +495,11 @@ def interval_verdict(r, recorded_periods, target=TOLERANCE):
     needed = math.ceil(recorded_periods * (r.sampling / target) ** 2)
     more = (f"about {needed} recorded periods would bring it to {target:.0%}" if needed >
             recorded_periods else f"within {target:.0%}")
+    gap = "" if r.sampling_gap is None else f", those of the hot-cold gap +-{r.sampling_gap:.1%}"
     return (f"the {recorded_periods} recorded periods give the extrapolation's late heating "
-            f"times an interval of +-{r.sampling:.1%} (one standard deviation, a jackknife over "
-            f"the recorded periods; the late decay {r.late_decay:+.4f} log std(T) a period); "
-            f"{more}")
+            f"times of std(T) an interval of +-{r.sampling:.1%}{gap} (one standard deviation, "
+            f"a jackknife over the recorded periods; the late decay {r.late_decay:+.4f} log "
+            f"std(T) a period); {more}")
 
 
 def sampling_verdict(error, recorded_periods, target=TOLERANCE):
