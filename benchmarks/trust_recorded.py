@@ -25,7 +25,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from extrapolate.analysis import trust  # noqa: E402
+from extrapolate.analysis import timing, trust  # noqa: E402
+from extrapolate.files.outputs import write_text  # noqa: E402
 from extrapolate.analysis.observables import fall_times  # noqa: E402
 from extrapolate.files.recording import read_recording  # noqa: E402
 from extrapolate.files.series import load_series  # noqa: E402
@@ -133,7 +134,19 @@ def folder_report(folder, windows):
                           np.std([h[k] for h in theirs], ddof=1)) for k, v in mine.items()}
     out["late"] = (late_decay(weighted_std(ext, C)) / rates.mean() - 1,
                    rates.std(ddof=1) / abs(rates.mean()))
+    until, record, plain, _ = timing.dem_seconds(path)
+    out["seconds"] = {"until_t0": until, "recorded_period": record / R, "plain_period": plain}
     return out
+
+
+def figure_data(r):
+    """What figures/trust_cost.py draws of one folder (JSON-ready)."""
+    return {"folder": r["folder"], "R": r["R"], "twins": r["twins"], "seconds": r["seconds"],
+            "ensemble_late_spread": r["late"][1],
+            "windows": {str(L): {"errors": w["errors"].tolist(),
+                                 "jackknife": [None if not np.isfinite(v) else float(v)
+                                               for v in w["jk2_each"]]}
+                        for L, w in r["windows"].items()}}
 
 
 def show(r):
@@ -195,6 +208,7 @@ def main():
     p = argparse.ArgumentParser()
     p.add_argument("folders", nargs="+")
     p.add_argument("--windows", type=int, nargs="+", default=[4, 8])
+    p.add_argument("--json", help="write what figures/trust_cost.py draws to this file")
     a = p.parse_args()
     rows, reports = [], []
     for f in a.folders:
@@ -220,6 +234,9 @@ def main():
         z = z[np.isfinite(z)]
         print(f"all folders, windows of {L}: late decay error over the jackknife's, RMS "
               f"{np.sqrt(np.mean(z ** 2)):.2f} over {len(z)} windows")
+    if a.json:
+        import json
+        write_text(a.json, json.dumps([figure_data(r) for r in reports], indent=1))
 
 
 if __name__ == "__main__":

@@ -472,3 +472,18 @@ def test_compare_of_a_small_bed_takes_fewer_cells(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["cells"] == N // 10
     assert main(["compare", str(rec), str(tmp_path / "e.h5"), "--cells", str(N + 1)]) == 2
     assert "--cells must be between 1 and the number of particles" in capsys.readouterr().err
+
+
+def test_too_many_reference_periods_are_named(capsys):
+    """time.reference_periods = 1e9 is blamed on itself, not on time.dt."""
+    with pytest.raises(scene.SceneError, match="time.reference_periods = 1000000000 makes"):
+        scene.load(os.path.join(ROOT, "scenes", "tiny.toml"), {"time.reference_periods": 10**9})
+
+
+def test_vtk_into_a_file_is_one_line(tmp_path, capsys):
+    rng = np.random.default_rng(0)
+    _with_reference(tmp_path / "r.h5", 20 + rng.random((3, N)))
+    (tmp_path / "afile").write_text("mine")
+    assert main(["vtk", str(tmp_path / "r.h5"), str(tmp_path / "afile"), "--quiet"]) == 2
+    assert "a file, not a folder" in capsys.readouterr().err
+    assert (tmp_path / "afile").read_text() == "mine"

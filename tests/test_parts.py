@@ -1,6 +1,8 @@
 """A recording made in parts (one per MPI rank) and their streamed merge:
 exactly the recording of the whole bed, whatever the chunk sizes; bad parts
 refused by name.  No YADE: the workers are simulated on a moving bed."""
+import os
+
 import h5py
 import numpy as np
 import pytest
@@ -49,16 +51,16 @@ def whole_recording(path, X, r, k, cp):
     return particles, attrs, T0
 
 
-def write_parts(out, X, r, particles, attrs, T0, workers):
-    """The head and the workers' parts, each worker finding the contacts of
-    its spheres and of the others' within reach (as mpy's mirror bodies),
-    and keeping those it owns."""
+def write_parts(out, X, r, particles, attrs, T0, workers, run="run-a", law="yade"):
+    """The head and the workers' parts (of the run `run`), each worker
+    finding the contacts of its spheres and of the others' within reach (as
+    mpy's mirror bodies), and keeping those it owns."""
     sub = slabs(X[0], workers)
-    parts.write_head(out, workers + 1, particles, attrs, X[0], T0, "yade")
+    parts.write_head(out, workers + 1, particles, attrs, X[0], T0, law, run)
     reach = 2 * r.max() + 1e-3
     for rank in range(1, workers + 1):
         local = np.flatnonzero(sub == rank)
-        w = parts.PartWriter(out, rank, workers + 1, local)
+        w = parts.PartWriter(out, rank, workers + 1, local, run)
         for s in range(R * STEPS):
             d = np.linalg.norm(X[s][:, None, :] - X[s][None, local, :], axis=2).min(axis=1)
             seen = np.flatnonzero(d < reach)              # its own and its neighbours
@@ -158,3 +160,30 @@ def test_merge_command_merges_and_refuses_in_one_line(tmp_path, bed, capsys):
     assert main(["merge", out, "--chunk", "0"]) == 2
     assert main(["merge", out, "--keep-parts"]) == 0
     assert read_recording(out).complete and len(parts.part_names(out)) == 3
+
+
+def test_parts_of_two_runs_are_not_merged(tmp_path, bed):
+    """A head of one run beside workers' parts of another (a second run
+    stopped after t0 beside an earlier run's parts): refused, naming the
+    foreign part; the parts are kept and nothing is written."""
+    X, r, k, cp = bed
+    particles, attrs, T0 = whole_recording(tmp_path / "single.h5", X, r, k, cp)
+    out = tmp_path / "mpi.h5"
+    write_parts(out, X, r, particles, attrs, T0, 2, run="earlier")
+    os.remove(parts.part_name(str(out), 0))
+    parts.write_head(str(out), 3, particles, attrs, X[0] + 0.06, T0, "yade", "later")
+    before = sorted(os.listdir(tmp_path))
+    with pytest.raises(RecordingError, match=r"part-1.h5: a part of another run than the head"):
+        parts.merge(str(out))
+    assert sorted(os.listdir(tmp_path)) == before
+
+
+def test_a_head_with_a_bad_law_is_named(tmp_path, bed):
+    X, r, k, cp = bed
+    particles, attrs, T0 = whole_recording(tmp_path / "single.h5", X, r, k, cp)
+    out = tmp_path / "mpi.h5"
+    write_parts(out, X, r, particles, attrs, T0, 2)
+    with h5py.File(parts.part_name(str(out), 0), "a") as f:
+        f.attrs["conductance_law"] = "hertz"
+    with pytest.raises(RecordingError, match=r"part-0.h5: conductance_law 'hertz'"):
+        parts.merge(str(out))

@@ -35,13 +35,15 @@ def misuse(case, out, *flags):
     ("no_start_heat", (), 2, "call start_heat"),
     ("negative_T0", (), 2, "T0 must be"),
     ("save_t1_is_output", (), 2, "save_t1"),
+    ("thermal_state_without_engine", (), 2, "ThermalState.k is 0"),
 ])
 def test_mistakes_refused_before_the_dem_records(tmp_path, case, flags, status, words):
     """A heat engine before the InteractionLoop, a variable time step, a
     facet among the spheres, a heat engine on two threads, the DEM running
     in the background: refused when the Recorder is made.  No start_heat, a
-    negative T0, save_t1 named as the recording: refused by run() before
-    its first recorded step.  Nothing is written."""
+    negative T0, save_t1 named as the recording, spheres whose ThermalState
+    no heat engine set (Cp = 0) without conductivity and specific_heat:
+    refused by run() before its first recorded step.  Nothing is written."""
     out = tmp_path / "rec.h5"
     p = misuse(case, out, *flags)
     assert p.returncode == status, p.stderr[-2000:]

@@ -52,6 +52,10 @@ try:
         recorder(ids=[fids[-1]] + list(sids))
     elif case == "threads":                      # run with yade -j2
         recorder()
+    elif case == "thermal_state_without_engine":   # ThermalStates, no heat engine, no k, Cp
+        O.engines = [e for e in O.engines if type(e).__name__ not in ("FlowEngine",
+                                                                       "ThermalEngine")]
+        Recorder(out, sids, STEPS, prefix="[misuse]").run(T0=np.full(len(sids), 20.0))
     elif case == "start_heat_scalar":
         start_heat(sids, 300.0, "[misuse]")
         T = temperatures(sids)

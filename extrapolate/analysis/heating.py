@@ -162,5 +162,7 @@ def summary(out):
             lines.append(f"{'':<26}cost for {cost['periods']} periods: full DEM "
                          f"{cost['full_dem']['total']:.0f} s, extrapolated "
                          f"{cost['extrapolated']['total']:.1f} s "
-                         f"({cost['gain_total']:.1f}x; {cost['gain_per_period']:.0f}x a period)")
+                         f"({cost['gain_total']:.1f}x; {cost['gain_per_period']:.0f}x a period), "
+                         f"counting the DEM until t1 ({cost['recorded_periods']} recorded "
+                         "periods: the interval needs no more)")
     return "\n".join(lines)

@@ -147,6 +147,10 @@ class Recorder:
         if value is None:
             if yade_value is None:
                 raise ValueError(f"the spheres have no ThermalState: give {name}")
+            if not heat and not (yade_value > 0).all():
+                raise ValueError(f"the spheres' ThermalState.{attr} is {yade_value.min():g} "
+                                 f"(no heat engine ran to set it): give {name} (the recording "
+                                 "stores it for extrapolations that conduct)")
             return yade_value
         v = np.broadcast_to(np.asarray(value, float), (len(self.sids),)).copy()
         if heat and not np.array_equal(v, yade_value):

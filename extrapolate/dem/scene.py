@@ -495,11 +495,23 @@ def _facet_sag(scene):
     return scene["drum"]["radius"] * (1 - math.cos(math.pi / scene["drum"]["segments"]))
 
 
+def _key(scene, dotted):
+    section, key = dotted.split(".")
+    return scene[section][key]
+
+
 def _check_steps(scene, derived):
     """A run of more than MAX_STEPS DEM steps is a step far too small."""
     steps = (derived["settle_steps"] + derived["spin_up_steps"] + derived["record_steps"]
              + derived["tau_steps"] * scene["time"]["reference_periods"])
     if steps > MAX_STEPS:
+        periods = {"time.recorded_periods": derived["record_steps"],
+                   "time.reference_periods": derived["tau_steps"] * scene["time"]["reference_periods"]}
+        key = max(periods, key=periods.get)
+        if steps - periods[key] <= MAX_STEPS and scene["time"][key.split(".")[1]] > 1000:
+            raise SceneError(f"{key} = {_key(scene, key)} makes the run {steps:.3g} DEM steps "
+                             f"of {scene['time']['dt']} s, more than {MAX_STEPS:.0e}: far too "
+                             "many periods")
         raise SceneError(f"time.dt = {scene['time']['dt']} s makes the run {steps:.3g} DEM "
                          f"steps (settle, spin-up, recorded and reference periods), more than "
                          f"{MAX_STEPS:.0e}: a step far too small for the times asked")

@@ -25,6 +25,7 @@ import json
 import os
 import sys
 import time
+import uuid
 
 import numpy as np
 from yade import O, Quaternion
@@ -145,6 +146,7 @@ class SubdomainRecorder:
             print(f"{self.prefix} the split into {self.size - 1} slabs: {self.lead_steps} "
                   "steps before t0", flush=True)
         mpy.mpirun(self.lead_steps)
+        run = mpy.comm.bcast(uuid.uuid4().hex if self.rank == 0 else None, root=0)
         x = self.check(self._local_positions()) if self.rank else np.zeros((0, 3))
         gathered = mpy.comm.gather((self.local, x), root=0)
         if self.rank == 0:                               # t0
@@ -159,9 +161,9 @@ class SubdomainRecorder:
                      "mpi_lead_steps": self.lead_steps, "engines": json.dumps(self.engines)}
             write_head(self.path, self.size,
                        particles(self.sids, self.r, mass, material, self.k, self.cp),
-                       attrs, x0, T0(x0), self.law)
+                       attrs, x0, T0(x0), self.law, run)
         else:
-            self.writer = PartWriter(self.path, self.rank, self.size, self.local)
+            self.writer = PartWriter(self.path, self.rank, self.size, self.local, run)
         self.buf, self.times, self.count, self.it0 = [], [], 0, O.iter
         self.last_flush = time.monotonic()
         start = time.monotonic()

@@ -15,6 +15,7 @@ A part's names (all SI):
 | name | shape | unit | |
 |---|---|---|---|
 | attrs `part`, `parts`, `complete` | | | which rank of how many; true once closed normally |
+| attr `run` | | | the run's id, the same in every part of one run (merge refuses a mix) |
 | `/local` | n | - | the part's particle indices p (0..N-1), fixed for the run |
 | `/sample_time` | S | s | the part's samples, t0 + s x sample_every x dt |
 | `/contacts/sample`, `i`, `j`, `overlap` | C | -, -, -, m | rows ordered by sample, i < j particle indices |
@@ -71,15 +72,16 @@ class _Grower:
             os.replace(self.partial, self.path)
 
 
-def write_head(out, parts, particles, attrs, x0, T0, law):
+def write_head(out, parts, particles, attrs, x0, T0, law, run=""):
     """Rank 0's part of `out`: the whole bed at t0 (particles: the
     RecordingWriter's dict; attrs: the recording's root attributes; x0
-    (N, 3) m; T0 (N,) K) and the law of the conductances."""
+    (N, 3) m; T0 (N,) K), the law of the conductances and the run's id
+    (every part of one run bears it)."""
     if law not in LAWS:
         raise ValueError(f"unknown conductance law {law!r}; choose one of {', '.join(LAWS)}")
     head = _Grower(part_name(out, 0))
     f = head.f
-    f.attrs.update({"part": 0, "parts": int(parts), "conductance_law": law})
+    f.attrs.update({"part": 0, "parts": int(parts), "conductance_law": law, "run": run})
     f.create_group("attrs").attrs.update(attrs)
     for k, v in particles.items():
         f[f"particles/{k}"] = np.asarray(v)
@@ -91,9 +93,9 @@ class PartWriter(_Grower):
     """A worker's part (rank `part` of `parts`) for its particles `local`
     (indices p); see the module docstring."""
 
-    def __init__(self, out, part, parts, local):
+    def __init__(self, out, part, parts, local, run=""):
         super().__init__(part_name(out, part))
-        self.f.attrs.update({"part": int(part), "parts": int(parts)})
+        self.f.attrs.update({"part": int(part), "parts": int(parts), "run": run})
         self.n = len(local)
         self.f["local"] = np.asarray(local, np.int64)
         grow(self.f, "sample_time", (), float)
@@ -164,6 +166,17 @@ def _open_parts(out):
                                      "attribute 'part')")
             if not f.attrs.get("complete", False):
                 raise RecordingError(f"{p}: incomplete part (its rank's run died)")
+        run = str(files[0].attrs.get("run", ""))
+        for f, p in zip(files[1:], names[1:]):
+            if str(f.attrs.get("run", "")) != run:
+                raise RecordingError(f"{p}: a part of another run than the head "
+                                     f"{names[0]}'s (run id {str(f.attrs.get('run', ''))[:8] or 'none'}"
+                                     f", not {run[:8] or 'none'}): remove the parts of the "
+                                     "older run, or record again")
+        law = str(files[0].attrs.get("conductance_law", ""))
+        if law not in LAWS:
+            raise RecordingError(f"{names[0]}: conductance_law {law!r} is none of "
+                                 f"{', '.join(LAWS)}")
         parts = int(files[0].attrs["parts"])
         if [int(f.attrs["part"]) for f in files] != list(range(parts)):
             raise RecordingError(f"{out}: parts {[int(f.attrs['part']) for f in files]} on "

@@ -15,7 +15,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from ..progress import Progress
-from .outputs import refuse_overwrite, replacing
+from .outputs import OutputError, refuse_overwrite, replacing
 from .series import load_series
 
 
@@ -56,6 +56,9 @@ def export(path, outdir, name, radius=None, progress=True):
         if s.radius is None:
             raise ValueError(f"{path}: no /particles/radius")
         radius = s.radius
+    if os.path.exists(outdir) and not os.path.isdir(outdir):
+        raise OutputError(f"{outdir}: a file, not a folder: give the folder to write the "
+                          ".vtp and .pvd files in")
     os.makedirs(outdir, exist_ok=True)
     files = [f"{name}_{k:04d}.vtp" for k in range(len(s.time))]
     pvd = os.path.join(outdir, f"{name}.pvd")
