@@ -246,3 +246,31 @@ def test_run_prints_its_heating_times_with_their_interval(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert "default chain" in out["interval_relative"]
     assert "+-" not in out["heating_times_after_t1"]["gap 50%"]
+
+
+def test_compare_puts_the_interval_on_the_times_after_t1(tmp_path):
+    """compare of the default extrapolation against the DEM and a twin:
+    each heating time carries the jackknife's interval of its observable,
+    on the time after t1, and says whether the DEM and twins' mean is
+    inside 2 sigma widened by the standard error of that mean."""
+    from extrapolate.analysis import compare
+    from extrapolate.method.extrapolation import Settings, run
+    c = np.array([1.0, 1.3, 0.8, 1.1, 0.9, 1.2, 1.0, 0.7])
+    rigid(tmp_path / "rec.h5", recorded=8, P=300, factors=c)
+    rigid(tmp_path / "twin.h5", recorded=8, P=300, factors=c)      # another run, same bed
+    run(tmp_path / "rec.h5", tmp_path / "e.h5", Settings(periods=300), progress=False)
+    out = compare.report(tmp_path / "rec.h5", tmp_path / "e.h5", [tmp_path / "twin.h5"], cells=8)
+    iv = trust.interval(tmp_path / "rec.h5")
+    t1 = out["boundaries"][0]["time"]
+    assert out["interval"]["sampling"] == {"gap": iv["gap"][1], "spread": iv["std"][1]}
+    checked = 0
+    for key, v in out["envelope"]["fall_times"].items():
+        if v["inside"] is None:
+            continue
+        sigma = iv["gap" if key.startswith("gap") else "std"][1]
+        assert v["interval"] == pytest.approx(sigma * (v["value"] - t1), rel=1e-12)
+        half = 2 * np.hypot(v["interval"], v["ensemble_sd"] / np.sqrt(2))
+        assert v["mean_in_interval"] == (abs(v["value"] - v["ensemble_mean"]) <= half)
+        checked += 1
+    assert checked >= 2
+    assert "+-" in compare.summary(out)
