@@ -110,7 +110,7 @@ def folder_report(folder, windows):
         for L in windows:
             for e in range(R, L - 1, -L):
                 w = trust.cross_check(rec, tables, range(e - L, e))
-                jks = trust.jackknife(rec, tables, range(e - L, e), 2, K)
+                jks = trust.time_jackknife(rec, tables, range(e - L, e))
                 t = np.concatenate([rec.t0 + rec.tau * np.arange(e, R), dem[0].time])
                 T = np.concatenate([np.reshape([rec.boundary_temperature(b) for b in range(e, R)],
                                                (R - e, rec.n)), dem[0].temperature])
@@ -120,7 +120,7 @@ def folder_report(folder, windows):
                     if v is None or truth[k] is None or k not in spread or not (
                             np.isfinite(v) and np.isfinite(truth[k])):
                         continue
-                    jk = jks["gap" if k.startswith("gap") else "std"][1]
+                    jk = jks[k][1]
                     if e == R:        # from t1: against the DEM and twins' mean, its error
                         m = np.mean([h[k] for h in theirs])
                         out["cover"].append((L, e, k, v, m, spread[k] * m / np.sqrt(len(dem)),
@@ -170,16 +170,12 @@ def show(r):
             print(f"  held out, {M} periods predicted by the {M} before ({len(errs)} "
                   f"overlapping): decay off by mean {errs.mean():+.1%}, RMS "
                   f"{np.sqrt(np.mean(errs ** 2)):.1%}: " + " ".join(f"{e:+.1%}" for e in errs))
-    sigma = cs
     late, spread = r["late"]
     print(f"  the default (cycle of {r['R']}): late decay {late:+.1%} from the ensemble's "
           f"(its spread {spread:.1%})")
     for k, (v, m, sd) in r["heating"].items():
-        if v is None or m is None:
-            continue
-        half = 2 * np.hypot(sigma * v, sd / np.sqrt(r["twins"] + 1)) if sigma else float("nan")
-        print(f"    {k}: {v:.3g} +- {sigma * v:.2g} s, DEM and twins {m:.3g} (sd {sd:.2g}): "
-              f"{v / m - 1:+.1%}; inside 2 sigma: {abs(v - m) <= half}")
+        if v is not None and m is not None and np.isfinite(v) and np.isfinite(m):
+            print(f"    {k}: {v:.3g} s, DEM and twins {m:.3g} s (sd {sd:.2g}): {v / m - 1:+.1%}")
 
 
 def coverage(rows, sigma, width):

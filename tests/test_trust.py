@@ -152,7 +152,8 @@ def test_the_cross_validation_of_a_repeating_bed_has_no_bias(tmp_path):
     r = out["recorded"]
     assert abs(r.bias.bias) < 1e-9 and r.bias.verdict() == "consistent" and r.bias.count == 8
     assert r.sampling < 1e-9 and out["reference"] is None and out["sampling"] is None
-    assert "interval of +-0.0%" in out["verdict"]
+    assert "std 50% +-0.0%" in out["verdict"]
+    assert all(e == pytest.approx(0, abs=1e-9) for _, e in r.times.values())
 
 
 def two_spheres(path, factors, h=0.05, C=0.5):
@@ -192,7 +193,8 @@ def test_the_jackknife_is_the_standard_error_of_the_tables_mean(tmp_path):
     k = two_spheres(tmp_path / "rec.h5", c)
     r = trust.check(tmp_path / "rec.h5")["recorded"]
     assert r.late_decay == pytest.approx(-k * c.mean(), rel=1e-9)
-    assert r.sampling_gap == pytest.approx(r.sampling, rel=1e-9)     # the gap is 2 std(T)
+    for f in ("50%", "25%", "10%"):      # the gap is 2 std(T): the same times, the same errors
+        assert r.times[f"gap {f}"] == pytest.approx(r.times[f"std {f}"], rel=1e-9)
     blocks = c.reshape(4, 2).mean(1)
     left = np.array([(c.sum() - 2 * b) / 6 for b in blocks])     # the mean without block k
     expected = np.sqrt(3 / 4 * ((left - left.mean()) ** 2).sum()) / c.mean()
@@ -218,7 +220,7 @@ def test_the_check_and_its_cost_from_the_recording_alone(tmp_path, capsys):
     assert main(["check", str(tmp_path / "rec.h5"), "--horizon", "1000", "--tolerance",
                  "0.01", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    sigma = out["recorded"]["sampling"]
+    sigma = max(e for _, e in out["recorded"]["times"].values())    # the least known time
     needed = int(np.ceil(8 * (sigma / 0.01) ** 2))
     assert out["cost"]["needed"] == needed and not out["cost"]["plain"]
     assert out["cost"]["seconds_recorded"] == pytest.approx(10.0 + 2.0 * needed)
@@ -234,11 +236,11 @@ def test_run_prints_its_heating_times_with_their_interval(tmp_path, capsys):
     the times without one, and why."""
     c = np.array([1.0, 1.3, 0.8, 1.1, 0.9, 1.2, 1.0, 0.7])
     rigid(tmp_path / "rec.h5", recorded=8, P=0, factors=c)
-    sigma = trust.check(tmp_path / "rec.h5")["recorded"].sampling
+    sigma = trust.check(tmp_path / "rec.h5")["recorded"].times["std 50%"][1]
     assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "e.h5"), "--periods",
                  "300", "--quiet"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["interval_relative"]["std"] == pytest.approx(sigma, rel=1e-12)
+    assert out["interval_relative"]["std 50%"] == pytest.approx(sigma, rel=1e-12)
     t, _, d, unit = out["heating_times_after_t1"]["std 50%"].split()
     assert unit == "s" and float(d) == pytest.approx(sigma * float(t), rel=0.05)
     assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "r.h5"), "--periods",
@@ -262,12 +264,12 @@ def test_compare_puts_the_interval_on_the_times_after_t1(tmp_path):
     out = compare.report(tmp_path / "rec.h5", tmp_path / "e.h5", [tmp_path / "twin.h5"], cells=8)
     iv = trust.interval(tmp_path / "rec.h5")
     t1 = out["boundaries"][0]["time"]
-    assert out["interval"]["sampling"] == {"gap": iv["gap"][1], "spread": iv["std"][1]}
+    assert out["interval"]["sampling"] == {k: v[1] for k, v in iv.items()}
     checked = 0
     for key, v in out["envelope"]["fall_times"].items():
-        if v["inside"] is None:
+        sigma = iv.get(compare.interval_key(*key.split()), (None, None))[1]
+        if v["inside"] is None or sigma is None:
             continue
-        sigma = iv["gap" if key.startswith("gap") else "std"][1]
         assert v["interval"] == pytest.approx(sigma * (v["value"] - t1), rel=1e-12)
         half = 2 * np.hypot(v["interval"], v["ensemble_sd"] / np.sqrt(2))
         assert v["mean_in_interval"] == (abs(v["value"] - v["ensemble_mean"]) <= half)

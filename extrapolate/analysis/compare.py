@@ -382,17 +382,23 @@ def _interval(recording, extrapolation, out):
     the standard error of their mean (added to the envelope's fall times)."""
     from .trust import answer
     a = answer(recording, extrapolation)
-    sigma = {"gap": a["sampling"].get("gap"), "spread": a["sampling"].get("std")}
     start = out["boundaries"][0]["time"]      # t1: the interval is on the time after it
     if a["sampling"] and out.get("envelope"):
         for key, v in out["envelope"]["fall_times"].items():
-            if v["inside"] is None:
+            sigma = a["sampling"].get(interval_key(*key.split()))
+            if v["inside"] is None or sigma is None:
                 continue
             n = len(out["envelope"]["twins"]) + 1
-            v["interval"] = sigma[key.split()[0]] * (v["value"] - start)
+            v["interval"] = sigma * (v["value"] - start)
             v["mean_in_interval"] = bool(abs(v["value"] - v["ensemble_mean"]) <= 2 * np.hypot(
                 v["interval"], v["ensemble_sd"] / np.sqrt(n)))
-    return {"sampling": sigma if a["sampling"] else None, "why": a["why"], "start": start}
+    return {"sampling": a["sampling"] or None, "why": a["why"], "start": start}
+
+
+def interval_key(name, fraction):
+    """The interval's key ("std 50%") of compare's observable `name` ("gap",
+    "spread") and fraction (0.5 or "0.5")."""
+    return f"{'std' if name == 'spread' else name} {float(fraction):.0%}"
 
 
 def summary(r):
@@ -434,18 +440,19 @@ def summary(r):
     iv = r.get("interval")
     sigmas = (iv or {}).get("sampling")
     for name, what in (("gap", "hot-cold gap"), ("spread", "std(T)")):
-        def show(v, lab):
+        def show(v, lab, f):
+            sigma = (sigmas or {}).get(interval_key(name, f))
             if v is None:
                 return "-"
-            return (f"{v:.3g} +- {sigmas[name] * (v - iv['start']):.2g}"
-                    if sigmas and lab == "extrapolated" else f"{v:.3g}")
+            return (f"{v:.3g} +- {sigma * (v - iv['start']):.2g}"
+                    if sigma is not None and lab == "extrapolated" else f"{v:.3g}")
         lines.append(f"time (s) for the {what} to fall to 50 % / 25 % of its start: " + ", ".join(
-            f"{lab} {show(ft[lab][name]['0.5'], lab)} / {show(ft[lab][name]['0.25'], lab)}"
-            for lab in ft))
+            f"{lab} {show(ft[lab][name]['0.5'], lab, 0.5)} / "
+            f"{show(ft[lab][name]['0.25'], lab, 0.25)}" for lab in ft))
     if iv:
-        lines.append(f"interval of the extrapolated times: +-{iv['sampling']['gap']:.1%} "
-                     f"(gap), +-{iv['sampling']['spread']:.1%} (std(T)) of the time after t1 "
-                     "(one standard "
+        lines.append("interval of the extrapolated times after t1: " + ", ".join(
+                     f"{k} +-{e:.1%}" for k, e in (iv["sampling"] or {}).items() if e is not None)
+                     + " (one standard "
                      "deviation: a jackknife over the recorded periods; extrapolate check says "
                      "whether to trust it)" if iv["sampling"] else
                      f"no interval of the extrapolated times: {iv['why']}")

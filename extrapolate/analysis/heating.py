@@ -115,11 +115,13 @@ def _interval(recording, extrapolation, rec, reach, dem):
     attrs = root_attributes(extrapolation)
     tables = len(read_spans(extrapolation))
     iv = interval(recording) if interval_applies(attrs, rec.recorded_periods, tables) else None
-    if iv is None or iv["wall"][1] is None:
+    # the mean covers the fraction f of the way when its distance to the wall falls to 1 - f
+    sigma = {f: (iv or {}).get(f"wall {1 - f:.0%}", (None, None))[1] for f in FRACTIONS}
+    if all(v is None for v in sigma.values()):
         return {"sampling": None, "why": "measured for the default chain (a cycle of every "
                 "recorded period) of 4 recorded periods or more", "half": {}, "mean_inside": {}}
-    sigma = iv["wall"][1]
-    half = {f: sigma * (reach[f] - rec.t1) for f in FRACTIONS if np.isfinite(reach[f])}
+    half = {f: sigma[f] * (reach[f] - rec.t1) for f in FRACTIONS
+            if np.isfinite(reach[f]) and sigma[f] is not None}
     inside_ = {}
     for f, h in half.items():
         times = np.array(dem[f], float)
@@ -150,8 +152,8 @@ def summary(out):
                      + f"{'' if inside is None else ' '.join('yes' if inside[x] else 'no' for x in f):>9}")
         iv = d.get("interval")
         if iv and iv["sampling"]:
-            lines.append(f"{'':<26}interval (+-{iv['sampling']:.1%} of the time after t1, one "
-                         "standard deviation): " + "; ".join(
+            lines.append(f"{'':<26}interval (of the time after t1, one standard deviation): "
+                         + "; ".join(
                              f"to {int(100 * x)} % {d['reach'][x]:.3f} +- {iv['half'][x]:.2g} s"
                              + ("" if x not in iv["mean_inside"] else
                                 " (DEM and twins' mean " + ("inside" if iv["mean_inside"][x]

@@ -289,18 +289,68 @@ def jackknife(rec, tables, window=None, block=1, count=JACKKNIFE_PERIODS, names=
 
     def decays(kept):
         T = cycle_of(rec, tables, kept, count)
-        return np.array([late_decay(observable(T, rec, n), cycle=len(kept)) for n in names])
-    whole = decays(window)
-    n = len(window) // block
-    if n < 2:
-        return {name: (float(w), None) for name, w in zip(names, whole)}
-    left = np.array([decays(window[:k * block] + window[(k + 1) * block:]) for k in range(n)])
-    se = np.sqrt((n - 1) / n * np.sum((left - left.mean(0)) ** 2, axis=0))
-    return {name: (float(w), float(e / abs(w))) for name, w, e in zip(names, whole, se)}
+        return [late_decay(observable(T, rec, n), cycle=len(kept)) for n in names]
+    whole, se = block_jackknife(window, block, decays)
+    return {name: (float(w), None if se is None else float(e))
+            for name, w, e in zip(names, whole, se if se is not None else [None] * len(names))}
 
 
 #: recorded periods per block left out by the jackknife of the interval
 JACKKNIFE_BLOCK = 2
+#: the fractions of an observable's value at t1 whose times the interval covers
+FRACTIONS = (0.5, 0.25, 0.1)
+#: the longest cycle the interval runs to reach them, periods
+MAX_PERIODS = 5000
+
+
+def block_jackknife(window, block, statistic):
+    """The jackknife of statistic(kept) ((M,) values of the recorded
+    periods `kept`) over blocks of `block` consecutive periods of `window`
+    left out in turn: (whole (M,), relative standard errors (M,), NaN where
+    a left-out value is NaN; None with fewer than two blocks)."""
+    window = list(window)
+    whole = np.asarray(statistic(window), float)
+    n = len(window) // block
+    if n < 2:
+        return whole, None
+    left = np.array([statistic(window[:k * block] + window[(k + 1) * block:]) for k in range(n)])
+    se = np.sqrt((n - 1) / n * np.sum((left - left.mean(0)) ** 2, axis=0))
+    return whole, se / np.abs(whole)
+
+
+def time_jackknife(rec, tables, window=None, block=JACKKNIFE_BLOCK, names=None,
+                   fractions=FRACTIONS):
+    """{"NAME F%": (periods after t1, relative standard error or None)}:
+    when the observables `names` (default :func:`observables_of`) of the
+    cycle of the recorded periods `window` (default all) from t1 fall to
+    each of `fractions` of their value at t1 (interpolated between
+    boundaries; NaN: not within MAX_PERIODS), and the jackknife's error of
+    each from the sample of recorded periods (blocks of `block` left out in
+    turn, each the cycle of the others from t1).  The heating times of the
+    default extrapolation carry these relative errors (one standard
+    deviation)."""
+    window = list(range(rec.recorded_periods) if window is None else window)
+    names = observables_of(rec) if names is None else names
+    keys = [f"{n} {f:.0%}" for n in names for f in fractions]
+
+    def times(kept, count):
+        T = cycle_of(rec, tables, kept, count)
+        out = []
+        for n in names:
+            ft = fall_times(np.arange(count + 1), observable(T, rec, n), fractions)
+            out += [ft[f] for f in fractions]
+        return np.array(out)
+    count = max(JACKKNIFE_PERIODS, 2 * len(window))
+    while True:                       # long enough for the whole cycle to reach them all
+        whole = times(window, count)
+        if np.isfinite(whole).all() or count >= MAX_PERIODS:
+            break
+        count = min(MAX_PERIODS, 2 * count)
+    # the others cycled half as long again as the whole one took
+    span = int(min(MAX_PERIODS, 1.5 * np.nanmax(whole, initial=count / 1.5) + len(window)))
+    whole, se = block_jackknife(window, block, lambda kept: times(kept, span))
+    return {k: (float(w), None if se is None or not np.isfinite(e) else float(e))
+            for k, w, e in zip(keys, whole, se if se is not None else [None] * len(keys))}
 
 
 @dataclasses.dataclass
@@ -312,17 +362,25 @@ class Recorded:
     sample of recorded periods (:func:`jackknife`, blocks of
     JACKKNIFE_BLOCK; None below two blocks): the relative half-width, one
     standard deviation, of the interval on late heating times of std(T);
-    `sampling_gap`: the same for the hot-cold gap."""
+    `times`: :func:`time_jackknife`, the heating times (periods after t1)
+    and the relative error of each, which the answers carry."""
     bias: Bias
     late_decay: float
     sampling: float | None
-    sampling_gap: float | None
+    times: dict
+
+    @property
+    def widest(self):
+        """(key, relative error): the heating time the jackknife knows least
+        well (None if it gives none)."""
+        known = {k: e for k, (_, e) in self.times.items() if e is not None}
+        return max(known.items(), key=lambda kv: kv[1]) if known else None
 
 
 def recorded_check(rec, tables):
     """The Recorded check of the Recording `rec` with `tables` (_Tables)."""
-    jk = jackknife(rec, tables, block=JACKKNIFE_BLOCK, names=("std", "gap"))
-    return Recorded(cross_check(rec, tables).bias, *jk["std"], jk["gap"][1])
+    late = jackknife(rec, tables, block=JACKKNIFE_BLOCK, names=("std",))["std"]
+    return Recorded(cross_check(rec, tables).bias, *late, time_jackknife(rec, tables))
 
 
 def _checkable(rec, recording):
@@ -341,11 +399,9 @@ def _checkable(rec, recording):
 
 
 def interval(recording, scheme_name="exact"):
-    """{observable: (late decay per period, its relative standard error)}
-    of the cycle of the recording's recorded periods (:func:`jackknife`,
-    blocks of JACKKNIFE_BLOCK): the late heating times of the default
-    extrapolation in that observable carry that relative error (one
-    standard deviation).  None where the
+    """:func:`time_jackknife` of the recording's recorded periods: {"NAME
+    F%": (periods after t1, relative standard error)}, the errors the
+    default extrapolation's heating times carry.  None where the
     recording has no DEM temperatures at fewer than 2 x JACKKNIFE_BLOCK
     recorded boundaries, or a bed at one temperature."""
     rec = read_recording(recording)
@@ -354,7 +410,7 @@ def interval(recording, scheme_name="exact"):
             or (rec.wall_temperature is None and not np.ptp(rec.T1) > 1e-12 * rec.T1.max())):
         return None
     with scratch() as file:
-        return jackknife(rec, _Tables(rec, file, scheme_name), block=JACKKNIFE_BLOCK)
+        return time_jackknife(rec, _Tables(rec, file, scheme_name))
 
 
 def interval_applies(attrs, rec_periods, tables):
@@ -366,15 +422,10 @@ def interval_applies(attrs, rec_periods, tables):
             and str(attrs.get("thermal_case", "{}")) in ("{}", "") and tables == rec_periods)
 
 
-#: the fractions of their value at t1 whose times `run` prints, for the gap and std(T)
-ANSWER_FRACTIONS = (0.5, 0.25, 0.1)
-
-
 def answer(recording, extrapolation, scheme_name="exact"):
     """The heating times of an extrapolation (a path, of `recording`) with
-    their interval: {"sampling": {observable: relative, one standard
-    deviation} (empty: no
-    interval, see "why"), by observable ("std", "gap"), "times": {"gap 50%":
+    their interval: {"sampling": {"NAME F%": relative, one standard
+    deviation} (empty: no interval, see "why"), "times": {"gap 50%":
     [s after t1, +- s], "std 50%": ..., ...} (NaN: not reached in the
     extrapolated periods), "why": text or None}.  The interval is the
     jackknife's (:func:`interval`) for the default chain only."""
@@ -389,17 +440,18 @@ def answer(recording, extrapolation, scheme_name="exact"):
         why = "the interval is measured for the default chain (a cycle of every recorded period)"
     else:
         iv = interval(recording, scheme_name)
-        if iv is None or iv["std"][1] is None:
+        if iv is None or all(v[1] is None for v in iv.values()):
             why = (f"an interval needs the DEM's temperatures at {2 * JACKKNIFE_BLOCK} recorded "
                    "periods or more")
-    sigma = {} if why else {name: v[1] for name, v in iv.items()}
+    sigma = {} if why else {k: v[1] for k, v in iv.items()}
     t = e.time - e.time[0]
     hot = hot_labels(rec.T0)
     times = {}
     for name, series in (("gap", e.temperature[:, hot].mean(1) - e.temperature[:, ~hot].mean(1)),
                          ("std", e.temperature.std(1))):
-        for f, v in fall_times(t, np.abs(series), ANSWER_FRACTIONS).items():
-            times[f"{name} {f:.0%}"] = [v, sigma[name] * v if sigma else None]
+        for f, v in fall_times(t, np.abs(series), FRACTIONS).items():
+            key = f"{name} {f:.0%}"
+            times[key] = [v, None if sigma.get(key) is None else sigma[key] * v]
     return {"sampling": sigma, "times": times, "why": why}
 
 
@@ -448,7 +500,8 @@ def check(recording, scheme_name="exact", max_reference=None, horizon=None, tole
             out["sampling"] = sampling_error(own, rec.recorded_periods)
             lines += [verdict(out["reference"]),
                       sampling_verdict(out["sampling"], rec.recorded_periods)]
-    sigma = out["recorded"] and out["recorded"].sampling
+    widest = out["recorded"] and out["recorded"].widest
+    sigma = widest and widest[1]
     if horizon is not None and sigma:
         out["cost"] = cost(recording, rec.recorded_periods, sigma, horizon, tolerance)
         lines.append(cost_verdict(out["cost"]))
@@ -486,20 +539,20 @@ def cost_verdict(c):
 
 
 def interval_verdict(r, recorded_periods, target=TOLERANCE):
-    """One line: the interval the recorded periods give the late heating
-    times (the jackknife), and the recorded periods that would bring it to
-    `target`."""
-    if r.sampling is None:
-        return (f"the sampling error of the {recorded_periods} recorded periods needs at least "
-                f"{2 * JACKKNIFE_BLOCK} of them")
-    needed = math.ceil(recorded_periods * (r.sampling / target) ** 2)
+    """One line: the interval the recorded periods give the heating times
+    (the jackknife), the least known of them, and the recorded periods that
+    would bring that one to `target`."""
+    if r.widest is None:
+        return (f"the interval of the heating times needs at least {2 * JACKKNIFE_BLOCK} recorded "
+                "periods, and heating times the cycle reaches")
+    key, worst = r.widest
+    needed = math.ceil(recorded_periods * (worst / target) ** 2)
     more = (f"about {needed} recorded periods would bring it to {target:.0%}" if needed >
             recorded_periods else f"within {target:.0%}")
-    gap = "" if r.sampling_gap is None else f", those of the hot-cold gap +-{r.sampling_gap:.1%}"
-    return (f"the {recorded_periods} recorded periods give the extrapolation's late heating "
-            f"times of std(T) an interval of +-{r.sampling:.1%}{gap} (one standard deviation, "
-            f"a jackknife over the recorded periods; the late decay {r.late_decay:+.4f} log "
-            f"std(T) a period); {more}")
+    told = ", ".join(f"{k} +-{e:.1%}" for k, (_, e) in r.times.items() if e is not None)
+    return (f"the {recorded_periods} recorded periods give the extrapolation's heating times "
+            f"(after t1) these intervals, one standard deviation (a jackknife over the recorded "
+            f"periods): {told}; the widest, {key}, +-{worst:.1%}: {more}")
 
 
 def sampling_verdict(error, recorded_periods, target=TOLERANCE):
