@@ -487,3 +487,14 @@ def test_vtk_into_a_file_is_one_line(tmp_path, capsys):
     assert main(["vtk", str(tmp_path / "r.h5"), str(tmp_path / "afile"), "--quiet"]) == 2
     assert "a file, not a folder" in capsys.readouterr().err
     assert (tmp_path / "afile").read_text() == "mine"
+
+
+def test_study_of_a_dem_killed_after_t1_says_so(tmp_path, capsys):
+    """A recording whose DEM died in its reference periods (t1 written,
+    complete false): the study says it stopped after t1, not before."""
+    rng = np.random.default_rng(0)
+    _with_reference(tmp_path / "r.h5", 20 + rng.random((3, N)))
+    with h5py.File(tmp_path / "r.h5", "a") as f:
+        f.attrs["complete"] = False
+    assert main(["study", str(tmp_path / "r.h5"), "--csv", str(tmp_path / "s.csv")]) == 2
+    assert "stopped after t1, during its reference periods" in capsys.readouterr().err

@@ -193,7 +193,8 @@ def test_the_wall_law_is_the_sphere_law_of_an_infinite_radius():
 
 @pytest.mark.parametrize("fault, message", [
     (lambda f: f.attrs.__delitem__("wall_temperature"), "missing root attribute 'wall_temperature'"),
-    (lambda f: f["/record/wall/i"].__setitem__(0, N), "/record/wall/i, j: row 0"),
+    (lambda f: f["/record/wall/i"].__setitem__(0, N),
+     f"/record/wall/i: row 0: particle {N}, not one of the {N} .0 to {N - 1}."),
     (lambda f: f["/record/wall/conductance"].__setitem__(3, -1.0),
      "/record/wall/conductance: row 3"),
     (lambda f: f["/record/wall/sample"].__setitem__(0, 5), "/record/wall/sample: row 1"),

@@ -225,7 +225,9 @@ def load_studied(path, twins=()):
     recording complete, thermal, with reference periods to compare with;
     each twin another run with the recording's reference boundaries."""
     rec = read_recording(path)
-    why = ("it is incomplete (the run stopped before t1)" if not rec.complete else
+    stopped = ("after t1, during its reference periods" if np.all(np.isfinite(rec.x1))
+               else "before t1")
+    why = (f"it is incomplete (the run stopped {stopped})" if not rec.complete else
            "it has no temperatures (a scene without conduction)" if not rec.thermal else None)
     if why is None and (rec.reference_time is None or len(rec.reference_time) < 2):
         why = ("it has no reference period of full DEM after t1 (record it with "

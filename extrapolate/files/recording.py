@@ -233,6 +233,11 @@ class Recording:
             g = f["/record/wall"]
             i = g["i"][start:stop].astype(np.int64)
             j = np.full(len(i), self.n, np.int64)
+            bad = np.flatnonzero((i < 0) | (i >= self.n))
+            if len(bad):                  # named as the file has it: a particle, no j
+                raise RecordingError(f"{self.path}: /record/wall/i: row {start + bad[0]}: "
+                                     f"particle {i[bad[0]]}, not one of the {self.n} (0 to "
+                                     f"{self.n - 1})")
             try:
                 check_rows(i, j, np.zeros(len(i)), self.n + 1, first=start)
                 h = (g["conductance"][start:stop] if self.conductance_law is None else
