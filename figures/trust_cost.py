@@ -32,12 +32,13 @@ def panel(ax, d):
         cost = s["until_t0"] + int(L) * s["recorded_period"]
         err = 100 * np.abs(w["errors"])
         ax.plot(np.full(len(err), cost), err, ".", color="C0", alpha=0.6)
-        ax.plot(cost, np.sqrt(np.mean(err ** 2)), "o", mfc="none", color="C0", ms=9)
+        rms = np.sqrt(np.mean(err ** 2))
+        ax.plot(cost, rms, "o", mfc="none", color="C0", ms=9)
         jk = [100 * v for v in w["jackknife"] if v is not None]
         if jk:
             ax.plot(cost, np.sqrt(np.mean(np.square(jk))), "x", color="C3", ms=9, mew=2)
-        ax.annotate(f"R = {L}", (cost, 0), textcoords="offset points", xytext=(0, -14),
-                    ha="center", fontsize=7)
+        ax.annotate(f"R = {L}", (cost, rms), textcoords="offset points", xytext=(7, 0),
+                    va="center", fontsize=7, color="C0")
     ax.axhspan(0, 100 * d["ensemble_late_spread"], color="0.85", zorder=0)
     for periods, style in ((100, ":"), (1000, "-.")):
         ax.axvline(s["until_t0"] + (d["R"] + periods) * plain, color="0.4", ls=style, lw=1)

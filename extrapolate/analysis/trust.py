@@ -299,6 +299,9 @@ def jackknife(rec, tables, window=None, block=1, count=JACKKNIFE_PERIODS, names=
 JACKKNIFE_BLOCK = 2
 #: the fractions of an observable's value at t1 whose times the interval covers
 FRACTIONS = (0.5, 0.25, 0.1)
+#: the fractions whose times size the recording (check's cost): the 10 % time of the
+#: gap is noise once the labels have mixed
+SIZED = (0.5, 0.25)
 #: the longest cycle the interval runs to reach them, periods
 MAX_PERIODS = 5000
 
@@ -371,9 +374,11 @@ class Recorded:
 
     @property
     def widest(self):
-        """(key, relative error): the heating time the jackknife knows least
-        well (None if it gives none)."""
-        known = {k: e for k, (_, e) in self.times.items() if e is not None}
+        """(key, relative error): of the times to SIZED fractions, the one the
+        jackknife knows least well (None if it gives none)."""
+        sized = {f"{f:.0%}" for f in SIZED}
+        known = {k: e for k, (_, e) in self.times.items()
+                 if e is not None and k.split()[-1] in sized}
         return max(known.items(), key=lambda kv: kv[1]) if known else None
 
 
@@ -552,7 +557,7 @@ def interval_verdict(r, recorded_periods, target=TOLERANCE):
     told = ", ".join(f"{k} +-{e:.1%}" for k, (_, e) in r.times.items() if e is not None)
     return (f"the {recorded_periods} recorded periods give the extrapolation's heating times "
             f"(after t1) these intervals, one standard deviation (a jackknife over the recorded "
-            f"periods): {told}; the widest, {key}, +-{worst:.1%}: {more}")
+            f"periods): {told}; the widest to 50 or 25 %, {key}, +-{worst:.1%}: {more}")
 
 
 def sampling_verdict(error, recorded_periods, target=TOLERANCE):
