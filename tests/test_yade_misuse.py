@@ -136,3 +136,14 @@ def test_a_twin_with_another_scene_is_refused(saved_t1, tmp_path, setting, key):
              setting, check=False)
     assert p.returncode == 2 and key in p.stderr and "reference period" not in p.stdout
     assert not (tmp_path / "twin.h5").exists()
+
+
+def test_the_recording_says_its_size_before_it_runs(tmp_path):
+    """Before the first recorded step the recorder prints what the file
+    will take, from the contacts at t0: within 30 % of the file written."""
+    out = tmp_path / "rec.h5"
+    p = yade(DRUM, TINY, out, "time.reference_periods=1")
+    line = next(x for x in p.stdout.splitlines() if "the recording will take about" in x)
+    assert p.stdout.index(line) < p.stdout.index("record [t0, t1]")
+    said = float(line.split("about ")[1].split(" MiB")[0]) * 2**20
+    assert abs(said / os.path.getsize(out) - 1) < 0.3

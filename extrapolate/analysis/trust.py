@@ -322,12 +322,12 @@ def block_jackknife(window, block, statistic):
 
 
 def time_jackknife(rec, tables, window=None, block=JACKKNIFE_BLOCK, names=None,
-                   fractions=FRACTIONS):
+                   fractions=FRACTIONS, max_periods=MAX_PERIODS):
     """{"NAME F%": (periods after t1, relative standard error or None)}:
     when the observables `names` (default :func:`observables_of`) of the
     cycle of the recorded periods `window` (default all) from t1 fall to
     each of `fractions` of their value at t1 (interpolated between
-    boundaries; NaN: not within MAX_PERIODS), and the jackknife's error of
+    boundaries; NaN: not within `max_periods`), and the jackknife's error of
     each from the sample of recorded periods (blocks of `block` left out in
     turn, each the cycle of the others from t1).  The heating times of the
     default extrapolation carry these relative errors (one standard
@@ -343,14 +343,14 @@ def time_jackknife(rec, tables, window=None, block=JACKKNIFE_BLOCK, names=None,
             ft = fall_times(np.arange(count + 1), observable(T, rec, n), fractions)
             out += [ft[f] for f in fractions]
         return np.array(out)
-    count = max(JACKKNIFE_PERIODS, 2 * len(window))
+    count = min(max_periods, max(JACKKNIFE_PERIODS, 2 * len(window)))
     while True:                       # long enough for the whole cycle to reach them all
         whole = times(window, count)
-        if np.isfinite(whole).all() or count >= MAX_PERIODS:
+        if np.isfinite(whole).all() or count >= max_periods:
             break
-        count = min(MAX_PERIODS, 2 * count)
+        count = min(max_periods, 2 * count)
     # the others cycled half as long again as the whole one took
-    span = int(min(MAX_PERIODS, 1.5 * np.nanmax(whole, initial=count / 1.5) + len(window)))
+    span = int(min(max_periods, 1.5 * np.nanmax(whole, initial=count / 1.5) + len(window)))
     whole, se = block_jackknife(window, block, lambda kept: times(kept, span))
     return {k: (float(w), None if se is None or not np.isfinite(e) else float(e))
             for k, w, e in zip(keys, whole, se if se is not None else [None] * len(keys))}
@@ -403,7 +403,7 @@ def _checkable(rec, recording):
                          f"({rec.T1.max():g} K): its spread has nothing to decay, nothing to check")
 
 
-def interval(recording, scheme_name="exact"):
+def interval(recording, scheme_name="exact", max_periods=MAX_PERIODS):
     """:func:`time_jackknife` of the recording's recorded periods: {"NAME
     F%": (periods after t1, relative standard error)}, the errors the
     default extrapolation's heating times carry.  None where the
@@ -415,7 +415,7 @@ def interval(recording, scheme_name="exact"):
             or (rec.wall_temperature is None and not np.ptp(rec.T1) > 1e-12 * rec.T1.max())):
         return None
     with scratch() as file:
-        return time_jackknife(rec, _Tables(rec, file, scheme_name))
+        return time_jackknife(rec, _Tables(rec, file, scheme_name), max_periods=max_periods)
 
 
 def interval_applies(attrs, rec_periods, tables):
@@ -444,7 +444,9 @@ def answer(recording, extrapolation, scheme_name="exact"):
     if not interval_applies(e.attrs, rec.recorded_periods, tables):
         why = "the interval is measured for the default chain (a cycle of every recorded period)"
     else:
-        iv = interval(recording, scheme_name)
+        # the times the extrapolation reaches: its periods, and half as many again
+        iv = interval(recording, scheme_name,
+                      int(1.5 * int(e.attrs["periods"])) + rec.recorded_periods)
         if iv is None or all(v[1] is None for v in iv.values()):
             why = (f"an interval needs the DEM's temperatures at {2 * JACKKNIFE_BLOCK} recorded "
                    "periods or more")

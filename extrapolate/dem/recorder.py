@@ -12,7 +12,7 @@ as it was.  See docs/data-contract.md for every name.
 Contacts, two ways: "positions" (the pairs whose spheres overlap, from the
 centres: fast, and what contact laws that erase a contact at zero overlap
 keep real, as Hertz-Mindlin and Cundall-Strack do; checked against YADE's
-interactions at every flush), or "interactions" (YADE's own real
+interactions at the first sample and at every flush), or "interactions" (YADE's own real
 sphere-sphere interactions with their ScGeom penetration depth, which is
 what the heat engine conducts through: any contact law; it costs reading
 the interactions one by one).
@@ -44,6 +44,7 @@ from .walls import CONTACTS, HeatedWall
 
 CONTACT = operator.attrgetter("id1", "id2", "geom.penetrationDepth")
 FLUSH_SECONDS = 2.0      # wall-clock seconds between two writes of buffered samples
+ROW_BYTES = 28           # a contact row on disk: sample, i, j (int32), conductance, overlap
 
 
 class RecorderMismatch(RuntimeError):
@@ -168,6 +169,8 @@ class Recorder:
             found = self.interactions()
         else:
             found = self.find(positions(self.sids) if self.wall is None else self.wall.x)
+        if self.mode == "positions" and self.count + len(self.times) == 0:
+            self.check_positions(*found)        # the first sample, whatever the pace
         self.buf.append(found)
         if self.wall is not None:               # this step's, found by the wall's runner
             self.wall_buf.append(self.wall.found)
@@ -258,6 +261,7 @@ class Recorder:
             self.writer = self._open(temperatures(self.sids) if heat else T0, heat)
         except Unstable as e:
             self._exit(e, 1)
+        print(f"{self.prefix} {self.size_text()}", flush=True)
 
         def periods(timing):
             x1, T1 = self._record(timing)
@@ -401,6 +405,21 @@ class Recorder:
         os.replace(self.partial, self.path)
         print(f"{self.prefix} wrote {self.path} (complete)", flush=True)
         return self.path
+
+    def size_text(self):
+        """What the recording will take on disk, estimated at t0 from the
+        contacts now (ROW_BYTES a contact row), as one line."""
+        found = (self.interactions() if self.mode == "interactions" else
+                 self.find(positions(self.sids)))
+        samples = self.R * self.period_steps // self.sample_every
+        n = len(self.sids)
+        rows = len(found[0]) * samples * ROW_BYTES
+        other = (self.R * self.period_steps // self.position_every + self.R + self.P) * n * 32
+        # HDF5's chunk indices and the samples' times: +25 % measured on the tiny drum
+        return (f"the recording will take about {size_text(1.25 * (rows + other))} "
+                f"({len(found[0])} "
+                f"contacts now x {samples} samples of every {self.sample_every} step(s) x "
+                f"{ROW_BYTES} bytes, and the positions): a larger sample_every makes it smaller")
 
     def _open(self, T0, heat):
         """The recording's writer, with everything known at t0."""
