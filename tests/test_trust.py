@@ -221,7 +221,11 @@ def test_the_check_and_its_cost_from_the_recording_alone(tmp_path, capsys):
                  "0.01", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     sigma = max(e for _, e in out["recorded"]["times"].values())    # the least known time
-    needed = int(np.ceil(8 * (sigma / 0.01) ** 2))
+    needed = trust.periods_for(sigma, 8, 0.01)
+    # the standard error falls as 1 / sqrt(R), the widening with the blocks' number
+    raw = sigma / trust.widening(4)
+    assert raw * np.sqrt(8 / needed) * trust.widening(needed // 2) <= 0.01
+    assert needed > 8 * (raw / 0.01) ** 2
     assert out["cost"]["needed"] == needed and not out["cost"]["plain"]
     assert out["cost"]["seconds_recorded"] == pytest.approx(10.0 + 2.0 * needed)
     assert out["cost"]["seconds_full"] == pytest.approx(10.0 + 2.0 * (needed + 1000))
@@ -276,3 +280,10 @@ def test_compare_puts_the_interval_on_the_times_after_t1(tmp_path):
         checked += 1
     assert checked >= 2
     assert "+-" in compare.summary(out)
+
+
+def test_the_interval_is_widened_for_its_degrees_of_freedom():
+    """Twice the widened error is Student's t 95 % quantile of blocks - 1
+    degrees of freedom: 12.71 / 2 for two blocks, 2.365 / 2 for eight."""
+    assert trust.widening(2) == pytest.approx(12.706 / 2, rel=1e-4)
+    assert trust.widening(8) == pytest.approx(2.3646 / 2, rel=1e-4)

@@ -452,9 +452,9 @@ def summary(r):
     if iv:
         lines.append("interval of the extrapolated times after t1: " + ", ".join(
                      f"{k} +-{e:.1%}" for k, e in (iv["sampling"] or {}).items() if e is not None)
-                     + " (one standard "
-                     "deviation: a jackknife over the recorded periods; extrapolate check says "
-                     "whether to trust it)" if iv["sampling"] else
+                     + " (one standard error of a jackknife over the recorded periods, "
+                     "widened: twice it is the 95 % interval; extrapolate check says whether to "
+                     "trust it)" if iv["sampling"] else
                      f"no interval of the extrapolated times: {iv['why']}")
     env = r.get("envelope")
     if env:

@@ -107,7 +107,7 @@ def report(recording, extrapolations, twins=(), periods=100):
 
 def _interval(recording, extrapolation, rec, reach, dem):
     """{"sampling": relative (None: not measured, see "why"), "half": {f:
-    s, one standard deviation of the reach time after t1}, "mean_inside":
+    s, one widened standard error of the reach time after t1}, "mean_inside":
     {f: whether the DEM and twins' mean reach time is inside +-2 sigma
     widened by its standard error}}.  reach: the extrapolation's reach
     times (s from t0); dem: {f: the DEM's and twins' (inf: not reached)}."""
@@ -152,7 +152,7 @@ def summary(out):
                      + f"{'' if inside is None else ' '.join('yes' if inside[x] else 'no' for x in f):>9}")
         iv = d.get("interval")
         if iv and iv["sampling"]:
-            lines.append(f"{'':<26}interval (of the time after t1, one standard deviation): "
+            lines.append(f"{'':<26}interval (of the time after t1; twice it is 95 %): "
                          + "; ".join(
                              f"to {int(100 * x)} % {d['reach'][x]:.3f} +- {iv['half'][x]:.2g} s"
                              + ("" if x not in iv["mean_inside"] else

@@ -329,9 +329,9 @@ def time_jackknife(rec, tables, window=None, block=JACKKNIFE_BLOCK, names=None,
     each of `fractions` of their value at t1 (interpolated between
     boundaries; NaN: not within `max_periods`), and the jackknife's error of
     each from the sample of recorded periods (blocks of `block` left out in
-    turn, each the cycle of the others from t1).  The heating times of the
-    default extrapolation carry these relative errors (one standard
-    deviation)."""
+    turn, each the cycle of the others from t1), times :func:`widening`.
+    The heating times of the default extrapolation carry these relative
+    errors: twice each is their 95 % interval."""
     window = list(range(rec.recorded_periods) if window is None else window)
     names = observables_of(rec) if names is None else names
     keys = [f"{n} {f:.0%}" for n in names for f in fractions]
@@ -352,8 +352,31 @@ def time_jackknife(rec, tables, window=None, block=JACKKNIFE_BLOCK, names=None,
     # the others cycled half as long again as the whole one took
     span = int(min(max_periods, 1.5 * np.nanmax(whole, initial=count / 1.5) + len(window)))
     whole, se = block_jackknife(window, block, lambda kept: times(kept, span))
+    if se is not None:                # widened for the jackknife's few degrees of freedom
+        se = se * widening(len(window) // block)
     return {k: (float(w), None if se is None or not np.isfinite(e) else float(e))
             for k, w, e in zip(keys, whole, se if se is not None else [None] * len(keys))}
+
+
+def periods_for(sigma, recorded_periods, target):
+    """The recorded periods (at least `recorded_periods`) whose interval
+    would be `target` (relative), from the interval `sigma` of
+    `recorded_periods` (widened, :func:`widening`): the standard error
+    falls as 1 / sqrt(R), the widening with the blocks' number."""
+    raw = sigma / widening(recorded_periods // JACKKNIFE_BLOCK)
+    R = max(recorded_periods, math.ceil(recorded_periods * (raw / target) ** 2))
+    while raw * math.sqrt(recorded_periods / R) * widening(R // JACKKNIFE_BLOCK) > target:
+        R = math.ceil(R * 1.05) + 1
+    return R
+
+
+def widening(blocks):
+    """The factor on a jackknife's standard error from `blocks` blocks that
+    makes twice it the 95 % interval of Student's t with blocks - 1 degrees
+    of freedom (1.18 with 8 blocks, 1.59 with 4, 6.4 with 2): an error
+    estimated from few blocks is itself uncertain."""
+    from scipy.stats import t
+    return float(t.ppf(0.975, blocks - 1) / 2)
 
 
 @dataclasses.dataclass
@@ -517,9 +540,10 @@ def check(recording, scheme_name="exact", max_reference=None, horizon=None, tole
 
 
 def cost(recording, recorded_periods, sampling, horizon, tolerance=TOLERANCE):
-    """What an answer within `tolerance` (relative, one standard deviation
-    of the late heating times) costs on this drum over `horizon` periods:
-    {"needed": recorded periods (R (sampling / tolerance)^2, at least R),
+    """What an answer within `tolerance` (relative: the interval, one
+    widened standard error, of the least known heating time) costs on this
+    drum over `horizon` periods: {"needed": recorded periods
+    (:func:`periods_for`, at least R),
     "seconds_recorded": s of DEM (until t0, and the recorded periods at this
     recording's pace a period), "seconds_full": s of the full DEM over the
     horizon (until t0, R + horizon plain periods: the reference periods'
@@ -529,7 +553,7 @@ def cost(recording, recorded_periods, sampling, horizon, tolerance=TOLERANCE):
     per_recorded = record / R
     measured = bool(np.isfinite(plain))
     plain = plain if measured else per_recorded
-    needed = max(recorded_periods, math.ceil(recorded_periods * (sampling / tolerance) ** 2))
+    needed = periods_for(sampling, recorded_periods, tolerance)
     spent = until + needed * per_recorded
     full = until + (needed + horizon) * plain
     return {"horizon": horizon, "tolerance": tolerance, "needed": needed,
@@ -553,13 +577,15 @@ def interval_verdict(r, recorded_periods, target=TOLERANCE):
         return (f"the interval of the heating times needs at least {2 * JACKKNIFE_BLOCK} recorded "
                 "periods, and heating times the cycle reaches")
     key, worst = r.widest
-    needed = math.ceil(recorded_periods * (worst / target) ** 2)
+    needed = periods_for(worst, recorded_periods, target)
     more = (f"about {needed} recorded periods would bring it to {target:.0%}" if needed >
             recorded_periods else f"within {target:.0%}")
     told = ", ".join(f"{k} +-{e:.1%}" for k, (_, e) in r.times.items() if e is not None)
     return (f"the {recorded_periods} recorded periods give the extrapolation's heating times "
-            f"(after t1) these intervals, one standard deviation (a jackknife over the recorded "
-            f"periods): {told}; the widest to 50 or 25 %, {key}, +-{worst:.1%}: {more}")
+            f"(after t1) these intervals, one standard error (a jackknife over the recorded "
+            f"periods, widened for its {recorded_periods // JACKKNIFE_BLOCK - 1} degrees of "
+            f"freedom: twice it is the 95 % interval): {told}; the widest to 50 or 25 %, {key}, "
+            f"+-{worst:.1%}: {more}")
 
 
 def sampling_verdict(error, recorded_periods, target=TOLERANCE):
