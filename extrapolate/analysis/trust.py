@@ -485,11 +485,6 @@ def answer(recording, extrapolation, scheme_name="exact"):
     return {"sampling": sigma, "times": times, "why": why}
 
 
-def plus_minus(t, sigma, unit="s"):
-    """A time and its interval as text: '4.76 +- 0.15 s' (sigma relative)."""
-    return f"{t:.4g} +- {sigma * t:.2g} {unit}"
-
-
 def check(recording, scheme_name="exact", max_reference=None, horizon=None, tolerance=TOLERANCE):
     """The check of `recording` (a path): {"recorded": the Recorded check
     (None below MIN_RECORDED recorded periods), "reference": the Bias from

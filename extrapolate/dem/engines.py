@@ -70,8 +70,9 @@ def live_heat_engine():
 def start_heat(sids, T, prefix="[dem]"):
     """The heat engine's first step (it sets particleT0, K and Cp on every
     sphere, over anything set before), then the spheres' temperatures set
-    to T: (N,) K, one temperature for all (K), or a function of their positions (N, 3) m after that step
-    that returns them.  Takes one DEM step."""
+    to T: (N,) K, one temperature for all (K), or a function of their
+    positions (N, 3) m after that step that returns them.  Takes one DEM
+    step."""
     heat = [e for e in O.engines if type(e).__name__ == "ThermalEngine"]
     if len(heat) != 1:
         raise ValueError(f"O.engines has {len(heat)} ThermalEngines, not one (heat_engines())")

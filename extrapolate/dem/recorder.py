@@ -12,8 +12,8 @@ as it was.  See docs/data-contract.md for every name.
 Contacts, two ways: "positions" (the pairs whose spheres overlap, from the
 centres: fast, and what contact laws that erase a contact at zero overlap
 keep real, as Hertz-Mindlin and Cundall-Strack do; checked against YADE's
-interactions at the first sample and at every flush), or "interactions" (YADE's own real
-sphere-sphere interactions with their ScGeom penetration depth, which is
+interactions at the first sample and at every flush), or "interactions"
+(YADE's own real sphere-sphere interactions with their ScGeom penetration depth, which is
 what the heat engine conducts through: any contact law; it costs reading
 the interactions one by one).
 """

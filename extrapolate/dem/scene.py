@@ -506,7 +506,8 @@ def _check_steps(scene, derived):
              + derived["tau_steps"] * scene["time"]["reference_periods"])
     if steps > MAX_STEPS:
         periods = {"time.recorded_periods": derived["record_steps"],
-                   "time.reference_periods": derived["tau_steps"] * scene["time"]["reference_periods"]}
+                   "time.reference_periods":
+                   derived["tau_steps"] * scene["time"]["reference_periods"]}
         key = max(periods, key=periods.get)
         if steps - periods[key] <= MAX_STEPS and scene["time"][key.split(".")[1]] > 1000:
             raise SceneError(f"{key} = {_key(scene, key)} makes the run {steps:.3g} DEM steps "

@@ -168,11 +168,12 @@ def _open_parts(out):
                 raise RecordingError(f"{p}: incomplete part (its rank's run died)")
         run = str(files[0].attrs.get("run", ""))
         for f, p in zip(files[1:], names[1:]):
-            if str(f.attrs.get("run", "")) != run:
+            theirs = str(f.attrs.get("run", ""))
+            if theirs != run:
                 raise RecordingError(f"{p}: a part of another run than the head "
-                                     f"{names[0]}'s (run id {str(f.attrs.get('run', ''))[:8] or 'none'}"
-                                     f", not {run[:8] or 'none'}): remove the parts of the "
-                                     "older run, or record again")
+                                     f"{names[0]}'s (run id {theirs[:8] or 'none'}, not "
+                                     f"{run[:8] or 'none'}): remove the parts of the older "
+                                     "run, or record again")
         law = str(files[0].attrs.get("conductance_law", ""))
         if law not in LAWS:
             raise RecordingError(f"{names[0]}: conductance_law {law!r} is none of "
