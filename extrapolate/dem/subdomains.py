@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
 import time
 import uuid
@@ -30,6 +31,7 @@ import uuid
 import numpy as np
 from yade import O, Quaternion
 
+from ..files.outputs import Interrupted
 from ..files.parts import PartWriter, merge, write_head
 from ..method.conductance import LAWS
 from .bodies import check_ids, particles, positions, sphere_data
@@ -107,6 +109,8 @@ class SubdomainRecorder:
         mpy.VERBOSE_OUTPUT, mpy.ERASE_REMOTE = False, False
         mpy.configure()
         self.rank, self.size = mpy.rank, mpy.numThreads
+        for s in (signal.SIGTERM, signal.SIGHUP):   # a stop is raised, as Ctrl-C is
+            signal.signal(s, _raise_interrupted)
         try:
             if self.size < 2:
                 raise ValueError("one MPI rank: run under mpiexec -n K with K >= 2 (rank 0 "
@@ -120,9 +124,14 @@ class SubdomainRecorder:
                       f"{time.monotonic() - wall:.1f} s (complete)", flush=True)
             mpy.comm.Barrier()
         except BaseException as e:                 # noqa: B902 - every rank must stop
-            print(f"{self.prefix} error on rank {self.rank}: {e}", file=sys.stderr, flush=True)
+            status = (130 if isinstance(e, KeyboardInterrupt) else
+                      128 + e.signum if isinstance(e, Interrupted) else 1)
+            why = ("interrupted (Ctrl-C)" if isinstance(e, KeyboardInterrupt) else str(e)
+                   if isinstance(e, Interrupted) else f"error: {type(e).__name__}: {e}")
+            print(f"{self.prefix} {why} on rank {self.rank}: the complete parts stay on disk, "
+                  f"{self.path} is as it was", file=sys.stderr, flush=True)
             sys.stdout.flush()
-            mpy.comm.Abort(1)
+            mpy.comm.Abort(status)
         sys.stdout.flush()
         mpy.MPI.Finalize()
         os._exit(0)              # YADE's exit would call MPI after its finalisation
@@ -237,3 +246,7 @@ class SubdomainRecorder:
             self.count += len(self.times)
         self.buf, self.times = [], []
         self.last_flush = time.monotonic()
+
+
+def _raise_interrupted(signum, frame):
+    raise Interrupted(signum)
