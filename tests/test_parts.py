@@ -37,7 +37,7 @@ def whole_recording(path, X, r, k, cp):
     attrs = {"dt": DT, "t0": 0.0, "t1": S * EVERY * DT, "recorded_periods": R,
              "sample_every": EVERY}
     T0 = np.where(X[0, :, 0] < np.median(X[0, :, 0]), 30.0, 10.0)
-    w = RecordingWriter(path, particles, attrs, X[0], T0, dem_temperatures=False)
+    w = RecordingWriter(path, particles, attrs, X[0], T0, dem_temperatures=False, law="yade")
     find = ContactFinder(r)
     for s in range(S):
         i, j, o = find(X[s])
@@ -98,8 +98,7 @@ def test_merged_parts_are_the_recording_of_the_whole_bed(tmp_path, bed, monkeypa
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rec.h5", "whole.h5"]  # parts gone
     with h5py.File(ref) as f, h5py.File(out) as g:
         for name in ("record/contacts/sample", "record/contacts/i", "record/contacts/j",
-                     "record/contacts/conductance", "record/contacts/overlap",
-                     "record/sample_time", "record/positions/position", "record/positions/time",
+                     "record/contacts/overlap_code", "record/sample_time", "record/positions/position", "record/positions/time",
                      "record/boundaries/position", "record/boundaries/time",
                      "record/t0/position", "record/t1/position", "record/t0/temperature",
                      "particles/radius", "particles/heat_capacity"):

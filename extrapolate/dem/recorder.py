@@ -437,7 +437,8 @@ class Recorder:
         return RecordingWriter(self.partial, particles(self.sids, self.r, self.mass, self.material,
                                                        self.k, self.cp),
                                attrs, x0, T0, reference=self.P > 0,
-                               dem_temperatures=heat, wall=self.wall is not None)
+                               dem_temperatures=heat, wall=self.wall is not None,
+                               law=self.law)
 
     def _record(self, timing):
         """[t0, t1]; returns (x1, T1) at t1 (T1 None without a heat engine)."""

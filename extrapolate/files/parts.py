@@ -221,9 +221,9 @@ def merge(out, chunk_samples=64, remove_parts=True):
             return x
 
         writer = RecordingWriter(partial_name(out), particles, dict(head["attrs"].attrs),
-                                 head["x0"][:], head["T0"][:], dem_temperatures=False)
+                                 head["x0"][:], head["T0"][:], dem_temperatures=False,
+                                 law=str(law))
         try:
-            writer.f.attrs["conductance_law"] = law
             times = workers[0]["sample_time"][:]
             rows = [_Rows(f) for f in workers]
             for s in range(0, len(times), chunk_samples):
@@ -233,7 +233,7 @@ def merge(out, chunk_samples=64, remove_parts=True):
                 order = np.lexsort((j, i, sample))
                 sample, i, j, overlap = sample[order], i[order], j[order], overlap[order]
                 writer.add_samples(times[s:e], sample, i, j,
-                                   conductance(r[i], r[j], k[i], k[j], overlap, law), overlap)
+                                   None, overlap)
             for group in ("positions", "boundaries"):
                 t = workers[0][group]["time"][:]
                 for m in range(len(t)):

@@ -23,7 +23,8 @@ import h5py
 import numpy as np
 
 from ..method.collisions import check_rows, first_repeat
-from ..method.conductance import conductance, wall_conductance
+from ..method.conductance import LAWS, conductance, wall_conductance
+from . import overlap_code
 from .outputs import partial_name
 
 #: required root attributes of a recording
@@ -34,8 +35,13 @@ REQUIRED_MOTION = ("/particles/radius", "/particles/mass",
 #: required datasets of a recording with heat conduction
 REQUIRED_THERMAL = ("/particles/heat_capacity", "/particles/conductivity",
                     "/record/sample_time", "/record/contacts/sample",
-                    "/record/contacts/i", "/record/contacts/j",
-                    "/record/contacts/conductance", "/record/t0/temperature")
+                    "/record/contacts/i", "/record/contacts/j", "/record/t0/temperature")
+#: the conductances recorded, or the overlaps coded (overlap_code) and the
+#: law that computes the conductances from them (a compact recording)
+CONDUCTANCE = "/record/contacts/conductance"
+CODED = "/record/contacts/overlap_code"
+#: root attributes of a compact recording
+CODED_ATTRS = ("conductance_law", "overlap_quantum", "overlap_key_every")
 #: the DEM's temperatures at t1: absent from a recording whose DEM ran
 #: without a heat engine (its contacts recorded all the same)
 T1_TEMPERATURE = "/record/t1/temperature"
@@ -50,6 +56,7 @@ UNITS = {
     "/record/sample_time": "s", "/record/contacts/sample": "1",
     "/record/contacts/i": "1", "/record/contacts/j": "1",
     "/record/contacts/conductance": "W/K", "/record/contacts/overlap": "m",
+    "/record/contacts/overlap_code": "overlap_quantum",
     "/record/wall/sample": "1", "/record/wall/i": "1", "/record/wall/conductance": "W/K",
     "/record/wall/overlap": "m",
     "/record/t0/position": "m", "/record/t0/temperature": "K",
@@ -148,8 +155,13 @@ class Recording:
     has_overlap: bool = False       # /record/contacts/overlap present
     has_wall_overlap: bool = False  # /record/wall/overlap present
     # None: the recorded conductances; a law's name: computed from the
-    # overlaps, radii and conductivities as the rows are read (thermal_case)
+    # overlaps, radii and conductivities as the rows are read (a compact
+    # recording's own law, or another thermal case's: thermal_case)
     conductance_law: str | None = None
+    # a compact recording: its overlaps coded (files.overlap_code) in quanta
+    # of this many m, from key samples every overlap_key_every samples
+    overlap_quantum: float | None = None
+    overlap_key_every: int = 0
     # a wall at a fixed temperature (None: adiabatic walls): its contacts
     # are rows (sample, i) of /record/wall, node N in the tables
     wall_temperature: float | None = None       # K
@@ -204,24 +216,52 @@ class Recording:
         with _open(self.path) as f:
             g = f["/record/contacts"]
             i, j = g["i"][start:stop], g["j"][start:stop]
+            sample = g["sample"][start:stop].astype(np.int64)
             try:
                 if self.conductance_law is None:
                     h = g["conductance"][start:stop]
                 else:                   # indices first: they index the radii
                     check_rows(i, j, np.zeros(len(i)), self.n, first=start)
                     h = conductance(self.radius[i], self.radius[j], self.conductivity[i],
-                                    self.conductivity[j], g["overlap"][start:stop],
+                                    self.conductivity[j], self._overlap(g, start, sample, i, j),
                                     self.conductance_law)
                 check_rows(i, j, h, self.n, first=start)
             except ValueError as e:
                 raise RecordingError(f"{self.path}: /record/contacts/{e}") from None
-            sample = g["sample"][start:stop].astype(np.int64)
             k = first_repeat(sample, i, j, self.n)
             if k >= 0:
                 raise RecordingError(f"{self.path}: /record/contacts: row {start + k}: the pair "
                                      f"i = {i[k]}, j = {j[k]} twice in sample {sample[k]} (a "
                                      "contact is one row per sample)")
             return sample, i.astype(np.int64), j.astype(np.int64), h.astype(np.float64)
+
+    def _overlap(self, g, start, sample, i, j):
+        """m: the overlaps of the rows (sample, i, j) from row `start` of the
+        open group g, decoded from the key sample before them in a compact
+        recording."""
+        stop = start + len(sample)
+        if self.overlap_quantum is None:
+            return g["overlap"][start:stop]
+        if start == stop:
+            return np.zeros(0)
+        key = int(sample[0]) - int(sample[0]) % self.overlap_key_every
+        a = (int(self.offsets[key]) if self.offsets is not None else
+             int(np.searchsorted(g["sample"][:start], key)))
+        before = g["sample"][a:start].astype(np.int64)
+        rows = [np.concatenate([before, sample])] + [
+            np.concatenate([g[k][a:start], part]) for k, part in
+            (("i", i), ("j", j), ("overlap_code", g["overlap_code"][start:stop]))]
+        return overlap_code.decode(*rows, self.n, self.overlap_quantum,
+                                   self.overlap_key_every)[start - a:]
+
+    def overlaps(self, start: int = 0, stop: int | None = None):
+        """(rows,) m: the recorded overlaps of contact rows [start, stop)
+        (rounded to overlap_quantum in a compact recording)."""
+        stop = self.n_contact_rows if stop is None else min(stop, self.n_contact_rows)
+        with _open(self.path) as f:
+            g = f["/record/contacts"]
+            return self._overlap(g, start, g["sample"][start:stop].astype(np.int64),
+                                 g["i"][start:stop], g["j"][start:stop])
 
     def wall_contacts(self, start: int = 0, stop: int | None = None):
         """Wall rows [start, stop) as (sample, i, j = N, conductance),
@@ -357,9 +397,11 @@ class _Checker:
         sample index, `chunk` rows at a time; returns (rows of complete
         samples, (S + 1,) sample offsets)."""
         g = self.f[group]
-        names = [c for c in ("sample", "i", "j", "conductance", "overlap") if c in g]
+        names = [c for c in ("sample", "i", "j", "conductance", "overlap", "overlap_code")
+                 if c in g]
         for c in names:
-            if self.dataset(f"{group}/{c}", "iu" if c in "sample i j" else "iuf").ndim != 1:
+            kinds = "iu" if c in ("sample", "i", "j") else "i" if c == "overlap_code" else "iuf"
+            if self.dataset(f"{group}/{c}", kinds).ndim != 1:
                 raise self.error(f"{group}/{c}", "must be a 1-D dataset")
         lengths = {c: len(g[c]) for c in names}
         if complete and len(set(lengths.values())) > 1:
@@ -414,10 +456,11 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
         for d in REQUIRED_MOTION:
             if d not in f:
                 raise RecordingError(f"{path}: missing dataset '{d}'")
-        present = [d for d in REQUIRED_THERMAL if d in f]
+        present = [d for d in REQUIRED_THERMAL + (CONDUCTANCE, CODED) if d in f]
         thermal = bool(present)
-        if thermal and len(present) < len(REQUIRED_THERMAL):
-            missing = [d for d in REQUIRED_THERMAL if d not in f]
+        needed = REQUIRED_THERMAL + ((CODED,) if CODED in f else (CONDUCTANCE,))
+        if thermal and any(d not in f for d in needed):
+            missing = [d for d in needed if d not in f]
             raise RecordingError(f"{path}: missing dataset '{missing[0]}' (a recording with heat "
                                  f"conduction needs all of {', '.join(REQUIRED_THERMAL)}; "
                                  f"missing: {', '.join(missing)})")
@@ -465,7 +508,9 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
                 # absolute temperatures: a value <= 0 K is not one (Celsius, or a sign lost)
                 T0=c.array("/record/t0/temperature", (n,), sign=">0").astype(float),
                 sample_time=_check_samples(c, t0, t1 - t0, every * dt, complete),
-                has_overlap="overlap" in f["/record/contacts"])
+                has_overlap="overlap" in f["/record/contacts"] or CODED in f)
+            if CODED in f:
+                fields.update(_check_coded(c, radius))
             if T1_TEMPERATURE in f:
                 fields["T1"] = c.array(T1_TEMPERATURE, (n,), finite=complete,
                                        sign=">0").astype(float)
@@ -475,9 +520,8 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
                 fields["n_contact_rows"], fields["offsets"] = c.samples(samples, complete,
                                                                         int(chunk_rows))
             else:
-                lengths = [len(f[f"/record/contacts/{k}"]) for k in ("sample", "i", "j",
-                                                                     "conductance")]
-                fields["n_contact_rows"] = min(lengths)
+                fields["n_contact_rows"] = min(len(f[d]) for d in needed
+                                               if d.startswith("/record/contacts/"))
         if "/reference/time" in f:
             fields["reference_time"] = f["/reference/time"][()]
         rid = f.attrs.get("recording_id")
@@ -485,6 +529,27 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
                               fingerprint(x0, x1, fields["T0"], fields["T1"]))
         fields.update(_check_boundaries(c, n, t0, t1, complete, fields["T1"] is not None))
         return Recording(**fields)
+
+
+def _check_coded(c, radius):
+    """The fields of a compact recording (its overlaps coded, its
+    conductances computed by its law): root attributes conductance_law,
+    overlap_quantum (m, > 0) and overlap_key_every (samples, >= 1)."""
+    for a in CODED_ATTRS:
+        if a not in c.f.attrs:
+            raise RecordingError(f"{c.path}: missing root attribute '{a}' (needed by "
+                                 f"{CODED})")
+    law = str(c.f.attrs["conductance_law"])
+    if law not in LAWS:
+        raise c.error("root attribute 'conductance_law'", f"{law!r} is none of the laws "
+                      f"{', '.join(LAWS)}")
+    quantum, every = c.number("overlap_quantum"), c.number("overlap_key_every", integer=True)
+    if not 0 < quantum < radius.min():
+        raise c.error("root attribute 'overlap_quantum'", f"must be > 0 m and below the "
+                      f"smallest radius, got {quantum}")
+    if every < 1:
+        raise c.error("root attribute 'overlap_key_every'", f"must be >= 1 sample, got {every}")
+    return {"conductance_law": law, "overlap_quantum": quantum, "overlap_key_every": every}
 
 
 def _check_wall(c, samples, rows, complete, chunk):
@@ -579,13 +644,19 @@ def _check_samples(c, t0, span_s, spacing, complete):
     return st
 
 
-def grow(f, name, shape, dtype, chunk=None):
+#: HDF5's filters on the contact rows of a compact recording: lossless,
+#: readable by any HDF5 library (deflate level 1: the fastest)
+COMPRESSION = {"shuffle": True, "compression": "gzip", "compression_opts": 1}
+
+
+def grow(f, name, shape, dtype, chunk=None, compress=False):
     """The empty dataset `name` of the open file f, of rows of `shape`, that
     :func:`append` extends (chunks of `chunk` rows, by default about 64 Ki
-    values)."""
-    chunk = chunk or max(1, (1 << 16) // int(np.prod(shape) or 1))
+    values; 4 Ki in a compact recording, whose small datasets then take
+    32 kB each, not 512), through COMPRESSION's filters if `compress`."""
+    chunk = chunk or max(1, (1 << (12 if compress else 16)) // int(np.prod(shape) or 1))
     return f.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape, dtype=dtype,
-                            chunks=(chunk,) + shape)
+                            chunks=(chunk,) + shape, **(COMPRESSION if compress else {}))
 
 
 def append(f, name, rows):
@@ -616,19 +687,30 @@ class RecordingWriter:
         T0 recorded, no temperatures after t0.
     wall : True for a scene whose wall is held at attrs' wall_temperature
         (K): the wall contacts get their own datasets, /record/wall.
+    law : the name of the law (method.conductance.LAWS) the conductances
+        given to add_samples are of: the recording is then compact, its
+        overlaps coded (files.overlap_code) and compressed, its conductances
+        not stored but computed by the reader; None: both stored as given.
     """
 
     def __init__(self, path, particles, attrs, x0, T0=None, reference=False,
-                 dem_temperatures=True, wall=False):
+                 dem_temperatures=True, wall=False, law=None):
+        if law is not None and law not in LAWS:
+            raise ValueError(f"unknown conductance law {law!r}; choose one of {', '.join(LAWS)}")
         n = len(particles["radius"])
         self.n, self.thermal = n, T0 is not None
         self.dem_temperatures = self.thermal and dem_temperatures
+        self.compact = self.thermal and law is not None
         self.f = f = h5py.File(path, "w", libver="latest")
         # what an extrapolation copies, so that compare knows it was made from this file
         f.attrs["recording_id"] = uuid.uuid4().hex
         for k, v in attrs.items():
             f.attrs[k] = v
         f.attrs["complete"] = False
+        if self.compact:
+            self.quantum, self.carry = overlap_code.quantum_for(particles["radius"]), None
+            f.attrs.update({"conductance_law": law, "overlap_quantum": self.quantum,
+                            "overlap_key_every": overlap_code.KEY_EVERY})
         for k, v in particles.items():
             self._put(f"/particles/{k}", np.asarray(v))
         self._put("/record/t0/position", np.asarray(x0, float))
@@ -643,8 +725,9 @@ class RecordingWriter:
         if self.thermal:
             self._put("/record/t0/temperature", np.asarray(T0, float))
             self._grow("/record/sample_time", (), float)
-            for k, dt in (("sample", np.int32), ("i", np.int32), ("j", np.int32),
-                          ("conductance", float), ("overlap", float)):
+            for k, dt in (("sample", np.int32), ("i", np.int32), ("j", np.int32)) + (
+                    (("overlap_code", np.int32),) if self.compact else
+                    (("conductance", float), ("overlap", float))):
                 self._grow(f"/record/contacts/{k}", (), dt, chunk=1 << 16)
             if wall:
                 if "wall_temperature" not in attrs:
@@ -682,6 +765,7 @@ class RecordingWriter:
         self.thermal = "/record/t0/temperature" in f
         self.dem_temperatures = "/record/t1/temperature" in f
         self.wall = "/record/wall" in f
+        self.compact = CODED in f
         self._grow_reference()
         f.swmr_mode = True
         self.n_samples = len(f["/record/sample_time"]) if self.thermal else 0
@@ -698,7 +782,7 @@ class RecordingWriter:
         self.f.create_dataset(name, data=data).attrs["units"] = UNITS.get(name, "1")
 
     def _grow(self, name, shape, dtype, chunk=None):
-        grow(self.f, name, shape, dtype, chunk).attrs["units"] = UNITS.get(name, "1")
+        grow(self.f, name, shape, dtype, chunk, self.compact).attrs["units"] = UNITS.get(name, "1")
 
     def _append(self, name, rows):
         append(self.f, name, rows)
@@ -707,9 +791,16 @@ class RecordingWriter:
         """Append whole contact samples: times (S,) s; rows with sample index
         in [n_samples, n_samples + S), i < j, ordered by sample; wall: the
         wall contacts of those samples, (sample, i, conductance W/K,
-        overlap m) ordered by sample."""
-        for k, v in (("sample", sample), ("i", i), ("j", j),
-                     ("conductance", conductance), ("overlap", overlap)):
+        overlap m) ordered by sample.  A compact recording stores the
+        overlaps coded, and not the conductances (its law's)."""
+        if self.compact:
+            code, self.carry = overlap_code.encode(sample, i, j, overlap, self.n, self.quantum,
+                                                   carry=self.carry)
+            columns = (("sample", sample), ("i", i), ("j", j), ("overlap_code", code))
+        else:
+            columns = (("sample", sample), ("i", i), ("j", j), ("conductance", conductance),
+                       ("overlap", overlap))
+        for k, v in columns:
             self._append(f"/record/contacts/{k}", v)
         if self.wall:
             for k, v in zip(("sample", "i", "conductance", "overlap"), wall):

@@ -132,8 +132,10 @@ def apply(rec, case):
     if not rec.has_overlap:
         raise RecordingError(f"{rec.path}: no /record/contacts/overlap: the conductances of "
                              f"{why} are computed from the overlaps, and cannot be")
-    # the law asked for, else the one the recording's DEM used, else YADE's default
-    law = case.law or _scene_thermal(rec).get("conductance_law", "yade")
+    # the law asked for, else the one the recording's DEM used (a compact
+    # recording's own, or its scene's), else YADE's default
+    law = (case.law or rec.conductance_law
+           or _scene_thermal(rec).get("conductance_law", "yade"))
     if rec.wall_temperature is not None:
         missing = [name for name, ok in (("root attribute 'wall_conductivity'",
                                           rec.wall_conductivity is not None),
