@@ -11,7 +11,7 @@ import numpy as np
 
 from .analysis import compare, heating, study, sweep, trust
 from .errors import SettingError
-from .files import outputs, parts, vtk
+from .files import compact, outputs, parts, vtk
 from .files.recording import RecordingError
 from .method import chain as chains
 from .method.conductance import LAWS
@@ -303,6 +303,16 @@ def parser():
                     help="contact samples merged at a time (default: %(default)s)")
     mg.add_argument("--keep-parts", action="store_true", help="leave the parts on disk")
 
+    cp = sub.add_parser("compact", help="rewrite a recording compact (about ten times smaller)",
+                        description="Write OUTPUT: RECORDING with its overlaps coded along "
+                                    "each pair (rounded to 1e-9 of the smallest radius), its "
+                                    "conductances left to its law, its rows compressed "
+                                    "(docs/data-contract.md); the same recording_id and "
+                                    "answers. Refused for conductances that are not the law's "
+                                    "of the overlaps.")
+    cp.add_argument("recording", help="recording HDF5 file of the full format")
+    cp.add_argument("-o", "--output", required=True, help="compact recording to write")
+
     v = sub.add_parser("vtk", help="ParaView files of every period boundary",
                        description="Write one .vtp per period boundary (positions in m, "
                                    "temperature in K, radius in m) and a .pvd time series.")
@@ -405,6 +415,11 @@ def _command(args):
         if args.chunk < 1:
             raise ValueError(f"--chunk must be >= 1 sample, got {args.chunk}")
         print(f"wrote {parts.merge(args.recording, args.chunk, not args.keep_parts)} (complete)")
+        return 0
+    if args.command == "compact":
+        before, after = compact.compact(args.recording, args.output)
+        print(f"wrote {args.output}: {after / 1e6:.3g} MB, {before / after:.1f} times smaller "
+              f"than {args.recording} ({before / 1e6:.3g} MB)")
         return 0
     if args.command == "vtk":
         name = args.name or os.path.splitext(os.path.basename(args.file))[0]

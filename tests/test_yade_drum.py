@@ -436,8 +436,9 @@ def test_twins_from_the_state_at_t1_cost_only_their_reference_periods(tmp_path, 
     step after a load: the twin does that step's conduction itself, so that
     a twin moved by nothing (1e-300 m) gives the DEM's reference
     temperatures to 1e-9 K and positions to 1e-15 m over 40 steps (with the
-    heated shell too); its recorded periods are the DEM's, bit for bit, copied
-    from the DEM's partial file while that one still runs.  A state of
+    heated shell too); it names the DEM's recording (made from its partial
+    file while that one still runs) and holds none of its recorded periods,
+    which `run` says in one line.  A state of
     another run of the recording is refused."""
     short = ("time.tau=0.001", "time.recorded_periods=1", "time.reference_periods=2", *effects)
     main, state = tmp_path / "main.h5", tmp_path / "t1.xml.bz2"
@@ -450,12 +451,14 @@ def test_twins_from_the_state_at_t1_cost_only_their_reference_periods(tmp_path, 
     assert "spin-up" not in p.stdout and "record" not in p.stdout.replace("recording", "")
     with h5py.File(main) as a, h5py.File(tmp_path / "same.h5") as b:
         assert b.attrs["complete"] and b.attrs["recording_id"] != a.attrs["recording_id"]
-        for name in ("/record/contacts/conductance", "/record/t1/temperature"):
-            assert np.array_equal(a[name][()], b[name][()]), name
+        assert b.attrs["twin_of"] == a.attrs["recording_id"] and "record" not in b
+        np.testing.assert_array_equal(a["/particles/radius"][()], b["/particles/radius"][()])
         T, Tb = a["/reference/temperature"][()], b["/reference/temperature"][()]
         assert np.abs(np.diff(T, axis=0)).max() > 1e-3        # K: a period conducts
         assert np.abs(T - Tb).max() < 1e-9
         assert np.abs(a["/reference/position"][()] - b["/reference/position"][()]).max() < 1e-15
+    with pytest.raises(RecordingError, match="holds its reference periods only"):
+        read_recording(tmp_path / "same.h5")
     yade(DRUM, scene, tmp_path / "moved.h5", "time.perturbation=1e-7", *twin)
     with h5py.File(main) as a, h5py.File(tmp_path / "moved.h5") as b:
         moved = np.linalg.norm(b["/reference/position"][0] - a["/record/t1/position"][()], axis=1)

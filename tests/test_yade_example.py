@@ -11,6 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
+from extrapolate.files.recording import read_recording
 from yade_run import ROOT, needs_yade, yade
 
 pytestmark = [needs_yade, pytest.mark.yade]
@@ -59,16 +60,18 @@ def test_the_recording_is_yades_heat_engine_and_wall(hexagonal, tmp_path):
 def test_contacts_from_positions_are_the_interactions(hexagonal, tmp_path):
     """The same drum recorded with contacts from positions (checked against
     YADE's interactions at every flush): the same DEM, the same contact
-    rows, overlaps equal to 1e-15 m."""
+    rows, overlaps equal to the quantum they are stored to (1e-15 m before
+    rounding: the recorder checks that at every flush)."""
     other = tmp_path / "positions.h5"
     yade(EXAMPLE, f"out={other}", "contacts=positions", *SMALL)
     with h5py.File(hexagonal / "hex.h5") as a, h5py.File(other) as b:
         for name in ("/record/t1/temperature", "/reference/temperature", "/record/contacts/i",
                      "/record/contacts/j", "/record/contacts/sample", "/record/wall/i"):
             assert np.array_equal(a[name][()], b[name][()]), name
-        overlap = a["/record/contacts/overlap"][()]
-        assert len(overlap) > 1000
-        assert np.abs(overlap - b["/record/contacts/overlap"][()]).max() < 1e-15
+    a, b = (read_recording(p) for p in (hexagonal / "hex.h5", other))
+    overlap = a.overlaps()
+    assert len(overlap) > 1000 and a.overlap_quantum == b.overlap_quantum
+    assert np.abs(overlap - b.overlaps()).max() <= a.overlap_quantum * (1 + 1e-9)
 
 
 def test_extrapolated_and_compared_by_the_command_line(hexagonal, tmp_path):
@@ -114,8 +117,7 @@ def test_a_law_that_keeps_parted_contacts_is_recorded_from_interactions(tmp_path
     assert not (tmp_path / "p.h5").exists()
     rec = tmp_path / "i.h5"
     yade(NEVER_ERASE, "interactions", rec)
-    with h5py.File(rec) as f:
-        overlap = f["/record/contacts/overlap"][()]
+    overlap = read_recording(rec).overlaps()
     assert (overlap < 0).sum() > 0.1 * len(overlap)
     out = json.loads(cli("run", rec, "--periods", 1, "--scheme", "dem", "-o", tmp_path / "x.h5",
                          "--quiet"))

@@ -50,10 +50,10 @@ def test_merged_contacts_are_those_of_the_gathered_positions(mpi_recording):
         S = len(f["record/sample_time"])
         np.testing.assert_array_equal(f["record/positions/time"][:], f["record/sample_time"][:])
         s, i, j = (f["record/contacts"][k][:] for k in ("sample", "i", "j"))
-        overlap = f["record/contacts/overlap"][:]
         r = f["particles/radius"][:]
         x0, T0 = f["record/t0/position"][:], f["record/t0/temperature"][:]
         assert f.attrs["mpi_ranks"] == 3 and f.attrs["mpi_lead_steps"] == 200
+    overlap, q = rec.overlaps(), rec.overlap_quantum
     assert S == 800 and len(X) == S
     np.testing.assert_array_equal(X[0], x0)
     starts = np.searchsorted(s, np.arange(S + 1))
@@ -62,7 +62,7 @@ def test_merged_contacts_are_those_of_the_gathered_positions(mpi_recording):
         m = slice(starts[k], starts[k + 1])
         np.testing.assert_array_equal(i[m], a, err_msg=f"sample {k}")
         np.testing.assert_array_equal(j[m], b, err_msg=f"sample {k}")
-        np.testing.assert_allclose(overlap[m], o, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(overlap[m], o, rtol=0, atol=q / 2 + 1e-15)
     assert len(s) > 200 * S                       # a packed bed: > 2 contacts a sphere
     # the scene's T(t0), hot left half, on the gathered bed at t0
     np.testing.assert_array_equal(T0, np.where(x0[:, 0] < np.median(x0[:, 0]), 30.0, 10.0))

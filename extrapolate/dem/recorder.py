@@ -279,10 +279,10 @@ class Recorder:
         """A twin of a recording from its scene saved at t1 (`state`, by
         run(save_t1=...)): loads it, calls at_t1(sphere ids) (the
         perturbation), and runs `reference_periods` periods of DEM after t1
-        into `path`, a copy of the recording (by default the one the state
-        names, or its .partial.h5 while its DEM still runs the reference
-        periods) with its own reference periods, as a twin that ran [t0, t1]
-        again would hold.  same_scene: a function of the recording's
+        into `path`, which holds them, the recording's particles and root
+        attributes, and the recording's id and path (twin_of, twin_of_file:
+        by default the recording the state names, or its .partial.h5 while
+        its DEM still runs the reference periods), not its recorded periods.  same_scene: a function of the recording's
         scene attribute (text) that returns why this twin's settings are
         not that scene's, or None (checked before any step).  The heat
         engine's first step after a load
@@ -327,7 +327,7 @@ class Recorder:
             self._restart_heat()
         refuse_overwrite([recording], [path, self.partial])
         at_t1(self.sids)
-        self.writer = RecordingWriter.copy_of(recording, self.partial, self.attrs)
+        self.writer = RecordingWriter.twin_of(recording, self.partial, self.attrs)
 
         def periods(timing):
             self._reference(timing, self.check(positions(self.sids)), temperatures(self.sids)

@@ -6,11 +6,14 @@ rounded to a whole number of quanta q (m); the code of a row is that number
 less the same pair's in the previous sample, or the number itself where
 the pair was not in contact in the previous sample, or where the sample is
 a key sample (its index a multiple of `key_every`), so that samples can
-be read from any key sample on.  The codes are small integers, which
-HDF5's shuffle and deflate filters store in about two bytes.
+be read from any key sample on.  The codes are small integers, stored
+zigzagged (0, -1, 1, -2, ... as 0, 1, 2, 3, ...: unsigned, so that the high
+bytes of small negative codes are zeros too), which HDF5's shuffle and
+deflate filters store in about two bytes.
 
-The reader's work (``docs/data-contract.md``): from a key sample on, sum
-the codes along each pair's run of consecutive samples, and multiply by q.
+The reader's work (``docs/data-contract.md``): from a key sample on, unzigzag
+the codes, sum them along each pair's run of consecutive samples, and
+multiply by q.
 Both directions are exact integer arithmetic: the overlaps read are the
 recorded ones rounded to q, whatever the rows read at once.
 """
@@ -18,10 +21,12 @@ from __future__ import annotations
 
 import numpy as np
 
-#: the quantum, as a fraction of the smallest radius: 5e-12 m for 5 mm
+#: the quantum, as a fraction of the smallest radius: 5e-11 m for 5 mm
 #: spheres, so that YADE's law 2 (k1 + k2) r1 r2 / d changes by less than
-#: 3e-10 of itself (d ~ 2 r), Kern's by (k1 + k2) q / 2 W/K at most
-QUANTUM_OF_RADIUS = 1e-9
+#: 3e-9 of itself (d ~ 2 r), Kern's by (k1 + k2) q / 2 W/K at most; measured
+#: on the tiny and demo drums: temperatures within 2e-10 K of the full
+#: recording's over 100 extrapolated periods (Kern's law: 5e-9 K)
+QUANTUM_OF_RADIUS = 1e-8
 #: key samples: every this many samples the codes are the overlaps themselves
 KEY_EVERY = 256
 _LIMIT = 2 ** 31 - 1
@@ -44,7 +49,7 @@ def _starts(sample, key, key_every):
 
 
 def encode(sample, i, j, overlap, n, quantum, key_every=KEY_EVERY, carry=None):
-    """The codes (int32) of contact rows ordered by sample.
+    """The codes (uint32, zigzagged) of contact rows ordered by sample.
 
     sample, i, j : (C,) int; overlap : (C,) m; n : particle count;
     quantum : m.  carry: what the previous call returned for the rows
@@ -70,8 +75,13 @@ def encode(sample, i, j, overlap, n, quantum, key_every=KEY_EVERY, carry=None):
     codes[order] = code
     codes = codes[len(c_s):]
     last = sample == sample[-1] if len(sample) else slice(0)
-    return codes.astype(np.int32), ((sample[last], key[last], v[last]) if len(sample)
-                                    else carry)
+    zigzag = np.where(codes >= 0, 2 * codes, -2 * codes - 1)
+    if len(zigzag) and zigzag.max() > 2 * _LIMIT:
+        k = int(np.argmax(zigzag))
+        raise ValueError(f"overlap {overlap[k]!r} m at row {k}: it changed by more than "
+                         f"{_LIMIT} quanta of {quantum:.3g} m in a sample")
+    return zigzag.astype(np.uint32), ((sample[last], key[last], v[last]) if len(sample)
+                                      else carry)
 
 
 def decode(sample, i, j, codes, n, quantum, key_every=KEY_EVERY):
@@ -81,7 +91,8 @@ def decode(sample, i, j, codes, n, quantum, key_every=KEY_EVERY):
     sample = np.asarray(sample, np.int64)
     key = np.asarray(i, np.int64) * n + np.asarray(j, np.int64)
     order, start = _starts(sample, key, key_every)
-    c = np.asarray(codes, np.int64)[order]
+    z = np.asarray(codes, np.int64)
+    c = ((z >> 1) ^ -(z & 1))[order]                # unzigzagged
     total = np.cumsum(c)
     run = np.cumsum(start) - 1
     v = np.empty(len(c), np.int64)

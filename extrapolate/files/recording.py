@@ -162,6 +162,9 @@ class Recording:
     # of this many m, from key samples every overlap_key_every samples
     overlap_quantum: float | None = None
     overlap_key_every: int = 0
+    # None: the recorded wall conductances (a compact recording's too: they
+    # sum the facets a sphere touches); a law's name: that law's (thermal_case)
+    wall_conductance_law: str | None = None
     # a wall at a fixed temperature (None: adiabatic walls): its contacts
     # are rows (sample, i) of /record/wall, node N in the tables
     wall_temperature: float | None = None       # K
@@ -266,8 +269,8 @@ class Recording:
     def wall_contacts(self, start: int = 0, stop: int | None = None):
         """Wall rows [start, stop) as (sample, i, j = N, conductance),
         checked as :meth:`contacts` checks its rows (0 <= i < N, conductances
-        finite and >= 0); with a conductance_law, that law's against the
-        wall (:func:`extrapolate.conductance.wall_conductance`)."""
+        finite and >= 0); with a wall_conductance_law, that law's against
+        the wall (:func:`extrapolate.conductance.wall_conductance`)."""
         stop = self.n_wall_rows if stop is None else min(stop, self.n_wall_rows)
         with _open(self.path) as f:
             g = f["/record/wall"]
@@ -280,10 +283,10 @@ class Recording:
                                      f"{self.n - 1})")
             try:
                 check_rows(i, j, np.zeros(len(i)), self.n + 1, first=start)
-                h = (g["conductance"][start:stop] if self.conductance_law is None else
+                h = (g["conductance"][start:stop] if self.wall_conductance_law is None else
                      wall_conductance(self.radius[i], self.conductivity[i],
                                       self.wall_conductivity, g["overlap"][start:stop],
-                                      self.conductance_law))
+                                      self.wall_conductance_law))
                 check_rows(i, j, h, self.n + 1, first=start)
             except ValueError as e:
                 raise RecordingError(f"{self.path}: /record/wall/{e}") from None
@@ -400,7 +403,7 @@ class _Checker:
         names = [c for c in ("sample", "i", "j", "conductance", "overlap", "overlap_code")
                  if c in g]
         for c in names:
-            kinds = "iu" if c in ("sample", "i", "j") else "i" if c == "overlap_code" else "iuf"
+            kinds = "iu" if c in ("sample", "i", "j", "overlap_code") else "iuf"
             if self.dataset(f"{group}/{c}", kinds).ndim != 1:
                 raise self.error(f"{group}/{c}", "must be a 1-D dataset")
         lengths = {c: len(g[c]) for c in names}
@@ -450,6 +453,11 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
         if "periods" in f and "dt" not in f.attrs:
             raise RecordingError(f"{path}: an extrapolation (written by `extrapolate run`), "
                                  "not a recording of a DEM")
+        if "twin_of" in f.attrs and "record" not in f:
+            raise RecordingError(f"{path}: a twin from the state at t1 of "
+                                 f"{f.attrs.get('twin_of_file', 'another recording')}: it holds "
+                                 "its reference periods only, not the recorded ones (give it "
+                                 "as --twin, and the recording as the recording)")
         for a in REQUIRED_ATTRS:
             if a not in f.attrs:
                 raise RecordingError(f"{path}: missing root attribute '{a}'")
@@ -645,8 +653,9 @@ def _check_samples(c, t0, span_s, spacing, complete):
 
 
 #: HDF5's filters on the contact rows of a compact recording: lossless,
-#: readable by any HDF5 library (deflate level 1: the fastest)
-COMPRESSION = {"shuffle": True, "compression": "gzip", "compression_opts": 1}
+#: readable by any HDF5 library (deflate level 4: on the demo recording 9 %
+#: smaller than level 1 for 35 % more time, 0.4 s a million rows)
+COMPRESSION = {"shuffle": True, "compression": "gzip", "compression_opts": 4}
 
 
 def grow(f, name, shape, dtype, chunk=None, compress=False):
@@ -701,6 +710,7 @@ class RecordingWriter:
         self.n, self.thermal = n, T0 is not None
         self.dem_temperatures = self.thermal and dem_temperatures
         self.compact = self.thermal and law is not None
+        self.compress = self.compact        # filters and small chunks (grow)
         self.f = f = h5py.File(path, "w", libver="latest")
         # what an extrapolation copies, so that compare knows it was made from this file
         f.attrs["recording_id"] = uuid.uuid4().hex
@@ -726,7 +736,7 @@ class RecordingWriter:
             self._put("/record/t0/temperature", np.asarray(T0, float))
             self._grow("/record/sample_time", (), float)
             for k, dt in (("sample", np.int32), ("i", np.int32), ("j", np.int32)) + (
-                    (("overlap_code", np.int32),) if self.compact else
+                    (("overlap_code", np.uint32),) if self.compact else
                     (("conductance", float), ("overlap", float))):
                 self._grow(f"/record/contacts/{k}", (), dt, chunk=1 << 16)
             if wall:
@@ -743,32 +753,30 @@ class RecordingWriter:
         self.n_samples = 0
 
     @classmethod
-    def copy_of(cls, source, path, attrs):
-        """A writer of `path` holding the recording `source` but for its
-        reference periods, which are written anew (a twin's from the state at
-        t1; also a partial file whose DEM still runs them): a new
-        recording_id, complete = false, and `attrs` over the source's root
-        attributes."""
-        with open_hdf5(source) as src, h5py.File(path, "w", libver="latest") as dst:
-            for k, v in src.attrs.items():
-                dst.attrs[k] = v
-            for name in src:
-                if name != "reference":
-                    src.copy(src[name], dst, name)
+    def twin_of(cls, source, path, attrs):
+        """A writer of `path`, a twin of the recording `source` from its
+        state at t1 (or of its .partial.h5 while its DEM still runs the
+        reference periods): the source's root attributes with `attrs` over
+        them, its /particles, a new recording_id, complete = false, and
+        attrs twin_of (the source's recording_id) and twin_of_file (its
+        path); only the twin's own reference periods are written, by
+        add_reference: the source's recorded periods are not copied."""
         self = cls.__new__(cls)
-        self.f = f = h5py.File(path, "r+", libver="latest")
+        with open_hdf5(source) as src:
+            self.f = f = h5py.File(path, "w", libver="latest")
+            f.attrs.update(dict(src.attrs))
+            src.copy(src["particles"], f, "particles")
+            self.thermal = "/record/t0/temperature" in src
+            self.dem_temperatures = T1_TEMPERATURE in src
+            f.attrs.update({"twin_of": str(src.attrs.get("recording_id", "")),
+                            "twin_of_file": os.path.abspath(source)})
         f.attrs["recording_id"] = uuid.uuid4().hex
-        for k, v in attrs.items():
-            f.attrs[k] = v
+        f.attrs.update(attrs)
         f.attrs["complete"] = False
         self.n = len(f["/particles/radius"])
-        self.thermal = "/record/t0/temperature" in f
-        self.dem_temperatures = "/record/t1/temperature" in f
-        self.wall = "/record/wall" in f
-        self.compact = CODED in f
+        self.wall, self.compact, self.compress, self.n_samples = False, False, True, 0
         self._grow_reference()
         f.swmr_mode = True
-        self.n_samples = len(f["/record/sample_time"]) if self.thermal else 0
         return self
 
     def _grow_reference(self):
@@ -782,7 +790,8 @@ class RecordingWriter:
         self.f.create_dataset(name, data=data).attrs["units"] = UNITS.get(name, "1")
 
     def _grow(self, name, shape, dtype, chunk=None):
-        grow(self.f, name, shape, dtype, chunk, self.compact).attrs["units"] = UNITS.get(name, "1")
+        grow(self.f, name, shape, dtype, chunk, self.compress).attrs["units"] = UNITS.get(name,
+                                                                                          "1")
 
     def _append(self, name, rows):
         append(self.f, name, rows)

@@ -76,7 +76,8 @@ def check_twin(path, rec):
 
 def _check_twin(f, path, rec):
     """Refuse as a twin of the Recording `rec` a file (open h5py.File f)
-    that is an extrapolation, `rec` itself (the same recording_id), or the
+    that is an extrapolation, `rec` itself (the same recording_id), a twin
+    from the state at t1 of another recording (its twin_of), or the
     recording of another scene (where both name theirs: any key but
     TWIN_KEYS of [time] differs)."""
     if "periods" in f:
@@ -85,6 +86,10 @@ def _check_twin(f, path, rec):
     if str(f.attrs.get("recording_id")) == rec.identity:
         raise FileError(f"{path}: the recording {rec.path} itself (the same recording_id), "
                         "not a twin: a twin is another DEM run")
+    of = f.attrs.get("twin_of")
+    if of is not None and str(of) != rec.identity:
+        raise FileError(f"{path}: a twin from the state at t1 of {f.attrs.get('twin_of_file')} "
+                        f"(recording_id {of}), not of {rec.path}")
     _check_same_system(f, path, rec)
     ours, theirs = (scene_keys(text) for text in (rec.scene, str(f.attrs.get("scene", ""))))
     if ours and theirs and ours != theirs:

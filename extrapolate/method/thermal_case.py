@@ -148,7 +148,7 @@ def apply(rec, case):
                              f"of infinite radius), and {rec.path} has a wall held at "
                              f"{rec.wall_temperature} K: use the yade law")
     out = dataclasses.replace(rec)
-    out.conductance_law = law
+    out.conductance_law = out.wall_conductance_law = law
     if case.conductivity is not None:
         out.conductivity = np.full(rec.n, float(case.conductivity))
     if case.specific_heat is not None:
