@@ -7,9 +7,13 @@ settings) and prints the largest temperature difference over the periods,
 the recorded period's error against the DEM's T(t1) for both, the heating
 times after t1 of both (with their interval where the recording has four
 recorded periods or more) and their largest relative difference, and the
-table's build time from each file.
+table's build time from each file.  With --quanta F ...: for each quantum
+(F x the smallest radius) instead, the size and the largest temperature
+difference, with the recorded conductances and with Kern's law (whose
+conductance depends on the overlap itself).
 
     /usr/bin/python3 benchmarks/recording_size.py REC.h5 [REC2.h5 ...] [--periods 100]
+        [--quanta 1e-9 1e-8 3e-8 1e-7]
 """
 import argparse
 import os
@@ -25,6 +29,7 @@ from extrapolate.analysis import trust  # noqa: E402
 from extrapolate.files.compact import compact  # noqa: E402
 from extrapolate.files.recording import read_recording  # noqa: E402
 from extrapolate.method.extrapolation import Settings, run  # noqa: E402
+from extrapolate.method.thermal_case import ThermalCase  # noqa: E402
 
 
 def measure(path, periods, folder):
@@ -62,14 +67,41 @@ def measure(path, periods, folder):
     print(f"  heating times: largest relative difference {worst:.2e}")
 
 
+def temperatures(src, out, periods, law=None):
+    """(periods + 1, N) K: the extrapolation of `src` into `out`."""
+    run(src, out, Settings(periods=periods, case=ThermalCase(law=law)), progress=False)
+    with h5py.File(out) as f:
+        return f["/periods/temperature"][()]
+
+
+def quanta(path, periods, fractions, folder):
+    rec = read_recording(path)
+    print(f"{path}: {rec.n_contact_rows} contact rows; quantum q = F x the smallest radius "
+          f"{rec.radius.min():.3g} m")
+    full = {law: temperatures(path, os.path.join(folder, f"full-{law}.h5"), periods, law)
+            for law in (None, "kern")}
+    for frac in fractions:
+        small = os.path.join(folder, f"q{frac}.h5")
+        before, after = compact(path, small, quantum=frac * rec.radius.min())
+        dT = [np.abs(temperatures(small, os.path.join(folder, f"e{frac}-{law}.h5"), periods, law)
+                     - full[law]).max() for law in (None, "kern")]
+        print(f"  F = {frac:g}: {after / 1e6:.2f} MB, {before / after:.1f} times smaller; "
+              f"largest |dT| over {periods} periods {dT[0]:.2g} K (recorded conductances), "
+              f"{dT[1]:.2g} K (Kern's law)")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("recordings", nargs="+")
     ap.add_argument("--periods", type=int, default=100)
+    ap.add_argument("--quanta", type=float, nargs="+", metavar="F")
     args = ap.parse_args()
     for path in args.recordings:
         with tempfile.TemporaryDirectory(dir=os.path.dirname(os.path.abspath(path))) as d:
-            measure(path, args.periods, d)
+            if args.quanta:
+                quanta(path, args.periods, args.quanta, d)
+            else:
+                measure(path, args.periods, d)
 
 
 if __name__ == "__main__":

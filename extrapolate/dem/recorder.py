@@ -44,7 +44,10 @@ from .walls import CONTACTS, HeatedWall
 
 CONTACT = operator.attrgetter("id1", "id2", "geom.penetrationDepth")
 FLUSH_SECONDS = 2.0      # wall-clock seconds between two writes of buffered samples
-ROW_BYTES = 28           # a contact row on disk: sample, i, j (int32), conductance, overlap
+# a contact row on disk in a compact recording: 2.4 bytes measured on the tiny
+# drum at n = 1, 2.7 on the demo drum at n = 10, everything in
+# (benchmarks/recording_size.py); 28 in the full format
+ROW_BYTES = 2.5
 
 
 class RecorderMismatch(RuntimeError):
@@ -415,8 +418,7 @@ class Recorder:
         n = len(self.sids)
         rows = len(found[0]) * samples * ROW_BYTES
         other = (self.R * self.period_steps // self.position_every + self.R + self.P) * n * 32
-        # HDF5's chunk indices and the samples' times: +25 % measured on the tiny drum
-        return (f"the recording will take about {size_text(1.25 * (rows + other))} "
+        return (f"the recording will take about {size_text(rows + other)} "
                 f"({len(found[0])} "
                 f"contacts now x {samples} samples of every {self.sample_every} step(s) x "
                 f"{ROW_BYTES} bytes, and the positions): a larger sample_every makes it smaller")

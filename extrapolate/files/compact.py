@@ -40,10 +40,11 @@ def recording_law(path, attrs):
     return str(law)
 
 
-def compact(source, out, chunk_samples=4096, progress=None):
+def compact(source, out, chunk_samples=4096, progress=None, quantum=None):
     """Write `out`: the recording `source` compact.  chunk_samples: the
-    contact samples rewritten at a time (memory bounded by them).  Returns
-    (bytes of source, bytes of out)."""
+    contact samples rewritten at a time (memory bounded by them); quantum:
+    m (None: the writer's default).  Returns (bytes of source, bytes of
+    out)."""
     refuse_overwrite([source], [out])
     rec = read_recording(source)
     with open_hdf5(source) as f:
@@ -59,11 +60,11 @@ def compact(source, out, chunk_samples=4096, progress=None):
                                  "of a compact recording are computed from the overlaps")
         law = recording_law(source, f.attrs)
         with replacing(out) as tmp:
-            _write(f, rec, tmp, law, chunk_samples, progress)
+            _write(f, rec, tmp, law, chunk_samples, progress, quantum)
     return os.path.getsize(source), os.path.getsize(out)
 
 
-def _write(f, rec, tmp, law, chunk_samples, progress):
+def _write(f, rec, tmp, law, chunk_samples, progress, quantum):
     particles = {k: v[()] for k, v in f["particles"].items()}
     wall = "/record/wall" in f
     if wall and not rec.has_wall_overlap:
@@ -72,7 +73,8 @@ def _write(f, rec, tmp, law, chunk_samples, progress):
     w = RecordingWriter(tmp, particles, {k: v for k, v in f.attrs.items()
                                          if k not in ("recording_id", "complete")},
                         rec.x0, rec.T0, reference="/reference/time" in f,
-                        dem_temperatures=rec.T1 is not None, wall=wall, law=law)
+                        dem_temperatures=rec.T1 is not None, wall=wall, law=law,
+                        quantum=quantum)
     try:
         w.f.attrs["recording_id"] = f.attrs.get("recording_id", rec.identity)
         w.f.attrs["compacted_from"] = rec.path

@@ -700,10 +700,12 @@ class RecordingWriter:
         given to add_samples are of: the recording is then compact, its
         overlaps coded (files.overlap_code) and compressed, its conductances
         not stored but computed by the reader; None: both stored as given.
+    quantum : m, the overlaps' quantum in a compact recording (None: the
+        default, files.overlap_code.quantum_for of the radii).
     """
 
     def __init__(self, path, particles, attrs, x0, T0=None, reference=False,
-                 dem_temperatures=True, wall=False, law=None):
+                 dem_temperatures=True, wall=False, law=None, quantum=None):
         if law is not None and law not in LAWS:
             raise ValueError(f"unknown conductance law {law!r}; choose one of {', '.join(LAWS)}")
         n = len(particles["radius"])
@@ -718,7 +720,9 @@ class RecordingWriter:
             f.attrs[k] = v
         f.attrs["complete"] = False
         if self.compact:
-            self.quantum, self.carry = overlap_code.quantum_for(particles["radius"]), None
+            self.quantum = (overlap_code.quantum_for(particles["radius"]) if quantum is None
+                            else float(quantum))
+            self.carry = None
             f.attrs.update({"conductance_law": law, "overlap_quantum": self.quantum,
                             "overlap_key_every": overlap_code.KEY_EVERY})
         for k, v in particles.items():
