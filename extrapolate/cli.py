@@ -18,6 +18,7 @@ from .method.conductance import LAWS
 from .method.extrapolation import Settings, run
 from .method.replay import SCHEMES
 from .method.thermal_case import ThermalCase
+from .progress import Progress
 
 #: fewer particles than this per Voronoi cell on average, and a cell mean is noise
 MIN_PER_CELL = 10
@@ -312,6 +313,7 @@ def parser():
                                     "of the overlaps.")
     cp.add_argument("recording", help="recording HDF5 file of the full format")
     cp.add_argument("-o", "--output", required=True, help="compact recording to write")
+    cp.add_argument("--quiet", action="store_true", help="no progress line")
 
     v = sub.add_parser("vtk", help="ParaView files of every period boundary",
                        description="Write one .vtp per period boundary (positions in m, "
@@ -417,7 +419,14 @@ def _command(args):
         print(f"wrote {parts.merge(args.recording, args.chunk, not args.keep_parts)} (complete)")
         return 0
     if args.command == "compact":
-        before, after = compact.compact(args.recording, args.output)
+        bar = Progress(0, f"{args.recording}: contact samples rewritten",
+                       enabled=not args.quiet)
+
+        def shown(k, total):
+            bar.total = total
+            bar.update(k)
+        before, after = compact.compact(args.recording, args.output, progress=shown)
+        bar.close()
         print(f"wrote {args.output}: {after / 1e6:.3g} MB, {before / after:.1f} times smaller "
               f"than {args.recording} ({before / 1e6:.3g} MB)")
         return 0

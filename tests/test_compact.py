@@ -251,3 +251,25 @@ def test_a_compact_recording_keeps_its_wall_conductances(tmp_path):
     from extrapolate.method import thermal_case
     case = thermal_case.apply(rec, ThermalCase(conductivity=50.0))
     np.testing.assert_allclose(case.wall_contacts()[3], one, rtol=1e-15)
+
+
+def test_the_compact_command_writes_a_smaller_file_or_one_line(tmp_path, pair):
+    """`extrapolate compact`: a full recording (its law named) written
+    compact, exit 0 and the sizes said; one already compact refused in one
+    line, exit 2, nothing written."""
+    import subprocess
+    import sys
+    src = tmp_path / "full.h5"
+    src.write_bytes(pair[0].read_bytes())
+    with h5py.File(src, "r+") as f:
+        f.attrs["conductance_law"] = "yade"
+
+    def cli(*args):
+        return subprocess.run([sys.executable, "-m", "extrapolate", "compact", *map(str, args)],
+                              capture_output=True, text=True)
+    p = cli(src, "-o", tmp_path / "small.h5", "--quiet")
+    assert p.returncode == 0 and "times smaller" in p.stdout, p.stderr
+    assert read_recording(tmp_path / "small.h5").overlap_quantum > 0
+    p = cli(tmp_path / "small.h5", "-o", tmp_path / "again.h5")
+    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "already compact" in p.stderr
+    assert not (tmp_path / "again.h5").exists()
