@@ -1,7 +1,7 @@
 # Benchmark (not a test): where the recorder's own time goes, per DEM step.
 #
 #   yade -n -x benchmarks/recorder_profile.py SCENE.toml BED.xml.bz2 [steps=2000] [n=1]
-#       [contacts=positions]
+#       [contacts=positions] [skin=0.2]
 #
 # From the scene's saved bed (made by `drum.py SCENE bed=BED` if missing):
 # the heat engine started, then `steps` steps recorded by a Recorder sampling
@@ -10,6 +10,7 @@
 # contact search (or YADE's interactions), the flushes (the conductances,
 # the coding and the HDF5 writes), the position runner. The DEM step without
 # the recorder is timed just before, over as many steps, for the ratio.
+# skin: the contact search's margin, in largest radii (its rebuilds counted).
 # Units: microseconds per DEM step.
 import os
 import subprocess
@@ -57,6 +58,10 @@ def timed(owner, name, label):
     setattr(owner, name, wrapper)
 
 
+skin = float(options.get("skin", 0.2))
+made = ContactFinder.__init__
+ContactFinder.__init__ = lambda self, radius, skin_=None: made(self, radius,
+                                                             skin * float(max(radius)))
 for owner, name, label in ((Recorder, "sample", "sample runner (all of it)"),
                            (recorder_module, "positions", "  YADE's positions"),
                            (ContactFinder, "__call__", "  contacts from positions"),
@@ -75,9 +80,14 @@ O.run(steps, True)
 plain = time.perf_counter() - wall
 with tempfile.TemporaryDirectory() as folder:
     wall = time.perf_counter()
-    Recorder(os.path.join(folder, "r.h5"), sids, steps, sample_every=n, position_every=400,
-             contacts=options.get("contacts", "positions"), prefix="[bench]").run()
+    recorder = Recorder(os.path.join(folder, "r.h5"), sids, steps, sample_every=n,
+                        position_every=400, contacts=options.get("contacts", "positions"),
+                        prefix="[bench]")
+    recorder.run()
     recorded = time.perf_counter() - wall
+if recorder.find is not None:
+    print(f"contact search: skin {skin:g} largest radii, rebuilt {recorder.find.rebuilds} times "
+          f"in {steps // n} samples")
 print(f"{len(sids)} spheres, {steps} steps, n = {n}: plain DEM (heat engine) "
       f"{plain * 1e6 / steps:.1f} us a step, recorded {recorded * 1e6 / steps:.1f} us "
       f"({recorded / plain:.2f}x; the Recorder's run includes its checks and the file)")
