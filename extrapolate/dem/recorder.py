@@ -285,7 +285,8 @@ class Recorder:
         into `path`, which holds them, the recording's particles and root
         attributes, and the recording's id and path (twin_of, twin_of_file:
         by default the recording the state names, or its .partial.h5 while
-        its DEM still runs the reference periods), not its recorded periods.  same_scene: a function of the recording's
+        its DEM still runs the reference periods), not its recorded periods.
+        same_scene: a function of the recording's
         scene attribute (text) that returns why this twin's settings are
         not that scene's, or None (checked before any step).  The heat
         engine's first step after a load

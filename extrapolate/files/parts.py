@@ -25,7 +25,8 @@ A part's names (all SI):
 
 The head holds `/particles/...`, `/record/t0/position`,
 `/record/t0/temperature` and the recording's root attributes (with
-`conductance_law`, the law the merge computes the conductances with).
+`conductance_law`, the law of the merged recording's conductances: it is
+written compact, its readers compute them).
 """
 from __future__ import annotations
 
@@ -36,7 +37,7 @@ import re
 import h5py
 import numpy as np
 
-from ..method.conductance import LAWS, conductance
+from ..method.conductance import LAWS
 from .outputs import partial_name, refuse_overwrite
 from .recording import RecordingError, RecordingWriter, append, grow, open_hdf5
 
@@ -209,8 +210,7 @@ def merge(out, chunk_samples=64, remove_parts=True):
         head, workers = files[0], files[1:]
         particles = {k: v[:] for k, v in head["particles"].items()}
         law = head.attrs["conductance_law"]
-        r, k = particles["radius"], particles["conductivity"]
-        n = len(r)
+        n = len(particles["radius"])
         locals_ = [f["local"][:] for f in workers]
 
         def whole(name, m=()):
@@ -232,8 +232,7 @@ def merge(out, chunk_samples=64, remove_parts=True):
                     *(p.until(e) for p in rows)))
                 order = np.lexsort((j, i, sample))
                 sample, i, j, overlap = sample[order], i[order], j[order], overlap[order]
-                writer.add_samples(times[s:e], sample, i, j,
-                                   None, overlap)
+                writer.add_samples(times[s:e], sample, i, j, None, overlap)
             for group in ("positions", "boundaries"):
                 t = workers[0][group]["time"][:]
                 for m in range(len(t)):

@@ -260,6 +260,8 @@ class Recording:
     def overlaps(self, start: int = 0, stop: int | None = None):
         """(rows,) m: the recorded overlaps of contact rows [start, stop)
         (rounded to overlap_quantum in a compact recording)."""
+        if not self.has_overlap:
+            raise RecordingError(f"{self.path}: no /record/contacts/overlap (nor overlap_code)")
         stop = self.n_contact_rows if stop is None else min(stop, self.n_contact_rows)
         with _open(self.path) as f:
             g = f["/record/contacts"]
