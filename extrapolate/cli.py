@@ -306,7 +306,7 @@ def parser():
 
     cp = sub.add_parser("compact", help="rewrite a recording compact (about ten times smaller)",
                         description="Write OUTPUT: RECORDING with its overlaps coded along "
-                                    "each pair (rounded to 1e-9 of the smallest radius), its "
+                                    "each pair (rounded to 1e-8 of the smallest radius), its "
                                     "conductances left to its law, its rows compressed "
                                     "(docs/data-contract.md); the same recording_id and "
                                     "answers. Refused for conductances that are not the law's "

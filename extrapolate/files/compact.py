@@ -19,8 +19,9 @@ from .outputs import refuse_overwrite, replacing
 from .recording import CODED, RecordingError, RecordingWriter, open_hdf5, read_recording
 
 #: the stored conductances and the law's of the overlaps rounded to the
-#: quantum agree to this, relatively (the quantum's own effect: < 3e-10 for
-#: YADE's law, about q / overlap for Kern's)
+#: quantum agree to this, relatively (the quantum's own effect: at most
+#: q / 2d for YADE's law, 2.5e-9 for touching spheres; about q / overlap for
+#: Kern's)
 RTOL = 1e-6
 
 
@@ -78,12 +79,12 @@ def _write(f, rec, tmp, law, chunk_samples, progress, quantum):
     try:
         w.f.attrs["recording_id"] = f.attrs.get("recording_id", rec.identity)
         w.f.attrs["compacted_from"] = rec.path
-        g, times = f["/record/contacts"], rec.sample_time
+        times = rec.sample_time
         for s in range(0, len(times), chunk_samples):
             e = min(len(times), s + chunk_samples)
             a, b = int(rec.offsets[s]), int(rec.offsets[e])
             sample, i, j, h = rec.contacts(a, b)
-            overlap = g["overlap"][a:b]
+            overlap = rec.overlaps(a, b)
             mine = conductance(rec.radius[i], rec.radius[j], rec.conductivity[i],
                                rec.conductivity[j], np.rint(overlap / w.quantum) * w.quantum,
                                law)
