@@ -416,7 +416,10 @@ def _command(args):
     if args.command == "merge":
         if args.chunk < 1:
             raise ValueError(f"--chunk must be >= 1 sample, got {args.chunk}")
-        print(f"wrote {parts.merge(args.recording, args.chunk, not args.keep_parts)} (complete)")
+        folder = os.path.dirname(os.path.abspath(args.recording))
+        out = parts.merge(args.recording, args.chunk, not args.keep_parts, wait=lambda: print(
+            f"another merge runs in {folder}: waiting for it to end", flush=True))
+        print(f"wrote {out} (complete)")
         return 0
     if args.command == "compact":
         bar = Progress(0, f"{args.recording}: contact samples rewritten",

@@ -1,4 +1,6 @@
 """Helpers the test files share."""
+import os
+import subprocess
 import time
 
 import pytest
@@ -29,3 +31,14 @@ def _wait_for(condition, process, what, poll=0.05):
 def wait_for():
     """wait_for(condition, process, what): see :func:`_wait_for`."""
     return _wait_for
+
+
+def small_disk_at(tmp_path, size):
+    """A tmpfs of `size` mounted at tmp_path/disk (root only), or skip; the
+    caller unmounts it."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}",
+                                            "tmpfs", str(disk)]).returncode:
+        pytest.skip("needs root to mount a small disk")
+    return disk

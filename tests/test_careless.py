@@ -24,6 +24,7 @@ from extrapolate.dem import scene
 from extrapolate.cli import main
 from extrapolate.method.extrapolation import Settings
 from extrapolate.files.recording import RecordingError, read_recording
+from conftest import small_disk_at
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 N = 120
@@ -328,19 +329,9 @@ def test_ctrl_c_while_loading_is_one_line():
         assert p.returncode in (130, 2) and "Traceback" not in err, err
 
 
-def _small_disk(tmp_path, size):
-    """A tmpfs of `size` mounted in tmp_path (root only), or skip."""
-    disk = tmp_path / "disk"
-    disk.mkdir()
-    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}",
-                                            "tmpfs", str(disk)]).returncode:
-        pytest.skip("needs root to mount a small disk")
-    return disk
-
-
 @pytest.fixture
 def small_disk(tmp_path):
-    disk = _small_disk(tmp_path, "600k")
+    disk = small_disk_at(tmp_path, "600k")
     yield disk
     subprocess.run(["umount", str(disk)])
 

@@ -186,3 +186,71 @@ def test_a_head_with_a_bad_law_is_named(tmp_path, bed):
         f.attrs["conductance_law"] = "hertz"
     with pytest.raises(RecordingError, match=r"part-0.h5: conductance_law 'hertz'"):
         parts.merge(str(out))
+
+
+def test_a_second_merge_waits_for_the_first_then_merges_or_finds_the_parts_merged(
+        tmp_path, bed, wait_for):
+    """Two merges in one folder at once: the second (a process) says it
+    waits while the first holds the folder's lock (here, the test), and
+    merges once it is released; a merge after that refuses in one line
+    (the parts merged, the output there)."""
+    import fcntl
+    import subprocess
+    import sys
+    X, r, k, cp = bed
+    particles, attrs, T0 = whole_recording(tmp_path / "whole.h5", X, r, k, cp)
+    os.mkdir(tmp_path / "sub")
+    out = str(tmp_path / "sub" / "rec.h5")
+    write_parts(out, X, r, particles, attrs, T0, 2)
+    fd = os.open(tmp_path / "sub", os.O_RDONLY)
+    fcntl.flock(fd, fcntl.LOCK_EX)                       # as a first merge holds it
+    second = subprocess.Popen([sys.executable, "-m", "extrapolate", "merge", out],
+                              cwd=os.path.dirname(os.path.dirname(__file__)),
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line = wait_for(second.stdout.readline, second, "the waiting line")
+    assert "another merge runs in" in line and "waiting" in line
+    # it waits, writing nothing
+    assert sorted(os.listdir(tmp_path / "sub")) == [f"rec.part-{k}.h5" for k in range(3)]
+    os.close(fd)
+    rest, err = second.communicate(timeout=600)
+    assert second.returncode == 0, err
+    assert sorted(os.listdir(tmp_path / "sub")) == ["rec.h5"]
+    with h5py.File(tmp_path / "whole.h5") as f, h5py.File(out) as g:
+        np.testing.assert_array_equal(f["record/contacts/overlap_code"][:],
+                                      g["record/contacts/overlap_code"][:])
+    with pytest.raises(RecordingError, match=r"no parts of .*rec.h5 \(merged already"):
+        parts.merge(out)
+
+
+def test_a_merge_onto_a_full_disk_is_one_line_and_keeps_the_parts(tmp_path, bed):
+    """The disk fills while the merge writes: exit 2, one line naming the
+    output and what the parts hold (no traceback, no segfault), no
+    temporary file left, the parts kept."""
+    import subprocess
+    import sys
+    from conftest import small_disk_at
+    import shutil
+    X, r, k, cp = bed
+    particles, attrs, T0 = whole_recording(tmp_path / "whole.h5", X, r, k, cp)
+    whole = os.path.getsize(tmp_path / "whole.h5")
+    write_parts(str(tmp_path / "rec.h5"), X, r, particles, attrs, T0, 2)
+    names = parts.part_names(str(tmp_path / "rec.h5"))
+    held = sum(map(os.path.getsize, names))
+    disk = small_disk_at(tmp_path, f"{(held + whole) // 1024 + 512}k")
+    try:
+        out = str(disk / "rec.h5")
+        for p in names:
+            shutil.copy(p, disk)
+        before = sorted(os.listdir(disk))
+        free = os.statvfs(disk).f_bavail * os.statvfs(disk).f_frsize
+        (disk / "filler").write_bytes(b"\0" * max(0, free - 16384))    # 16 KiB left
+        p = subprocess.run([sys.executable, "-m", "extrapolate", "merge", out],
+                           cwd=os.path.dirname(os.path.dirname(__file__)),
+                           capture_output=True, text=True, timeout=600)
+        assert p.returncode == 2, p.stderr
+        lines = p.stderr.strip().splitlines()
+        assert len(lines) == 1 and "rec.h5: the disk is full" in lines[0], p.stderr
+        assert "the parts hold" in lines[0]
+        assert sorted(os.listdir(disk)) == sorted(before + ["filler"])
+    finally:
+        subprocess.run(["umount", str(disk)])

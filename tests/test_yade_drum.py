@@ -305,8 +305,8 @@ def test_a_full_disk_is_one_line_and_gives_the_space_back(tmp_path):
     """The disk fills during the recording: exit 2, one line naming the
     output and the space it needs, the partial file removed (it holds the
     failed writes), an earlier recording as it was; no segfault."""
-    from test_careless import _small_disk
-    disk = _small_disk(tmp_path, "400k")
+    from conftest import small_disk_at
+    disk = small_disk_at(tmp_path, "400k")
     try:
         (disk / "rec.h5").write_bytes(b"an earlier recording")
         p = yade(DRUM, TINY, disk / "rec.h5", "time.reference_periods=0", check=False)

@@ -30,6 +30,8 @@ written compact, its readers compute them).
 """
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import glob
 import os
 import re
@@ -38,7 +40,7 @@ import h5py
 import numpy as np
 
 from ..method.conductance import LAWS
-from .outputs import partial_name, refuse_overwrite
+from .outputs import disk_full, partial_name, refuse_overwrite, replacing, size_text
 from .recording import RecordingError, RecordingWriter, append, grow, open_hdf5
 
 ROWS = 1 << 20          # contact rows read from a part at a time
@@ -199,58 +201,87 @@ def _open_parts(out):
     return names, files
 
 
-def merge(out, chunk_samples=64, remove_parts=True):
+def merge(out, chunk_samples=64, remove_parts=True, wait=None):
     """Merge the parts of `out` (see the module docstring) into the
-    recording `out` (written as its .partial.h5, renamed when complete),
-    chunk_samples contact samples at a time; the parts are removed
-    afterwards if `remove_parts`.  Returns `out`."""
-    refuse_overwrite([], [out, partial_name(out)])
-    names, files = _open_parts(out)
-    try:
-        head, workers = files[0], files[1:]
-        particles = {k: v[:] for k, v in head["particles"].items()}
-        law = head.attrs["conductance_law"]
-        n = len(particles["radius"])
-        locals_ = [f["local"][:] for f in workers]
-
-        def whole(name, m=()):
-            """The bed's positions (N, 3) m from the workers' dataset `name` [m]."""
-            x = np.empty((n, 3))
-            for f, loc in zip(workers, locals_):
-                x[loc] = f[name][m]
-            return x
-
-        writer = RecordingWriter(partial_name(out), particles, dict(head["attrs"].attrs),
-                                 head["x0"][:], head["T0"][:], dem_temperatures=False,
-                                 law=str(law))
+    recording `out` (written as a temporary file beside it, renamed when
+    complete), chunk_samples contact samples at a time; the parts are
+    removed afterwards if `remove_parts`.  Merges in one folder run one at a
+    time (a lock on the folder): a second waits for the first, calling
+    wait() first if given, then finds the parts merged.  A full disk is
+    raised as DiskFull, nothing written.  Returns `out`."""
+    refuse_overwrite([], [out])
+    with _merging(out, wait):
+        if not part_names(out) and os.path.exists(out):
+            raise RecordingError(f"{part_name(out, 0)}: no parts of {out} (merged already: "
+                                 f"{out} is there)")
+        names, files = _open_parts(out)
         try:
-            times = workers[0]["sample_time"][:]
-            rows = [_Rows(f) for f in workers]
-            for s in range(0, len(times), chunk_samples):
-                e = min(len(times), s + chunk_samples)
-                sample, i, j, overlap = (np.concatenate(c) for c in zip(
-                    *(p.until(e) for p in rows)))
-                order = np.lexsort((j, i, sample))
-                sample, i, j, overlap = sample[order], i[order], j[order], overlap[order]
-                writer.add_samples(times[s:e], sample, i, j, None, overlap)
-            for group in ("positions", "boundaries"):
-                t = workers[0][group]["time"][:]
-                for m in range(len(t)):
-                    (writer.add_position if group == "positions" else writer.add_boundary)(
-                        t[m], whole(f"{group}/position", m))
-            writer.set_t1(whole("t1/position"))
-        except BaseException:
-            writer.f.close()
-            os.remove(partial_name(out))
-            raise
-        # the recorded periods' wall clock: the slowest worker's
-        writer.close(complete=True, seconds_record=max(
-            float(f.attrs.get("seconds_record", np.nan)) for f in workers))
-    finally:
-        for f in files:
-            f.close()
-    os.replace(partial_name(out), out)
-    if remove_parts:
-        for p in names:
-            os.remove(p)
+            need = f"the parts hold {size_text(sum(map(os.path.getsize, names)))}"
+            with replacing(out, need) as tmp:
+                _write(files, tmp, chunk_samples)
+        finally:
+            for f in files:
+                f.close()
+        if remove_parts:
+            for p in names:
+                os.remove(p)
     return out
+
+
+@contextlib.contextmanager
+def _merging(out, wait):
+    """Holds the lock of merges in `out`'s folder (flock on the folder:
+    released when the process ends, however it ends)."""
+    fd = os.open(os.path.dirname(os.path.abspath(out)), os.O_RDONLY)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            if wait:
+                wait()
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+def _write(files, path, chunk_samples):
+    """The merged recording of the parts' open `files` (head first) into `path`."""
+    head, workers = files[0], files[1:]
+    particles = {k: v[:] for k, v in head["particles"].items()}
+    n = len(particles["radius"])
+    locals_ = [f["local"][:] for f in workers]
+
+    def whole(name, m=()):
+        """The bed's positions (N, 3) m from the workers' dataset `name` [m]."""
+        x = np.empty((n, 3))
+        for f, loc in zip(workers, locals_):
+            x[loc] = f[name][m]
+        return x
+
+    writer = RecordingWriter(path, particles, dict(head["attrs"].attrs), head["x0"][:],
+                             head["T0"][:], dem_temperatures=False,
+                             law=str(head.attrs["conductance_law"]))
+    try:
+        times = workers[0]["sample_time"][:]
+        rows = [_Rows(f) for f in workers]
+        for s in range(0, len(times), chunk_samples):
+            e = min(len(times), s + chunk_samples)
+            sample, i, j, overlap = (np.concatenate(c) for c in zip(
+                *(p.until(e) for p in rows)))
+            order = np.lexsort((j, i, sample))
+            writer.add_samples(times[s:e], sample[order], i[order], j[order], None,
+                               overlap[order])
+        for group in ("positions", "boundaries"):
+            t = workers[0][group]["time"][:]
+            for m in range(len(t)):
+                (writer.add_position if group == "positions" else writer.add_boundary)(
+                    t[m], whole(f"{group}/position", m))
+        writer.set_t1(whole("t1/position"))
+    except BaseException as e:
+        if not disk_full(e):            # a file that failed on a full disk is left to HDF5
+            writer.f.close()
+        raise
+    # the recorded periods' wall clock: the slowest worker's
+    writer.close(complete=True, seconds_record=max(
+        float(f.attrs.get("seconds_record", np.nan)) for f in workers))
