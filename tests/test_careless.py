@@ -352,6 +352,24 @@ def test_a_full_disk_is_one_line(files, small_disk):
     assert "Traceback" not in r.stderr
 
 
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_a_sweep_that_fills_the_disk_names_its_output_not_its_hidden_folder(files, small_disk,
+                                                                            workers):
+    """One line naming OUTDIR/NAME.h5 and OUTDIR (not the hidden staging
+    folder), no h5py traceback from a pool's process, nothing left in
+    OUTDIR."""
+    synthetic.recording(files / "big.h5", n=1500, samples=40, rng=4)
+    out = small_disk / "out"
+    r = cli("sweep", files / "big.h5", "-o", out, "--conductivity", "1", "2", "3",
+            "--periods", "3", "--workers", workers)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert f"{out}/conductivity=1.0.h5: the disk is full" in lines[0]
+    assert ".sweep." not in lines[0] and f"{out} has" in lines[0]
+    assert os.listdir(out) == []
+
+
 # --------------------------------------------------------------- messages
 
 DIES_AFTER_T1 = """

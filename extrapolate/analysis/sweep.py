@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from ..files.extrapolation_file import read_extrapolation
-from ..files.outputs import OutputError, refuse_overwrite, write_csv
+from ..files.outputs import DiskFull, OutputError, quiet_disk_full, refuse_overwrite, write_csv
 from ..files.recording import read_recording
 from ..files.table_store import memory_budget
 from ..method.extrapolation import check_room, run
@@ -88,7 +88,8 @@ def summary(recording, path, case):
 
 def _one(job):
     recording, out, settings = job
-    run(recording, out, settings, progress=False)
+    with quiet_disk_full():        # in a pool's process too: a full disk is reported once
+        run(recording, out, settings, progress=False)
     return summary(recording, out, settings.case)
 
 
@@ -156,12 +157,17 @@ def sweep(recording, outdir, settings, case_list, workers=1, progress=print, sch
         jobs = [(os.path.abspath(recording), os.path.abspath(os.path.join(staging, n)),
                  dataclasses.replace(settings, case=c)) for n, c in zip(names, case_list)]
         rows, t = [], time.perf_counter()
-        with mapper(workers) if scheduler is None else _dask(scheduler) as map_:
-            for row in map_(_one, jobs):
-                rows.append(row)
-                if progress:
-                    progress(f"[sweep] {len(rows)}/{len(jobs)} {row['file']}: gap to 50 % at "
-                             f"{row['gap_t50_s']:.4g} s ({time.perf_counter() - t:.1f} s so far)")
+        try:
+            with mapper(workers) if scheduler is None else _dask(scheduler) as map_:
+                for row in map_(_one, jobs):
+                    rows.append(row)
+                    if progress:
+                        progress(f"[sweep] {len(rows)}/{len(jobs)} {row['file']}: gap to 50 % "
+                                 f"at {row['gap_t50_s']:.4g} s "
+                                 f"({time.perf_counter() - t:.1f} s so far)")
+        except DiskFull as e:      # named as the user's outdir/NAME.h5, not the hidden folder
+            raise DiskFull(str(e).replace(os.path.abspath(staging), os.path.abspath(outdir))
+                           + f"; the sweep moved none of its files into {outdir}") from None
         for (_, done, _), out in zip(jobs, outs):
             os.replace(done, out)
         write_csv(table, FIELDS, rows)

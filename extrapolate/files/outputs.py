@@ -43,6 +43,15 @@ def disk_full(e) -> bool:
         isinstance(e, (OSError, RuntimeError)) and "No space left on device" in str(e))
 
 
+def allocated(path):
+    """Bytes of disk that `path` holds (its blocks: a file HDF5 extended
+    past what it could write is sparse), 0 if it is not there."""
+    try:
+        return os.stat(path).st_blocks * 512
+    except FileNotFoundError:
+        return 0
+
+
 def size_text(n):
     """Bytes `n` in MiB or GiB, as text."""
     return f"{n / 2**30:.3g} GiB" if n >= 2**30 else f"{n / 2**20:.3g} MiB"
@@ -143,7 +152,7 @@ def replacing(path, need=None):
         os.chmod(tmp, 0o666 & ~_umask())       # mkstemp makes it 0600
         os.replace(tmp, path)
     except BaseException as e:
-        written = os.path.getsize(tmp) if os.path.exists(tmp) else 0
+        written = allocated(tmp)
         with contextlib.suppress(FileNotFoundError):
             os.remove(tmp)
         if disk_full(e):
