@@ -218,7 +218,7 @@ def test_a_second_merge_waits_for_the_first_then_merges_or_finds_the_parts_merge
     with h5py.File(tmp_path / "whole.h5") as f, h5py.File(out) as g:
         np.testing.assert_array_equal(f["record/contacts/overlap_code"][:],
                                       g["record/contacts/overlap_code"][:])
-    with pytest.raises(RecordingError, match=r"no parts of .*rec.h5 \(merged already"):
+    with pytest.raises(RecordingError, match=r"no parts of .*rec.h5, which is there"):
         parts.merge(out)
 
 

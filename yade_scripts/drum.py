@@ -201,16 +201,6 @@ def spun_up(sc, bed=""):
     return sids, False, seconds
 
 
-def initial_temperatures(sc, x):
-    """T(t0) (N,) K of spheres at x (N, 3) m: hot, the half of the particles
-    on the left (smaller x), cold the rest (or the whole bed cold:
-    thermal.initial = "uniform")."""
-    th = sc["thermal"]
-    if th["initial"] == "uniform":
-        return np.full(len(x), th["cold_temperature"])
-    return np.where(x[:, 0] < np.median(x[:, 0]), th["hot_temperature"], th["cold_temperature"])
-
-
 def until_t0(sc, sids):
     """From the spun-up bed: set the hot and cold halves (and perturb a
     twin), heat the shell: the state at t0.  Returns (T(t0) K, the heated
@@ -220,10 +210,10 @@ def until_t0(sc, sids):
     effects = sc["scene"]["effects"]
     if "conduction" in effects:
         # the engine sets particleT0, K and Cp on its first step: the halves after it
-        start_heat(sids, lambda x: initial_temperatures(sc, x), LOG)
+        start_heat(sids, lambda x: scenes.initial_temperatures(sc, x), LOG)
         T0 = temperatures(sids)
     else:
-        T0 = initial_temperatures(sc, positions(sids))
+        T0 = scenes.initial_temperatures(sc, positions(sids))
     wall = None
     if "wall_conduction" in effects:
         # the shell's exchange at the recorder's pace: once every sample_every steps;

@@ -589,6 +589,16 @@ def rolling_stiffness(scene):
     return 2.25 * kn * p["rolling_friction"] ** 2 * r_eff ** 2
 
 
+def initial_temperatures(sc, x):
+    """T(t0) (N,) K of spheres at x (N, 3) m: hot, the half of the particles
+    on the left (smaller x), cold the rest (or the whole bed cold:
+    thermal.initial = "uniform")."""
+    th = sc["thermal"]
+    if th["initial"] == "uniform":
+        return np.full(len(x), th["cold_temperature"])
+    return np.where(x[:, 0] < np.median(x[:, 0]), th["hot_temperature"], th["cold_temperature"])
+
+
 def outside_drum(x, scene):
     """(N,) bool: the particles (centres x (N, 3), m) outside the drum's
     cylinder (radius, 0 <= z <= length) or at a non-finite position."""

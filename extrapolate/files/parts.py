@@ -212,8 +212,8 @@ def merge(out, chunk_samples=64, remove_parts=True, wait=None):
     refuse_overwrite([], [out])
     with _merging(out, wait):
         if not part_names(out) and os.path.exists(out):
-            raise RecordingError(f"{part_name(out, 0)}: no parts of {out} (merged already: "
-                                 f"{out} is there)")
+            raise RecordingError(f"{part_name(out, 0)}: no parts of {out}, which is there "
+                                 "(merged already, or a recording not made on MPI)")
         names, files = _open_parts(out)
         try:
             need = f"the parts hold {size_text(sum(map(os.path.getsize, names)))}"
