@@ -6,13 +6,16 @@ and its default ``neverErase = False``) and an interaction detection factor of
 exactly the pairs that overlap, overlap = r_i + r_j - |x_j - x_i| >= 0:
 checked over 3,000 steps of the demo drum (identical sets, overlaps within
 2e-18 m), and checked again by the recorder on every flush.  Finding them
-from positions is numpy work and costs a fraction of reading YADE's
+from positions is array work (the k-d tree's candidates, then two
+compiled loops a sample) and costs a fraction of reading YADE's
 interactions one Python object at a time.
 """
 from __future__ import annotations
 
 import numpy as np
 from scipy.spatial import cKDTree
+
+from ..method.jit import njit
 
 
 class ContactFinder:
@@ -54,13 +57,38 @@ class ContactFinder:
     def __call__(self, x):
         """Pairs in contact at positions x (N, 3), m: (i, j, overlap) with
         i < j, sorted by (i, j), overlap in m (>= 0)."""
-        x = np.asarray(x, float)
+        x = np.ascontiguousarray(x, float)
         if x.shape != (len(self.r), 3):
             raise ValueError(f"positions must be ({len(self.r)}, 3), got {x.shape}")
-        if (self.x_built is None
-                or np.einsum("ij,ij->i", x - self.x_built, x - self.x_built).max()
-                > (self.skin / 2) ** 2):
+        if self.x_built is None or _moved_beyond(x, self.x_built, (self.skin / 2) ** 2):
             self._build(x)
-        overlap = self.rsum - np.linalg.norm(x[self.j] - x[self.i], axis=1)
-        k = overlap >= 0
-        return self.i[k], self.j[k], overlap[k]
+        k, overlap = _touching(x, self.i, self.j, self.rsum)
+        return self.i[k], self.j[k], overlap
+
+
+@njit()
+def _moved_beyond(x, x_built, limit2):
+    """Whether a centre of x (N, 3) m is further than sqrt(limit2) m from x_built's."""
+    for p in range(x.shape[0]):
+        dx, dy, dz = x[p, 0] - x_built[p, 0], x[p, 1] - x_built[p, 1], x[p, 2] - x_built[p, 2]
+        if dx * dx + dy * dy + dz * dz > limit2:
+            return True
+    return False
+
+
+@njit()
+def _touching(x, i, j, rsum):
+    """Of the candidate pairs (i, j), those whose spheres overlap at x (N, 3)
+    m: their indices into i and j, and their overlaps rsum - |x_j - x_i| in
+    m (>= 0), computed as numpy's norm computes it (to the bit)."""
+    keep = np.empty(len(i), np.int64)
+    overlap = np.empty(len(i))
+    m = 0
+    for k in range(len(i)):
+        a, b = i[k], j[k]
+        dx, dy, dz = x[b, 0] - x[a, 0], x[b, 1] - x[a, 1], x[b, 2] - x[a, 2]
+        o = rsum[k] - np.sqrt(dx * dx + dy * dy + dz * dz)
+        if o >= 0:
+            keep[m], overlap[m] = k, o
+            m += 1
+    return keep[:m], overlap[:m]
