@@ -1,4 +1,5 @@
-"""Sphere-sphere contacts from positions, the way YADE's DEM sees them.
+"""Sphere-sphere contacts from positions, the way YADE's DEM sees them, and
+the buffered samples of contacts stacked as rows.
 
 With the drum's contact law (Hertz-Mindlin, ``Law2_ScGeom_MindlinPhys_Mindlin``
 and its default ``neverErase = False``) and an interaction detection factor of
@@ -92,3 +93,11 @@ def _touching(x, i, j, rsum):
             keep[m], overlap[m] = k, o
             m += 1
     return keep[:m], overlap[:m]
+
+
+def stacked(samples, first):
+    """One tuple of equal-length arrays per sample, numbered from `first`,
+    as rows: (sample index, *the arrays concatenated)."""
+    counts = [len(s[0]) for s in samples]
+    return (np.repeat(np.arange(first, first + len(samples)), counts),
+            *(np.concatenate(c) for c in zip(*samples)))

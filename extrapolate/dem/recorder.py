@@ -37,7 +37,7 @@ from ..files.recording import RecordingWriter, read_recording
 from ..method.conductance import LAWS, conductance
 from .bed import load_scene, save_scene
 from .bodies import check_ids, particles, positions, sphere_data, temperatures
-from .contacts import ContactFinder
+from .contacts import ContactFinder, stacked
 from .engines import (RUNNING, after_load, dead_heat_engine, engine_settings, engines_refused,
                       insert_after, live_heat_engine, remove, run_steps, runner, threads_refused)
 from .walls import CONTACTS, HeatedWall
@@ -543,14 +543,6 @@ def save_state(path, recorder):
                                                  "conductivity": wall.kw, "contacts": wall.mode,
                                                  "every": wall.every})
     save_scene(path)
-
-
-def stacked(samples, first):
-    """One tuple of equal-length arrays per sample, numbered from `first`,
-    as rows: (sample index, *the arrays concatenated)."""
-    counts = [len(s[0]) for s in samples]
-    return (np.repeat(np.arange(first, first + len(samples)), counts),
-            *(np.concatenate(c) for c in zip(*samples)))
 
 
 def _stop_on_sigterm(signum, frame):

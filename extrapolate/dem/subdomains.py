@@ -35,10 +35,10 @@ from ..files.outputs import Interrupted
 from ..files.parts import PartWriter, merge, write_head
 from ..method.conductance import LAWS
 from .bodies import check_ids, particles, positions, sphere_data
-from .contacts import ContactFinder
+from .contacts import ContactFinder, stacked
 from .decomposition import owned, slabs
 from .engines import engine_settings, insert_after, live_heat_engine, runner
-from .recorder import FLUSH_SECONDS, finite, stacked
+from .recorder import FLUSH_SECONDS, finite
 
 #: DEM steps run on MPI before t0: the split's loss of contact histories
 #: (a one-step shear spike, then a kick) falls before the recording
