@@ -1,6 +1,7 @@
 """The library's errors that callers tell apart: a file that cannot serve
-where it is given, and a setting out of its range (named as the library
-names it; the command line names its option instead)."""
+where it is given, a setting out of its range (named as the library
+names it; the command line names its option instead), and the DEM's
+run stopped by what the recorder found."""
 
 
 class FileError(ValueError):
@@ -19,3 +20,11 @@ class SettingError(ValueError):
     def naming(self, name):
         """The message with the setting called `name`."""
         return self.text.replace("{setting}", name)
+
+
+class RecorderMismatch(RuntimeError):
+    """The contacts found from positions are not YADE's real interactions."""
+
+
+class Unstable(RuntimeError):
+    """The DEM went unstable (particles left the scene, or NaN)."""

@@ -32,6 +32,7 @@ import traceback
 import numpy as np
 from yade import O
 
+from ..errors import RecorderMismatch, Unstable
 from ..files.outputs import disk_full, partial_name, refuse_overwrite, size_text
 from ..files.recording import RecordingWriter, read_recording
 from ..method.conductance import LAWS, conductance
@@ -48,14 +49,6 @@ FLUSH_SECONDS = 2.0      # wall-clock seconds between two writes of buffered sam
 # drum at n = 1, 2.7 on the demo drum at n = 10, everything in
 # (benchmarks/recording_size.py); 28 in the full format
 ROW_BYTES = 2.5
-
-
-class RecorderMismatch(RuntimeError):
-    """The contacts found from positions are not YADE's real interactions."""
-
-
-class Unstable(RuntimeError):
-    """The DEM went unstable (particles left the scene, or NaN)."""
 
 
 def finite(x):

@@ -18,6 +18,7 @@ import math
 import numpy as np
 from yade import O
 
+from ..errors import RecorderMismatch
 from ..method.conductance import wall_conductance
 from .bodies import check_ids, positions
 from .engines import insert_after, runner
@@ -138,7 +139,6 @@ class HeatedWall:
     def check(self):
         """Raises RecorderMismatch unless this step's wall contacts are YADE's
         real sphere-facet interactions with these facets (overlaps to 1e-12 m)."""
-        from .recorder import RecorderMismatch
         if self.mode == "interactions":
             return
         i, facet, overlap = self.contacts
