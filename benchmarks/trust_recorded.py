@@ -14,7 +14,9 @@ Printed per folder:
     cross-validated sampling error, and the reference periods' estimate for
     L periods; the ratio of the windows' RMS error to each estimate;
 (3) the default (the cycle of all R): its heating times against the DEM and
-    twins' mean, and the interval the sampling error gives them.
+    twins' mean, and the interval the sampling error gives them; over all
+    folders, how often the mean is inside the interval, and the RMS of the
+    errors over the interval's sigma (1: the sigma is the errors' size).
 """
 import argparse
 import glob
@@ -187,6 +189,16 @@ def coverage(rows, sigma, width):
     return float(np.mean(inside)) if inside else float("nan")
 
 
+def rms_z(rows):
+    """RMS over the rows of (extrapolated - DEM) / sqrt((jackknife t)^2 +
+    scatter^2): 1 where the printed sigma (before Student's widening) is the
+    error's size, below 1 where it is wider than the errors, above where
+    narrower."""
+    z = [(v - m) / np.hypot((r[6] or 0.0) * v, sd) for r in rows
+         for (_, _, _, v, m, sd, *_) in [r]]
+    return float(np.sqrt(np.mean(np.square(z)))) if z else float("nan")
+
+
 def student(r):
     """The 97.5 % quantile of Student's t with the jackknife's degrees of
     freedom (L / 2 blocks - 1)."""
@@ -224,7 +236,8 @@ def main():
             if part:
                 print(f"all folders, windows of {L} {label} ({len(part)} heating times): inside: "
                       + ", ".join(f"{name} {coverage(part, *fn):.0%}"
-                                  for name, fn in SIGMAS.items()))
+                                  for name, fn in SIGMAS.items())
+                      + f"; error over the interval's sigma, RMS {rms_z(part):.2f}")
         z = [w["errors"] / w["jk2_each"] for r in reports for w in [r["windows"][L]]]
         z = np.concatenate(z)
         z = z[np.isfinite(z)]
