@@ -148,7 +148,15 @@ def figure_data(r):
             "windows": {str(L): {"errors": w["errors"].tolist(),
                                  "jackknife": [None if not np.isfinite(v) else float(v)
                                                for v in w["jk2_each"]]}
-                        for L, w in r["windows"].items()}}
+                        for L, w in r["windows"].items()},
+            # the heating times of the window ending at t1, against the DEM and
+            # twins' mean: relative error, the interval's sigma (jackknife,
+            # before the widening), the ensemble's own spread (one run's)
+            "heating": {str(L): [{"time": name, "error": v / m - 1, "sigma": jk,
+                                  "spread": sd * np.sqrt(r["twins"] + 1) / m}
+                                 for (LL, e, name, v, m, sd, jk, *_) in r["cover"]
+                                 if LL == L and e == r["R"]]
+                        for L in r["windows"]}}
 
 
 def show(r):
@@ -194,8 +202,8 @@ def rms_z(rows):
     scatter^2): 1 where the printed sigma (before Student's widening) is the
     error's size, below 1 where it is wider than the errors, above where
     narrower."""
-    z = [(v - m) / np.hypot((r[6] or 0.0) * v, sd) for r in rows
-         for (_, _, _, v, m, sd, *_) in [r]]
+    z = [(v - m) / np.hypot(r[6] * v, sd) for r in rows if r[6] is not None
+         and np.isfinite(r[6]) for (_, _, _, v, m, sd, *_) in [r]]
     return float(np.sqrt(np.mean(np.square(z)))) if z else float("nan")
 
 
