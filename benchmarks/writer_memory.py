@@ -127,8 +127,8 @@ def main():
     us_row, b_row = float(found[-1]["us_per_row"]), a.bytes_per_row
     samples = PERIOD_STEPS // N_DEMO
     print(f"projected from the largest size's write time ({a.spheres[-1]} spheres: "
-          f"{us_row:.3f} us a row) and {b_row:.2f} B a row on disk, a recorded period of the demo drum's length "
-          f"({PERIOD_STEPS} steps, n = {N_DEMO}: {samples} samples):")
+          f"{us_row:.3f} us a row) and {b_row:.2f} B a row on disk, a recorded period of "
+          f"the demo drum's length ({PERIOD_STEPS} steps, n = {N_DEMO}: {samples} samples):")
     for n in (80000, 400000):
         rows = a.rows_per_sphere * n * samples
         print(f"  {n:>7} spheres: writing {rows * us_row * 1e-6:.0f} s, "

@@ -5,13 +5,13 @@ extrapolate commands on their recordings, and a manifest of every output.
     /usr/bin/python3 tools/baseline.py --compare A B     # two manifests (or their folders)
     /usr/bin/python3 tools/baseline.py --manifest-only OUTDIR   # its manifest written again
 
-The runs (about 10 min here): 12 DEM runs, the tiny drum's spun-up bed, then from
-it the recording (4 recorded periods, 1 reference period, the state at t1
-saved), a twin from that state, a twin perturbed at t0, and eight
-variations of the scene (sample factor, law, conductivity, uniform T(t0)
-with a heated shell, mechanics only, position pace, one period, a shorter
-period; the law, the conductivity and mechanics only spin up a bed of
-their own); then `run` (the default, the exact scheme, another law,
+The runs (about 10 min here): 12 DEM runs of the tiny drum. Its spun-up
+bed; from it the recording (4 recorded periods, 1 reference period, the
+state at t1 saved), a twin from that state, a twin perturbed at t0, and
+eight variations of the scene (sample factor, law, conductivity, uniform
+T(t0) with a heated shell, mechanics only, position pace, one period, a
+shorter period; the law, the conductivity and mechanics only spin up a
+bed of their own). Then `run` (the default, the exact scheme, another law,
 a sample factor), `compare`, `heating`, `check`, `sweep` and `vtk` on
 them.  OUTDIR must not exist (nothing is written over).
 
@@ -185,9 +185,14 @@ def manifest(d):
     return out
 
 
+def load_manifest(path):
+    """The manifest `path`, or the one in the folder `path`."""
+    with open(os.path.join(path, "manifest.json") if os.path.isdir(path) else path) as f:
+        return json.load(f)
+
+
 def compare(a, b):
-    load = lambda p: json.load(open(os.path.join(p, "manifest.json") if os.path.isdir(p) else p))  # noqa: E731
-    A, B = load(a), load(b)
+    A, B = load_manifest(a), load_manifest(b)
     bad = [f"only in {a if f in A else b}: {f}" for f in sorted(set(A) ^ set(B))]
     for f in sorted(set(A) & set(B)):
         for k in sorted(set(A[f]) | set(B[f])):
