@@ -345,6 +345,27 @@ def test_heat_engine_on_several_threads_refused_before_any_step(tmp_path):
         assert f.attrs["threads"] == 2
 
 
+def test_a_state_at_t1_that_cannot_be_saved_does_not_cost_the_recording(tmp_path, wait_for):
+    """save_t1 into a folder removed while the DEM runs: at t1 one line
+    says the state was not saved, and the run goes on to a complete
+    recording (exit 0) with its reference period."""
+    folder = tmp_path / "states"
+    folder.mkdir()
+    out = tmp_path / "rec.h5"
+    # a recorded period of 2,000 steps: the folder goes well before t1
+    p = subprocess.Popen(["yade", "-n", "-x", DRUM, TINY, str(out), "time.settle=0.01",
+                          "drum.rotation_period=0.2", "time.tau=0.5",
+                          "time.reference_periods=1", f"save_t1={folder / 't1.xml.bz2'}"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for(lambda: (tmp_path / "rec.partial.h5").exists(), p, "the partial recording")
+    folder.rmdir()
+    _, err = p.communicate(timeout=1200)
+    assert p.returncode == 0, err
+    assert "warning: the state at t1 was not saved to" in err and "goes on" in err
+    rec = read_recording(out)
+    assert rec.complete and len(rec.reference_time) == 2 and not folder.exists()
+
+
 def test_interrupted_run_leaves_readable_file(tmp_path, wait_for):
     """SIGTERM during the recording: OUT.partial.h5 keeps every whole
     sample (complete = false), and the earlier OUT.h5 is as it was."""

@@ -35,10 +35,17 @@ def save_bed(path, key, sids, seconds):
 
 def save_scene(path):
     """O.save to `path`, under a temporary name in its folder, then renamed:
-    the file appears whole or not at all."""
-    tmp = os.path.join(os.path.dirname(os.path.abspath(path)),
-                       f".{os.getpid()}.{os.path.basename(path)}")
+    the file appears whole or not at all.  Raises OSError if its folder is
+    gone: YADE's O.save into a missing folder writes nothing and raises
+    nothing for .bz2 and .bin names (measured: YADE 2023.02), and on a whole
+    drum's scene did not return in 15 min."""
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise FileNotFoundError(f"{folder}: no such folder")
+    tmp = os.path.join(folder, f".{os.getpid()}.{os.path.basename(path)}")
     O.save(tmp)
+    if not os.path.isfile(tmp):
+        raise OSError(f"YADE wrote no {tmp}")
     os.replace(tmp, path)
 
 

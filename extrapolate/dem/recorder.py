@@ -234,7 +234,8 @@ class Recorder:
         perturbation: they start from t1 moved, where the extrapolation
         starts).  save_t1: a file to save the scene to at t1 (before at_t1),
         from which :meth:`twin` runs twins that cost only their reference
-        periods.  A run that stops (Ctrl-C, SIGTERM, an unstable DEM, an
+        periods (if YADE cannot save it there, one line says so and the
+        recording goes on).  A run that stops (Ctrl-C, SIGTERM, an unstable DEM, an
         error in a PyRunner, a full disk) prints one line and ends the
         process: status 1 (2 for a full disk, whose HDF5 library state
         cannot be freed safely)."""
@@ -262,7 +263,12 @@ class Recorder:
         def periods(timing):
             x1, T1 = self._record(timing)
             if save_t1 is not None:
-                save_state(save_t1, self)
+                try:
+                    save_state(save_t1, self)
+                except (OSError, RuntimeError) as e:      # the recording is worth more
+                    print(f"{self.prefix} warning: the state at t1 was not saved to {save_t1} "
+                          f"({type(e).__name__}: {e}): the recording goes on without it (no "
+                          "twins from t1 of this run)", file=sys.stderr, flush=True)
             if at_t1 is not None:
                 at_t1()
                 x1 = self.check(positions(self.sids))
