@@ -17,6 +17,9 @@ class SettingError(ValueError):
         self.setting, self.text = setting, text
         super().__init__(self.naming(setting))
 
+    def __reduce__(self):          # as raised in a pool's process, to its parent
+        return type(self), (self.setting, self.text)
+
     def naming(self, name):
         """The message with the setting called `name`."""
         return self.text.replace("{setting}", name)

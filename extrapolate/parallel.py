@@ -1,19 +1,34 @@
 """Work spread over processes of this machine, stopped whole on an error."""
 from __future__ import annotations
 
+import atexit
 import contextlib
 import multiprocessing
+import os
 import signal
 from concurrent.futures import ProcessPoolExecutor
 
+from .files import outputs
 
-def _ignore_sigint():
+
+def _start_worker():
     signal.signal(signal.SIGINT, signal.SIG_IGN)     # Ctrl-C is the parent's to handle
+    atexit.register(_end_worker)
+
+
+def _end_worker():
+    # a write to a full disk failed here: HDF5 crashes at its own shutdown
+    # (see outputs.hdf5_left_open); the result is sent, so end here
+    if outputs.hdf5_left_open:
+        os._exit(0)
 
 
 @contextlib.contextmanager
-def mapper(workers):
+def mapper(workers, fresh=False):
     """A map over `workers` spawned processes (the built-in map for one).
+    With fresh=True each job runs in a process of its own, started for it:
+    for jobs whose failure can leave a library broken in their process
+    (HDF5, after a write to a full disk, crashes the next file it closes).
     A worker that dies (killed for memory, say) fails the map with
     BrokenProcessPool instead of leaving it waiting.  Leaving the block
     shuts the pool down and waits for its workers to end; on an error or
@@ -24,7 +39,8 @@ def mapper(workers):
         return
     others = set(multiprocessing.active_children())
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_ignore_sigint)
+                               initializer=_start_worker,
+                               max_tasks_per_child=1 if fresh else None)
     try:
         yield pool.map
     except BaseException:

@@ -8,6 +8,7 @@ exit status 2, never a traceback.
 import hashlib
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -360,13 +361,19 @@ def test_a_sweep_that_fills_the_disk_names_its_output_not_its_hidden_folder(file
     OUTDIR."""
     synthetic.recording(files / "big.h5", n=1500, samples=40, rng=4)
     out = small_disk / "out"
-    r = cli("sweep", files / "big.h5", "-o", out, "--conductivity", "1", "2", "3",
-            "--periods", "3", "--workers", workers)
+    r = subprocess.run([sys.executable, "-X", "faulthandler", "-m", "extrapolate", "sweep",
+                        files / "big.h5", "-o", out, "--conductivity", "1", "2", "3",
+                        "--periods", "3", "--workers", workers],
+                       cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert r.returncode == 2, r.stderr
-    lines = r.stderr.strip().splitlines()
+    # a worker's crash would print here too; a case may end before the disk fills
+    lines = [s for s in r.stderr.strip().splitlines() if not s.startswith("[sweep] 1/3")]
     assert len(lines) == 1, r.stderr
-    assert f"{out}/conductivity=1.0.h5: the disk is full" in lines[0]
-    assert ".sweep." not in lines[0] and f"{out} has" in lines[0]
+    # which case meets the full disk first is the workers' race; a case that
+    # starts after another filled the disk may be refused for its room
+    assert (re.search(f"{out}/conductivity=[123].0.h5: the disk is full", lines[0])
+            and f"{out} has" in lines[0]) or f"the disk of {out} has" in lines[0], lines[0]
+    assert ".sweep." not in lines[0]
     assert os.listdir(out) == []
 
 

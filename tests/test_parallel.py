@@ -57,3 +57,43 @@ def test_an_error_in_the_block_kills_the_running_work(tmp_path):
     assert set(multiprocessing.active_children()) == before
     time.sleep(6)                # were any still running, they would have finished by now
     assert os.listdir(tmp_path) == []
+
+
+def _pid(x):
+    return os.getpid()
+
+
+def test_fresh_runs_every_job_in_a_process_of_its_own():
+    """fresh=True: no two jobs share a process (a job that leaves HDF5 broken
+    in its process, as a write to a full disk does, cannot crash the next);
+    without it the two workers take all the jobs."""
+    with mapper(2, fresh=True) as map_:
+        pids = list(map_(_pid, range(5)))
+    assert len(set(pids)) == 5 and os.getpid() not in pids
+    with mapper(2) as map_:
+        assert len(set(map_(_pid, range(5)))) <= 2
+
+
+def _raise(k):
+    import signal
+    from extrapolate.errors import SettingError
+    from extrapolate.files.outputs import DiskFull, Interrupted
+    raise [SettingError("save_every", "{setting} too small"), DiskFull("a.h5: the disk is full"),
+           Interrupted(signal.SIGTERM)][k]
+
+
+@pytest.mark.parametrize("k", [0, 1, 2])
+def test_the_project_s_errors_reach_the_parent_as_raised(k):
+    """An error a worker raises is the parent's to report: it arrives with its
+    class and fields (an error that cannot be rebuilt from its pickle breaks
+    the pool instead)."""
+    from extrapolate.errors import SettingError
+    from extrapolate.files.outputs import DiskFull, Interrupted
+    with pytest.raises((SettingError, DiskFull, Interrupted)) as e:
+        with mapper(2) as map_:
+            list(map_(_raise, [k]))
+    assert type(e.value) is (SettingError, DiskFull, Interrupted)[k]
+    assert str(e.value) == ["save_every too small", "a.h5: the disk is full",
+                            "interrupted by SIGTERM"][k]
+    if k == 0:
+        assert e.value.naming("--save-every") == "--save-every too small"

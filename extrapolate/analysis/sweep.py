@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 
+from ..errors import SettingError
 from ..files.extrapolation_file import read_extrapolation
 from ..files.outputs import DiskFull, OutputError, quiet_disk_full, refuse_overwrite, write_csv
 from ..files.recording import read_recording
@@ -84,6 +85,10 @@ def summary(recording, path, case):
     return {"file": os.path.basename(path), **dataclasses.asdict(case), "gap_t1_K": gap[0],
             "gap_t50_s": g[0.5], "gap_t25_s": g[0.25], "spread_t50_s": s[0.5],
             "spread_t25_s": s[0.25], "seconds": seconds}
+
+
+def _unstaged(text, staging, outdir):
+    return text.replace(os.path.abspath(staging), os.path.abspath(outdir))
 
 
 def _one(job):
@@ -158,7 +163,7 @@ def sweep(recording, outdir, settings, case_list, workers=1, progress=print, sch
                  dataclasses.replace(settings, case=c)) for n, c in zip(names, case_list)]
         rows, t = [], time.perf_counter()
         try:
-            with mapper(workers) if scheduler is None else _dask(scheduler) as map_:
+            with mapper(workers, fresh=True) if scheduler is None else _dask(scheduler) as map_:
                 for row in map_(_one, jobs):
                     rows.append(row)
                     if progress:
@@ -166,8 +171,10 @@ def sweep(recording, outdir, settings, case_list, workers=1, progress=print, sch
                                  f"at {row['gap_t50_s']:.4g} s "
                                  f"({time.perf_counter() - t:.1f} s so far)")
         except DiskFull as e:      # named as the user's outdir/NAME.h5, not the hidden folder
-            raise DiskFull(str(e).replace(os.path.abspath(staging), os.path.abspath(outdir))
+            raise DiskFull(_unstaged(str(e), staging, outdir)
                            + f"; the sweep moved none of its files into {outdir}") from None
+        except SettingError as e:  # the room left once other cases' files grew
+            raise SettingError(e.setting, _unstaged(e.text, staging, outdir)) from None
         for (_, done, _), out in zip(jobs, outs):
             os.replace(done, out)
         write_csv(table, FIELDS, rows)

@@ -78,6 +78,9 @@ class Interrupted(Exception):
         self.signum = signum
         super().__init__(f"interrupted by {signal.Signals(signum).name}")
 
+    def __reduce__(self):
+        return type(self), (self.signum,)
+
 
 def _same(a, b) -> bool:
     if os.path.realpath(a) == os.path.realpath(b):
