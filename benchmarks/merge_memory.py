@@ -16,7 +16,6 @@ does not grow with the file.
 import argparse
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time

@@ -23,7 +23,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from extrapolate.analysis.observables import size_labels  # noqa: E402
+from extrapolate.observables import size_labels  # noqa: E402
 from extrapolate.analysis.trust import _Tables  # noqa: E402
 from extrapolate.files.recording import read_recording  # noqa: E402
 from extrapolate.files.series import load_series  # noqa: E402

@@ -28,7 +28,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from extrapolate.analysis import trust  # noqa: E402
 from extrapolate.files.compact import compact  # noqa: E402
 from extrapolate.files.recording import read_recording  # noqa: E402
-from extrapolate.method.extrapolation import Settings, run  # noqa: E402
+from extrapolate.method.extrapolation import Settings  # noqa: E402
+from extrapolate.pipeline.run import run  # noqa: E402
 from extrapolate.method.thermal_case import ThermalCase  # noqa: E402
 
 

@@ -30,7 +30,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from extrapolate.analysis.observables import fall_times, hot_labels  # noqa: E402
+from extrapolate.observables import fall_times, hot_labels  # noqa: E402
 from extrapolate.cli import _positive_int, _seed  # noqa: E402
 from extrapolate.files.recording import read_recording  # noqa: E402
 from extrapolate.files.series import load_series  # noqa: E402

@@ -21,7 +21,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from extrapolate.analysis import trust  # noqa: E402
 from extrapolate.files.series import load_series  # noqa: E402
-from extrapolate.analysis.observables import fall_times, hot_labels  # noqa: E402
+from extrapolate.observables import fall_times, hot_labels  # noqa: E402
 
 FRACTIONS = (0.5, 0.25, 0.1)
 NAMES = [f"gap{int(100 * f)}" for f in FRACTIONS] + [f"std{int(100 * f)}" for f in FRACTIONS]

@@ -29,7 +29,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from extrapolate.analysis import timing, trust  # noqa: E402
 from extrapolate.files.outputs import write_text  # noqa: E402
-from extrapolate.analysis.observables import fall_times  # noqa: E402
+from extrapolate.observables import fall_times  # noqa: E402
 from extrapolate.files.recording import read_recording  # noqa: E402
 from extrapolate.files.series import load_series  # noqa: E402
 from extrapolate.files.table_store import scratch  # noqa: E402

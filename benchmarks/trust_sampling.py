@@ -27,12 +27,13 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from extrapolate.analysis import trust  # noqa: E402
-from extrapolate.analysis.observables import fall_times  # noqa: E402
+from extrapolate.observables import fall_times  # noqa: E402
 from extrapolate.files.recording import read_recording  # noqa: E402
 from extrapolate.files.series import load_series  # noqa: E402
 from extrapolate.files.table_store import TableStore, scratch  # noqa: E402
 from extrapolate.method import chain as chains  # noqa: E402
-from extrapolate.method.extrapolation import Settings, periods, slot_seconds, write_table  # noqa: E402
+from extrapolate.method.extrapolation import Settings, periods, slot_seconds  # noqa: E402
+from extrapolate.pipeline.tables import write_table  # noqa: E402
 from extrapolate.method.pairing import groups_of, pair  # noqa: E402
 from extrapolate.method.replay import scheme  # noqa: E402
 

@@ -10,14 +10,14 @@ import sys
 import numpy as np
 
 from .analysis import compare, heating, study, sweep, trust
-from .errors import SettingError
+from .errors import RecordingError, SettingError
 from .files import compact, outputs, parts, vtk
-from .files.recording import RecordingError
 from .method import chain as chains
 from .method.conductance import LAWS
-from .method.extrapolation import Settings, run
+from .method.extrapolation import Settings
 from .method.replay import SCHEMES
 from .method.thermal_case import ThermalCase
+from .pipeline.run import run
 from .progress import Progress
 
 #: fewer particles than this per Voronoi cell on average, and a cell mean is noise

@@ -8,6 +8,10 @@ class FileError(ValueError):
     """A file that cannot serve where it is given, with the reason."""
 
 
+class RecordingError(ValueError):
+    """A recording file that lacks what the extrapolation needs."""
+
+
 class SettingError(ValueError):
     """A setting that cannot be used: `setting` is its name (as in
     :class:`~extrapolate.method.extrapolation.Settings`), `text` the

@@ -20,7 +20,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from extrapolate.analysis.observables import segregation, size_labels  # noqa: E402
+from extrapolate.observables import segregation, size_labels  # noqa: E402
 from extrapolate.files.outputs import save_figure  # noqa: E402
 from extrapolate.files.recording import read_recording  # noqa: E402
 

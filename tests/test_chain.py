@@ -9,7 +9,8 @@ from scipy.spatial.distance import cdist
 from extrapolate.method import chain as chains
 from extrapolate.files import synthetic
 from extrapolate.cli import main
-from extrapolate.method.extrapolation import Settings, run
+from extrapolate.method.extrapolation import Settings
+from extrapolate.pipeline.run import run
 from extrapolate.files.recording import RecordingError, read_recording
 
 R, N, S = 3, 200, 90

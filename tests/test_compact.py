@@ -15,7 +15,8 @@ from extrapolate.files.recording import RecordingError, RecordingWriter, read_re
 from extrapolate.files.series import check_twin, load_series
 from extrapolate.files.synthetic import drum_bed, recording
 from extrapolate.method.conductance import conductance
-from extrapolate.method.extrapolation import Settings, run
+from extrapolate.method.extrapolation import Settings
+from extrapolate.pipeline.run import run
 from extrapolate.method.thermal_case import ThermalCase
 
 DT, EVERY, S = 1e-4, 1, 600            # s, steps, samples (two periods)

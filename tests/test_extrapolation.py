@@ -10,7 +10,8 @@ from extrapolate.method import motion
 from extrapolate.files import synthetic
 from extrapolate.method.chain import Chain
 from extrapolate.cli import main
-from extrapolate.method.extrapolation import Settings, periods, run
+from extrapolate.method.extrapolation import Settings, periods
+from extrapolate.pipeline.run import run
 from extrapolate.files.recording import RecordingError, read_recording
 
 
@@ -94,7 +95,7 @@ def test_cache_larger_than_the_memory_is_capped(recording, tmp_path, monkeypatch
     temperatures the same."""
     path, _ = recording
     run(path, tmp_path / "a.h5", Settings(periods=3), progress=False)
-    monkeypatch.setattr("extrapolate.method.extrapolation.memory_budget",
+    monkeypatch.setattr("extrapolate.pipeline.run.memory_budget",
                         lambda fraction=0.5: int(fraction * 1000))
     with pytest.warns(UserWarning, match="more than the .* GiB of memory available"):
         attrs = run(path, tmp_path / "b.h5", Settings(periods=3, cache_bytes=1 << 40),

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from extrapolate.analysis import observables as ob
+from extrapolate import observables as ob
 
 
 def grid(n):
@@ -82,7 +82,7 @@ def test_segregation_of_size_classes():
     and the large outside: their distances over the bed's, known in closed
     form for a uniform disc (mean distance 2/3 R; inner disc of radius R/2:
     1/3 R; the annulus: 7/9 R)."""
-    from extrapolate.analysis.observables import class_means, segregation, size_labels
+    from extrapolate.observables import class_means, segregation, size_labels
     rng = np.random.default_rng(4)
     n = 200000
     rho, phi = np.sqrt(rng.uniform(size=n)), rng.uniform(0, 2 * np.pi, n)

@@ -57,7 +57,8 @@ def test_points_grouped_by_table_build_the_same_table(tmp_path):
     the maximum duration (one slot at least; one slot for dem), whole
     collisions without one.  Every point of the grid is in one group."""
     from extrapolate.files import synthetic
-    from extrapolate.method.extrapolation import Settings, run
+    from extrapolate.method.extrapolation import Settings
+    from extrapolate.pipeline.run import run
     import h5py
     rec = tmp_path / "rec.h5"
     synthetic.recording(rec, n=200, samples=60, rng=2)

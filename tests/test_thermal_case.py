@@ -14,7 +14,8 @@ from extrapolate.files import synthetic
 from extrapolate.cli import main
 from extrapolate.method.collisions import build_table
 from extrapolate.method.conductance import conductance
-from extrapolate.method.extrapolation import Settings, run
+from extrapolate.method.extrapolation import Settings
+from extrapolate.pipeline.run import run
 from extrapolate.files.recording import RecordingError, read_recording
 from extrapolate.method.replay import replay
 from extrapolate.method.thermal_case import ThermalCase, initial_field

@@ -260,7 +260,8 @@ def test_compare_puts_the_interval_on_the_times_after_t1(tmp_path):
     on the time after t1, and says whether the DEM and twins' mean is
     inside 2 sigma widened by the standard error of that mean."""
     from extrapolate.analysis import compare
-    from extrapolate.method.extrapolation import Settings, run
+    from extrapolate.method.extrapolation import Settings
+    from extrapolate.pipeline.run import run
     c = np.array([1.0, 1.3, 0.8, 1.1, 0.9, 1.2, 1.0, 0.7])
     rigid(tmp_path / "rec.h5", recorded=8, P=300, factors=c)
     rigid(tmp_path / "twin.h5", recorded=8, P=300, factors=c)      # another run, same bed

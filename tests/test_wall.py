@@ -107,7 +107,8 @@ import h5py  # noqa: E402
 
 from extrapolate.files import synthetic  # noqa: E402
 from extrapolate.method.conductance import conductance, wall_conductance  # noqa: E402
-from extrapolate.method.extrapolation import Settings, run  # noqa: E402
+from extrapolate.method.extrapolation import Settings  # noqa: E402
+from extrapolate.pipeline.run import run  # noqa: E402
 from extrapolate.files.recording import RecordingError, read_recording  # noqa: E402
 from extrapolate.method.thermal_case import ThermalCase  # noqa: E402
 

@@ -13,7 +13,8 @@ import pytest
 from extrapolate.method.collisions import build_table
 from extrapolate.analysis.compare import CompareError
 from extrapolate.method.conductance import conductance
-from extrapolate.method.extrapolation import Settings, run
+from extrapolate.method.extrapolation import Settings
+from extrapolate.pipeline.run import run
 from extrapolate.files.recording import RecordingError, read_recording
 from extrapolate.method.replay import replay
 from yade_run import DRUM, KILN, TINY, TWO_SPHERES, needs_yade, yade

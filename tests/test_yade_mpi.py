@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from extrapolate.dem.contacts import ContactFinder
-from extrapolate.method.extrapolation import Settings, run
+from extrapolate.method.extrapolation import Settings
+from extrapolate.pipeline.run import run
 from extrapolate.files.recording import read_recording
 from yade_run import ROOT, TINY, needs_yade, yade
 

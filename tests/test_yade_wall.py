@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from extrapolate.method.conductance import wall_conductance
-from extrapolate.method.extrapolation import Settings, run
+from extrapolate.method.extrapolation import Settings
+from extrapolate.pipeline.run import run
 from extrapolate.files.recording import read_recording
 from yade_run import DRUM, TINY, needs_yade, yade
 

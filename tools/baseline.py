@@ -2,6 +2,7 @@
 extrapolate commands on their recordings, and a manifest of every output.
 
     /usr/bin/python3 tools/baseline.py OUTDIR            # runs, then OUTDIR/manifest.json
+    /usr/bin/python3 tools/baseline.py OUTDIR --dem-from BASE   # the DEM's files of BASE reused
     /usr/bin/python3 tools/baseline.py --compare A B     # two manifests (or their folders)
     /usr/bin/python3 tools/baseline.py --manifest-only OUTDIR   # its manifest written again
 
@@ -28,6 +29,7 @@ import hashlib
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 
@@ -90,12 +92,29 @@ def extrapolate(d, *args, stdout=None):
             f.write(out)
 
 
-def runs(d):
+def dem_files():
+    """The files the DEM runs make (beds, the state at t1, recordings)."""
+    return (["bed.xml.bz2", "t1.xml.bz2"] + [f"{b}.xml.bz2" for b in OWN_BED.values()]
+            + [f"{name}.h5" for name in VARIANTS])
+
+
+def dem_runs(d, dem_from=None):
+    """The DEM runs into the new folder d, or their files copied from the
+    baseline folder `dem_from` (for a change that leaves the YADE side as
+    it was: the DEM files are then the same by construction)."""
     os.makedirs(d)
+    if dem_from:
+        for name in dem_files():
+            shutil.copy2(os.path.join(dem_from, name), os.path.join(d, name))
+        print(f"[baseline] the DEM's files copied from {dem_from}", flush=True)
+        return
     subprocess.run(["yade", "-n", "-x", DRUM, TINY, f"bed={d}/bed.xml.bz2"], check=True,
                    stdout=subprocess.DEVNULL, cwd=ROOT)
     for name, (overrides, extra) in VARIANTS.items():
         yade_run(d, name, overrides, extra)
+
+
+def extrapolate_runs(d):
     rec = f"{d}/recording.h5"
     q = ["--quiet", "--periods", "20"]
     extrapolate(d, "run", rec, "-o", f"{d}/e.h5", *q)
@@ -128,7 +147,9 @@ def local(text, d):
     (of the scenes and scripts)."""
     text = text.replace(os.path.abspath(d), "{OUTDIR}")
     # any checkout's scenes (the code before a change runs from a worktree)
-    return re.sub(r"/[^\s\"']*/(scenes|yade_scripts)/", r"{ROOT}/\1/", text)
+    text = re.sub(r"/[^\s\"']*/(scenes|yade_scripts)/", r"{ROOT}/\1/", text)
+    # the beds and state a recording names, also when copied (--dem-from)
+    return re.sub(r"/[^\s\"']*/((bed\w*|t1)\.xml\.bz2)", r"{OUTDIR}/\1", text)
 
 
 def hdf5_entries(path, d):
@@ -208,6 +229,9 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("outdir", nargs="?")
     p.add_argument("--compare", nargs=2, metavar=("A", "B"))
+    p.add_argument("--dem-from", metavar="DIR",
+                   help="copy the DEM runs' files from the baseline folder DIR instead of "
+                        "running YADE (a change to the extrapolate side only)")
     p.add_argument("--manifest-only", action="store_true",
                    help="write the manifest of an OUTDIR made before (no runs)")
     args = p.parse_args()
@@ -219,7 +243,10 @@ def main():
     elif not args.outdir or os.path.exists(args.outdir):
         p.error("give an OUTDIR that does not exist yet")
     else:
-        runs(args.outdir)
+        if args.dem_from and not os.path.isdir(args.dem_from):
+            p.error(f"--dem-from {args.dem_from}: no such folder")
+        dem_runs(args.outdir, args.dem_from)
+        extrapolate_runs(args.outdir)
     with open(os.path.join(args.outdir, "manifest.json.part"), "w") as f:
         json.dump(manifest(args.outdir), f, indent=1, sort_keys=True)
     os.replace(os.path.join(args.outdir, "manifest.json.part"),

@@ -17,14 +17,13 @@ import sys
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..errors import FileError as CompareError
-from ..errors import SettingError
+from ..errors import FileError as CompareError, RecordingError, SettingError
 from ..files.extrapolation_file import read_extrapolation
-from ..files.recording import RecordingError, read_recording
+from ..files.recording import read_recording
 from ..files.series import load_series
-from . import timing
-from .observables import (bounds, class_means, decay_per_period, fall_times, hot_labels, inside,
+from ..observables import (bounds, class_means, decay_per_period, fall_times, hot_labels, inside,
                           lacey, segregation, size_labels, spread)
+from . import timing
 
 
 def matched(a, b, tol):
@@ -137,7 +136,7 @@ def compare_series(rec, ref, others, cells=200, seed=0):
     T(t1) of the DEM.  A bed of several sizes also gets, per series and
     boundary, each size class's mean temperature (``class_means``, K,
     smallest first), the largest difference between them (``class_gap``,
-    K) and each class's :func:`~extrapolate.analysis.observables.segregation`.
+    K) and each class's :func:`~extrapolate.observables.segregation`.
     """
     C = rec.heat_capacity
     hot = hot_particles(rec)

@@ -18,8 +18,8 @@ from ..errors import FileError
 from ..files.extrapolation_file import read_spans
 from ..files.recording import read_recording, root_attributes
 from ..files.series import load_series
+from ..observables import inside
 from . import timing
-from .observables import inside
 
 FRACTIONS = (0.5, 0.9)
 

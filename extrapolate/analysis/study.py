@@ -35,17 +35,19 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..errors import RecordingError
 from ..files.outputs import refuse_overwrite, write_csv
-from ..files.recording import RecordingError, read_recording, root_attributes
+from ..files.recording import read_recording, root_attributes
 from ..files.series import Series, check_twin, load_series
 from ..files.table_store import TableStore, scratch, storage_bytes
 from ..method import chain as chains, motion
-from ..method.extrapolation import Settings, periods, replay_recorded, slot_seconds, write_table
+from ..method.extrapolation import Settings, periods, replay_recorded, slot_seconds
 from ..method.replay import SCHEMES, scheme
+from ..observables import inside
 from ..parallel import mapper
+from ..pipeline.tables import write_table
 from . import timing
 from .compare import compare_series, recorded_period_error, twin_labels
-from .observables import inside
 
 #: the default grid: sampling factors, maximum durations (DEM steps; None:
 #: collisions kept whole), schemes, groups of recorded periods per pairing

@@ -26,10 +26,10 @@ from ..files.extrapolation_file import read_extrapolation
 from ..files.outputs import DiskFull, OutputError, quiet_disk_full, refuse_overwrite, write_csv
 from ..files.recording import read_recording
 from ..files.table_store import memory_budget
-from ..method.extrapolation import check_room, run
 from ..method.thermal_case import ThermalCase, apply
+from ..observables import fall_times, hot_labels
 from ..parallel import mapper
-from .observables import fall_times, hot_labels
+from ..pipeline.run import check_room, run
 
 FIELDS = ("file", "conductivity", "specific_heat", "law", "initial", "gap_t1_K",
           "gap_t50_s", "gap_t25_s", "spread_t50_s", "spread_t25_s", "seconds")

@@ -32,15 +32,16 @@ import warnings
 
 import numpy as np
 
-from ..files.recording import read_recording
 from ..files.extrapolation_file import read_extrapolation, read_spans
+from ..files.recording import read_recording
 from ..files.series import load_series
 from ..files.table_store import TableStore, scratch
-from . import timing
-from .observables import fall_times, hot_labels
-from ..method.extrapolation import Settings, slot_seconds, write_table
+from ..method.extrapolation import Settings, slot_seconds
 from ..method.pairing import groups_of, pair
 from ..method.replay import scheme
+from ..observables import fall_times, hot_labels
+from ..pipeline.tables import write_table
+from . import timing
 
 #: fewest reference periods the check runs on
 MIN_FIELDS = 6

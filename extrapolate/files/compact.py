@@ -14,9 +14,10 @@ import os
 
 import numpy as np
 
+from ..errors import RecordingError
 from ..method.conductance import LAWS, conductance
 from .outputs import refuse_overwrite, replacing
-from .recording import CODED, RecordingError, RecordingWriter, open_hdf5, read_recording
+from .recording import CODED, RecordingWriter, open_hdf5, read_recording
 
 #: the stored conductances and the law's of the overlaps rounded to the
 #: quantum agree to this, relatively (the quantum's own effect: at most

@@ -1,5 +1,5 @@
 """The extrapolation file (its names: docs/data-contract.md): written by
-:func:`extrapolate.method.extrapolation.run` through an
+:func:`extrapolate.pipeline.run.run` through an
 :class:`ExtrapolationWriter`, read back by :func:`read_extrapolation`.
 Units: s, K, m.
 """

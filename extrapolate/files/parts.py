@@ -39,9 +39,10 @@ import re
 import h5py
 import numpy as np
 
+from ..errors import RecordingError
 from ..method.conductance import LAWS
 from .outputs import disk_full, partial_name, refuse_overwrite, replacing, size_text
-from .recording import RecordingError, RecordingWriter, append, grow, open_hdf5
+from .recording import RecordingWriter, append, grow, open_hdf5
 
 ROWS = 1 << 20          # contact rows read from a part at a time
 

@@ -22,6 +22,7 @@ import uuid
 import h5py
 import numpy as np
 
+from ..errors import RecordingError
 from ..method.collisions import check_rows, first_repeat
 from ..method.conductance import LAWS, conductance, wall_conductance
 from . import overlap_code
@@ -67,10 +68,6 @@ UNITS = {
     "/reference/time": "s", "/reference/temperature": "K",
     "/reference/position": "m",
 }
-
-
-class RecordingError(ValueError):
-    """A recording file that lacks what the extrapolation needs."""
 
 
 def _open(path):

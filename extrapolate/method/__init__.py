@@ -6,5 +6,6 @@ integrate conduction through a table), chain (which recorded period follows
 which), motion (positions carried by the pairing), conductance (the contact
 laws), thermal_case (a new initial field or material on the same
 recording), extrapolation (the settings, the period kernel, the replay of
-the recorded periods and `run`, which writes the extrapolation file).
+the recorded periods).  Nothing here opens a file: extrapolate.pipeline
+joins the method to the files.
 """

@@ -3,7 +3,7 @@
 With the pairing f (f[j] = i: particle i takes place j at the start of the
 next period), the role of recorded particle j in extrapolated period k
 (k = 1 for [t1, t1 + tau]) is played by particle P_k[j], where P_0 is the
-identity and P_k = P_{k-1}[f] (:func:`extrapolate.extrapolation.periods`
+identity and P_k = P_{k-1}[f] (:func:`extrapolate.method.extrapolation.periods`
 yields them).  During that period particle P_k[j] follows
 j's recorded trajectory, shifted by k tau.
 """

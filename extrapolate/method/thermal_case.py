@@ -16,8 +16,7 @@ import math
 
 import numpy as np
 
-from ..errors import SettingError
-from ..files.recording import RecordingError
+from ..errors import RecordingError, SettingError
 from .conductance import LAWS
 
 AXES = {"x": 0, "y": 1, "z": 2}
