@@ -24,7 +24,7 @@ from scipy.spatial import cKDTree
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from extrapolate.observables import size_labels  # noqa: E402
-from extrapolate.analysis.trust import _Tables  # noqa: E402
+from extrapolate.analysis.trust import PeriodTables  # noqa: E402
 from extrapolate.files.recording import read_recording  # noqa: E402
 from extrapolate.files.series import load_series  # noqa: E402
 from extrapolate.files.table_store import scratch  # noqa: E402
@@ -61,7 +61,7 @@ def main():
     own, paired = [], []
     with scratch() as file, warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        tables = _Tables(rec, file)
+        tables = PeriodTables(rec, file)
         for k in range(min(a.fields, len(ref.time) - 1)):
             x, T = ref.position[k], ref.temperature[k]
             own.append((cross_difference(x, T, rec.radius, small),

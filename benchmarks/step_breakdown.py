@@ -1,18 +1,20 @@
 # Benchmark (not a test): where a DEM step goes, by YADE's own engine timers.
 #
 #   yade -n -x benchmarks/step_breakdown.py SCENE.toml BED.xml.bz2 [steps=2000] [repeat=3]
+#                                            [only=0,1,2,3,4]
 #
 # From one saved bed of the scene (made by `drum.py SCENE bed=BED` if it is
 # not there), each variant runs `steps` DEM steps, in turn (A B C ... A B C
 # ..., `repeat` times: these machines change speed within a run), with
 # O.timingEnabled: mechanics only (the heat engine and its dead FlowEngine
 # left dead), the heat engine, the heat engine and the recorder sampling every
-# step (n = 1) or every tenth (n = 10), the recorder at n = 10 with the heated
+# step (n = 1), every tenth (n = 10) or every twentieth (n = 20), the recorder at n = 10 with the heated
 # shell exchanging at its pace (every tenth step, a step of 10 dt) or every
 # step, and the heat engine with the heated shell alone (every step).
 # Prints, per variant, the median microseconds per step of each engine
 # group, of the rest (Python runners such as the recorder's, YADE's loop) and
-# of the whole step (wall clock), and the whole step against mechanics only.
+# of the whole step (wall clock), and the whole step against mechanics only;
+# then each recorder's whole step over the heat engine's, round by round.
 # Units: microseconds per DEM step.
 import os
 import statistics
@@ -92,7 +94,10 @@ def variant(name, folder):
 
 
 VARIANTS = ["mechanics only", "heat engine", "recorder n = 1", "recorder n = 10",
-            "recorder n = 10 + shell", "recorder n = 10 + shell every step", "heated shell"]
+            "recorder n = 20", "recorder n = 10 + shell", "recorder n = 10 + shell every step",
+            "heated shell"]
+if "only" in options:        # only=1,2,4: those variants (by their place above, from 0)
+    VARIANTS = [VARIANTS[int(i)] for i in options["only"].split(",")]
 with tempfile.TemporaryDirectory() as folder:
     runs = {v: [] for v in VARIANTS}
     for r in range(repeat):
@@ -104,13 +109,22 @@ keys = list(GROUPS) + ["rest", "whole step"]
 print(f"{sc['particles']['count']} spheres, {steps} steps a run, {repeat} runs each, interleaved; "
       "median microseconds per step")
 print(f"{'variant':<36}" + "".join(f"{k:>14}" for k in keys) + f"{'vs mechanics':>14}")
-base = statistics.median(r["whole step"] for r in runs["mechanics only"])
+base = (statistics.median(r["whole step"] for r in runs["mechanics only"])
+        if "mechanics only" in runs else float("nan"))
 for v in VARIANTS:
     med = {k: statistics.median(r[k] for r in runs[v]) for k in keys}
     print(f"{v:<36}" + "".join(f"{med[k]:14.1f}" for k in keys)
           + f"{med['whole step'] / base:14.2f}")
+# the recorder against the plain thermal DEM, round by round (A B side by side)
+if "heat engine" in runs:
+    for v in (v for v in VARIANTS if v.startswith("recorder") and "shell" not in v):
+        ratio = statistics.median(a["whole step"] / b["whole step"]
+                                  for a, b in zip(runs[v], runs["heat engine"]))
+        print(f"{v}: {ratio - 1:+.1%} a step over the heat engine without the recorder "
+              f"(median of {repeat} rounds)")
 # the heated shell's cost on a recording at n = 10, round by round (A B side by side)
-for v in ("recorder n = 10 + shell", "recorder n = 10 + shell every step"):
+for v in (v for v in ("recorder n = 10 + shell", "recorder n = 10 + shell every step")
+          if v in runs and "recorder n = 10" in runs):
     ratio = statistics.median(a["whole step"] / b["whole step"]
                               for a, b in zip(runs[v], runs["recorder n = 10"]))
     print(f"{v}: {ratio - 1:+.1%} a step over the recorder at n = 10 without the shell "

@@ -22,6 +22,7 @@ from extrapolate.method import chain as chains, motion  # noqa: E402
 from extrapolate.analysis import trust  # noqa: E402
 from extrapolate.files.series import load_series  # noqa: E402
 from extrapolate.files.recording import read_recording  # noqa: E402
+from extrapolate.files.table_store import scratch  # noqa: E402
 
 
 def large_scale_kept(s, x):
@@ -64,8 +65,8 @@ def main(path, others):
     for mode in ("cycle", "random", "none"):
         e = scalar_loss(chain_positions(rec, mode))
         print(f"    {mode:>6}: {e[0]:+.4f} +- {e[1]:.4f} (ratio {e[0] / dem[0]:.3f})")
-    tables = trust._Tables(rec)
-    try:
+    with scratch() as file:
+        tables = trust.PeriodTables(rec, file)
         C = rec.heat_capacity
         own, moved = [], []
         for r in range(R):
@@ -76,8 +77,6 @@ def main(path, others):
         b = trust.bias(moved, own)
         print(f"(2) a window field moved onto another period: decay {b.bias:+.1%} +- "
               f"{b.error:.1%} against its own next period ({R * (R - 1)} pairs)")
-    finally:
-        tables.close()
     dt = rec.sample_every * rec.dt
     cap = []
     for r in range(R):

@@ -65,7 +65,7 @@ def folder_report(folder, windows):
     ref = trust.check(path)
     out = {"folder": folder, "R": R, "K": K, "twins": len(twins)}
     with scratch() as file:
-        tables = trust._Tables(rec, file)
+        tables = trust.PeriodTables(rec, file)
         cc = trust.cross_check(rec, tables)
         out.update(ref_bias=ref["reference"].bias, ref_bias_err=ref["reference"].error,
                    ref_verdict=ref["reference"].verdict(), ref_sampling=ref["sampling"],

@@ -30,12 +30,11 @@ from extrapolate.analysis import trust  # noqa: E402
 from extrapolate.observables import fall_times  # noqa: E402
 from extrapolate.files.recording import read_recording  # noqa: E402
 from extrapolate.files.series import load_series  # noqa: E402
-from extrapolate.files.table_store import TableStore, scratch  # noqa: E402
+from extrapolate.files.table_store import scratch  # noqa: E402
 from extrapolate.method import chain as chains  # noqa: E402
-from extrapolate.method.extrapolation import Settings, periods, slot_seconds  # noqa: E402
-from extrapolate.pipeline.tables import write_table  # noqa: E402
+from extrapolate.method.extrapolation import periods  # noqa: E402
+from extrapolate.pipeline.tables import Tables  # noqa: E402
 from extrapolate.method.pairing import groups_of, pair  # noqa: E402
-from extrapolate.method.replay import scheme  # noqa: E402
 
 SKIP = 8          # periods left out of the late decay's fit
 
@@ -78,14 +77,10 @@ class Replays:
 
     def __init__(self, rec, file):
         self.rec, self.g = rec, groups_of(rec.radius, rec.material)
-        self.scheme = scheme("exact", rec.heat_capacity, slot_seconds(rec, 1),
-                             rec.wall_temperature)
         self.spans = chains.spans(rec.recorded_periods, 1, "cycle")
-        self.stores = []
-        for q, span in enumerate(self.spans.tolist()):
-            write_table(rec, file.create_group(f"t{q}"), *Settings().table_key(rec.sample_every),
-                        span=span)
-            self.stores.append(TableStore(file[f"t{q}"], self.scheme))
+        tables = Tables(rec, file, self.spans)
+        self.scheme = tables.scheme("exact")
+        self.stores = tables.stores(self.scheme)
 
     def cycle(self, a, L, K):
         """(K + 1, N) K: the cycle of periods [a, a + L) over K periods from

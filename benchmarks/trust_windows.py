@@ -15,11 +15,11 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from extrapolate.method import chain as chains  # noqa: E402
-from extrapolate.method.extrapolation import Settings, periods, slot_seconds  # noqa: E402
-from extrapolate.pipeline.tables import write_table  # noqa: E402
+from extrapolate.method.extrapolation import periods, slot_seconds  # noqa: E402
+from extrapolate.pipeline.tables import Tables  # noqa: E402
 from extrapolate.files.recording import read_recording  # noqa: E402
 from extrapolate.method.replay import scheme  # noqa: E402
-from extrapolate.files.table_store import TableStore, scratch  # noqa: E402
+from extrapolate.files.table_store import scratch  # noqa: E402
 
 
 def first(rec, h):
@@ -34,15 +34,12 @@ def first(rec, h):
 
 def late_rate(rec, mode="cycle", tables=None, K=30, seed=0, skip=8):
     chain = chains.build(rec, mode, K, seed, 1, tables)
-    sch = scheme("exact", rec.heat_capacity, slot_seconds(rec, 1), None)
     sd = []
     with scratch() as f, warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        stores = []
-        for q, span in enumerate(chain.spans.tolist()):
-            write_table(rec, f.create_group(f"t{q}"), *Settings().table_key(rec.sample_every),
-                        span=span)
-            stores.append(TableStore(f[f"t{q}"], sch))
+        tables = Tables(rec, f, chain.spans)
+        sch = scheme("exact", rec.heat_capacity, slot_seconds(rec, 1), None)   # no wall
+        stores = tables.stores(sch)
         for _, _, _, T in periods(rec.T1, chain, stores, sch):
             sd.append(T.std())
     return np.polyfit(np.arange(skip, len(sd)), np.log(sd[skip:]), 1)[0]

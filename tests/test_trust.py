@@ -203,7 +203,7 @@ def test_the_jackknife_is_the_standard_error_of_the_tables_mean(tmp_path):
     from extrapolate.files.table_store import scratch
     rec = read_recording(tmp_path / "rec.h5")
     with scratch() as f:
-        cc = trust.cross_check(rec, trust._Tables(rec, f))
+        cc = trust.cross_check(rec, trust.PeriodTables(rec, f))
     expected_effects = [np.mean([c[q] / np.mean(np.delete(c, b)) - 1 for b in range(8) if b != q])
                         for q in range(8)]
     np.testing.assert_allclose(cc.effects, expected_effects, rtol=1e-9)

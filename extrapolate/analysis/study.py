@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import itertools
 import time
-import tracemalloc
 import warnings
 from typing import NamedTuple
 
@@ -39,13 +38,13 @@ from ..errors import RecordingError
 from ..files.outputs import refuse_overwrite, write_csv
 from ..files.recording import read_recording, root_attributes
 from ..files.series import Series, check_twin, load_series
-from ..files.table_store import TableStore, scratch, storage_bytes
+from ..files.table_store import scratch, storage_bytes
 from ..method import chain as chains, motion
-from ..method.extrapolation import Settings, periods, replay_recorded, slot_seconds
+from ..method.extrapolation import Settings, periods, replay_recorded
 from ..method.replay import SCHEMES, scheme
 from ..observables import inside
 from ..parallel import mapper
-from ..pipeline.tables import write_table
+from ..pipeline.tables import Tables, traced
 from . import timing
 from .compare import compare_series, recorded_period_error, twin_labels
 
@@ -120,18 +119,6 @@ def by_table(points, recording_sample_every):
                        scheme=p.scheme).table_key(recording_sample_every)
         groups.setdefault((p.group, key), []).append(p)
     return list(groups.items())
-
-
-def _traced(fn, *args, **kwargs):
-    """fn(*args, **kwargs), its wall-clock seconds and its peak Python-heap
-    bytes (tracemalloc)."""
-    tracemalloc.start()
-    try:
-        t = time.perf_counter()
-        out = fn(*args, **kwargs)
-        return out, time.perf_counter() - t, tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
 
 
 def _extrapolate(rec, chain, stores, sch, tau):
@@ -285,11 +272,8 @@ def measure_table(studied, table, members, chain_of, cells=40, seed=0, workdir=N
     spans = chains.spans(R, group, "random")
     tau = group * rec.tau
     with scratch(workdir) as f:
-        built = []          # per span: (seconds, peak bytes, bytes on disk, rows)
-        for q, span in enumerate(spans.tolist()):
-            g = f.create_group(f"t{q}")
-            rows, sec, peak = _traced(write_table, rec, g, n, max_slots, span=span)
-            built.append((sec, peak, storage_bytes(g), rows))
+        tables = Tables(rec, f, spans, (n, max_slots), traced_build=True)
+        stored = [storage_bytes(g) for g in tables.groups]
         measured = {}
         for p in members:
             c, L, name = p.chain, p.tables, p.scheme
@@ -297,17 +281,16 @@ def measure_table(studied, table, members, chain_of, cells=40, seed=0, workdir=N
                 continue
             chain, seconds_pairing = chain_of[c, L]
             use = list(range(len(spans)))[-len(chain.spans):]
-            sch = scheme(name, rec.heat_capacity, slot_seconds(rec, n), rec.wall_temperature)
-            stores = [TableStore(f[f"t{q}"], sch)
-                      for q in use]
+            sch = tables.scheme(name)
+            stores = tables.stores(sch, use)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                (series, recorded, seconds), _, peak = _traced(_extrapolate, rec, chain, stores,
+                (series, recorded, seconds), _, peak = traced(_extrapolate, rec, chain, stores,
                                                                sch, tau)
             r = compare_series(rec, ref, {"e": series, **others}, cells=cells, seed=seed)
             rp = recorded_period_error(rec, recorded, cells=cells, seed=seed)
             later = [b["e"] for b in r["boundaries"] if b["k"] > 0 and "e" in b]
-            seconds_table = sum(built[q][0] for q in use)
+            seconds_table = sum(tables.seconds[q] for q in use)
             first = int(chain.spans[0, 0])          # the DEM runs plain until here
             dem_recording = until_t0 + first * plain_s + (R - first) * recorded_s
             user = dem_recording + seconds_pairing + seconds_table + seconds
@@ -321,10 +304,10 @@ def measure_table(studied, table, members, chain_of, cells=40, seed=0, workdir=N
                 "eps_rel_worst": float(np.max([e["eps_rel"] for e in later])),
                 "exchange_error_mean": float(np.mean([abs(e["exchange_error"]) for e in later])),
                 "recorded_eps_rel": rp["eps_rel"], "recorded_max_error_K": rp["max_error"],
-                "rows": int(sum(built[q][3] for q in use)),
-                "table_bytes": int(sum(built[q][2] for q in use)),
+                "rows": int(sum(tables.rows[q] for q in use)),
+                "table_bytes": int(sum(stored[q] for q in use)),
                 "peak_memory_bytes": int(peak),
-                "peak_memory_table_bytes": int(max(built[q][1] for q in use)),
+                "peak_memory_table_bytes": int(max(tables.peak_bytes[q] for q in use)),
                 "seconds_per_period": seconds / count,
                 "seconds_per_rotation": seconds / count / rotations,
                 "seconds_table": seconds_table, "seconds_pairing": seconds_pairing,

@@ -35,12 +35,11 @@ import numpy as np
 from ..files.extrapolation_file import read_extrapolation, read_spans
 from ..files.recording import read_recording
 from ..files.series import load_series
-from ..files.table_store import TableStore, scratch
-from ..method.extrapolation import Settings, slot_seconds
+from ..files.table_store import scratch
+from ..method.extrapolation import Settings
 from ..method.pairing import groups_of, pair
-from ..method.replay import scheme
 from ..observables import fall_times, hot_labels
-from ..pipeline.tables import write_table
+from ..pipeline.tables import Tables
 from . import timing
 
 #: fewest reference periods the check runs on
@@ -114,21 +113,17 @@ def sampling_error(own, recorded_periods, batch=BATCH):
     return float(s / np.sqrt(recorded_periods))
 
 
-class _Tables:
+class PeriodTables:
     """The collision table of each recorded period of `rec` (the
-    extrapolation's default settings), in the HDF5 file `file`, and the
-    scheme that replays them."""
+    extrapolation's default settings with the scheme `scheme_name`), built
+    in the HDF5 file `file`, the scheme that replays them and their stores,
+    and the pairing's groups of the bed."""
 
     def __init__(self, rec, file, scheme_name="exact"):
         self.rec = rec
-        self.scheme = scheme(scheme_name, rec.heat_capacity, slot_seconds(rec, 1),
-                             rec.wall_temperature)
-        key = Settings(scheme=scheme_name).table_key(rec.sample_every)
-        self.stores = []
-        for q in range(rec.recorded_periods):
-            g = file.create_group(f"t{q}")
-            write_table(rec, g, *key, span=(q, q + 1))
-            self.stores.append(TableStore(g, self.scheme))
+        tables = Tables(rec, file, key=Settings(scheme=scheme_name).table_key(rec.sample_every))
+        self.scheme = tables.scheme(scheme_name)
+        self.stores = tables.stores(self.scheme)
         self.groups = groups_of(rec.radius, rec.material)
 
     def through(self, x, T, q):
@@ -194,7 +189,7 @@ def table_sampling_error(effects, batch=RECORDED_BATCH):
 def cross_check(rec, tables, window=None):
     """The CrossCheck of the Recording `rec` (with the DEM's temperatures at
     its boundaries) over the recorded periods `window` (a range; default
-    all), `tables` a _Tables of rec."""
+    all), `tables` a PeriodTables of rec."""
     window = range(rec.recorded_periods) if window is None else window
     C, R = rec.heat_capacity, len(window)
     decays = np.full((R, R), np.nan)
@@ -407,7 +402,7 @@ class Recorded:
 
 
 def recorded_check(rec, tables):
-    """The Recorded check of the Recording `rec` with `tables` (_Tables)."""
+    """The Recorded check of the Recording `rec` with `tables` (PeriodTables)."""
     late = jackknife(rec, tables, block=JACKKNIFE_BLOCK, names=("std",))["std"]
     return Recorded(cross_check(rec, tables).bias, *late, time_jackknife(rec, tables))
 
@@ -439,7 +434,7 @@ def interval(recording, scheme_name="exact", max_periods=MAX_PERIODS):
             or (rec.wall_temperature is None and not np.ptp(rec.T1) > 1e-12 * rec.T1.max())):
         return None
     with scratch() as file:
-        return time_jackknife(rec, _Tables(rec, file, scheme_name), max_periods=max_periods)
+        return time_jackknife(rec, PeriodTables(rec, file, scheme_name), max_periods=max_periods)
 
 
 def interval_applies(attrs, rec_periods, tables):
@@ -508,7 +503,7 @@ def check(recording, scheme_name="exact", max_reference=None, horizon=None, tole
     out = {"recorded": None, "reference": None, "sampling": None, "cost": None}
     lines = []
     with scratch() as file:
-        tables = _Tables(rec, file, scheme_name)
+        tables = PeriodTables(rec, file, scheme_name)
         if recorded_ok:
             out["recorded"] = recorded_check(rec, tables)
             lines += [verdict(out["recorded"].bias, "recorded"),

@@ -92,7 +92,7 @@ class ExtrapolationWriter:
             d.attrs["meaning"] = meaning
         return d
 
-    def table_group(self, name):
+    def create_group(self, name):
         """An empty group for a collision table (``table``, ``tables/q``, ``lead_in``)."""
         return self.f.create_group(name)
 

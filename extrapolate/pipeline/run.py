@@ -22,14 +22,14 @@ from ..errors import SettingError
 from ..files.extrapolation_file import writing
 from ..files.outputs import refuse_overwrite, size_text
 from ..files.recording import read_recording
-from ..files.table_store import TableStore, memory_budget
+from ..files.table_store import memory_budget
 from ..method import chain as chains, motion, thermal_case
 from ..method.collisions import COLUMNS
 from ..method.extrapolation import Settings, periods, replay_recorded, slot_seconds
 from ..method.replay import scheme
 from ..observables import cycles, decay_per_period, second_eigenvalue
 from ..progress import Progress
-from .tables import write_table
+from .tables import Tables
 
 #: bytes of one collision-table row on disk
 TABLE_ROW_BYTES = sum(np.dtype(d).itemsize for d in COLUMNS.values())
@@ -176,18 +176,12 @@ def _write_chain(f, rec, chain):
     f.chain(chain)
 
 
-def _table(f, name, rec, s, sch, span, cache_bytes):
-    """The collision table of the recorded periods `span` written to the
-    group `name` of f, as a TableStore for the scheme sch."""
-    g = f.table_group(name)
-    write_table(rec, g, *s.table_key(rec.sample_every), s.chunk_rows, span=span)
-    return TableStore(g, sch, s.chunk_rows, cache_bytes)
-
-
 def _lead_in(f, rec, chain, s, sch):
     """T at the chain's first boundary (after t0), replayed from T(t0)
     through the recorded periods before it (their table kept in /lead_in)."""
-    store = _table(f, "lead_in", rec, s, sch, (0, int(chain.spans[0, 0])), 0)   # read once
+    lead = Tables(rec, f, [(0, int(chain.spans[0, 0]))], s.table_key(rec.sample_every),
+                  names=["lead_in"], chunk_rows=s.chunk_rows)
+    store, = lead.stores(sch, chunk_rows=s.chunk_rows, cache_bytes=0)        # read once
     return sch.replay(rec.T0, store)
 
 
@@ -205,8 +199,10 @@ def _write_tables(f, rec, chain, s, sch):
                           f"{available / 2**30:.3g} GiB of memory available: the tables are "
                           "kept in memory up to that", stacklevel=3)
             budget = available
-    stores = [_table(f, "table" if L == 1 else f"tables/{q}", rec, s, sch, span, budget // L)
-              for q, span in enumerate(chain.spans.tolist())]
+    tables = Tables(rec, f, chain.spans, s.table_key(rec.sample_every),
+                    names=["table"] if L == 1 else [f"tables/{q}" for q in range(L)],
+                    chunk_rows=s.chunk_rows)
+    stores = tables.stores(sch, chunk_rows=s.chunk_rows, cache_bytes=budget // L)
     f.attrs["table_rows"] = sum(t.rows for t in stores)
     f.attrs["tables_in_memory"] = all(t.cached for t in stores)
     return stores

@@ -1,12 +1,17 @@
-"""The collision tables of a loaded recording, built into HDF5 groups:
-what `run`, `study` and `trust` replay."""
+"""The collision tables of a read recording, built into HDF5 groups once
+(:class:`Tables`): what `run`, `study`, `trust` and the benchmarks
+replay."""
 from __future__ import annotations
+
+import time
+import tracemalloc
 
 import numpy as np
 
-from ..files.table_store import TableWriter
+from ..files.table_store import TableStore, TableWriter
 from ..method.collisions import stream_table
-from ..method.extrapolation import slot_seconds
+from ..method.extrapolation import Settings, slot_seconds
+from ..method.replay import scheme
 
 
 def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22, span=None):
@@ -35,3 +40,73 @@ def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22, span=N
                              chunk_rows, n_particles=rec.n):
         writer.append(part)
     return writer.rows
+
+
+def traced(fn, *args, **kwargs):
+    """fn(*args, **kwargs), its wall-clock seconds and its peak Python-heap
+    bytes (tracemalloc)."""
+    tracemalloc.start()
+    try:
+        t = time.perf_counter()
+        out = fn(*args, **kwargs)
+        return out, time.perf_counter() - t, tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+class Tables:
+    """The collision tables of a read recording's recorded periods, built
+    once into HDF5 groups, replayed by any scheme.
+
+    rec : a Recording (:func:`~extrapolate.files.recording.read_recording`).
+    parent : where the groups are made (anything with ``create_group``: an
+        h5py File or Group, such as a scratch file, or the extrapolation
+        file's writer).
+    spans : (L, 2) int, the recorded periods [s, e) of each table (None:
+        one table per recorded period).
+    key : (sample factor, longest piece in slots or None), as
+        ``Settings.table_key`` gives it (None: the default Settings').
+    names : the groups' names (None: t0, t1, ...); chunk_rows : rows per
+        window of the build.  traced_build : measure each build's peak
+        Python heap (tracemalloc, slower).
+
+    After it: ``groups``, ``rows``, ``seconds`` (wall clock of each build)
+    and, when traced, ``peak_bytes``, one entry per table.
+    """
+
+    def __init__(self, rec, parent, spans=None, key=None, names=None, chunk_rows=1 << 22,
+                 traced_build=False):
+        self.rec = rec
+        self.spans = (np.column_stack([np.arange(rec.recorded_periods),
+                                       np.arange(1, rec.recorded_periods + 1)])
+                      if spans is None else np.asarray(spans, np.int64).reshape(-1, 2))
+        self.sample_factor, self.max_slots = (Settings().table_key(rec.sample_every)
+                                              if key is None else key)
+        names = [f"t{q}" for q in range(len(self.spans))] if names is None else names
+        self.groups, self.rows, self.seconds, self.peak_bytes = [], [], [], []
+        for name, span in zip(names, self.spans.tolist()):
+            g = parent.create_group(name)
+            args = (rec, g, self.sample_factor, self.max_slots, chunk_rows)
+            if traced_build:
+                rows, seconds, peak = traced(write_table, *args, span=span)
+                self.peak_bytes.append(peak)
+            else:
+                t = time.perf_counter()
+                rows = write_table(*args, span=span)
+                seconds = time.perf_counter() - t
+            self.groups.append(g)
+            self.rows.append(rows)
+            self.seconds.append(seconds)
+
+    def scheme(self, name="exact"):
+        """The scheme called `name` for these tables (their slot, the
+        recording's heat capacities and wall)."""
+        rec = self.rec
+        return scheme(name, rec.heat_capacity, slot_seconds(rec, self.sample_factor),
+                      rec.wall_temperature)
+
+    def stores(self, sch, which=None, chunk_rows=1 << 22, cache_bytes=None):
+        """TableStores of the tables `which` (None: all), for the scheme sch;
+        cache_bytes: each one's memory cache (None: its default)."""
+        which = range(len(self.groups)) if which is None else which
+        return [TableStore(self.groups[q], sch, chunk_rows, cache_bytes) for q in which]
