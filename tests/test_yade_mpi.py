@@ -98,3 +98,18 @@ def test_one_rank_is_refused(mpi_recording, tmp_path):
              check=False)
     assert p.returncode != 0 and "one MPI rank: run under mpiexec" in p.stderr
     assert not (tmp_path / "rec.h5").exists()
+
+
+def test_one_rank_is_refused_before_the_bed_is_made(tmp_path):
+    """Without mpiexec and with no bed yet: one line, exit 2, and no bed
+    spun up first (it was made, then refused)."""
+    p = yade(DRUM_MPI, TINY, tmp_path / "rec.h5", f"bed={tmp_path / 'bed.xml.bz2'}", *SHORT,
+             check=False)
+    assert p.returncode == 2, p.stderr[-2000:]
+    assert "one MPI rank: run under mpiexec" in p.stderr and "Traceback" not in p.stderr
+    assert "spin-up" not in p.stdout + p.stderr and os.listdir(tmp_path) == []
+
+
+def test_the_usage_names_the_mpi_script():
+    p = yade(DRUM_MPI, check=False)
+    assert p.returncode != 0 and "yade_scripts/drum_mpi.py SCENE.toml OUT.h5" in p.stderr

@@ -57,10 +57,10 @@ def fail(why, status=2):
 FILES = ("bed", "save_t1", "from_t1")
 
 
-def arguments():
+def arguments(usage=None):
     """(scene path, output path, overrides, {file argument: path or ""})
     from yade-batch's table or argv (``bed=FILE``, ``save_t1=FILE``,
-    ``from_t1=FILE``)."""
+    ``from_t1=FILE``); `usage` is printed without them (None: drum.py's)."""
     utils.readParamsFromTable(noTableOk=True, unknownOk=True, scene="", out="",
                               **dict.fromkeys(FILES, ""))
     from yade.params import table
@@ -81,9 +81,9 @@ def arguments():
         else:
             overrides[k] = scenes.parse_value(v)
     if not path or not (out or files["bed"]):
-        sys.exit("usage: yade -n -x yade_scripts/drum.py SCENE.toml OUT.h5 [section.key=value ...] "
-                 "[bed=BED.xml.bz2] [save_t1=T1.xml.bz2] [from_t1=T1.xml.bz2] (see the script's "
-                 "first lines)")
+        sys.exit(usage or "usage: yade -n -x yade_scripts/drum.py SCENE.toml OUT.h5 "
+                 "[section.key=value ...] [bed=BED.xml.bz2] [save_t1=T1.xml.bz2] "
+                 "[from_t1=T1.xml.bz2] (see the script's first lines)")
     return path, out, overrides, files
 
 

@@ -29,7 +29,10 @@ LOG = "[drum-mpi]"
 
 
 def main():
-    path, out, overrides, files = drum.arguments()
+    path, out, overrides, files = drum.arguments(
+        "usage: mpiexec -n K yade -n -x yade_scripts/drum_mpi.py SCENE.toml OUT.h5 "
+        "bed=BED.xml.bz2 'scene.effects=[...]' time.reference_periods=0 [section.key=value ...] "
+        "(see the script's first lines)")
     sc = drum.load_scene(path, out, overrides, files)
     tm, p = sc["time"], sc["particles"]
     effects = set(sc["scene"]["effects"])
@@ -50,6 +53,9 @@ def main():
         fail(why)
     from yade import mpy
     mpy.configure()
+    if mpy.numThreads < 2:           # before the bed is made
+        fail("one MPI rank: run under mpiexec -n K with K >= 2 (rank 0 keeps the walls, "
+             "K - 1 workers the spheres)")
     if mpy.rank == 0 and not os.path.exists(files["bed"]):
         drum.spun_up(sc, files["bed"])
     mpy.comm.Barrier()
