@@ -2,7 +2,7 @@
 # and then extrapolated by its command line.  Units: SI (m, s, kg, K, Pa, W).
 #
 #   yade -n -x examples/hexagonal_drum.py [out=out/hexagonal.h5] [spheres=100]
-#        [turns_per_period=0.5] [recorded=4] [reference=8] [twin=0]
+#        [turns_per_period=0.5] [recorded=4] [reference=8] [twin=0] [sample_every=10]
 #   python3 -m extrapolate run out/hexagonal.h5 --periods 40 -o out/hexagonal-ext.h5
 #   python3 -m extrapolate heating out/hexagonal.h5 out/hexagonal-ext.h5
 #
@@ -28,7 +28,7 @@ from extrapolate.dem import HeatedWall, Recorder, heat_engines, perturb, run_ste
     start_heat, thermal_state  # noqa: E402
 
 DEFAULTS = dict(out="out/hexagonal.h5", spheres=100, turns_per_period=0.5, recorded=4,
-                reference=8, twin=0, seed=1, contacts="interactions")
+                reference=8, twin=0, seed=1, contacts="interactions", sample_every=10)
 utils.readParamsFromTable(noTableOk=True, **DEFAULTS)
 from yade.params import table  # noqa: E402
 for arg in sys.argv[1:]:
@@ -82,7 +82,8 @@ period = round(table.turns_per_period * TURN / O.dt)      # DEM steps a period
 heated = HeatedWall(sids, side_ids, temperature=350.0, conductivity=20.0,
                     contacts=table.contacts)
 recorder = Recorder(table.out, sids, period, recorded_periods=table.recorded,
-                    reference_periods=table.reference, contacts=table.contacts, wall=heated,
+                    reference_periods=table.reference, sample_every=table.sample_every,
+                    contacts=table.contacts, wall=heated,
                     attrs={"twin": table.twin}, prefix="[hexagonal]")
 
 run_steps("settle", round(0.3 / O.dt), "[hexagonal]")

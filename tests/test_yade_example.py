@@ -17,7 +17,8 @@ from yade_run import ROOT, needs_yade, yade
 pytestmark = [needs_yade, pytest.mark.yade]
 
 EXAMPLE = os.path.join(ROOT, "examples", "hexagonal_drum.py")
-SMALL = ("spheres=60", "turns_per_period=0.25", "recorded=2", "reference=2")
+SMALL = ("spheres=60", "turns_per_period=0.25", "recorded=2", "reference=2",
+         "sample_every=1")           # every step: the recorded period replays exactly
 
 
 def cli(*args):

@@ -20,7 +20,7 @@ fids, sids = drum.build(sc)
 O.run(6000, True)                                   # settle
 O.engines[[e.label for e in O.engines].index("spin")].angularVelocity = 6.0
 # the recorder's check, never run: its path is not written
-rec = Recorder(out + ".h5", sids, 1, conductivity=1.0, specific_heat=1.0)
+rec = Recorder(out + ".h5", sids, 1, sample_every=1, conductivity=1.0, specific_heat=1.0)
 find = ContactFinder([O.bodies[i].shape.radius for i in sids])
 seen = []
 

@@ -23,7 +23,7 @@ sc = scenes.load(os.path.join(HERE, "..", "scenes", "tiny.toml"),
 fids, sids = drum.build(sc)
 loop = [e for e in O.engines if type(e).__name__ == "InteractionLoop"][0]
 loop.lawDispatcher.functors[0].neverErase = True
-recorder = Recorder(out, sids, 1000, contacts=mode, prefix="[never-erase]")
+recorder = Recorder(out, sids, 1000, sample_every=1, contacts=mode, prefix="[never-erase]")
 run_steps("settle", 4000, "[never-erase]")
 O.engines[[e.label for e in O.engines].index("spin")].angularVelocity = 6.0
 run_steps("spin", 3000, "[never-erase]")

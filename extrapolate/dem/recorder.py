@@ -74,7 +74,14 @@ class Recorder:
         then P periods of full DEM after t1 (positions and temperatures at
         each end: the yardstick of `extrapolate compare`).
     sample_every, position_every : DEM steps between contact samples, and
-        between position samples in [t0, t1].
+        between position samples in [t0, t1].  The default sample_every,
+        10, keeps the recorder to +8 % of a heated step on the demo drum
+        (1,000 spheres) and +42 % on the 200-sphere tiny drum (+126 % at 1,
+        +14 % at 20), while the heating times extrapolated move by less than
+        0.05 % from those of every step (the recorded period's replay
+        against YADE's T(t1): 2e-2 K instead of 8e-4 K on the tiny drum;
+        docs/results.md); 1 records every step (a replay of the recorded
+        period exact to round-off).
     law : the heat engine's conductance law, "yade" or "kern".
     contacts : "positions" or "interactions".
     wall : a HeatedWall (attached by :meth:`run` if it is not yet), or None.
@@ -91,7 +98,7 @@ class Recorder:
     """
 
     def __init__(self, path, sids, period_steps, recorded_periods=1, reference_periods=0,
-                 sample_every=1, position_every=200, law="yade", contacts="positions", wall=None,
+                 sample_every=10, position_every=200, law="yade", contacts="positions", wall=None,
                  conductivity=None, specific_heat=None, check=finite, attrs=None,
                  prefix="[record]"):
         for name, v, low in (("period_steps", period_steps, 1),
