@@ -1,18 +1,45 @@
-"""The library's errors that callers tell apart: a file that cannot serve
-where it is given, a setting out of its range (named as the library
-names it; the command line names its option instead), and the DEM's
-run stopped by what the recorder found."""
+"""The library's errors that callers tell apart, one tree under
+:class:`Error`: a file that cannot serve where it is given (any file, a
+recording, a bed, an output that would destroy an input or did not fit), a
+scene or a setting out of its range (named as the library names it; the
+command line names its option instead), files without their timings, and
+the DEM's run stopped by what the recorder found.  Each is also the
+built-in class callers caught before (ValueError, RuntimeError)."""
 
 
-class FileError(ValueError):
+class Error(Exception):
+    """Any error of this library that a caller may tell apart."""
+
+
+class FileError(Error, ValueError):
     """A file that cannot serve where it is given, with the reason."""
 
 
-class RecordingError(ValueError):
+class RecordingError(Error, ValueError):
     """A recording file that lacks what the extrapolation needs."""
 
 
-class SettingError(ValueError):
+class BedMismatch(Error, ValueError):
+    """The bed file was made by another scene (another key)."""
+
+
+class OutputError(Error, ValueError):
+    """An output that would destroy an input, with both names."""
+
+
+class DiskFull(OutputError):
+    """An output that did not fit on its disk (its temporary file removed)."""
+
+
+class NoTiming(Error, ValueError):
+    """Files without the measured seconds (the data contract makes them optional)."""
+
+
+class SceneError(Error, ValueError):
+    """A scene that cannot be run, with the reason."""
+
+
+class SettingError(Error, ValueError):
     """A setting that cannot be used: `setting` is its name (as in
     :class:`~extrapolate.method.extrapolation.Settings`), `text` the
     reason, where ``{setting}`` stands for the name."""
@@ -29,9 +56,9 @@ class SettingError(ValueError):
         return self.text.replace("{setting}", name)
 
 
-class RecorderMismatch(RuntimeError):
+class RecorderMismatch(Error, RuntimeError):
     """The contacts found from positions are not YADE's real interactions."""
 
 
-class Unstable(RuntimeError):
+class Unstable(Error, RuntimeError):
     """The DEM went unstable (particles left the scene, or NaN)."""

@@ -77,7 +77,8 @@ def test_fresh_runs_every_job_in_a_process_of_its_own():
 def _raise(k):
     import signal
     from extrapolate.errors import SettingError
-    from extrapolate.files.outputs import DiskFull, Interrupted
+    from extrapolate.errors import DiskFull
+    from extrapolate.files.outputs import Interrupted
     raise [SettingError("save_every", "{setting} too small"), DiskFull("a.h5: the disk is full"),
            Interrupted(signal.SIGTERM)][k]
 
@@ -88,7 +89,8 @@ def test_the_project_s_errors_reach_the_parent_as_raised(k):
     class and fields (an error that cannot be rebuilt from its pickle breaks
     the pool instead)."""
     from extrapolate.errors import SettingError
-    from extrapolate.files.outputs import DiskFull, Interrupted
+    from extrapolate.errors import DiskFull
+    from extrapolate.files.outputs import Interrupted
     with pytest.raises((SettingError, DiskFull, Interrupted)) as e:
         with mapper(2) as map_:
             list(map_(_raise, [k]))

@@ -38,9 +38,9 @@ from extrapolate.dem import (HeatedWall, Recorder, heat_engines, load_bed,  # no
                              thermal_state)
 from extrapolate.dem import scene as scenes  # noqa: E402
 from extrapolate.dem.engines import threads_refused  # noqa: E402
-from extrapolate.errors import Unstable  # noqa: E402
+from extrapolate.errors import OutputError, Unstable  # noqa: E402
 from extrapolate.dem.walls import shell_facets  # noqa: E402
-from extrapolate.files.outputs import (OutputError, distinct, partial_name, quiet_disk_full,  # noqa: E402
+from extrapolate.files.outputs import (distinct, partial_name, quiet_disk_full,  # noqa: E402
                                        refuse_overwrite)
 
 LOG = "[drum]"

@@ -21,9 +21,9 @@ import time
 
 import numpy as np
 
-from ..errors import SettingError
+from ..errors import DiskFull, OutputError, SettingError
 from ..files.extrapolation_file import read_extrapolation
-from ..files.outputs import DiskFull, OutputError, quiet_disk_full, refuse_overwrite, write_csv
+from ..files.outputs import quiet_disk_full, refuse_overwrite, write_csv
 from ..files.recording import read_recording
 from ..files.table_store import memory_budget
 from ..method.thermal_case import ThermalCase, apply

@@ -9,11 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import NoTiming
 from ..files.recording import root_attributes
-
-
-class NoTiming(ValueError):
-    """Files without the measured seconds (the data contract makes them optional)."""
 
 
 def _attrs(path, names):

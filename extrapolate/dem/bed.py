@@ -16,11 +16,8 @@ import os
 
 from yade import O
 
+from ..errors import BedMismatch
 from .engines import after_load
-
-
-class BedMismatch(ValueError):
-    """The bed file was made by another scene (another key)."""
 
 
 def save_bed(path, key, sids, seconds):

@@ -15,8 +15,9 @@ import tomllib
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..method.conductance import LAWS, conductance, wall_conductance
+from ..errors import SceneError
 from ..files.series import scene_keys
+from ..method.conductance import LAWS, conductance, wall_conductance
 
 EFFECTS = ("gravity", "rotation", "rolling_resistance", "conduction", "wall_conduction")
 
@@ -162,10 +163,6 @@ def key_value(scene, name):
     OPTIONAL's where the scene leaves it out."""
     section, key = name.split(".")
     return scene[section].get(key, OPTIONAL.get(name))
-
-
-class SceneError(ValueError):
-    """A scene that cannot be run, with the reason."""
 
 
 def load(path, overrides=None):

@@ -18,13 +18,7 @@ import signal
 import sys
 import tempfile
 
-
-class OutputError(ValueError):
-    """An output that would destroy an input, with both names."""
-
-
-class DiskFull(OutputError):
-    """An output that did not fit on its disk (its temporary file removed)."""
+from ..errors import DiskFull, OutputError
 
 
 #: set once an HDF5 file failed to be written or closed (a full disk): the

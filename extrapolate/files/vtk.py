@@ -14,8 +14,9 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from ..errors import OutputError
 from ..progress import Progress
-from .outputs import OutputError, refuse_overwrite, replacing
+from .outputs import refuse_overwrite, replacing
 from .series import load_series
 
 
