@@ -202,9 +202,10 @@ def rms_z(rows):
     scatter^2): 1 where the printed sigma (before Student's widening) is the
     error's size, below 1 where it is wider than the errors, above where
     narrower."""
-    z = [(v - m) / np.hypot(r[6] * v, sd) for r in rows if r[6] is not None
-         and np.isfinite(r[6]) for (_, _, _, v, m, sd, *_) in [r]]
-    return float(np.sqrt(np.mean(np.square(z)))) if z else float("nan")
+    z = np.array([(v - m) / np.hypot(r[6] * v, sd) for r in rows if r[6] is not None
+                  and np.isfinite(r[6]) for (_, _, _, v, m, sd, *_) in [r]])
+    z = z[np.isfinite(z)]        # a time the window's DEM never reached has none
+    return float(np.sqrt(np.mean(np.square(z)))) if len(z) else float("nan")
 
 
 def student(r):
