@@ -1,4 +1,5 @@
 """The whole extrapolation on synthetic recordings, through the command line."""
+import re
 import subprocess
 import sys
 
@@ -221,3 +222,44 @@ def test_measured_like_keeps_the_contact_statistics(tmp_path):
     assert coarse.tau == pytest.approx(read_recording(tmp_path / "m.h5").tau)
     assert np.median(synthetic.contact_statistics(tmp_path / "c.h5")["durations"]) == \
         pytest.approx(np.median(st["durations"]) / 4, abs=1)
+
+
+@pytest.mark.parametrize("spans, said", [
+    ([(0, 9)], "expected [s, e) with 0 <= s < e <= 4"),
+    ([(2, 1)], "table span (2, 1)"),
+    ([(-1, 2)], "table span (-1, 2)"),
+    ([(1, 1)], "table span (1, 1)"),
+    ([(0, 1, 2)], "expected (L, 2)"),
+])
+def test_tables_refuse_spans_outside_the_recording(tmp_path, spans, said):
+    """A table span the recording does not hold is refused when the Tables
+    are made, naming it (it built a table of the periods there were, or
+    failed with an IndexError)."""
+    from extrapolate.files.table_store import scratch
+    from extrapolate.pipeline.tables import Tables
+    synthetic.recording(tmp_path / "r.h5", n=50, samples=40, rng=1, periods=4)
+    rec = read_recording(tmp_path / "r.h5")
+    with scratch() as f, pytest.raises(ValueError, match=re.escape(said)):
+        Tables(rec, f, spans)
+
+
+def test_tables_one_a_period_rebuild_the_recorded_period(tmp_path):
+    """The tables of each recorded period, replayed in turn from T(t0) with
+    the dem scheme (the heat engine's own steps), give the T(t1) of the one
+    table of all of them, to round-off: pieces at a period's edge are split,
+    not lost."""
+    from extrapolate.files.table_store import scratch
+    from extrapolate.pipeline.tables import Tables
+    synthetic.recording(tmp_path / "r.h5", n=60, samples=48, rng=2, periods=4)
+    rec = read_recording(tmp_path / "r.h5")
+    key = Settings(scheme="dem").table_key(rec.sample_every)
+    with scratch() as f:
+        each = Tables(rec, f, None, key=key)
+        whole = Tables(rec, f, [(0, 4)], key=key, names=["all"])
+        sch = each.scheme("dem")
+        T = rec.T0
+        for store in each.stores(sch):
+            T = sch.replay(T, store)
+        T_whole = sch.replay(rec.T0, whole.stores(sch)[0])
+    assert sum(each.rows) >= whole.rows[0] > 0
+    np.testing.assert_allclose(T, T_whole, rtol=0, atol=1e-12 * np.abs(rec.T0).max())

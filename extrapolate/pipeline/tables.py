@@ -79,10 +79,20 @@ class Tables:
         self.rec = rec
         self.spans = (np.column_stack([np.arange(rec.recorded_periods),
                                        np.arange(1, rec.recorded_periods + 1)])
-                      if spans is None else np.asarray(spans, np.int64).reshape(-1, 2))
+                      if spans is None else np.asarray(spans, np.int64))
+        if self.spans.ndim != 2 or self.spans.shape[1] != 2:
+            raise ValueError(f"table spans of shape {self.spans.shape}: expected (L, 2), "
+                             "the recorded periods [s, e) of each table")
         self.sample_factor, self.max_slots = (Settings().table_key(rec.sample_every)
                                               if key is None else key)
-        names = [f"t{q}" for q in range(len(self.spans))] if names is None else names
+        R, L = rec.recorded_periods, len(self.spans)
+        bad = [tuple(sp) for sp in self.spans.tolist() if not 0 <= sp[0] < sp[1] <= R]
+        if bad:
+            raise ValueError(f"{rec.path}: table span {bad[0]} of recorded periods: expected "
+                             f"[s, e) with 0 <= s < e <= {R} (its recorded periods)")
+        names = [f"t{q}" for q in range(L)] if names is None else list(names)
+        if len(names) != L:
+            raise ValueError(f"{len(names)} group names for {L} tables")
         self.groups, self.rows, self.seconds, self.peak_bytes = [], [], [], []
         for name, span in zip(names, self.spans.tolist()):
             g = parent.create_group(name)
