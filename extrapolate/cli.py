@@ -104,12 +104,7 @@ def _quiet_option(p):
     p.add_argument("--quiet", action="store_true", help="no progress line")
 
 
-def parser():
-    D = Settings()                     # the defaults, stated once
-    p = argparse.ArgumentParser(prog="python3 -m extrapolate",
-                                description="Long-time extrapolation of thermal DEM from one "
-                                            "recorded period (Haydar, Martin & Bonnefoy 2023).")
-    sub = p.add_subparsers(dest="command", required=True)
+def _run_parser(sub, D):
     r = sub.add_parser("run", help="pair, build the collision table, replay K periods",
                        description="Pair the particles at t1 with those at t0, build the "
                                    "collision table, and replay it period after period. "
@@ -182,6 +177,37 @@ def parser():
                         "the recorded periods: a few extrapolations of 30 periods)")
     _quiet_option(r)
 
+
+def _run(args):
+    factor = args.sample_factor
+    if args.sample_every is not None:
+        print("warning: --sample-every is deprecated, and will go: use --sample-factor",
+              file=sys.stderr)
+        if factor is not None and factor != args.sample_every:
+            raise ValueError(f"--sample-factor {factor} and --sample-every {args.sample_every} "
+                             "disagree (they are the same option)")
+        factor = args.sample_every
+    settings = Settings(periods=args.periods,
+                        sample_factor=Settings.sample_factor if factor is None else factor,
+                        max_duration=args.max_duration, scheme=args.scheme,
+                        save_every=args.save_every, chunk_rows=args.chunk_rows,
+                        cache_bytes=args.cache, chain=args.chain, seed=args.chain_seed, group=args.group,
+                        tables=args.tables,
+                        case=ThermalCase(args.conductivity, args.specific_heat, args.law,
+                                         args.initial))
+    attrs = run(args.recording, args.output, settings, progress=not args.quiet)
+    shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
+             if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured",
+                              "pairing_", "spread_decay", "period_map", "chain",
+                              "tables_in_memory", "wall_"))}
+    if args.interval and attrs.get("thermal_case", "{}") in ("{}", "") and attrs.get(
+            "wall_temperature") is None:
+        shown.update(_answer(args.recording, args.output, args.scheme))
+    print(json.dumps(shown, indent=1))
+    return 0
+
+
+def _compare_parser(sub, D):
     c = sub.add_parser("compare", help="extrapolation (and a twin DEM) against the full DEM",
                        description="At every period boundary in both files: hot and cold "
                                    "group means, Voronoi-cell errors (the paper's Eq. 9), "
@@ -203,6 +229,21 @@ def parser():
     _report_options(c)
     c.add_argument("--json", action="store_true", help="print the report as JSON")
 
+
+def _compare(args):
+    outputs.refuse_overwrite([args.recording, args.extrapolation, *args.twin], [args.report])
+    out = compare.report(args.recording, args.extrapolation, args.twin, args.cells,
+                         args.seed, args.cell_counts, args.timing_periods)
+    if args.report:
+        outputs.write_text(args.report, json.dumps(out, indent=1))
+    print(json.dumps(out, indent=1) if args.json else compare.summary(out))
+    if out["particles_per_cell"]["mean"] < MIN_PER_CELL:
+        print(f"warning: {out['particles_per_cell']['mean']:.1f} particles per cell on "
+              f"average: cell means are noise; use fewer --cells", file=sys.stderr)
+    return 0
+
+
+def _heating_parser(sub, D):
     ht = sub.add_parser("heating", help="a bed heated through its shell: DEM, twins and "
                                         "extrapolations",
                         description="For a recording of a drum with wall_conduction (with "
@@ -217,6 +258,19 @@ def parser():
     _twin_option(ht)
     _report_options(ht)
 
+
+def _heating(args):
+    outputs.refuse_overwrite([args.recording, *args.extrapolations, *args.twin],
+                             [args.report])
+    out = heating.report(args.recording, args.extrapolations, args.twin,
+                         args.timing_periods)
+    if args.report:
+        outputs.write_text(args.report, json.dumps(out, indent=1))
+    print(heating.summary(out))
+    return 0
+
+
+def _study_parser(sub, D):
     st = sub.add_parser("study", help="what accuracy costs: sweep pairing period, chain, n, "
                                       "maximum duration, scheme",
                         description="For each recording (with reference periods; recorded "
@@ -246,6 +300,20 @@ def parser():
     st.add_argument("--workers", type=_positive_int, default=1,
                     help="points measured in parallel (default 1: timings alone on a core)")
 
+
+def _study(args):
+    grid = dict(study.GRID if args.grid == "full" else study.SMALL_GRID)
+    for key, given in (("group", args.groups), ("chain", args.chains), ("tables", args.tables)):
+        if given:
+            grid[key] = tuple(given)
+    rows = study.study(args.recordings, grid, args.cells, args.seed, args.csv,
+                       args.workers, progress=lambda m: print(m, file=sys.stderr),
+                       twins=args.twin)
+    print(study.summary(rows, bool(args.twin)))
+    return 0
+
+
+def _sweep_parser(sub, D):
     sw = sub.add_parser("sweep", help="one recording, many thermal cases (no new DEM)",
                         description="Extrapolate one recording once per thermal case (every "
                                     "combination of the values given), each into OUTDIR/"
@@ -272,6 +340,19 @@ def parser():
                          "(needs python3-distributed; its workers need this package, the "
                          "recording and OUTDIR at the same paths)")
 
+
+def _sweep(args):
+    rows = sweep.sweep(args.recording, args.outdir,
+                       Settings(periods=args.periods, scheme=args.scheme),
+                       sweep.cases(args.conductivity, args.specific_heat, args.law,
+                                   args.initial),
+                       args.workers, progress=lambda m: print(m, file=sys.stderr),
+                       scheduler=args.scheduler)
+    print(f"wrote {len(rows)} extrapolations and sweep.csv in {args.outdir}")
+    return 0
+
+
+def _check_parser(sub, D):
     ck = sub.add_parser("check", help="whether the extrapolation of a recording can be trusted",
                         description="Whether the extrapolation's assumption holds on this "
                                     "drum, and the interval of its heating times "
@@ -293,6 +374,19 @@ def parser():
                          "deviation; default %(default)s)")
     ck.add_argument("--json", action="store_true", help="print the result as JSON")
 
+
+def _check(args):
+    out = trust.check(args.recording, args.scheme, horizon=args.horizon,
+                      tolerance=args.tolerance)
+    if args.json:
+        print(json.dumps({k: (dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v)
+                          for k, v in out.items()}, indent=1))
+    else:
+        print(out["verdict"])
+    return 0
+
+
+def _merge_parser(sub, D):
     mg = sub.add_parser("merge", help="merge the parts of a recording made on YADE's MPI",
                         description="Merge OUT.part-0.h5 (rank 0's head) and OUT.part-k.h5 "
                                     "(each worker's contacts and positions, "
@@ -304,6 +398,18 @@ def parser():
                     help="contact samples merged at a time (default: %(default)s)")
     mg.add_argument("--keep-parts", action="store_true", help="leave the parts on disk")
 
+
+def _merge(args):
+    if args.chunk < 1:
+        raise ValueError(f"--chunk must be >= 1 sample, got {args.chunk}")
+    folder = os.path.dirname(os.path.abspath(args.recording))
+    out = parts.merge(args.recording, args.chunk, not args.keep_parts, wait=lambda: print(
+        f"another merge runs in {folder}: waiting for it to end", flush=True))
+    print(f"wrote {out} (complete)")
+    return 0
+
+
+def _compact_parser(sub, D):
     cp = sub.add_parser("compact", help="rewrite a recording compact (about ten times smaller)",
                         description="Write OUTPUT: RECORDING with its overlaps coded along "
                                     "each pair (rounded to 1e-8 of the smallest radius), its "
@@ -315,6 +421,22 @@ def parser():
     cp.add_argument("-o", "--output", required=True, help="compact recording to write")
     cp.add_argument("--quiet", action="store_true", help="no progress line")
 
+
+def _compact(args):
+    bar = Progress(0, f"{args.recording}: contact samples rewritten",
+                   enabled=not args.quiet)
+
+    def shown(k, total):
+        bar.total = total
+        bar.update(k)
+    before, after = compact.compact(args.recording, args.output, progress=shown)
+    bar.close()
+    print(f"wrote {args.output}: {after / 1e6:.3g} MB, {before / after:.1f} times smaller "
+          f"than {args.recording} ({before / 1e6:.3g} MB)")
+    return 0
+
+
+def _vtk_parser(sub, D):
     v = sub.add_parser("vtk", help="ParaView files of every period boundary",
                        description="Write one .vtp per period boundary (positions in m, "
                                    "temperature in K, radius in m) and a .pvd time series.")
@@ -322,6 +444,36 @@ def parser():
     v.add_argument("outdir", help="folder to write")
     v.add_argument("--name", default=None, help="file name prefix (default: the file's stem)")
     _quiet_option(v)
+
+
+def _vtk(args):
+    name = args.name or os.path.splitext(os.path.basename(args.file))[0]
+    print(vtk.export(args.file, args.outdir, name, progress=not args.quiet))
+    return 0
+
+
+#: each command: (the function that adds its parser, the one that runs it)
+COMMANDS = {
+    "run": (_run_parser, _run),
+    "compare": (_compare_parser, _compare),
+    "heating": (_heating_parser, _heating),
+    "study": (_study_parser, _study),
+    "sweep": (_sweep_parser, _sweep),
+    "check": (_check_parser, _check),
+    "merge": (_merge_parser, _merge),
+    "compact": (_compact_parser, _compact),
+    "vtk": (_vtk_parser, _vtk),
+}
+
+
+def parser():
+    D = Settings()                     # the defaults, stated once
+    p = argparse.ArgumentParser(prog="python3 -m extrapolate",
+                                description="Long-time extrapolation of thermal DEM from one "
+                                            "recorded period (Haydar, Martin & Bonnefoy 2023).")
+    sub = p.add_subparsers(dest="command", required=True)
+    for add, _ in COMMANDS.values():
+        add(sub, D)
     return p
 
 
@@ -334,7 +486,7 @@ def main(argv=None):
     args = parser().parse_args(argv)
     try:
         with outputs.interruptible(), outputs.quiet_disk_full():
-            return _command(args)
+            return COMMANDS[args.command][1](args)
     except SettingError as e:                 # named by its option here
         print(f"error: {e.naming('--' + e.setting.replace('_', '-'))}", file=sys.stderr)
         return 2
@@ -348,121 +500,6 @@ def main(argv=None):
     except outputs.Interrupted as e:
         print(f"{e}: {args.command} stopped; earlier outputs are untouched", file=sys.stderr)
         return 128 + e.signum
-
-
-def _command(args):
-    if args.command == "compare":
-        outputs.refuse_overwrite([args.recording, args.extrapolation, *args.twin], [args.report])
-        out = compare.report(args.recording, args.extrapolation, args.twin, args.cells,
-                             args.seed, args.cell_counts, args.timing_periods)
-        if args.report:
-            outputs.write_text(args.report, json.dumps(out, indent=1))
-        print(json.dumps(out, indent=1) if args.json else compare.summary(out))
-        if out["particles_per_cell"]["mean"] < MIN_PER_CELL:
-            print(f"warning: {out['particles_per_cell']['mean']:.1f} particles per cell on "
-                  f"average: cell means are noise; use fewer --cells", file=sys.stderr)
-        return 0
-    if args.command == "heating":
-        outputs.refuse_overwrite([args.recording, *args.extrapolations, *args.twin],
-                                 [args.report])
-        out = heating.report(args.recording, args.extrapolations, args.twin,
-                             args.timing_periods)
-        if args.report:
-            outputs.write_text(args.report, json.dumps(out, indent=1))
-        print(heating.summary(out))
-        return 0
-    if args.command == "study":
-        grid = dict(study.GRID) if args.grid == "full" else dict(
-            study.GRID, sample_factor=(1, 5), max_duration=(1, 10, None))
-        if args.groups:
-            grid["group"] = tuple(args.groups)
-        if args.chains:
-            grid["chain"] = tuple(args.chains)
-        if args.tables:
-            grid["tables"] = tuple(args.tables)
-        rows = study.study(args.recordings, grid, args.cells, args.seed, args.csv,
-                           args.workers, progress=lambda m: print(m, file=sys.stderr),
-                           twins=args.twin)
-        cost = "seconds_per_rotation" if all(np.isfinite(r["seconds_per_rotation"])
-                                             for r in rows) else "seconds_per_period"
-        front = study.pareto([r[cost] for r in rows], [r["eps_rel_mean"] for r in rows])
-        print(f"Pareto points ({cost} against mean eps_rel):")
-        for r in sorted((r for r, k in zip(rows, front) if k), key=lambda r: r[cost]):
-            print(f"  {study.setting(r)}: {r[cost]:.3g} s, "
-                  f"eps_rel {r['eps_rel_mean']:.2%} (worst {r['eps_rel_worst']:.2%}), "
-                  f"recorded period {r['recorded_max_error_K']:.3g} K")
-        print("\n".join(study.recommend(rows, cost=cost)))
-        if args.twin:
-            print(study.recommend_within_spread(rows))
-        return 0
-    if args.command == "sweep":
-        rows = sweep.sweep(args.recording, args.outdir,
-                           Settings(periods=args.periods, scheme=args.scheme),
-                           sweep.cases(args.conductivity, args.specific_heat, args.law,
-                                       args.initial),
-                           args.workers, progress=lambda m: print(m, file=sys.stderr),
-                           scheduler=args.scheduler)
-        print(f"wrote {len(rows)} extrapolations and sweep.csv in {args.outdir}")
-        return 0
-    if args.command == "check":
-        out = trust.check(args.recording, args.scheme, horizon=args.horizon,
-                          tolerance=args.tolerance)
-        if args.json:
-            print(json.dumps({k: (dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v)
-                              for k, v in out.items()}, indent=1))
-        else:
-            print(out["verdict"])
-        return 0
-    if args.command == "merge":
-        if args.chunk < 1:
-            raise ValueError(f"--chunk must be >= 1 sample, got {args.chunk}")
-        folder = os.path.dirname(os.path.abspath(args.recording))
-        out = parts.merge(args.recording, args.chunk, not args.keep_parts, wait=lambda: print(
-            f"another merge runs in {folder}: waiting for it to end", flush=True))
-        print(f"wrote {out} (complete)")
-        return 0
-    if args.command == "compact":
-        bar = Progress(0, f"{args.recording}: contact samples rewritten",
-                       enabled=not args.quiet)
-
-        def shown(k, total):
-            bar.total = total
-            bar.update(k)
-        before, after = compact.compact(args.recording, args.output, progress=shown)
-        bar.close()
-        print(f"wrote {args.output}: {after / 1e6:.3g} MB, {before / after:.1f} times smaller "
-              f"than {args.recording} ({before / 1e6:.3g} MB)")
-        return 0
-    if args.command == "vtk":
-        name = args.name or os.path.splitext(os.path.basename(args.file))[0]
-        print(vtk.export(args.file, args.outdir, name, progress=not args.quiet))
-        return 0
-    factor = args.sample_factor
-    if args.sample_every is not None:
-        print("warning: --sample-every is deprecated, and will go: use --sample-factor",
-              file=sys.stderr)
-        if factor is not None and factor != args.sample_every:
-            raise ValueError(f"--sample-factor {factor} and --sample-every {args.sample_every} "
-                             "disagree (they are the same option)")
-        factor = args.sample_every
-    settings = Settings(periods=args.periods,
-                        sample_factor=Settings.sample_factor if factor is None else factor,
-                        max_duration=args.max_duration, scheme=args.scheme,
-                        save_every=args.save_every, chunk_rows=args.chunk_rows,
-                        cache_bytes=args.cache, chain=args.chain, seed=args.chain_seed, group=args.group,
-                        tables=args.tables,
-                        case=ThermalCase(args.conductivity, args.specific_heat, args.law,
-                                         args.initial))
-    attrs = run(args.recording, args.output, settings, progress=not args.quiet)
-    shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
-             if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured",
-                              "pairing_", "spread_decay", "period_map", "chain",
-                              "tables_in_memory", "wall_"))}
-    if args.interval and attrs.get("thermal_case", "{}") in ("{}", "") and attrs.get(
-            "wall_temperature") is None:
-        shown.update(_answer(args.recording, args.output, args.scheme))
-    print(json.dumps(shown, indent=1))
-    return 0
 
 
 def _answer(recording, extrapolation, scheme):

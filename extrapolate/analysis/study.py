@@ -54,6 +54,8 @@ from .compare import compare_series, recorded_period_error, twin_labels
 GRID = {"sample_factor": (1, 2, 5, 10, 20), "max_duration": (1, 5, 10, 20, 50, 100, None),
         "scheme": tuple(SCHEMES), "group": (1, 2, 4), "chain": ("none", "cycle", "random"),
         "tables": (2, 4, 8)}
+#: the small grid (`study --grid small`): the full one with fewer n and maxima
+SMALL_GRID = dict(GRID, sample_factor=(1, 5), max_duration=(1, 10, None))
 #: the paper's reference settings
 PAPER = {"sample_factor": 10, "max_duration": 10}
 #: times to these fractions of the start, of the gap and of std(T)
@@ -386,6 +388,25 @@ def pareto(cost, error):
         better = (cost <= cost[k]) & (error <= error[k]) & ((cost < cost[k]) | (error < error[k]))
         keep[k] = not better.any()
     return keep
+
+
+def summary(rows, twins=False):
+    """The study's rows in words: the Pareto points of cost (s a rotation,
+    or a period where a rotation is unknown) against the mean eps_rel, the
+    cheapest point for each error level and, with twins, the cheapest
+    inside the DEM's own spread."""
+    cost = "seconds_per_rotation" if all(np.isfinite(r["seconds_per_rotation"])
+                                         for r in rows) else "seconds_per_period"
+    front = pareto([r[cost] for r in rows], [r["eps_rel_mean"] for r in rows])
+    lines = [f"Pareto points ({cost} against mean eps_rel):"]
+    lines += [f"  {setting(r)}: {r[cost]:.3g} s, "
+              f"eps_rel {r['eps_rel_mean']:.2%} (worst {r['eps_rel_worst']:.2%}), "
+              f"recorded period {r['recorded_max_error_K']:.3g} K"
+              for r in sorted((r for r, k in zip(rows, front) if k), key=lambda r: r[cost])]
+    lines += recommend(rows, cost=cost)
+    if twins:
+        lines.append(recommend_within_spread(rows))
+    return "\n".join(lines)
 
 
 def recommend(rows, levels=(0.01, 0.03), error="eps_rel_mean", cost="seconds_per_rotation"):
