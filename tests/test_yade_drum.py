@@ -368,12 +368,15 @@ def test_a_state_at_t1_that_cannot_be_saved_does_not_cost_the_recording(tmp_path
 
 
 def test_interrupted_run_leaves_readable_file(tmp_path, wait_for):
-    """SIGTERM during the recording: OUT.partial.h5 keeps every whole
-    sample (complete = false), and the earlier OUT.h5 is as it was."""
+    """SIGTERM during the recording: the run stops at once, not when its
+    period ends (a period of 200,000 steps here, minutes; the wait below
+    is far shorter), OUT.partial.h5 keeps every whole sample (complete =
+    false), and the earlier OUT.h5 is as it was."""
     out, partial = tmp_path / "int.h5", tmp_path / "int.partial.h5"
     out.write_bytes(b"an earlier recording")
-    p = subprocess.Popen(["yade", "-n", "-x", DRUM, TINY, str(out), "time.tau=5",
-                          "time.settle=0.01", "drum.rotation_period=0.2"],
+    p = subprocess.Popen(["yade", "-n", "-x", DRUM, TINY, str(out), "time.tau=50",
+                          "time.sample_every=10", "time.settle=0.01",
+                          "drum.rotation_period=0.2"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     def samples_on_disk():
         try:
@@ -382,7 +385,11 @@ def test_interrupted_run_leaves_readable_file(tmp_path, wait_for):
             return False
     wait_for(samples_on_disk, p, "samples on disk", poll=1.0)
     p.send_signal(signal.SIGTERM)
-    _, err = p.communicate(timeout=600)
+    try:
+        _, err = p.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        raise AssertionError("SIGTERM was not acted on within 120 s") from None
     assert p.returncode != 0 and "complete = false" in err and f"{out} is as it was" in err
     assert out.read_bytes() == b"an earlier recording"
     rec = read_recording(partial)

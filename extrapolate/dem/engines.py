@@ -8,6 +8,8 @@ so that a library (not only the script) can act inside the step.
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from yade import O, FlowEngine, PyRunner, ThermalEngine, ThermalState
 
@@ -16,6 +18,7 @@ from ..progress import Progress
 from .bodies import positions, set_temperatures
 
 PROGRESS_SECONDS = 5.0   # wall-clock seconds between two progress lines
+POLL_SECONDS = 0.05      # wall-clock seconds between two looks at a running DEM
 
 #: what ThermalEngine can switch on (all but conduction off here), as recorded
 THERMAL_SWITCHES = ("conduction", "advection", "fluidConduction", "thermoMech",
@@ -159,6 +162,23 @@ def after_load():
         and e.label != "progress_runner")]
 
 
+def _run_interruptible(steps):
+    """O.run(steps) waited for here, in Python, where a signal's handler
+    runs (Ctrl-C, or the Recorder's SIGTERM): O.run(steps, True) waits in
+    YADE's C++, and a stop asked for then is seen only when the steps are
+    done (a whole period: hours at large sizes).  On a stop the DEM is
+    paused first; O.wait() raises what YADE's own thread met."""
+    O.run(steps)
+    try:
+        while O.running:
+            time.sleep(POLL_SECONDS)
+    except BaseException:
+        O.pause()
+        O.wait()
+        raise
+    O.wait()
+
+
 def run_steps(phase, steps, prefix="[dem]"):
     """Run `steps` DEM steps, printing a progress line every PROGRESS_SECONDS
     (a PyRunner labelled progress_runner, appended to O.engines if absent)."""
@@ -175,7 +195,7 @@ def run_steps(phase, steps, prefix="[dem]"):
     _Phase.start = O.iter
     try:
         if steps > 0:
-            O.run(steps, True)
+            _run_interruptible(steps)
     finally:
         _Phase.bar = None          # steps run by anything else are not this phase's
     if _PAUSED:
