@@ -8,7 +8,7 @@ so that a library (not only the script) can act inside the step.
 """
 from __future__ import annotations
 
-import time
+import threading
 
 import numpy as np
 from yade import O, FlowEngine, PyRunner, ThermalEngine, ThermalState
@@ -18,7 +18,7 @@ from ..progress import Progress
 from .bodies import positions, set_temperatures
 
 PROGRESS_SECONDS = 5.0   # wall-clock seconds between two progress lines
-POLL_SECONDS = 0.05      # wall-clock seconds between two looks at a running DEM
+POLL_SECONDS = 0.05      # wall-clock seconds between two looks for a signal
 
 #: what ThermalEngine can switch on (all but conduction off here), as recorded
 THERMAL_SWITCHES = ("conduction", "advection", "fluidConduction", "thermoMech",
@@ -163,20 +163,31 @@ def after_load():
 
 
 def _run_interruptible(steps):
-    """O.run(steps) waited for here, in Python, where a signal's handler
-    runs (Ctrl-C, or the Recorder's SIGTERM): O.run(steps, True) waits in
-    YADE's C++, and a stop asked for then is seen only when the steps are
-    done (a whole period: hours at large sizes).  On a stop the DEM is
-    paused first; O.wait() raises what YADE's own thread met."""
+    """O.run(steps), waited for so that a signal's handler runs (Ctrl-C, or
+    the Recorder's SIGTERM): O.run(steps, True) waits in YADE's C++ in this
+    thread, and a stop asked for then is seen only when the steps are done
+    (a whole period: hours at large sizes).  Here a helper thread waits in
+    YADE (O.wait(), which raises what YADE's own thread met, a runner's
+    error) and this one in Python; on a stop the DEM is paused first."""
     O.run(steps)
+    failed = []
+
+    def wait():
+        try:
+            O.wait()
+        except BaseException as e:          # noqa: B902 - handed to this thread
+            failed.append(e)
+    waiter = threading.Thread(target=wait, daemon=True)
+    waiter.start()
     try:
-        while O.running:
-            time.sleep(POLL_SECONDS)
+        while waiter.is_alive():
+            waiter.join(POLL_SECONDS)
     except BaseException:
         O.pause()
-        O.wait()
+        waiter.join()
         raise
-    O.wait()
+    if failed:
+        raise failed[0]
 
 
 def run_steps(phase, steps, prefix="[dem]"):
