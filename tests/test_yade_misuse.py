@@ -30,6 +30,7 @@ def misuse(case, out, *flags):
     ("heat_first", (), 3, "before the InteractionLoop"),
     ("stepper", (), 3, "GlobalStiffnessTimeStepper"),
     ("facet", (), 3, "is a Facet"),
+    ("short_period", (), 3, "longer than the period of 5 steps"),
     ("threads", ("-j2",), 3, "run without -j"),
     ("background", (), 3, "O.run() is running"),
     ("no_start_heat", (), 2, "call start_heat"),
@@ -39,7 +40,7 @@ def misuse(case, out, *flags):
 ])
 def test_mistakes_refused_before_the_dem_records(tmp_path, case, flags, status, words):
     """A heat engine before the InteractionLoop, a variable time step, a
-    facet among the spheres, a heat engine on two threads, the DEM running
+    facet among the spheres, a period shorter than the sample spacing, a heat engine on two threads, the DEM running
     in the background: refused when the Recorder is made.  No start_heat, a
     negative T0, save_t1 named as the recording, spheres whose ThermalState
     no heat engine set (Cp = 0) without conductivity and specific_heat:

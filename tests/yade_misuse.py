@@ -48,6 +48,8 @@ try:
     elif case == "stepper":
         O.engines = O.engines + [GlobalStiffnessTimeStepper(timestepSafetyCoefficient=0.8)]
         recorder()
+    elif case == "short_period":                 # the default sample_every, 10, is longer
+        Recorder(out, sids, 5, prefix="[misuse]")
     elif case == "facet":
         recorder(ids=[fids[-1]] + list(sids))
     elif case == "threads":                      # run with yade -j2

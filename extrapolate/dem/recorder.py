@@ -108,6 +108,10 @@ class Recorder:
                              ("position_every", position_every, 1)):
             if int(v) != v or v < low:
                 raise ValueError(f"{name} must be a whole number >= {low}, got {v!r}")
+        if sample_every > period_steps:
+            raise ValueError(f"sample_every = {sample_every} DEM steps is longer than the "
+                             f"period of {period_steps} steps: give sample_every <= "
+                             "period_steps (the default is 10)")
         if law not in LAWS:
             raise ValueError(f"unknown conductance law {law!r}; choose one of {', '.join(LAWS)}")
         if contacts not in CONTACTS:
