@@ -9,6 +9,7 @@ import tracemalloc
 import numpy as np
 
 from ..files.table_store import TableStore, TableWriter
+from ..method import chain as chains
 from ..method.collisions import stream_table
 from ..method.extrapolation import Settings, slot_seconds
 from ..method.replay import scheme
@@ -77,9 +78,8 @@ class Tables:
     def __init__(self, rec, parent, spans=None, key=None, names=None, chunk_rows=1 << 22,
                  traced_build=False):
         self.rec = rec
-        self.spans = (np.column_stack([np.arange(rec.recorded_periods),
-                                       np.arange(1, rec.recorded_periods + 1)])
-                      if spans is None else np.asarray(spans, np.int64))
+        self.spans = (chains.spans(rec.recorded_periods, 1, "cycle") if spans is None
+                      else np.asarray(spans, np.int64))
         if self.spans.ndim != 2 or self.spans.shape[1] != 2:
             raise ValueError(f"table spans of shape {self.spans.shape}: expected (L, 2), "
                              "the recorded periods [s, e) of each table")
