@@ -8,15 +8,12 @@ than n x the recording's sample interval.  Reads the recording only.
 """
 import argparse
 
-import matplotlib
+from style import save_figure  # first: matplotlib's file backend
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from extrapolate.files.outputs import save_figure  # noqa: E402
-from extrapolate.method.collisions import build_table, duration_cdf  # noqa: E402
-from extrapolate.files.recording import read_recording  # noqa: E402
+from extrapolate.method.collisions import build_table, duration_cdf
+from extrapolate.files.recording import read_recording
 
 
 def main():

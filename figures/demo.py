@@ -11,20 +11,14 @@ import argparse
 import json
 import os
 
-import matplotlib
 import matplotlib.ticker
+from style import COLD, DEM, EXT, HOT, TWIN, save_figure  # first: matplotlib's file backend
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from extrapolate.files.outputs import save_figure  # noqa: E402
-from extrapolate.analysis.compare import compare_series, load_recording  # noqa: E402
-from extrapolate.files.recording import read_recording, root_attributes  # noqa: E402
-from extrapolate.files.series import load_series  # noqa: E402
-
-DEM, EXT, TWIN = "#1f3b73", "#d95f02", "#7f7f7f"
-HOT, COLD = "#c0392b", "#2471a3"
+from extrapolate.analysis.compare import compare_series, load_recording
+from extrapolate.files.recording import read_recording, root_attributes
+from extrapolate.files.series import load_series
 
 
 def cross_section(out, rec, twin, ext, report, to):

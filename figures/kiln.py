@@ -11,15 +11,8 @@ import argparse
 import json
 import os
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from extrapolate.files.outputs import save_figure  # noqa: E402
-
-DEM, TWIN = "#1f3b73", "#9a9a9a"
-STYLES = [("#d95f02", "--"), ("#1b9e77", "-."), ("#7570b3", ":")]
+from style import CHAINS, DEM, TWIN, WALL, save_figure  # first: matplotlib's file backend
+import matplotlib.pyplot as plt
 
 
 def main():
@@ -33,7 +26,7 @@ def main():
         rep = json.load(f)
     Tw, T0 = rep["wall_temperature"], rep["start_temperature"]
     fig, (ax_m, ax_s) = plt.subplots(1, 2, figsize=(11, 4.2))
-    styles = iter(STYLES)
+    styles = iter(CHAINS.values())
     for label, d in rep["series"].items():
         if label.startswith("twin"):
             kw = dict(color=TWIN, lw=0.8, label="twins" if label == "twin1" else None)
@@ -48,7 +41,7 @@ def main():
         ax_m.axhline(T0 + frac * (Tw - T0), color="k", lw=0.5, ls=":")
         ax_m.text(ax_m.get_xlim()[0], T0 + frac * (Tw - T0), f" {int(100 * frac)} %",
                   va="bottom", fontsize=8)
-    ax_m.axhline(Tw, color="#b2182b", lw=0.8)
+    ax_m.axhline(Tw, color=WALL, lw=0.8)
     ax_m.set(xlabel="time (s)", ylabel="mean bed temperature (K)",
              title=f"bed from {T0:.0f} K, shell at {Tw:.0f} K")
     ax_s.set(xlabel="time (s)", ylabel="std of the bed's temperatures (K)", title="spread")

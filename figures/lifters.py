@@ -14,16 +14,13 @@ import json
 import math
 import os
 
-import matplotlib
+from style import save_figure  # first: matplotlib's file backend
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from extrapolate.dem.scene import lifter_plates  # noqa: E402
-from extrapolate.files.outputs import save_figure  # noqa: E402
-from extrapolate.files.recording import read_recording  # noqa: E402
-from extrapolate.files.series import load_series  # noqa: E402
+from extrapolate.dem.scene import lifter_plates
+from extrapolate.files.recording import read_recording
+from extrapolate.files.series import load_series
 
 
 def plates_at(scene, t, t0):

@@ -14,17 +14,12 @@ import argparse
 import json
 import os
 
-import matplotlib
+from style import DEM, EXT, TWIN, save_figure  # first: matplotlib's file backend
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from extrapolate.observables import segregation, size_labels  # noqa: E402
-from extrapolate.files.outputs import save_figure  # noqa: E402
-from extrapolate.files.recording import read_recording  # noqa: E402
-
-DEM, TWIN, EXT = "#1f3b73", "#9a9a9a", "#d95f02"
+from extrapolate.observables import segregation, size_labels
+from extrapolate.files.recording import read_recording
 
 
 def classes(report, to, name):

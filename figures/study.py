@@ -17,14 +17,12 @@ import argparse
 import csv
 import os
 
-import matplotlib
+from style import save_figure  # first: matplotlib's file backend
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from extrapolate.files.outputs import save_figure, write_text  # noqa: E402
-from extrapolate.analysis.study import FALLS, PAPER, pareto  # noqa: E402
+from extrapolate.files.outputs import write_text
+from extrapolate.analysis.study import FALLS, PAPER, pareto
 
 MARKERS = {"paper": "o", "exact": "s", "dem": "^"}
 CHAIN_MARKERS = {"none": "o", "random": "*", "cycle": "D"}

@@ -21,13 +21,9 @@ import argparse
 import json
 import os
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from extrapolate.files.outputs import save_figure  # noqa: E402
+from style import save_figure  # first: matplotlib's file backend
+import matplotlib.pyplot as plt
+import numpy as np
 
 
 def panel(ax, d):

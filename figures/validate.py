@@ -13,16 +13,9 @@ import argparse
 import json
 import os
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from extrapolate.files.outputs import save_figure  # noqa: E402
-
-DEM, TWIN = "#1f3b73", "#7f7f7f"
-STYLE = {"random": ("#d95f02", "--"), "cycle": ("#1b9e77", "-."), "none": ("#7570b3", ":")}
+from style import CHAINS, DEM, TWIN, save_figure  # first: matplotlib's file backend
+import matplotlib.pyplot as plt
+import numpy as np
 
 
 def main():
@@ -51,8 +44,8 @@ def main():
         inside = []
         for c, rep in reports.items():
             er = rep["envelope"]["boundaries"]
-            ax.plot(t, [r[name]["value"] for r in er], color=STYLE.get(c, ("k", "-"))[0],
-                    ls=STYLE.get(c, ("k", "-"))[1], lw=1.2, label=f"extrapolated, chain {c}")
+            ax.plot(t, [r[name]["value"] for r in er], color=CHAINS.get(c, ("k", "-"))[0],
+                    ls=CHAINS.get(c, ("k", "-"))[1], lw=1.2, label=f"extrapolated, chain {c}")
             inside.append(f"{c} {sum(r[name]['inside'] for r in er)}")
         ax.set_title(f"{what}\ninside the band (of {len(rows)}): {', '.join(inside)}",
                      fontsize=9)
@@ -69,7 +62,7 @@ def main():
     for c, rep in reports.items():
         kb = [b for b in rep["boundaries"] if b["k"] > 0 and "extrapolated" in b]
         ax.plot([b["time"] for b in kb], [100 * b["extrapolated"]["eps_rel"] for b in kb], lw=1.2,
-                color=STYLE.get(c, ("k", "-"))[0], ls=STYLE.get(c, ("k", "-"))[1],
+                color=CHAINS.get(c, ("k", "-"))[0], ls=CHAINS.get(c, ("k", "-"))[1],
                 label=f"chain {c}")
     ax.plot([], [], color=TWIN, lw=0.8, label="twins")
     ax.set_title(f"Eq. 9, {first['cells']} Voronoi cells", fontsize=9)

@@ -174,12 +174,6 @@ def write_csv(path, fields, rows):
         w.writerows(rows)
 
 
-def save_figure(fig, path, **options):
-    """matplotlib's fig.savefig(path, **options), whole or not at all."""
-    with replacing(path) as tmp:
-        fig.savefig(tmp, format=os.path.splitext(path)[1][1:] or None, **options)
-
-
 @contextlib.contextmanager
 def quiet_disk_full():
     """Within the block, the errors that h5py's objects meet when they are
