@@ -13,14 +13,12 @@ would help.  Prints the best of three passes in ns per row.
 """
 import argparse
 import os
-import sys
 import time
 
 import numpy as np
 from scipy.spatial import cKDTree
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from extrapolate.method.replay import _pairwise  # noqa: E402
+from extrapolate.method.replay import _pairwise
 
 
 def morton_order(x, bits=10):

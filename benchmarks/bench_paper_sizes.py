@@ -28,11 +28,10 @@ import time
 
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
-from extrapolate.files import synthetic  # noqa: E402
-from extrapolate.files.extrapolation_file import table_bytes  # noqa: E402
-from extrapolate.files.recording import root_attributes  # noqa: E402
-from peak_memory import peak_mib  # noqa: E402
+from extrapolate.files import synthetic
+from extrapolate.files.extrapolation_file import table_bytes
+from extrapolate.files.recording import root_attributes
+from peak_memory import peak_mib
 
 PAPER = {80000: {"pairing": 551, "table": 7619, "one_period": 6},
          400000: {"pairing": 3060, "one_period": 24}}

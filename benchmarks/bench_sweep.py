@@ -16,17 +16,15 @@ costs on one machine.
 """
 import argparse
 import os
-import sys
 import tempfile
 import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from extrapolate.analysis import sweep, timing  # noqa: E402
-from extrapolate.method.extrapolation import Settings  # noqa: E402
-from extrapolate.files.recording import root_attributes  # noqa: E402
+from extrapolate.analysis import sweep, timing
+from extrapolate.method.extrapolation import Settings
+from extrapolate.files.recording import root_attributes
 
 CONDUCTIVITIES = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 20.0)
 

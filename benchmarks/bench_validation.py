@@ -22,13 +22,11 @@ unchecked), against the build.
 import argparse
 import os
 import statistics
-import sys
 import time
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from extrapolate.files import recording  # noqa: E402
-from extrapolate.method.collisions import max_slots_for, sample_offsets, stream_table  # noqa: E402
-from extrapolate.files.recording import read_recording  # noqa: E402
+from extrapolate.files import recording
+from extrapolate.method.collisions import max_slots_for, sample_offsets, stream_table
+from extrapolate.files.recording import read_recording
 
 WINDOW = 1 << 22       # rows per read, as the table's build reads them
 

@@ -17,20 +17,18 @@ conductance depends on the overlap itself).
 """
 import argparse
 import os
-import sys
 import tempfile
 import time
 
 import h5py
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from extrapolate.analysis import trust  # noqa: E402
-from extrapolate.files.compact import compact  # noqa: E402
-from extrapolate.files.recording import read_recording  # noqa: E402
-from extrapolate.method.extrapolation import Settings  # noqa: E402
-from extrapolate.pipeline.run import run  # noqa: E402
-from extrapolate.method.thermal_case import ThermalCase  # noqa: E402
+from extrapolate.analysis import trust
+from extrapolate.files.compact import compact
+from extrapolate.files.recording import read_recording
+from extrapolate.method.extrapolation import Settings
+from extrapolate.pipeline.run import run
+from extrapolate.method.thermal_case import ThermalCase
 
 
 def measure(path, periods, folder):

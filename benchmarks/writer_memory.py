@@ -32,7 +32,6 @@ import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 PERIOD_STEPS, N_DEMO = 50000, 10          # the demo drum's period and sample factor
 FLUSH_SECONDS = 2.0      # extrapolate.dem.recorder's (which imports YADE)

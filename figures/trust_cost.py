@@ -1,5 +1,5 @@
 """What accuracy costs in DEM seconds, per drum, from the JSON that
-benchmarks/trust_recorded.py writes (--json):
+evidence/trust_recorded.py writes (--json):
 
     /usr/bin/python3 figures/trust_cost.py out/trust_recorded.json [--to figures] [--name trust_cost]
 
@@ -78,7 +78,7 @@ def heating_panel(ax, d):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    p.add_argument("data", help="the JSON of benchmarks/trust_recorded.py --json")
+    p.add_argument("data", help="the JSON of evidence/trust_recorded.py --json")
     p.add_argument("--to", default="figures", help="folder of the figure (default figures)")
     p.add_argument("--name", default="trust_cost", help="file name stem (default trust_cost)")
     a = p.parse_args()

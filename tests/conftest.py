@@ -1,10 +1,14 @@
 """Helpers the test files share."""
+import hashlib
 import os
 import subprocess
+import sys
 import time
 
 import pytest
 
+#: the project's folder
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 #: seconds after which a wait is taken for a hang rather than a slow machine
 HANG = 1800.0
 
@@ -42,3 +46,26 @@ def small_disk_at(tmp_path, size):
                                             "tmpfs", str(disk)]).returncode:
         pytest.skip("needs root to mount a small disk")
     return disk
+
+
+def digest(path):
+    """The sha256 of a file's bytes (hex): equal digests, an untouched file."""
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
+
+
+def tree(folder):
+    """{relative path: sha256} of every file under folder."""
+    out = {}
+    for d, _, files in os.walk(folder):
+        for name in files:
+            p = os.path.join(d, name)
+            out[os.path.relpath(p, folder)] = digest(p)
+    return out
+
+
+def cli(*args, timeout=300):
+    """`python3 -m extrapolate ARGS` in its own process, from the project's
+    folder; the CompletedProcess (text output)."""
+    return subprocess.run([sys.executable, "-m", "extrapolate", *map(str, args)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=timeout)

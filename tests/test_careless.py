@@ -5,7 +5,6 @@ byte for byte unless the new run succeeds whole; answers that would look
 right and are not are refused; a bad value or a full disk is one line and
 exit status 2, never a traceback.
 """
-import hashlib
 import json
 import os
 import re
@@ -25,24 +24,8 @@ from extrapolate.dem import scene
 from extrapolate.cli import main
 from extrapolate.method.extrapolation import Settings
 from extrapolate.files.recording import RecordingError, read_recording
-from conftest import small_disk_at
-
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from conftest import ROOT, cli, small_disk_at, tree
 N = 120
-
-
-def digest(path):
-    return hashlib.sha256(open(path, "rb").read()).hexdigest()
-
-
-def tree(folder):
-    """{relative path: sha256} of every file under folder."""
-    out = {}
-    for d, _, files in os.walk(folder):
-        for name in files:
-            p = os.path.join(d, name)
-            out[os.path.relpath(p, folder)] = digest(p)
-    return out
 
 
 @pytest.fixture(scope="module")
@@ -59,11 +42,6 @@ def files(pristine, tmp_path):
     for p in pristine.iterdir():
         shutil.copy(p, tmp_path / p.name)
     return tmp_path
-
-
-def cli(*args):
-    return subprocess.run([sys.executable, "-m", "extrapolate", *map(str, args)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=300)
 
 
 # ------------------------------------------------------------------ sweeps

@@ -9,7 +9,7 @@ import pytest
 from extrapolate.method import conductance as laws
 from extrapolate.dem import scene
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from conftest import ROOT
 
 
 def test_lens_is_where_the_spheres_meet():

@@ -4,7 +4,6 @@ Each case asserts the exit status (or the exception), that the message
 names the culprit, and that every input and earlier output is
 byte-identical afterwards.
 """
-import hashlib
 import os
 import signal
 import subprocess
@@ -20,12 +19,9 @@ from extrapolate.dem import scene
 from extrapolate.cli import main
 from extrapolate.files.recording import RecordingError, read_recording
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from conftest import ROOT, digest
+
 CHUNK = 64          # rows per validation chunk here: the faults sit past the first ones
-
-
-def digest(path):
-    return hashlib.sha256(open(path, "rb").read()).hexdigest()
 
 
 def leftovers(folder):

@@ -7,7 +7,7 @@ import pytest
 
 from extrapolate.dem import scene
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from conftest import ROOT
 TINY = os.path.join(ROOT, "scenes", "tiny.toml")
 
 

@@ -1,7 +1,6 @@
 """Careless use of the YADE library and of drum.py's saved states: every
 mistake that can be seen before the DEM runs is refused then, in one line
 naming the remedy, and nothing a user keeps is replaced."""
-import hashlib
 import os
 import shutil
 import subprocess
@@ -10,15 +9,12 @@ import h5py
 import pytest
 
 from extrapolate.files.recording import read_recording
+from conftest import digest
 from yade_run import DRUM, ROOT, TINY, needs_yade, yade
 
 pytestmark = [needs_yade, pytest.mark.yade]
 
 MISUSE = os.path.join(ROOT, "tests", "yade_misuse.py")
-
-
-def digest(path):
-    return hashlib.sha256(open(path, "rb").read()).hexdigest()
 
 
 def misuse(case, out, *flags):

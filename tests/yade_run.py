@@ -5,7 +5,8 @@ import subprocess
 
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from conftest import ROOT
+
 DRUM = os.path.join(ROOT, "yade_scripts", "drum.py")
 TWO_SPHERES = os.path.join(ROOT, "yade_scripts", "two_spheres.py")
 TINY = os.path.join(ROOT, "scenes", "tiny.toml")

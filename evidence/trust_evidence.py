@@ -1,6 +1,6 @@
 """The evidence of docs/trust.md, from one folder of DEM runs and extrapolations.
 
-    /usr/bin/python3 benchmarks/trust_evidence.py out/agitated \\
+    /usr/bin/python3 evidence/trust_evidence.py out/agitated \\
         --extrapolations 'random=seeds/random-*.h5' 'cycle=extrapolation-cycle.h5'
 
 The folder holds recording.h5 (the DEM, with reference periods) and
@@ -14,14 +14,12 @@ and `extrapolate check` on the DEM and on each twin.
 import argparse
 import glob
 import os
-import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from extrapolate.analysis import trust  # noqa: E402
-from extrapolate.files.series import load_series  # noqa: E402
-from extrapolate.observables import fall_times, hot_labels  # noqa: E402
+from extrapolate.analysis import trust
+from extrapolate.files.series import load_series
+from extrapolate.observables import fall_times, hot_labels
 
 FRACTIONS = (0.5, 0.25, 0.1)
 NAMES = [f"gap{int(100 * f)}" for f in FRACTIONS] + [f"std{int(100 * f)}" for f in FRACTIONS]

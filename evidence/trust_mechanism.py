@@ -1,7 +1,7 @@
 """What the agitated drum's bias is not (docs/trust.md, section 2), from a
 recording with R >= 2 recorded periods and its extrapolations.
 
-    /usr/bin/python3 benchmarks/trust_mechanism.py out/agitated/recording.h5 \\
+    /usr/bin/python3 evidence/trust_mechanism.py out/agitated/recording.h5 \\
         out/agitated/ext-cycle.h5 out/agitated/twin1.h5
 
 Printed: (1) the share of a large-scale passive scalar's variance lost per
@@ -17,12 +17,11 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from extrapolate.method import chain as chains, motion  # noqa: E402
-from extrapolate.analysis import trust  # noqa: E402
-from extrapolate.files.series import load_series  # noqa: E402
-from extrapolate.files.recording import read_recording  # noqa: E402
-from extrapolate.files.table_store import scratch  # noqa: E402
+from extrapolate.method import chain as chains, motion
+from extrapolate.analysis import trust
+from extrapolate.files.series import load_series
+from extrapolate.files.recording import read_recording
+from extrapolate.files.table_store import scratch
 
 
 def large_scale_kept(s, x):

@@ -1,7 +1,7 @@
 """What the default extrapolation's error is made of (docs/trust.md, section 3),
 from folders of DEM runs (recording.h5 with reference periods, twin*.h5).
 
-    /usr/bin/python3 benchmarks/trust_sampling.py out/agitated out/damped ...
+    /usr/bin/python3 evidence/trust_sampling.py out/agitated out/damped ...
 
 Printed per folder:
 (1) the contact contrast of the DEM's field at each inner recorded boundary
@@ -25,16 +25,15 @@ import warnings
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from extrapolate.analysis import trust  # noqa: E402
-from extrapolate.observables import fall_times  # noqa: E402
-from extrapolate.files.recording import read_recording  # noqa: E402
-from extrapolate.files.series import load_series  # noqa: E402
-from extrapolate.files.table_store import scratch  # noqa: E402
-from extrapolate.method import chain as chains  # noqa: E402
-from extrapolate.method.extrapolation import periods  # noqa: E402
-from extrapolate.pipeline.tables import Tables  # noqa: E402
-from extrapolate.method.pairing import groups_of, pair  # noqa: E402
+from extrapolate.analysis import trust
+from extrapolate.observables import fall_times
+from extrapolate.files.recording import read_recording
+from extrapolate.files.series import load_series
+from extrapolate.files.table_store import scratch
+from extrapolate.method import chain as chains
+from extrapolate.method.extrapolation import periods
+from extrapolate.pipeline.tables import Tables
+from extrapolate.method.pairing import groups_of, pair
 
 SKIP = 8          # periods left out of the late decay's fit
 

@@ -4,7 +4,7 @@
 4 and 2, of the first half of the recorded periods (started at their own
 end), none, random chains.
 
-    /usr/bin/python3 benchmarks/trust_windows.py out/agitated/recording.h5
+    /usr/bin/python3 evidence/trust_windows.py out/agitated/recording.h5
 """
 import dataclasses
 import os
@@ -13,13 +13,12 @@ import warnings
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from extrapolate.method import chain as chains  # noqa: E402
-from extrapolate.method.extrapolation import periods, slot_seconds  # noqa: E402
-from extrapolate.pipeline.tables import Tables  # noqa: E402
-from extrapolate.files.recording import read_recording  # noqa: E402
-from extrapolate.method.replay import scheme  # noqa: E402
-from extrapolate.files.table_store import scratch  # noqa: E402
+from extrapolate.method import chain as chains
+from extrapolate.method.extrapolation import periods, slot_seconds
+from extrapolate.pipeline.tables import Tables
+from extrapolate.files.recording import read_recording
+from extrapolate.method.replay import scheme
+from extrapolate.files.table_store import scratch
 
 
 def first(rec, h):

@@ -3,7 +3,7 @@ periods and against what windows of the recording actually do
 (docs/trust.md, section 12), from folders of DEM runs (recording.h5 with
 recorded periods, reference periods, twin*.h5).
 
-    /usr/bin/python3 benchmarks/trust_recorded.py out/tiny16 out/agit16 ... [--windows 4 8]
+    /usr/bin/python3 evidence/trust_recorded.py out/tiny16 out/agit16 ... [--windows 4 8]
 
 Printed per folder:
 (1) the cross-validation (extrapolate check from the recorded periods
@@ -21,19 +21,16 @@ Printed per folder:
 import argparse
 import glob
 import os
-import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from extrapolate.analysis import timing, trust  # noqa: E402
-from extrapolate.files.outputs import write_text  # noqa: E402
-from extrapolate.observables import fall_times  # noqa: E402
-from extrapolate.files.recording import read_recording  # noqa: E402
-from extrapolate.files.series import load_series  # noqa: E402
-from extrapolate.files.table_store import scratch  # noqa: E402
-from trust_sampling import Replays, late_decay, weighted_std  # noqa: E402
+from extrapolate.analysis import timing, trust
+from extrapolate.files.outputs import write_text
+from extrapolate.observables import fall_times
+from extrapolate.files.recording import read_recording
+from extrapolate.files.series import load_series
+from extrapolate.files.table_store import scratch
+from trust_sampling import Replays, late_decay, weighted_std
 
 FRACTIONS = (0.5, 0.25)
 

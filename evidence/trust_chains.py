@@ -1,7 +1,7 @@
 """The chains of one recording against its DEM ensemble, over many drums
 (docs/trust.md, section 3), extrapolated in memory.
 
-    /usr/bin/python3 benchmarks/trust_chains.py out/agitated out/damped ... [--seeds 6]
+    /usr/bin/python3 evidence/trust_chains.py out/agitated out/damped ... [--seeds 6]
 
 Each folder holds recording.h5 (the DEM, with reference periods) and
 twin*.h5.  For each chain (the cycle of all recorded periods, the default;
@@ -25,19 +25,17 @@ measured.
 import argparse
 import glob
 import os
-import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from extrapolate.observables import fall_times, hot_labels  # noqa: E402
-from extrapolate.cli import _positive_int, _seed  # noqa: E402
-from extrapolate.files.recording import read_recording  # noqa: E402
-from extrapolate.files.series import load_series  # noqa: E402
-from extrapolate.files.table_store import scratch  # noqa: E402
-from extrapolate.method import chain as chains  # noqa: E402
-from extrapolate.method.pairing import pair  # noqa: E402
-from trust_sampling import Replays, late_decay  # noqa: E402
+from extrapolate.observables import fall_times, hot_labels
+from extrapolate.cli import _positive_int, _seed
+from extrapolate.files.recording import read_recording
+from extrapolate.files.series import load_series
+from extrapolate.files.table_store import scratch
+from extrapolate.method import chain as chains
+from extrapolate.method.pairing import pair
+from trust_sampling import Replays, late_decay
 
 FRACTIONS = (0.5, 0.25, 0.1)
 MODES = ("cycle", "random", "blocks", "none")

@@ -1,6 +1,6 @@
 """Where a size mixture's class gap drains (docs/trust.md, section 9).
 
-    /usr/bin/python3 benchmarks/mixture_gap.py out/mixture [--fields 12]
+    /usr/bin/python3 evidence/mixture_gap.py out/mixture [--fields 12]
 
 The folder holds recording.h5 of a two-size scene (with reference periods)
 and extrapolations ext-*.h5.  The class gap is the small class's mean
@@ -22,13 +22,12 @@ import warnings
 import numpy as np
 from scipy.spatial import cKDTree
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from extrapolate.observables import size_labels  # noqa: E402
-from extrapolate.analysis.trust import PeriodTables  # noqa: E402
-from extrapolate.files.recording import read_recording  # noqa: E402
-from extrapolate.files.series import load_series  # noqa: E402
-from extrapolate.files.table_store import scratch  # noqa: E402
-from extrapolate.method.pairing import groups_of, pair  # noqa: E402
+from extrapolate.observables import size_labels
+from extrapolate.analysis.trust import PeriodTables
+from extrapolate.files.recording import read_recording
+from extrapolate.files.series import load_series
+from extrapolate.files.table_store import scratch
+from extrapolate.method.pairing import groups_of, pair
 
 
 def cross_difference(x, T, r, small):
