@@ -2,10 +2,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import os
 import sys
+import warnings
 
 import numpy as np
 
@@ -477,6 +479,22 @@ def parser():
     return p
 
 
+@contextlib.contextmanager
+def _one_line_warnings():
+    """Within the block, the library's warnings (``warnings.warn``) are
+    printed as one line, ``warning: MESSAGE``, on stderr (not Python's
+    file:line and source)."""
+    shown = warnings.showwarning
+
+    def one_line(message, category, filename, lineno, file=None, line=None):
+        print(f"warning: {message}", file=sys.stderr if file is None else file)
+    warnings.showwarning = one_line
+    try:
+        yield
+    finally:
+        warnings.showwarning = shown
+
+
 def main(argv=None):
     """Run one subcommand; returns the exit status: 0, 2 on bad input
     (one line on stderr, no traceback), 130 on Ctrl-C, 128 + the signal on
@@ -485,7 +503,7 @@ def main(argv=None):
     as they were."""
     args = parser().parse_args(argv)
     try:
-        with outputs.interruptible(), outputs.quiet_disk_full():
+        with outputs.interruptible(), outputs.quiet_disk_full(), _one_line_warnings():
             return COMMANDS[args.command][1](args)
     except SettingError as e:                 # named by its option here
         print(f"error: {e.naming('--' + e.setting.replace('_', '-'))}", file=sys.stderr)

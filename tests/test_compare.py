@@ -188,6 +188,26 @@ def test_cli_report_and_errors(ref, tmp_path, capsys):
     assert "neither /periods" in capsys.readouterr().err
 
 
+def test_a_missing_timing_is_one_warning_line(ref, tmp_path, capsys):
+    # the data contract makes the timings optional: compare answers, and
+    # says in one line (not Python's file:line and source) what it left out
+    path, (x, T, hot, C) = ref
+    _other(tmp_path / "e.h5", x, T + 0.1)
+    with h5py.File(tmp_path / "e.h5", "r+") as f:
+        for k in [k for k in f.attrs if k.startswith("seconds")]:
+            del f.attrs[k]
+    assert main(["compare", str(path), str(tmp_path / "e.h5"), "--cells", "20",
+                 "--report", str(tmp_path / "r.json")]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("warning: no timing table: ")
+    assert "seconds_pairing" in err[0]
+    assert json.loads((tmp_path / "r.json").read_text())["timing"] is None
+    # the library warns (a caller may filter it), it does not print
+    with pytest.warns(UserWarning, match="no timing table"):
+        assert compare.report(path, tmp_path / "e.h5", cells=20)["timing"] is None
+    assert capsys.readouterr().err == ""
+
+
 def test_vtk_files_hold_the_boundaries(ref, tmp_path):
     path, (x, T, hot, C) = ref
     pvd = vtk.export(path, tmp_path / "vtk", "dem")

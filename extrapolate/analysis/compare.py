@@ -12,7 +12,7 @@ should agree drift apart in the same measures.  Units: K, J, s, m.
 """
 from __future__ import annotations
 
-import sys
+import warnings
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -94,13 +94,14 @@ def default_cells(n):
     return max(1, min(CELLS, n // PER_CELL))
 
 
-def compare(recording, others, cells=None, seed=0, cell_counts=()):
+def compare(recording, others, cells=None, seed=0, cell_counts=(), rec=None):
     """:func:`compare_series` from files: the recording (with reference
     periods) and {label: path} of extrapolations (complete, made from that
     recording) or twin recordings.  cell_counts: also the mean eps_rel of
     every series over the boundaries after t1 for each of these Voronoi cell
-    counts (``eps_rel_by_cells``).  cells: None for :func:`default_cells`."""
-    rec = load_recording(recording)
+    counts (``eps_rel_by_cells``).  cells: None for :func:`default_cells`.
+    rec: the recording already read (:func:`load_recording`), or None."""
+    rec = load_recording(recording) if rec is None else rec
     cells = default_cells(rec.n) if cells is None else cells
     ref = load_series(recording)
     series = {label: load_series(p, made_from=None if label.startswith("twin") else rec,
@@ -246,10 +247,11 @@ def load_recording(path):
     return rec
 
 
-def recorded_period(recording, extrapolation, cells=200, seed=0):
+def recorded_period(recording, extrapolation, cells=200, seed=0, rec=None):
     """:func:`recorded_period_error` from files, or None if the
-    extrapolation lacks the replayed recorded period."""
-    rec = load_recording(recording)
+    extrapolation lacks the replayed recorded period (rec: the recording
+    already read, or None)."""
+    rec = load_recording(recording) if rec is None else rec
     T = read_extrapolation(extrapolation, made_from=rec).recorded_period
     return None if T is None else recorded_period_error(rec, T, cells, seed)
 
@@ -359,28 +361,31 @@ def report(recording, extrapolation, twins=(), cells=None, seed=0, cell_counts=(
     """The report of ``extrapolate compare``: :func:`compare` of the
     extrapolation and the twins (paths), the envelope of the twins, the
     recorded period's own error and the timing table for `timing_periods`
-    periods (None, with a warning on stderr, where the files lack timings)."""
+    periods (None, with a warning, where the files lack timings).  The
+    recording is read once for all of them (and once more with its rows
+    where the interval is measured)."""
     others = {"extrapolated": extrapolation, **dict(zip(twin_labels(len(twins)), twins))}
-    out = compare(recording, others, cells=cells, seed=seed, cell_counts=cell_counts)
+    rec = load_recording(recording)
+    out = compare(recording, others, cells=cells, seed=seed, cell_counts=cell_counts, rec=rec)
     out["envelope"] = envelope(out)
     out["recorded_period"] = recorded_period(recording, extrapolation, cells=out["cells"],
-                                             seed=seed)
+                                             seed=seed, rec=rec)
     try:
         out["timing"] = timing.table(recording, extrapolation, timing_periods)
     except timing.NoTiming as e:
         out["timing"] = None
-        print(f"warning: no timing table: {e}", file=sys.stderr)
-    out["interval"] = _interval(recording, extrapolation, out)
+        warnings.warn(f"no timing table: {e}", stacklevel=2)
+    out["interval"] = _interval(recording, extrapolation, out, rec)
     return out
 
 
-def _interval(recording, extrapolation, out):
+def _interval(recording, extrapolation, out, rec):
     """The interval of the extrapolation's heating times (trust.answer's
     sampling error; None where it is not measured, with why), and, against
     the DEM and twins, whether their mean is inside +-2 sigma widened by
     the standard error of their mean (added to the envelope's fall times)."""
     from .trust import answer
-    a = answer(recording, extrapolation)
+    a = answer(recording, extrapolation, rec=rec)
     start = out["boundaries"][0]["time"]      # t1: the interval is on the time after it
     if a["sampling"] and out.get("envelope"):
         for key, v in out["envelope"]["fall_times"].items():

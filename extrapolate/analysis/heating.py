@@ -10,7 +10,8 @@ periods or the extrapolated periods).  Units: s, K.
 """
 from __future__ import annotations
 
-import sys
+import functools
+import warnings
 
 import numpy as np
 
@@ -92,29 +93,32 @@ def report(recording, extrapolations, twins=(), periods=100):
         # the mean's largest distance from the DEM's over the common boundaries
         d["max_mean_error_K"] = float(np.max(np.abs(np.subtract(d["mean"][:n], ref["mean"][:n]))))
     later = (lambda v: np.inf if np.isnan(v) else v)    # not reached: after the series' end
+    from .trust import interval
+    the_interval = functools.cache(lambda: interval(recording))   # the recording's: one for all
     for label, path in zip(ext_labels, extrapolations):
         e = out["series"][label]
         got = {f: [later(out["series"][k]["reach"][f]) for k in dem_labels] for f in FRACTIONS}
         e["inside"] = {f: bool(inside(later(e["reach"][f]), got[f])) for f in FRACTIONS}
-        e["interval"] = _interval(recording, path, rec, e["reach"], got)
+        e["interval"] = _interval(the_interval, path, rec, e["reach"], got)
         try:
             e["cost"] = timing.table(recording, path, periods)
         except timing.NoTiming as err:           # optional in the data contract
             e["cost"] = None
-            print(f"warning: no cost table for {label}: {err}", file=sys.stderr)
+            warnings.warn(f"no cost table for {label}: {err}", stacklevel=2)
     return out
 
 
-def _interval(recording, extrapolation, rec, reach, dem):
+def _interval(recording_interval, extrapolation, rec, reach, dem):
     """{"sampling": relative (None: not measured, see "why"), "half": {f:
     s, one widened standard error of the reach time after t1}, "mean_inside":
     {f: whether the DEM and twins' mean reach time is inside +-2 sigma
     widened by its standard error}}.  reach: the extrapolation's reach
-    times (s from t0); dem: {f: the DEM's and twins' (inf: not reached)}."""
-    from .trust import interval, interval_applies
+    times (s from t0); dem: {f: the DEM's and twins' (inf: not reached)};
+    recording_interval(): trust.interval of the recording."""
+    from .trust import interval_applies
     attrs = root_attributes(extrapolation)
     tables = len(read_spans(extrapolation))
-    iv = interval(recording) if interval_applies(attrs, rec.recorded_periods, tables) else None
+    iv = recording_interval() if interval_applies(attrs, rec.recorded_periods, tables) else None
     # the mean covers the fraction f of the way when its distance to the wall falls to 1 - f
     sigma = {f: (iv or {}).get(f"wall {1 - f:.0%}", (None, None))[1] for f in FRACTIONS}
     if all(v is None for v in sigma.values()):

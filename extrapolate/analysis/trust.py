@@ -446,14 +446,15 @@ def interval_applies(attrs, rec_periods, tables):
             and str(attrs.get("thermal_case", "{}")) in ("{}", "") and tables == rec_periods)
 
 
-def answer(recording, extrapolation, scheme_name="exact"):
+def answer(recording, extrapolation, scheme_name="exact", rec=None):
     """The heating times of an extrapolation (a path, of `recording`) with
     their interval: {"sampling": {"NAME F%": relative, one standard
     deviation} (empty: no interval, see "why"), "times": {"gap 50%":
     [s after t1, +- s], "std 50%": ..., ...} (NaN: not reached in the
     extrapolated periods), "why": text or None}.  The interval is the
-    jackknife's (:func:`interval`) for the default chain only."""
-    rec = read_recording(recording, rows=False)
+    jackknife's (:func:`interval`) for the default chain only.  rec: the
+    recording already read (rows or not), or None."""
+    rec = read_recording(recording, rows=False) if rec is None else rec
     e = read_extrapolation(extrapolation, made_from=rec, own_case=False, temperatures=True)
     tables = len(read_spans(extrapolation))
     why = None
