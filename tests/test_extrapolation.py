@@ -263,3 +263,23 @@ def test_tables_one_a_period_rebuild_the_recorded_period(tmp_path):
         T_whole = sch.replay(rec.T0, whole.stores(sch)[0])
     assert sum(each.rows) >= whole.rows[0] > 0
     np.testing.assert_allclose(T, T_whole, rtol=0, atol=1e-12 * np.abs(rec.T0).max())
+
+
+@pytest.mark.parametrize("field, value, said", [
+    ("sample_factor", 0, "sample_factor must be >= 1, got 0"),
+    ("group", 0, "group must be >= 1, got 0"),
+    ("periods", -1, "periods must be >= 0, got -1"),
+    ("cache_bytes", -5, "cache_bytes must be >= 0 bytes"),
+    ("max_duration", 0, "max_duration must be > 0 DEM steps"),
+    ("max_duration", float("nan"), "max_duration must be > 0 DEM steps"),
+    ("scheme", "euler", "scheme: unknown scheme 'euler'"),
+    ("chain", "spiral", "chain: unknown chain 'spiral'"),
+])
+def test_settings_are_refused_by_their_own_name(field, value, said):
+    # one error for every setting out of range, naming the field as Settings
+    # does (the CLI names its option: SettingError.naming)
+    from extrapolate.errors import SettingError
+    with pytest.raises(SettingError, match=re.escape(said)) as e:
+        Settings(**{field: value}).check()
+    assert e.value.setting == field
+    assert e.value.naming("--x").startswith("--x")

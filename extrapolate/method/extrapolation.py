@@ -33,19 +33,28 @@ class Settings:
     case: thermal_case.ThermalCase = dataclasses.field(default_factory=thermal_case.ThermalCase)
 
     def check(self):
+        """Refuse settings out of their range: SettingError naming the field
+        (the CLI names its option instead)."""
         for name in ("sample_factor", "save_every", "chunk_rows", "group"):
             if getattr(self, name) < 1:
-                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+                raise SettingError(name, f"{{setting}} must be >= 1, got {getattr(self, name)}")
         if self.periods < 0:
-            raise ValueError(f"periods must be >= 0, got {self.periods}")
+            raise SettingError("periods", f"{{setting}} must be >= 0, got {self.periods}")
         if self.cache_bytes is not None and self.cache_bytes < 0:
-            raise ValueError(f"cache_bytes must be >= 0 or None, got {self.cache_bytes}")
-        max_slots_for(self.max_duration, 1)       # refuses a maximum <= 0
-        scheme_class(self.scheme)                 # refuses an unknown scheme
-        chains.mode_for(self.chain, 1)            # refuses an unknown chain
+            raise SettingError("cache_bytes", "{setting} must be >= 0 bytes or None, got "
+                               f"{self.cache_bytes}")
+        if self.max_duration is not None and not self.max_duration > 0:
+            raise SettingError("max_duration", "{setting} must be > 0 DEM steps or None "
+                               f"(kept whole), got {self.max_duration}")
+        for name, known in (("scheme", scheme_class), ("chain", lambda c: chains.mode_for(c, 1))):
+            try:
+                known(getattr(self, name))
+            except ValueError as e:
+                raise SettingError(name, f"{{setting}}: {e}") from None
         if self.chain == "none" and self.tables not in (None, 1):
-            raise ValueError(f"{self.tables} tables with the chain none, which replays the last "
-                             "table alone: choose the chain cycle or random, or one table")
+            raise SettingError("tables", f"{{setting}} {self.tables} with the chain none, which "
+                               "replays the last table alone: choose the chain cycle or random, "
+                               "or one table")
         self.case.check()
 
     def check_for(self, rec):
