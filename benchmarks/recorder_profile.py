@@ -27,7 +27,7 @@ from extrapolate.dem import Recorder, load_bed, start_heat  # noqa: E402
 from extrapolate.dem import recorder as recorder_module  # noqa: E402
 from extrapolate.dem import scene as scenes  # noqa: E402
 from extrapolate.dem.contacts import ContactFinder  # noqa: E402
-from extrapolate.files.recording import RecordingWriter  # noqa: E402
+from extrapolate.files.recording_writer import RecordingWriter  # noqa: E402
 from yade import O  # noqa: E402
 
 given = [a for a in sys.argv[1:] if "=" not in a]

@@ -47,7 +47,7 @@ def one_size(n, flushes, us_per_sphere, rows_per_sphere, out):
     from scipy.spatial import cKDTree
 
     from extrapolate.dem.contacts import stacked
-    from extrapolate.files.recording import RecordingWriter
+    from extrapolate.files.recording_writer import RecordingWriter
     from extrapolate.files.synthetic import drum_bed
     from extrapolate.method.conductance import conductance
 

@@ -359,7 +359,7 @@ def test_a_sweep_that_fills_the_disk_names_its_output_not_its_hidden_folder(file
 
 DIES_AFTER_T1 = """
 import os, sys, numpy as np
-from extrapolate.files.recording import RecordingWriter
+from extrapolate.files.recording_writer import RecordingWriter
 n = 50
 x = np.random.default_rng(0).uniform(0, 0.1, (n, 3))
 w = RecordingWriter(sys.argv[1], {"radius": np.full(n, 0.005), "mass": np.full(n, 1e-3),

@@ -11,7 +11,8 @@ from extrapolate.dem.contacts import ContactFinder
 from extrapolate.errors import FileError
 from extrapolate.files import overlap_code
 from extrapolate.files.compact import compact
-from extrapolate.files.recording import RecordingError, RecordingWriter, read_recording
+from extrapolate.files.recording import RecordingError, read_recording
+from extrapolate.files.recording_writer import RecordingWriter
 from extrapolate.files.series import check_twin, load_series
 from extrapolate.files.synthetic import drum_bed, recording
 from extrapolate.method.conductance import conductance

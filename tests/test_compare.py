@@ -12,7 +12,7 @@ from extrapolate.errors import SettingError
 from extrapolate.analysis import compare, timing
 from extrapolate.files import vtk
 from extrapolate.cli import main
-from extrapolate.files.recording import RecordingWriter
+from extrapolate.files.recording_writer import RecordingWriter
 
 N, P, TAU = 400, 4, 0.5
 

@@ -10,7 +10,8 @@ import pytest
 from extrapolate.dem.contacts import ContactFinder
 from extrapolate.dem.decomposition import owned, slabs
 from extrapolate.files import parts
-from extrapolate.files.recording import RecordingError, RecordingWriter, read_recording
+from extrapolate.files.recording import RecordingError, read_recording
+from extrapolate.files.recording_writer import RecordingWriter
 from extrapolate.files.synthetic import drum_bed
 from extrapolate.method.conductance import conductance
 

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from extrapolate.files import synthetic
-from extrapolate.files.recording import RecordingError, RecordingWriter, read_recording
+from extrapolate.files.recording import RecordingError, read_recording
+from extrapolate.files.recording_writer import RecordingWriter
 
 
 def test_round_trip(tmp_path):
@@ -71,7 +72,7 @@ def test_not_hdf5(tmp_path):
 
 WRITER = r"""
 import sys, time, numpy as np
-from extrapolate.files.recording import RecordingWriter
+from extrapolate.files.recording_writer import RecordingWriter
 n = 20
 w = RecordingWriter(sys.argv[1], {"radius": np.ones(n), "mass": np.ones(n),
                     "heat_capacity": np.ones(n), "conductivity": np.ones(n)},

@@ -9,7 +9,7 @@ import pytest
 from extrapolate.analysis import trust
 from extrapolate.cli import main
 from extrapolate.method.collisions import build_table, max_slots_for
-from extrapolate.files.recording import RecordingWriter
+from extrapolate.files.recording_writer import RecordingWriter
 from extrapolate.method.replay import replay
 
 N, S, DT = 64, 30, 1e-3

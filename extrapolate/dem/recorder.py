@@ -34,7 +34,8 @@ from yade import O
 
 from ..errors import RecorderMismatch, Unstable
 from ..files.outputs import disk_full, partial_name, refuse_overwrite, size_text
-from ..files.recording import RecordingWriter, read_recording
+from ..files.recording import read_recording
+from ..files.recording_writer import RecordingWriter
 from ..method.conductance import LAWS, conductance
 from .bed import load_scene, save_scene
 from .bodies import check_ids, particles, positions, sphere_data, temperatures

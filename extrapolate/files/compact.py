@@ -17,7 +17,8 @@ import numpy as np
 from ..errors import RecordingError
 from ..method.conductance import LAWS, conductance
 from .outputs import refuse_overwrite, replacing
-from .recording import CODED, RecordingWriter, open_hdf5, read_recording
+from .recording import CODED, open_hdf5, read_recording
+from .recording_writer import RecordingWriter
 
 #: the stored conductances and the law's of the overlaps rounded to the
 #: quantum agree to this, relatively (the quantum's own effect: at most

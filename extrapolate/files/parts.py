@@ -42,7 +42,8 @@ import numpy as np
 from ..errors import RecordingError
 from ..method.conductance import LAWS
 from .outputs import disk_full, partial_name, refuse_overwrite, replacing, size_text
-from .recording import RecordingWriter, append, grow, open_hdf5
+from .recording import open_hdf5
+from .recording_writer import RecordingWriter, append, grow
 
 ROWS = 1 << 20          # contact rows read from a part at a time
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .recording import RecordingWriter
+from .recording_writer import RecordingWriter
 
 
 def drum_bed(n, radius=0.005, rng=None, fill=0.4, length_over_radius=10.0):
