@@ -18,7 +18,7 @@ from style import save_figure  # first: matplotlib's file backend
 import matplotlib.pyplot as plt
 import numpy as np
 
-from extrapolate.dem.scene import lifter_plates
+from extrapolate.dem.bed_geometry import lifter_plates
 from extrapolate.files.recording import read_recording
 from extrapolate.files.series import load_series
 

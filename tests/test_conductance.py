@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from extrapolate.method import conductance as laws
-from extrapolate.dem import scene
+from extrapolate.dem import bed_geometry, scene, stability
 
 from conftest import ROOT
 
@@ -46,10 +46,10 @@ def test_laws_are_symmetric_and_scale_with_conductivity():
 def test_scene_bound_is_the_law_at_the_largest_overlap():
     s = scene.load(os.path.join(ROOT, "scenes", "tiny.toml"))
     r, k = s["particles"]["radius"], s["particles"]["conductivity"]
-    overlaps = np.linspace(0, 2 * r * scene.MAX_RELATIVE_OVERLAP, 50)
+    overlaps = np.linspace(0, 2 * r * stability.MAX_RELATIVE_OVERLAP, 50)
     for law in laws.LAWS:
         s["thermal"]["conductance_law"] = law
-        assert scene.max_conductance(s) == pytest.approx(
+        assert stability.max_conductance(s) == pytest.approx(
             laws.conductance(r, r, k, k, overlaps, law).max(), rel=1e-12)
 
 
@@ -58,7 +58,7 @@ def test_outside_drum():
     R, L = s["drum"]["radius"], s["drum"]["length"]
     x = np.array([[0, 0, L / 2], [0.99 * R, 0, L / 2], [0.8 * R, 0.8 * R, L / 2],
                   [0, 0, -1e-6], [0, 0, L + 1e-6], [np.nan, 0, 0], [0, 0, np.inf]])
-    np.testing.assert_array_equal(scene.outside_drum(x, s),
+    np.testing.assert_array_equal(bed_geometry.outside_drum(x, s),
                                   [False, False, True, True, True, True, True])
 
 
@@ -68,12 +68,12 @@ def test_rolling_stiffness_follows_its_model():
     delta = 1e-3 r, R* = r / 2, E* = E / (2 (1 - nu^2))."""
     s = scene.load(os.path.join(ROOT, "scenes", "tiny.toml"))
     p = s["particles"]
-    k = scene.rolling_stiffness(s)
+    k = stability.rolling_stiffness(s)
     p["rolling_friction"] *= 3
-    assert scene.rolling_stiffness(s) == pytest.approx(9 * k, rel=1e-12)
+    assert stability.rolling_stiffness(s) == pytest.approx(9 * k, rel=1e-12)
     p["young"] *= 4
-    assert scene.rolling_stiffness(s) == pytest.approx(36 * k, rel=1e-12)
+    assert stability.rolling_stiffness(s) == pytest.approx(36 * k, rel=1e-12)
     r, E, nu, mu = p["radius"], p["young"], p["poisson"], p["rolling_friction"]
     kn = 2 * E / (2 * (1 - nu ** 2)) * math.sqrt(r / 2 * 1e-3 * r)
-    assert scene.rolling_stiffness(s) == pytest.approx(2.25 * kn * mu ** 2 * (r / 2) ** 2,
+    assert stability.rolling_stiffness(s) == pytest.approx(2.25 * kn * mu ** 2 * (r / 2) ** 2,
                                                        rel=1e-12)

@@ -5,7 +5,7 @@ import tomllib
 
 import pytest
 
-from extrapolate.dem import scene
+from extrapolate.dem import bed_geometry, scene, scene_schema, stability
 
 from conftest import ROOT
 TINY = os.path.join(ROOT, "scenes", "tiny.toml")
@@ -74,7 +74,7 @@ def test_thermal_limit_ignored_without_conduction():
 
 def test_dem_limit_is_a_fraction_of_the_rayleigh_time():
     s = scene.load(TINY)
-    assert scene.rayleigh_time(s) == pytest.approx(4.33e-4, rel=0.01)
+    assert stability.rayleigh_time(s) == pytest.approx(4.33e-4, rel=0.01)
 
 
 def test_overrides():
@@ -92,7 +92,7 @@ def test_lattice_inside_drum_without_overlap():
     import numpy as np
     from scipy.spatial.distance import pdist
     s = scene.load(TINY)
-    x = scene.lattice_sites(s)
+    x = bed_geometry.lattice_sites(s)
     r, R, L = s["particles"]["radius"], s["drum"]["radius"], s["drum"]["length"]
     assert pdist(x).min() >= 2 * r
     assert np.hypot(x[:, 0], x[:, 1]).max() + r < R * np.cos(np.pi / s["drum"]["segments"])
@@ -133,13 +133,13 @@ def mixture():
 def test_size_classes_by_volume_and_by_number():
     """Half the volume each at radius ratio 2: eight small spheres per large
     one; by number: the fractions themselves; counts always sum to N."""
-    assert scene.size_classes(scene.load(MIXTURE)) == [(0.0025, 800), (0.005, 100)]
+    assert scene_schema.size_classes(scene.load(MIXTURE)) == [(0.0025, 800), (0.005, 100)]
     s = mixture()
     s["particles"]["fraction_by"] = "number"
     s["particles"]["count"] = 301
-    classes = scene.size_classes(scene.validate(s))
+    classes = scene_schema.size_classes(scene.validate(s))
     assert [n for _, n in classes] in ([150, 151], [151, 150])
-    assert scene.size_classes(scene.load(TINY)) == [(0.005, 200)]
+    assert scene_schema.size_classes(scene.load(TINY)) == [(0.005, 200)]
 
 
 def test_mixture_fill_is_clear_mixed_and_inside():
@@ -151,7 +151,7 @@ def test_mixture_fill_is_clear_mixed_and_inside():
     import numpy as np
     from scipy.spatial.distance import pdist, squareform
     s = scene.load(MIXTURE)
-    x, r = scene.fill(s, np.random.default_rng(1))
+    x, r = bed_geometry.fill(s, np.random.default_rng(1))
     assert sorted(np.unique(r, return_counts=True)[1]) == [100, 800]
     d = squareform(pdist(x)) - (r[:, None] + r[None, :])
     np.fill_diagonal(d, np.inf)
@@ -161,7 +161,7 @@ def test_mixture_fill_is_clear_mixed_and_inside():
     assert np.all(x[:, 2] - r > 0) and np.all(x[:, 2] + r < L)
     small, large = r == r.min(), r == r.max()
     assert abs(x[small, 1].mean() - x[large, 1].mean()) < 0.1 * R
-    x2, r2 = scene.fill(s, np.random.default_rng(1))
+    x2, r2 = bed_geometry.fill(s, np.random.default_rng(1))
     assert np.array_equal(x, x2) and np.array_equal(r, r2)
 
 
@@ -175,10 +175,10 @@ def test_mixture_limits_take_the_smallest_and_largest_size():
     one["particles"]["radius"] = 0.0025
     one["particles"]["count"] = 100
     small = scene.validate(one)
-    assert scene.rayleigh_time(s) == scene.rayleigh_time(small)
-    assert scene.radius_range(s) == (0.0025, 0.005)
+    assert stability.rayleigh_time(s) == stability.rayleigh_time(small)
+    assert scene_schema.radius_range(s) == (0.0025, 0.005)
     # the largest conductance pairs a sphere with the largest class
-    assert scene.max_conductance(s, 0.0025) > scene.max_conductance(small)
+    assert stability.max_conductance(s, 0.0025) > stability.max_conductance(small)
     s2 = mixture()
     s2["time"]["dt"] = 1e-3                    # far above both limits
     with pytest.raises(scene.SceneError, match="time.dt"):
@@ -223,7 +223,7 @@ def test_the_shell_exchange_at_the_recorders_pace_is_stable():
     s = scene.load(os.path.join(ROOT, "scenes", "kiln.toml"),
                    {"wall.conductivity": 1e4, "time.sample_every": 1})
     C = s["derived"]["heat_capacity"]
-    limit = C / (2 * scene.shell_conductance(s))               # s
+    limit = C / (2 * stability.shell_conductance(s))               # s
     n = int(limit / s["time"]["dt"])
     assert scene.load(os.path.join(ROOT, "scenes", "kiln.toml"),
                       {"wall.conductivity": 1e4, "time.sample_every": n})
@@ -242,7 +242,7 @@ def test_lifter_plates_and_the_fill_around_them():
     none."""
     import numpy as np
     s = scene.load(LIFTERS)
-    plates = scene.lifter_plates(s)
+    plates = bed_geometry.lifter_plates(s)
     R, L, h = s["drum"]["radius"], s["drum"]["length"], s["drum"]["lifter_height"]
     assert len(plates) == 6
     for k, p in enumerate(plates):
@@ -251,10 +251,10 @@ def test_lifter_plates_and_the_fill_around_them():
         rho = np.hypot(p[:, 0], p[:, 1])
         assert rho.min() == pytest.approx(R - h) and R * 0.99 < rho.max() < R
         assert sorted(set(p[:, 2])) == [0.0, L]
-    x, r = scene.fill(s, np.random.default_rng(1))
-    assert len(x) == s["particles"]["count"] and scene.clear_of_lifters(x, r, s).all()
-    assert not scene.clear_of_lifters(plates[0][:2].mean(axis=0, keepdims=True), 0.005, s)[0]
-    assert scene.lifter_plates(scene.load(TINY)) == []
+    x, r = bed_geometry.fill(s, np.random.default_rng(1))
+    assert len(x) == s["particles"]["count"] and bed_geometry.clear_of_lifters(x, r, s).all()
+    assert not bed_geometry.clear_of_lifters(plates[0][:2].mean(axis=0, keepdims=True), 0.005, s)[0]
+    assert bed_geometry.lifter_plates(scene.load(TINY)) == []
 
 
 @pytest.mark.parametrize("change, said", [

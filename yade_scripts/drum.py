@@ -36,6 +36,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(sys.argv[0])), "
 from extrapolate.dem import (HeatedWall, Recorder, heat_engines, load_bed,  # noqa: E402
                              perturb, positions, run_steps, save_bed, start_heat, temperatures,
                              thermal_state)
+from extrapolate.dem import bed_geometry, scene_schema, stability  # noqa: E402
 from extrapolate.dem import scene as scenes  # noqa: E402
 from extrapolate.dem.engines import threads_refused  # noqa: E402
 from extrapolate.errors import OutputError, Unstable  # noqa: E402
@@ -96,7 +97,7 @@ def contact_law(sc, pmat, wmat):
     p, w = sc["particles"], sc["wall"]
     match = lambda a, b: MatchMaker(matches=((pmat, pmat, a), (pmat, wmat, b)))  # noqa: E731
     friction = match(math.atan(p["friction"]), math.atan(w["friction"]))
-    if scenes.key_value(sc, "particles.contact_law") == "linear":
+    if scene_schema.key_value(sc, "particles.contact_law") == "linear":
         return [Ip2_FrictMat_FrictMat_FrictPhys(frictAngle=friction)], [
             Law2_ScGeom_FrictPhys_CundallStrack()]
     rolling = "rolling_resistance" in sc["scene"]["effects"]
@@ -105,7 +106,7 @@ def contact_law(sc, pmat, wmat):
         frictAngle=friction)
     if rolling:
         ip2.eta = p["rolling_friction"]
-        ip2.krot = scenes.rolling_stiffness(sc)
+        ip2.krot = stability.rolling_stiffness(sc)
     return [ip2], [Law2_ScGeom_MindlinPhys_Mindlin(includeMoment=rolling)]
 
 
@@ -121,11 +122,11 @@ def build(sc):
     facets = geom.facetCylinder((0, 0, d["length"] / 2), d["radius"], d["length"],
                                 segmentsNumber=d["segments"], wallMask=7, material=wmat)
     # lifters: plates of two facets each, turning with the shell
-    for a, b, c, e in scenes.lifter_plates(sc):
+    for a, b, c, e in bed_geometry.lifter_plates(sc):
         facets += [utils.facet([tuple(a), tuple(b), tuple(c)], material=wmat),
                    utils.facet([tuple(a), tuple(c), tuple(e)], material=wmat)]
     fids = O.bodies.append(facets)
-    sites, radii = scenes.fill(sc, np.random.default_rng(sc["scene"]["seed"]))
+    sites, radii = bed_geometry.fill(sc, np.random.default_rng(sc["scene"]["seed"]))
     spheres = [utils.sphere(tuple(x), r, material=pmat) for x, r in zip(sites, radii.tolist())]
     sids = O.bodies.append([thermal_state(b) for b in spheres] if conduction else spheres)
     engines = [
@@ -210,16 +211,16 @@ def until_t0(sc, sids):
     effects = sc["scene"]["effects"]
     if "conduction" in effects:
         # the engine sets particleT0, K and Cp on its first step: the halves after it
-        start_heat(sids, lambda x: scenes.initial_temperatures(sc, x), LOG)
+        start_heat(sids, lambda x: bed_geometry.initial_temperatures(sc, x), LOG)
         T0 = temperatures(sids)
     else:
-        T0 = scenes.initial_temperatures(sc, positions(sids))
+        T0 = bed_geometry.initial_temperatures(sc, positions(sids))
     wall = None
     if "wall_conduction" in effects:
         # the shell's exchange at the recorder's pace: once every sample_every steps;
         # lifters held at the wall temperature, or adiabatic
         lifters = lifter_facets(sc)
-        heated = scenes.key_value(sc, "drum.lifter_thermal") == "wall"
+        heated = scene_schema.key_value(sc, "drum.lifter_thermal") == "wall"
         wall = HeatedWall(sids, [f for f in shell_facets() if heated or f not in lifters],
                           sc["wall"]["temperature"], sc["wall"]["conductivity"],
                           # contacts from positions know the shell only
@@ -243,7 +244,7 @@ def lifter_facets(sc):
 
 def inside(x, sc):
     """x (N, 3), m, unchanged if every particle is inside the drum; raises Unstable."""
-    out = scenes.outside_drum(x, sc)
+    out = bed_geometry.outside_drum(x, sc)
     if out.any():
         raise Unstable(f"{out.sum()} particles left the drum at t = {O.time:.4f} s: the DEM is "
                        "unstable (reduce time.dt)")

@@ -73,7 +73,7 @@ def main():
                                      check=lambda x: drum.inside(x, sc), attrs=attrs, prefix=LOG)
     except ValueError as e:
         fail(e)
-    recorder.run(lambda x: drum.scenes.initial_temperatures(sc, x))
+    recorder.run(lambda x: drum.bed_geometry.initial_temperatures(sc, x))
 
 
 if __name__ == "__main__":

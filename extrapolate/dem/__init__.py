@@ -20,7 +20,9 @@ rest of the package stays importable without it):
 Pure-numpy helpers that need no YADE: :mod:`.contacts` (sphere-sphere
 contacts from positions), :mod:`.wall_contacts` (sphere-shell contacts),
 :mod:`.decomposition` (the MPI slabs, and which rank writes a contact) and
-:mod:`.scene` (the TOML scenes of ``yade_scripts/drum.py``).  Units: SI.
+:mod:`.scene` (the TOML scenes of ``yade_scripts/drum.py``: their schema
+:mod:`.scene_schema`, the bed's geometry :mod:`.bed_geometry`, the stability
+limits :mod:`.stability`).  Units: SI.
 """
 
 #: public name -> the submodule that defines it
