@@ -18,6 +18,7 @@ from extrapolate.files.synthetic import drum_bed, recording
 from extrapolate.method.conductance import conductance
 from extrapolate.method.extrapolation import Settings
 from extrapolate.pipeline.run import run
+from conftest import cli
 from extrapolate.method.thermal_case import ThermalCase
 
 DT, EVERY, S = 1e-4, 1, 600            # s, steps, samples (two periods)
@@ -259,19 +260,14 @@ def test_the_compact_command_writes_a_smaller_file_or_one_line(tmp_path, pair):
     """`extrapolate compact`: a full recording (its law named) written
     compact, exit 0 and the sizes said; one already compact refused in one
     line, exit 2, nothing written."""
-    import subprocess
-    import sys
     src = tmp_path / "full.h5"
     src.write_bytes(pair[0].read_bytes())
     with h5py.File(src, "r+") as f:
         f.attrs["conductance_law"] = "yade"
 
-    def cli(*args):
-        return subprocess.run([sys.executable, "-m", "extrapolate", "compact", *map(str, args)],
-                              capture_output=True, text=True)
-    p = cli(src, "-o", tmp_path / "small.h5", "--quiet")
+    p = cli("compact", src, "-o", tmp_path / "small.h5", "--quiet")
     assert p.returncode == 0 and "times smaller" in p.stdout, p.stderr
     assert read_recording(tmp_path / "small.h5").overlap_quantum > 0
-    p = cli(tmp_path / "small.h5", "-o", tmp_path / "again.h5")
+    p = cli("compact", tmp_path / "small.h5", "-o", tmp_path / "again.h5")
     assert p.returncode == 2 and p.stderr.count("\n") == 1 and "already compact" in p.stderr
     assert not (tmp_path / "again.h5").exists()

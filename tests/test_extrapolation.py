@@ -1,7 +1,5 @@
 """The whole extrapolation on synthetic recordings, through the command line."""
 import re
-import subprocess
-import sys
 
 import h5py
 import numpy as np
@@ -14,6 +12,7 @@ from extrapolate.cli import main
 from extrapolate.method.extrapolation import Settings, periods
 from extrapolate.pipeline.run import run
 from extrapolate.files.recording import RecordingError, read_recording
+from conftest import cli
 
 
 def roles(fext, k):
@@ -178,8 +177,9 @@ def test_cli_errors_are_clear(tmp_path, capsys):
 
 
 def test_help_explains_units():
-    out = subprocess.run([sys.executable, "-m", "extrapolate", "run", "--help"],
-                         capture_output=True, text=True, check=True).stdout
+    p = cli("run", "--help")
+    assert p.returncode == 0, p.stderr
+    out = p.stdout
     for word in ("DEM steps", "seconds", "--periods", "--scheme", "--sample-factor"):
         assert word in out
 

@@ -4,14 +4,13 @@ size: a hexagonal drum of two sphere sizes, the linear contact law, contacts
 from YADE's interactions and six heated sides."""
 import json
 import os
-import subprocess
-import sys
 
 import h5py
 import numpy as np
 import pytest
 
 from extrapolate.files.recording import read_recording
+import conftest
 from yade_run import ROOT, needs_yade, yade
 
 pytestmark = [needs_yade, pytest.mark.yade]
@@ -22,8 +21,7 @@ SMALL = ("spheres=60", "turns_per_period=0.25", "recorded=2", "reference=2",
 
 
 def cli(*args):
-    p = subprocess.run([sys.executable, "-m", "extrapolate", *map(str, args)],
-                       capture_output=True, text=True, cwd=ROOT, timeout=300)
+    p = conftest.cli(*args)
     assert p.returncode == 0, p.stderr[-3000:]
     return p.stdout
 

@@ -16,7 +16,7 @@ from ..errors import SceneError
 from ..files.series import scene_keys
 from . import bed_geometry, stability
 from .scene_schema import (BY_EFFECT, DEFAULTS, EFFECTS, MAX_CLASSES, OPTIONAL, SCHEMA, allowed,
-                           _allowed_text, key_value, size_classes, sphere_mass)
+                           allowed_text, key_value, size_classes, sphere_mass)
 
 #: most DEM steps of one run (fill to the last reference period): at 1e-6 s
 #: of computing per step, the smallest drum's, a run of more would take
@@ -106,7 +106,7 @@ def validate(scene):
             if ok is not None and not allowed(v, ok):
                 raise SceneError(f"scene key {section}.{key} = {v!r}"
                                  + (f" {unit}" if unit else "") + " is out of range: it must "
-                                 f"be {_allowed_text(ok, unit)}")
+                                 f"be {allowed_text(ok, unit)}")
     _check_classes(scene["particles"])
     _check_lifters(scene)
     effects = scene["scene"]["effects"]

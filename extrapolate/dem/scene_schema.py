@@ -97,7 +97,7 @@ def allowed(v, spec) -> bool:
     return v >= float(bound) if op == ">=" else v > float(bound)
 
 
-def _allowed_text(spec, unit):
+def allowed_text(spec, unit):
     if isinstance(spec, tuple):
         return "one of " + ", ".join(repr(c) for c in spec)
     return (f"in {spec}" if spec[0] in "([" else spec) + (f" {unit}" if unit else "")
