@@ -1,7 +1,7 @@
 # Benchmark (not a test): where the recorder's own time goes, per DEM step.
 #
 #   yade -n -x benchmarks/recorder_profile.py SCENE.toml BED.xml.bz2 [steps=2000] [n=1]
-#       [contacts=positions] [skin=0.2]
+#       [contacts=positions] [skin=S]
 #
 # From the scene's saved bed (made by `drum.py SCENE bed=BED` if missing):
 # the heat engine started, then `steps` steps recorded by a Recorder sampling
@@ -10,7 +10,8 @@
 # contact search (or YADE's interactions), the flushes (the conductances,
 # the coding and the HDF5 writes), the position runner. The DEM step without
 # the recorder is timed just before, over as many steps, for the ratio.
-# skin: the contact search's margin, in largest radii (its rebuilds counted).
+# skin: the contact search's margin, in largest radii, instead of the
+# Recorder's (its rebuilds counted).
 # Units: microseconds per DEM step.
 import os
 import subprocess
@@ -58,10 +59,10 @@ def timed(owner, name, label):
     setattr(owner, name, wrapper)
 
 
-skin = float(options.get("skin", 0.2))
-made = ContactFinder.__init__
-ContactFinder.__init__ = lambda self, radius, skin_=None: made(self, radius,
-                                                             skin * float(max(radius)))
+if "skin" in options:       # instead of the Recorder's (recorder.SKIN_PER_STEP x n, at most SKIN_MAX)
+    made = ContactFinder.__init__
+    ContactFinder.__init__ = lambda self, radius, skin=None: made(
+        self, radius, float(options["skin"]) * float(max(radius)))
 for owner, name, label in ((Recorder, "sample", "sample runner (all of it)"),
                            (recorder_module, "positions", "  YADE's positions"),
                            (ContactFinder, "__call__", "  contacts from positions"),
@@ -86,7 +87,8 @@ with tempfile.TemporaryDirectory() as folder:
     recorder.run()
     recorded = time.perf_counter() - wall
 if recorder.find is not None:
-    print(f"contact search: skin {skin:g} largest radii, rebuilt {recorder.find.rebuilds} times "
+    print(f"contact search: skin {recorder.find.skin / recorder.r.max():g} largest radii, "
+          f"rebuilt {recorder.find.rebuilds} times "
           f"in {steps // n} samples")
 print(f"{len(sids)} spheres, {steps} steps, n = {n}: plain DEM (heat engine) "
       f"{plain * 1e6 / steps:.1f} us a step, recorded {recorded * 1e6 / steps:.1f} us "

@@ -12,16 +12,19 @@ def all_pairs(x, r):
     return i[k], j[k], overlap[k]
 
 
-def test_contacts_match_every_pair_while_spheres_wander():
+@pytest.mark.parametrize("skin, move", [(None, 2e-5), (1.0, 1e-4)])
+def test_contacts_match_every_pair_while_spheres_wander(skin, move):
+    """The default margin with small moves, and the Recorder's at a sample
+    every 5 or more steps (one largest radius) with moves five times larger."""
     rng = np.random.default_rng(3)
     n = 400
     r = rng.uniform(0.004, 0.006, n)                   # m, polydisperse
     x = rng.uniform(0, 0.08, (n, 3))                   # dense enough for many contacts
-    find = ContactFinder(r)
+    find = ContactFinder(r, None if skin is None else skin * r.max())
     seen = 0
     for step in range(60):
         # mostly small moves (the list is reused), now and then a jump of one sphere
-        x = x + rng.normal(0, 2e-5, x.shape)
+        x = x + rng.normal(0, move, x.shape)
         if step % 15 == 7:
             x[rng.integers(n)] += 0.01
         got, want = find(x), all_pairs(x, r)

@@ -50,6 +50,11 @@ FLUSH_SECONDS = 2.0      # wall-clock seconds between two writes of buffered sam
 # drum at n = 1, 2.7 on the demo drum at n = 10, everything in
 # (benchmarks/recording_size.py); 28 in the full format
 ROW_BYTES = 2.5
+# the contact search's margin, in largest radii, per DEM step between two
+# samples, up to SKIN_MAX: the Verlet list is then rebuilt every few samples
+# whatever the pace (at the old fixed 0.2 and n = 10, every other sample on
+# the tiny drum); the contacts found do not depend on it
+SKIN_PER_STEP, SKIN_MAX = 0.2, 1.0
 
 
 def finite(x):
@@ -77,8 +82,8 @@ class Recorder:
     sample_every, position_every : DEM steps between contact samples, and
         between position samples in [t0, t1].  The default sample_every,
         10, keeps the recorder to +8 % of a heated step on the demo drum
-        (1,000 spheres) and +42 % on the 200-sphere tiny drum (+126 % at 1,
-        +14 % at 20), while the heating times extrapolated move by less than
+        (1,000 spheres) and +16 to +26 % on the 200-sphere tiny drum (+112 %
+        at 1, +15 % at 20), while the heating times extrapolated move by less than
         0.05 % from those of every step (the recorded period's replay
         against YADE's T(t1): 2e-2 K instead of 8e-4 K on the tiny drum;
         docs/results.md); 1 records every step (a replay of the recorded
@@ -144,7 +149,8 @@ class Recorder:
         heat = live_heat_engine() is not None
         self.k = self._per_sphere(self.given["k"], "k", "conductivity", heat)
         self.cp = self._per_sphere(self.given["Cp"], "Cp", "specific_heat", heat)
-        self.find = ContactFinder(self.r) if self.mode == "positions" else None
+        skin = min(SKIN_PER_STEP * self.sample_every, SKIN_MAX) * self.r.max()
+        self.find = ContactFinder(self.r, skin) if self.mode == "positions" else None
 
     def _per_sphere(self, value, attr, name, heat):
         """The given value per sphere, or YADE's ThermalState.`attr`; a
