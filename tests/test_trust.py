@@ -234,6 +234,17 @@ def test_the_check_and_its_cost_from_the_recording_alone(tmp_path, capsys):
     assert "at least 4 recorded periods" in capsys.readouterr().err
 
 
+def test_the_cost_of_a_recording_without_timings_is_said_unknown(tmp_path, capsys):
+    """A recording without drum.py's timings (a user's own writer): the
+    recorded periods needed are printed, the DEM seconds said unknown (was
+    "nan s of DEM ... nanx")."""
+    rigid(tmp_path / "rec.h5", recorded=8, P=0, factors=np.array([1.0, 1.3, 0.8, 1.1] * 2))
+    assert main(["check", str(tmp_path / "rec.h5"), "--horizon", "100"]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert last.startswith("for 100 periods within 3%: record ") and "nan" not in last
+    assert "not known: the recording has no timings" in last
+
+
 def test_run_prints_its_heating_times_with_their_interval(tmp_path, capsys):
     """run of the default chain: each heating time after t1 with the
     jackknife's interval (the same relative error on each); another chain:

@@ -302,6 +302,28 @@ def test_bad_scene_files_are_one_line(tmp_path, bad, match):
     assert "[drum] settle" not in p.stdout
 
 
+@pytest.mark.parametrize("args, match", [
+    (["from_t1=", "time.perturbation=1e-7", 'time.perturb_at="t1"'], "from_t1= is empty"),
+    (["bed="], "bed= is empty"),
+    (["save_t1="], "save_t1= is empty"),
+    (["from_t1=FOLDER", "time.perturbation=1e-7", 'time.perturb_at="t1"'], "a folder, not the "
+     "state at t1"),
+    (["time.recorded_periods"], "bad override 'time.recorded_periods'"),
+    (None, "usage: yade -n -x yade_scripts/drum.py SCENE.toml OUT.h5"),
+])
+def test_bad_arguments_are_one_line_and_status_2(tmp_path, args, match):
+    """An empty file argument (an unset shell variable: `from_t1=` ran a
+    whole twin from t0 instead of one from the state at t1, `bed=` a fresh
+    bed), a folder given as the state at t1 (was called an output), an
+    override without a value and a missing output (were exit status 1)."""
+    (tmp_path / "FOLDER").mkdir()
+    given = [TINY] if args is None else [TINY, tmp_path / "rec.h5", *(
+        a.replace("FOLDER", str(tmp_path / "FOLDER")) for a in args)]
+    p = yade(DRUM, *given, check=False, timeout=60)
+    assert p.returncode == 2 and match in p.stderr and "Traceback" not in p.stderr
+    assert "[drum] settle" not in p.stdout and os.listdir(tmp_path) == ["FOLDER"]
+
+
 def test_a_full_disk_is_one_line_and_gives_the_space_back(tmp_path):
     """The disk fills during the recording: exit 2, one line naming the
     output and the space it needs, the partial file removed (it holds the

@@ -75,16 +75,19 @@ def arguments(usage=None):
         path, out, argv = (given + [""])[0], (given + ["", ""])[1], argv[len(given):]
     for a in argv:
         if "=" not in a:
-            sys.exit(f"bad override {a!r}: expected section.key=value")
+            fail(f"bad override {a!r}: expected section.key=value")
         k, v = a.split("=", 1)
         if k in FILES:
+            if not v:          # an empty shell variable: not the run asked for
+                fail(f"{k}= is empty: give its file, or leave {k}= out")
             files[k] = v
         else:
             overrides[k] = scenes.parse_value(v)
     if not path or not (out or files["bed"]):
-        sys.exit(usage or "usage: yade -n -x yade_scripts/drum.py SCENE.toml OUT.h5 "
-                 "[section.key=value ...] [bed=BED.xml.bz2] [save_t1=T1.xml.bz2] "
-                 "[from_t1=T1.xml.bz2] (see the script's first lines)")
+        print(usage or "usage: yade -n -x yade_scripts/drum.py SCENE.toml OUT.h5 "
+              "[section.key=value ...] [bed=BED.xml.bz2] [save_t1=T1.xml.bz2] "
+              "[from_t1=T1.xml.bz2] (see the script's first lines)", file=sys.stderr)
+        sys.exit(2)
     return path, out, overrides, files
 
 
@@ -154,7 +157,7 @@ def load_scene(path, out, overrides, files):
     scene with the heat engine, or if a twin from t1 is not perturbed at t1)."""
     written = [out, partial_name(out)] if out else []
     try:
-        refuse_overwrite([path], written + [f for f in files.values() if f])
+        refuse_overwrite([path], written + [f for k, f in files.items() if f and k != "from_t1"])
         distinct({"the output": out, "its partial file": out and partial_name(out),
                   **{f"{k}=": v for k, v in files.items()}})
         refuse_overwrite([f for f in (files["bed"], files["from_t1"]) if f],

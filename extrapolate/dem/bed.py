@@ -50,6 +50,8 @@ def load_scene(path, what="a scene"):
     """O.load(path), or ValueError in one line naming `path` when it is
     missing or not a scene YADE saved (YADE raises RuntimeError,
     MemoryError, ... with its own words); `what` says what it was to be."""
+    if os.path.isdir(path):
+        raise ValueError(f"{path}: a folder, not {what} saved by YADE (O.save): give its file")
     if not os.path.isfile(path):
         raise ValueError(f"{path}: no such file ({what} saved by YADE, O.save)")
     try:
