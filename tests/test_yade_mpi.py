@@ -113,3 +113,15 @@ def test_one_rank_is_refused_before_the_bed_is_made(tmp_path):
 def test_the_usage_names_the_mpi_script():
     p = yade(DRUM_MPI, check=False)
     assert p.returncode != 0 and "yade_scripts/drum_mpi.py SCENE.toml OUT.h5" in p.stderr
+
+
+def test_a_bad_input_is_one_line_under_mpiexec(tmp_path):
+    """Every rank reads and refuses the scene alike before mpy starts: the
+    refusal is printed once (by rank 0; it was once per rank), exit non-zero,
+    nothing written."""
+    p = mpiexec(3, TINY, tmp_path / "rec.h5", f"bed={tmp_path / 'bed.xml.bz2'}", *SHORT,
+                "time.recorded_periods=0")
+    ours = [line for line in p.stderr.splitlines() if line.startswith("[drum")]
+    assert p.returncode != 0 and ours == [
+        "[drum] error: scene key time.recorded_periods = 0 is out of range: it must be >= 1"]
+    assert os.listdir(tmp_path) == []

@@ -48,8 +48,9 @@ LOG = "[drum]"
 
 
 def fail(why, status=2):
-    """One line on stderr, and the run ends with `status`."""
-    print(f"[drum] error: {why}", file=sys.stderr, flush=True)
+    """One line on stderr (under mpiexec rank 0's: all ranks refuse alike), then exit `status`."""
+    if os.environ.get("OMPI_COMM_WORLD_RANK", "0") == "0":
+        print(f"[drum] error: {why}", file=sys.stderr, flush=True)
     sys.exit(status)
 
 
@@ -274,8 +275,7 @@ def main():
             fail(e)
         return
     wall_start = time.monotonic()
-    bed = files["bed"]
-    sids, loaded, seconds_bed = spun_up(sc, bed)
+    sids, loaded, seconds_bed = spun_up(sc, bed := files["bed"])
     if not out:
         print(f"[drum] the spun-up bed is {bed} ({'loaded, made before' if loaded else 'made'}, "
               f"{seconds_bed:.1f} s to make)", flush=True)
