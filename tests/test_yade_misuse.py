@@ -1,6 +1,7 @@
 """Careless use of the YADE library and of drum.py's saved states: every
 mistake that can be seen before the DEM runs is refused then, in one line
 naming the remedy, and nothing a user keeps is replaced."""
+import json
 import os
 import shutil
 import subprocess
@@ -144,3 +145,51 @@ def test_the_recording_says_its_size_before_it_runs(tmp_path):
     assert p.stdout.index(line) < p.stdout.index("record [t0, t1]")
     said = float(line.split("about ")[1].split(" MiB")[0]) * 2**20
     assert abs(said / os.path.getsize(out) - 1) < 0.3
+
+
+LIBRARY = os.path.join(ROOT, "tests", "yade_library_inputs.py")
+#: probe of tests/yade_library_inputs.py -> what its refusal says (each was
+#: accepted, or raised from deep inside YADE, numpy or h5py, before)
+REFUSALS = {
+    "float ids": "whole body ids", "text ids": "whole body ids",
+    "NaN period": "period_steps must be a whole number", "bool period": "period_steps must be",
+    "None sample_every": "sample_every must be a whole number",
+    "text wall": "wall must be a HeatedWall", "negative conductivity": "conductivity must be",
+    "NaN specific heat": "specific_heat must be finite and > 0",
+    "three conductivities": "one value or one per sphere", "attrs a list": "attrs must be a dict",
+    "attrs an object": "an HDF5 attribute is text or numbers",
+    "attrs its own dt": "dt the Recorder writes itself", "empty path": "path must name",
+    "check not callable": "check must be a function", "NaN perturbation": "a length >= 0 m",
+    "negative perturbation": "a length >= 0 m", "bed into a folder": "is a folder",
+    "text T0": "T0 must be one number > 0 K", "zero conductivity": "conductivity must be one",
+    "half a step": "steps must be a whole number", "negative steps": "steps must be a whole",
+    "ids past the bodies": "this scene's bodies are",
+    "NaN wall temperature": "the wall temperature is absolute",
+}
+
+
+@pytest.fixture(scope="module")
+def library_probes(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("library")
+    p = subprocess.run(["yade", "-n", "-x", LIBRARY, str(folder)], capture_output=True,
+                       text=True, timeout=300)
+    assert p.returncode == 0, p.stderr[-3000:]
+    lines = [json.loads(x) for x in p.stdout.splitlines() if x.startswith("{")]
+    return {d["probe"]: d for d in lines}, folder
+
+
+@pytest.mark.parametrize("probe", sorted(REFUSALS))
+def test_the_library_refuses_a_bad_input_in_its_own_words(library_probes, probe):
+    """Each public name given a bad input: refused when called, as a
+    ValueError or TypeError (OSError for a file) that names the input, and
+    nothing written."""
+    got, folder = library_probes
+    d = got[probe]
+    assert d["error"] in ("ValueError", "TypeError", "OutputError", "IsADirectoryError"), d
+    assert REFUSALS[probe] in d["message"], d
+    assert "\n" not in d["message"] and os.listdir(folder) == []
+
+
+def test_a_refused_perturbation_moves_no_sphere(library_probes):
+    """perturb(ids, NaN) moved every sphere to NaN, silently."""
+    assert library_probes[0]["positions moved"]["message"] == "0.0"

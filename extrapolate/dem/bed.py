@@ -37,6 +37,8 @@ def save_scene(path):
     nothing for .bz2 and .bin names (measured: YADE 2023.02), and on a whole
     drum's scene did not return in 15 min."""
     folder = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise IsADirectoryError(f"{path} is a folder: give the scene's file name")
     if not os.path.isdir(folder):
         raise FileNotFoundError(f"{folder}: no such folder")
     tmp = os.path.join(folder, f".{os.getpid()}.{os.path.basename(path)}")

@@ -12,6 +12,11 @@ from yade import O, Vector3, utils
 def check_ids(sids):
     """The sphere ids as a list, or ValueError unless they are consecutive
     body ids of spheres."""
+    sids = list(sids)
+    bad = [i for i in sids
+           if isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer))]
+    if bad:
+        raise ValueError(f"sphere ids are whole body ids (int), got {bad[0]!r}")
     sids = [int(i) for i in sids]
     if not sids:
         raise ValueError("no sphere ids given")
@@ -34,6 +39,9 @@ def positions(sids):
     x = np.array([utils.coordsAndDisplacements(axis)[0] for axis in range(3)]).T
     if len(x) != len(O.bodies):
         raise RuntimeError("coordsAndDisplacements skipped bodies: positions would be misread")
+    if not 0 <= sids[0] <= sids[-1] < len(x):
+        raise ValueError(f"sphere ids {sids[0]}..{sids[-1]}: this scene's bodies are "
+                         f"0..{len(x) - 1}")
     return x[sids[0]:sids[-1] + 1]
 
 
@@ -69,6 +77,9 @@ def perturb(sids, size, seed, twin=0):
     """Move every sphere by a random vector of length `size` (m): a twin run
     that differs from the original only by this, the yardstick of chaos.
     twin: which of independent vectors (0 is the first twin's)."""
+    if not (np.isfinite(size) and size >= 0):
+        raise ValueError(f"the perturbation is a length >= 0 m, got {size!r}")
+    sids = check_ids(sids)
     rng = np.random.default_rng([seed, 1] + ([twin] if twin else []))
     u = rng.normal(size=(len(sids), 3))
     u *= size / np.linalg.norm(u, axis=1)[:, None]

@@ -41,6 +41,11 @@ def heat_engines(T0, conductivity, specific_heat, law="yade"):
     gives every sphere on its first step."""
     if law not in ("yade", "kern"):
         raise ValueError(f"unknown conductance law {law!r}: 'yade' or 'kern'")
+    for name, v, unit in (("T0", T0, "K"), ("conductivity", conductivity, "W/(m K)"),
+                          ("specific_heat", specific_heat, "J/(kg K)")):
+        if (isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number))
+                or not (np.isfinite(v) and v > 0)):
+            raise ValueError(f"{name} must be one number > 0 {unit} (every sphere's), got {v!r}")
     return [
         # ThermalEngine dereferences a FlowEngine: a dead one, never run
         FlowEngine(dead=True, label="flow"),
@@ -193,6 +198,9 @@ def _run_interruptible(steps):
 def run_steps(phase, steps, prefix="[dem]"):
     """Run `steps` DEM steps, printing a progress line every PROGRESS_SECONDS
     (a PyRunner labelled progress_runner, appended to O.engines if absent)."""
+    if (isinstance(steps, (bool, np.bool_)) or not isinstance(steps, (int, np.integer))
+            or steps < 0):
+        raise ValueError(f"{phase}: steps must be a whole number >= 0, got {steps!r}")
     print(f"{prefix} {phase}: {steps} steps of {O.dt:g} s", flush=True)
     shown = [e for e in O.engines if e.label == "progress_runner"]
     CALLS["progress_runner"] = _Phase.show

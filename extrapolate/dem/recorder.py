@@ -57,6 +57,48 @@ ROW_BYTES = 2.5
 SKIN_PER_STEP, SKIN_MAX = 0.2, 1.0
 
 
+#: root attributes the Recorder writes itself (attrs= may not give them)
+OWN_ATTRS = ("dt", "t0", "t1", "recorded_periods", "sample_every", "threads", "engines",
+             "wall_temperature", "wall_conductivity", "wall_exchange_every", "recording_id",
+             "complete", "conductance_law", "overlap_quantum", "overlap_key_every")
+
+
+def whole(name, v, low):
+    """Raise ValueError unless v is a whole number >= low (not a bool)."""
+    if (isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating))
+            or not np.isfinite(v) or int(v) != v or v < low):
+        raise ValueError(f"{name} must be a whole number >= {low}, got {v!r}")
+
+
+def per_sphere(name, value, n):
+    """Raise ValueError unless value is one or n finite numbers > 0."""
+    try:
+        v = np.broadcast_to(np.asarray(value, float), (n,))
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be one value or one per sphere ({n}), got "
+                         f"{np.shape(value)}") from None
+    if not (np.isfinite(v) & (v > 0)).all():
+        raise ValueError(f"{name} must be finite and > 0, got {v.min():g} to {v.max():g}")
+
+
+def checked_attrs(attrs):
+    """attrs (a mapping of root attributes, or None) as a dict; ValueError
+    for one the Recorder writes itself, or a value HDF5 cannot store."""
+    if attrs is not None and not isinstance(attrs, dict):
+        raise TypeError(f"attrs must be a dict of root attributes, got {type(attrs).__name__}")
+    attrs = dict(attrs or {})
+    own = sorted(set(attrs) & set(OWN_ATTRS))
+    if own:
+        raise ValueError(f"attrs: {', '.join(own)} the Recorder writes itself (from the scene "
+                         "at t0): leave them out")
+    for k, v in attrs.items():
+        if not isinstance(k, str) or isinstance(v, (dict, set)) or (
+                not isinstance(v, (str, bytes)) and np.asarray(v).dtype.kind not in "biuf"):
+            raise ValueError(f"attrs[{k!r}] = {v!r}: an HDF5 attribute is text or numbers "
+                             "(json.dumps what else you keep)")
+    return attrs
+
+
 def finite(x):
     """x (N, 3), m, unchanged if every position is finite; raises Unstable."""
     bad = ~np.isfinite(x).all(axis=1)
@@ -112,8 +154,7 @@ class Recorder:
                              ("reference_periods", reference_periods, 0),
                              ("sample_every", sample_every, 1),
                              ("position_every", position_every, 1)):
-            if int(v) != v or v < low:
-                raise ValueError(f"{name} must be a whole number >= {low}, got {v!r}")
+            whole(name, v, low)
         if sample_every > period_steps:
             raise ValueError(f"sample_every = {sample_every} DEM steps is longer than the "
                              f"period of {period_steps} steps: give sample_every <= "
@@ -122,13 +163,23 @@ class Recorder:
             raise ValueError(f"unknown conductance law {law!r}; choose one of {', '.join(LAWS)}")
         if contacts not in CONTACTS:
             raise ValueError(f"contacts must be one of {', '.join(CONTACTS)}, got {contacts!r}")
+        if wall is not None and not isinstance(wall, HeatedWall):
+            raise TypeError(f"wall must be a HeatedWall or None, got {type(wall).__name__}")
+        if not callable(check):
+            raise TypeError(f"check must be a function of the positions, got {check!r}")
         if wall is not None and wall.every not in (1, sample_every):
             raise ValueError(f"the wall exchanges heat every {wall.every} steps and the recorder "
                              f"samples every {sample_every}: the wall's rows are those it "
                              "applied only at every step or at the recorder's pace")
+        if not isinstance(path, (str, os.PathLike)) or not str(path):
+            raise ValueError(f"path must name the recording's file (OUT.h5), got {path!r}")
         self.path, self.partial = path, partial_name(path)
         refuse_overwrite(running_script(), [path, self.partial])
         self.sids = check_ids(sids)
+        for name, v in (("conductivity", conductivity), ("specific_heat", specific_heat)):
+            if v is not None:
+                per_sphere(name, v, len(self.sids))
+        attrs = checked_attrs(attrs)
         why = engines_refused() or (O.running and RUNNING)
         if why:
             raise ValueError(why)
@@ -136,7 +187,7 @@ class Recorder:
             int(reference_periods)
         self.sample_every, self.position_every = int(sample_every), int(position_every)
         self.law, self.mode, self.wall, self.check = law, contacts, wall, check
-        self.attrs, self.prefix = dict(attrs or {}), prefix
+        self.attrs, self.prefix = attrs, str(prefix)
         self.given = {"k": conductivity, "Cp": specific_heat}
         self.made = time.monotonic()             # seconds_until_t0 counts from here
         self.buf, self.wall_buf, self.times, self.count = [], [], [], 0

@@ -38,7 +38,7 @@ from .bodies import check_ids, particles, positions, sphere_data
 from .contacts import ContactFinder, stacked
 from .decomposition import owned, slabs
 from .engines import engine_settings, insert_after, live_heat_engine, runner
-from .recorder import FLUSH_SECONDS, finite
+from .recorder import FLUSH_SECONDS, checked_attrs, finite, per_sphere, whole
 
 #: DEM steps run on MPI before t0: the split's loss of contact histories
 #: (a one-step shear spike, then a kick) falls before the recording
@@ -72,8 +72,7 @@ class SubdomainRecorder:
         for name, v in (("period_steps", period_steps), ("recorded_periods", recorded_periods),
                         ("sample_every", sample_every), ("position_every", position_every),
                         ("lead_steps", lead_steps)):
-            if int(v) != v or v < 1:
-                raise ValueError(f"{name} must be a whole number >= 1, got {v!r}")
+            whole(name, v, 1)
         if position_every % sample_every:
             raise ValueError(f"position_every ({position_every}) must be a multiple of "
                              f"sample_every ({sample_every}) under MPI: the positions are "
@@ -88,10 +87,12 @@ class SubdomainRecorder:
                              "(leave the effect conduction out; the extrapolation conducts "
                              "from the recorded overlaps)")
         self.path, self.sids = path, check_ids(sids)
+        per_sphere("conductivity", conductivity, len(self.sids))
+        per_sphere("specific_heat", specific_heat, len(self.sids))
         self.period_steps, self.R = int(period_steps), int(recorded_periods)
         self.sample_every, self.position_every = int(sample_every), int(position_every)
         self.law, self.check, self.prefix = law, check, prefix
-        self.attrs = dict(attrs or {})
+        self.attrs = checked_attrs(attrs)
         n = len(self.sids)
         self.k = np.broadcast_to(np.asarray(conductivity, float), (n,)).copy()
         self.cp = np.broadcast_to(np.asarray(specific_heat, float), (n,)).copy()
