@@ -68,7 +68,7 @@ def main():
     print("extrapolate check (the reference check), on each DEM run:")
     for f in dem_files:
         for m in (13, 21, None):
-            b = trust.check(f, max_reference=m)["reference"]
+            b = trust.check(f, max_reference=m).reference
             print(f"  {os.path.basename(f):>14}, {b.count:>2} reference periods: bias "
                   f"{b.bias:+.1%} +- {b.error:.1%}: {b.verdict()}")
 

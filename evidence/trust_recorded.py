@@ -64,8 +64,8 @@ def folder_report(folder, windows):
     with scratch() as file:
         tables = trust.PeriodTables(rec, file)
         cc = trust.cross_check(rec, tables)
-        out.update(ref_bias=ref["reference"].bias, ref_bias_err=ref["reference"].error,
-                   ref_verdict=ref["reference"].verdict(), ref_sampling=ref["sampling"],
+        out.update(ref_bias=ref.reference.bias, ref_bias_err=ref.reference.error,
+                   ref_verdict=ref.reference.verdict(), ref_sampling=ref.sampling,
                    cc_bias=cc.bias.bias, cc_bias_err=cc.bias.error, cc_verdict=cc.bias.verdict(),
                    cc_sampling=cc.sampling)
         own_ref = [trust.log_decay(a, b, C) for a, b in zip(dem[0].temperature[:-1],

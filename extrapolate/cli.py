@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import dataclasses
 import json
 import os
 import sys
@@ -380,11 +379,7 @@ def _check_parser(sub, D):
 def _check(args):
     out = trust.check(args.recording, args.scheme, horizon=args.horizon,
                       tolerance=args.tolerance)
-    if args.json:
-        print(json.dumps({k: (dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v)
-                          for k, v in out.items()}, indent=1))
-    else:
-        print(out["verdict"])
+    print(json.dumps(out.as_json(), indent=1) if args.json else trust.check_text(out))
     return 0
 
 

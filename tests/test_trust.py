@@ -67,7 +67,7 @@ def test_a_bed_that_repeats_its_period_has_no_bias(tmp_path):
     round-off, with one recorded period or two."""
     for R in (1, 2):
         rigid(tmp_path / f"rec{R}.h5", recorded=R)
-        b = trust.check(tmp_path / f"rec{R}.h5")["reference"]
+        b = trust.check(tmp_path / f"rec{R}.h5").reference
         assert abs(b.bias) < 1e-12 and b.error < 1e-12 and b.verdict() == "consistent"
         assert b.count == 8
 
@@ -78,7 +78,7 @@ def test_a_flow_that_conducts_otherwise_is_found(tmp_path, factor, said):
     periods: the check finds the recorded periods faster (slower), with
     the decays' ratio close to 1 / factor."""
     rigid(tmp_path / "rec.h5", reference_factor=factor)
-    b = trust.check(tmp_path / "rec.h5")["reference"]
+    b = trust.check(tmp_path / "rec.h5").reference
     assert b.verdict() == said
     assert b.replayed / b.own == pytest.approx(1 / factor, rel=0.1)
 
@@ -128,17 +128,17 @@ def test_the_check_finds_the_sampling_error_of_the_reference(tmp_path):
     decay, over sqrt(R); with fewer than ten, none."""
     rigid(tmp_path / "even.h5", P=20, spreads=np.full(20, 0.9))
     out = trust.check(tmp_path / "even.h5")
-    assert out["sampling"] == pytest.approx(0, abs=1e-12) and "within 3%" in out["verdict"]
+    assert out.sampling == pytest.approx(0, abs=1e-12) and "within 3%" in out.verdict
     d = np.repeat([0.1, 0.3, 0.1, 0.3], 5)                  # decays 2 log(spread) per period
     rigid(tmp_path / "batches.h5", P=20, spreads=np.exp(-d / 2))
     out = trust.check(tmp_path / "batches.h5")
     expected = np.std([0.1, 0.3, 0.1, 0.3], ddof=1) * np.sqrt(5) / 0.2 / np.sqrt(1)
-    assert out["sampling"] == pytest.approx(expected, rel=1e-9)
-    assert f"+-{expected:.1%}" in out["verdict"]
+    assert out.sampling == pytest.approx(expected, rel=1e-9)
+    assert f"+-{expected:.1%}" in out.verdict
     assert "about 32 recorded periods would bring it to 3%" in trust.sampling_verdict(0.06, 8)
     rigid(tmp_path / "short.h5", P=8)
-    assert trust.check(tmp_path / "short.h5")["sampling"] is None
-    assert "needs at least 10 reference periods" in trust.check(tmp_path / "short.h5")["verdict"]
+    assert trust.check(tmp_path / "short.h5").sampling is None
+    assert "needs at least 10 reference periods" in trust.check(tmp_path / "short.h5").verdict
 
 
 # ------------------------------------------------ the check from the recording alone
@@ -151,8 +151,8 @@ def test_the_cross_validation_of_a_repeating_bed_has_no_bias(tmp_path):
     out = trust.check(tmp_path / "rec.h5")
     r = out["recorded"]
     assert abs(r.bias.bias) < 1e-9 and r.bias.verdict() == "consistent" and r.bias.count == 8
-    assert r.sampling < 1e-9 and out["reference"] is None and out["sampling"] is None
-    assert "std 50% +-0.0%" in out["verdict"]
+    assert r.sampling < 1e-9 and out["reference"] is None and out.sampling is None
+    assert "std 50% +-0.0%" in out.verdict
     assert all(e == pytest.approx(0, abs=1e-9) for _, e in r.times.values())
 
 
@@ -191,7 +191,7 @@ def test_the_jackknife_is_the_standard_error_of_the_tables_mean(tmp_path):
     fields, are c_q / mean(c) - 1."""
     c = np.array([1.0, 1.3, 0.8, 1.1, 0.9, 1.2, 1.0, 0.7])
     k = two_spheres(tmp_path / "rec.h5", c)
-    r = trust.check(tmp_path / "rec.h5")["recorded"]
+    r = trust.check(tmp_path / "rec.h5").recorded
     assert r.late_decay == pytest.approx(-k * c.mean(), rel=1e-9)
     for f in ("50%", "25%", "10%"):      # the gap is 2 std(T): the same times, the same errors
         assert r.times[f"gap {f}"] == pytest.approx(r.times[f"std {f}"], rel=1e-9)
@@ -251,7 +251,7 @@ def test_run_prints_its_heating_times_with_their_interval(tmp_path, capsys):
     the times without one, and why."""
     c = np.array([1.0, 1.3, 0.8, 1.1, 0.9, 1.2, 1.0, 0.7])
     rigid(tmp_path / "rec.h5", recorded=8, P=0, factors=c)
-    sigma = trust.check(tmp_path / "rec.h5")["recorded"].times["std 50%"][1]
+    sigma = trust.check(tmp_path / "rec.h5").recorded.times["std 50%"][1]
     assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "e.h5"), "--periods",
                  "300", "--quiet"]) == 0
     out = json.loads(capsys.readouterr().out)

@@ -482,15 +482,43 @@ def answer(recording, extrapolation, scheme_name="exact", rec=None):
     return {"sampling": sigma, "times": times, "why": why}
 
 
+@dataclasses.dataclass
+class Check:
+    """What :func:`check` found: `recorded`, the Recorded check (None below
+    MIN_RECORDED recorded periods); `reference`, the Bias from the reference
+    periods (None with fewer than MIN_FIELDS); `sampling`, the sampling
+    error from the reference periods (relative, one standard deviation;
+    None with fewer than 2 x BATCH); `cost`, :func:`cost` for the horizon
+    (None: not asked); the recording's `recorded_periods` and the
+    `tolerance` asked.  Its text: :func:`check_text` (also `verdict`);
+    ``result["recorded"]`` reads a field, as the dict it was."""
+    recorded: Recorded | None
+    reference: Bias | None
+    sampling: float | None
+    cost: dict | None
+    recorded_periods: int
+    tolerance: float
+
+    def __getitem__(self, name):
+        return getattr(self, name)
+
+    @property
+    def verdict(self):
+        return check_text(self)
+
+    def as_json(self):
+        """The check as --json prints it (its text under "verdict")."""
+        return {k: dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v
+                for k, v in (("recorded", self.recorded), ("reference", self.reference),
+                             ("sampling", self.sampling), ("cost", self.cost),
+                             ("verdict", self.verdict))}
+
+
 def check(recording, scheme_name="exact", max_reference=None, horizon=None, tolerance=TOLERANCE):
-    """The check of `recording` (a path): {"recorded": the Recorded check
-    (None below MIN_RECORDED recorded periods), "reference": the Bias from
-    its reference periods (None with fewer than MIN_FIELDS), "sampling":
-    the sampling error from the reference periods (relative, one standard
-    deviation; None with fewer than 2 x BATCH), "cost": :func:`cost` for
-    `horizon` periods (None: not asked), "verdict": text}.  Needs the DEM's
-    temperatures, and MIN_RECORDED recorded periods or MIN_FIELDS + 1
-    reference boundaries (max_reference: use at most that many)."""
+    """The :class:`Check` of `recording` (a path) for `horizon` periods at
+    `tolerance`.  Needs the DEM's temperatures, and MIN_RECORDED recorded
+    periods or MIN_FIELDS + 1 reference boundaries (max_reference: use at
+    most that many)."""
     rec = read_recording(recording)
     _checkable(rec, recording)
     ref = load_series(recording) if rec.reference_time is not None else None
@@ -501,14 +529,11 @@ def check(recording, scheme_name="exact", max_reference=None, horizon=None, tole
                          f"{max(n_ref - 1, 0)} reference periods: the check needs at least "
                          f"{MIN_RECORDED} recorded periods (time.recorded_periods; 8 or more "
                          f"resolve a few per cent) or {MIN_FIELDS} reference periods")
-    out = {"recorded": None, "reference": None, "sampling": None, "cost": None}
-    lines = []
+    out = Check(None, None, None, None, rec.recorded_periods, tolerance)
     with scratch() as file:
         tables = PeriodTables(rec, file, scheme_name)
         if recorded_ok:
-            out["recorded"] = recorded_check(rec, tables)
-            lines += [verdict(out["recorded"].bias, "recorded"),
-                      interval_verdict(out["recorded"], rec.recorded_periods, tolerance)]
+            out.recorded = recorded_check(rec, tables)
         if n_ref >= MIN_FIELDS + 1:
             ref_x, ref_T, C = ref.position[:n_ref], ref.temperature[:n_ref], rec.heat_capacity
             if not np.ptp(ref_T[0]) > 1e-12 * ref_T[0].max():
@@ -516,19 +541,28 @@ def check(recording, scheme_name="exact", max_reference=None, horizon=None, tole
                                  f"/reference ({ref_T[0].max():g} K): its spread has nothing "
                                  "to decay, nothing to check")
             own = [log_decay(ref_T[k], ref_T[k + 1], C) for k in range(n_ref - 1)]
-            out["reference"] = bias([[tables.through(ref_x[k], ref_T[k], q)
-                                      for q in range(rec.recorded_periods)]
-                                     for k in range(n_ref - 1)], own)
-            out["sampling"] = sampling_error(own, rec.recorded_periods)
-            lines += [verdict(out["reference"]),
-                      sampling_verdict(out["sampling"], rec.recorded_periods)]
-    widest = out["recorded"] and out["recorded"].widest
-    sigma = widest and widest[1]
-    if horizon is not None and sigma:
-        out["cost"] = cost(recording, rec.recorded_periods, sigma, horizon, tolerance)
-        lines.append(cost_verdict(out["cost"]))
-    out["verdict"] = "\n".join(lines)
+            out.reference = bias([[tables.through(ref_x[k], ref_T[k], q)
+                                   for q in range(rec.recorded_periods)]
+                                  for k in range(n_ref - 1)], own)
+            out.sampling = sampling_error(own, rec.recorded_periods)
+    widest = out.recorded and out.recorded.widest
+    if horizon is not None and widest and widest[1]:
+        out.cost = cost(recording, rec.recorded_periods, widest[1], horizon, tolerance)
     return out
+
+
+def check_text(c):
+    """The :class:`Check` `c` as lines: the verdicts from the recorded
+    periods, from the reference periods, and the cost, each found."""
+    lines = []
+    if c.recorded is not None:
+        lines += [verdict(c.recorded.bias, "recorded"),
+                  interval_verdict(c.recorded, c.recorded_periods, c.tolerance)]
+    if c.reference is not None:
+        lines += [verdict(c.reference), sampling_verdict(c.sampling, c.recorded_periods)]
+    if c.cost is not None:
+        lines.append(cost_verdict(c.cost))
+    return "\n".join(lines)
 
 
 def cost(recording, recorded_periods, sampling, horizon, tolerance=TOLERANCE):
