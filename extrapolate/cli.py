@@ -196,13 +196,19 @@ def _run(args):
                         tables=args.tables,
                         case=ThermalCase(args.conductivity, args.specific_heat, args.law,
                                          args.initial))
-    attrs = run(args.recording, args.output, settings, progress=not args.quiet)
+    answered = args.interval and not settings.case.given
+
+    def interval(attrs, tables):      # measured once, kept in the extrapolation for compare
+        if attrs.get("wall_temperature") is not None:
+            return {}
+        return trust.interval_attributes(args.recording, attrs, tables, args.scheme)
+    attrs = run(args.recording, args.output, settings, progress=not args.quiet,
+                extra=interval if answered else None)
     shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
              if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured",
                               "pairing_", "spread_decay", "period_map", "chain",
                               "tables_in_memory", "wall_"))}
-    if args.interval and attrs.get("thermal_case", "{}") in ("{}", "") and attrs.get(
-            "wall_temperature") is None:
+    if answered and attrs.get("wall_temperature") is None:
         shown.update(_answer(args.recording, args.output, args.scheme))
     print(json.dumps(shown, indent=1))
     return 0

@@ -294,6 +294,30 @@ def test_compare_puts_the_interval_on_the_times_after_t1(tmp_path):
     assert "+-" in compare.summary(out)
 
 
+def test_run_keeps_the_interval_and_compare_reads_it(tmp_path, capsys, monkeypatch):
+    """`run` measures the interval once and keeps it in the extrapolation
+    (root attribute interval: the scheme, the periods, the jackknife's
+    times); it is the interval measured afresh, and `compare` reads it
+    instead of measuring again; another scheme is measured afresh."""
+    from extrapolate.analysis import compare
+    c = np.array([1.0, 1.3, 0.8, 1.1, 0.9, 1.2, 1.0, 0.7])
+    rigid(tmp_path / "rec.h5", recorded=8, P=300, factors=c)
+    assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "e.h5"), "--periods",
+                 "300", "--quiet"]) == 0
+    capsys.readouterr()
+    with h5py.File(tmp_path / "e.h5") as f:
+        kept = json.loads(f.attrs["interval"])
+    assert kept["scheme"] == "exact" and kept["max_periods"] == 450 + 8
+    fresh = trust.interval(tmp_path / "rec.h5", "exact", 458)
+    assert {k: tuple(v) for k, v in kept["times"].items()} == fresh
+    measured = []
+    monkeypatch.setattr(trust, "interval", lambda *a, **k: measured.append(a) or fresh)
+    out = compare.report(tmp_path / "rec.h5", tmp_path / "e.h5", [], cells=8)
+    assert measured == [] and out["interval"]["sampling"] == {k: v[1] for k, v in fresh.items()}
+    trust.answer(tmp_path / "rec.h5", tmp_path / "e.h5", "dem")
+    assert len(measured) == 1
+
+
 def test_the_interval_is_widened_for_its_degrees_of_freedom():
     """Twice the widened error is Student's t 95 % quantile of blocks - 1
     degrees of freedom: 12.71 / 2 for two blocks, 2.365 / 2 for eight."""

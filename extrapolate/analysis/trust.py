@@ -27,6 +27,7 @@ sample: its late heating times carry that relative error, early or late.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import warnings
 
@@ -446,6 +447,36 @@ def interval_applies(attrs, rec_periods, tables):
             and str(attrs.get("thermal_case", "{}")) in ("{}", "") and tables == rec_periods)
 
 
+def answer_periods(attrs, recorded_periods):
+    """The periods the interval of an extrapolation (its root attributes)
+    is measured over: the times it reaches, its periods and half as many
+    again, after the recorded periods."""
+    return int(1.5 * int(attrs["periods"])) + recorded_periods
+
+
+def interval_attributes(recording, attrs, tables, scheme_name="exact"):
+    """Root attributes that keep, in the extrapolation being written (its
+    attributes `attrs`, `tables` collision tables), the interval
+    :func:`answer` would measure for it: {"interval": JSON of {"scheme",
+    "max_periods", "times": :func:`interval` or None}}, or {} where the
+    interval is not measured (another chain, grouping or thermal case)."""
+    R = int(attrs["recorded_periods"])
+    if not interval_applies(attrs, R, tables):
+        return {}
+    periods = answer_periods(attrs, R)
+    return {"interval": json.dumps({"scheme": scheme_name, "max_periods": periods,
+                                    "times": interval(recording, scheme_name, periods)})}
+
+
+def _stored_interval(attrs, scheme_name, periods):
+    """The interval kept in an extrapolation's root attributes, if it was
+    measured with this scheme over these periods; else False."""
+    kept = json.loads(str(attrs.get("interval", "{}")))
+    if kept.get("scheme") != scheme_name or kept.get("max_periods") != periods:
+        return False
+    return kept["times"] and {k: tuple(v) for k, v in kept["times"].items()}
+
+
 def answer(recording, extrapolation, scheme_name="exact", rec=None):
     """The heating times of an extrapolation (a path, of `recording`) with
     their interval: {"sampling": {"NAME F%": relative, one standard
@@ -464,9 +495,10 @@ def answer(recording, extrapolation, scheme_name="exact", rec=None):
     if not interval_applies(e.attrs, rec.recorded_periods, tables):
         why = "the interval is measured for the default chain (a cycle of every recorded period)"
     else:
-        # the times the extrapolation reaches: its periods, and half as many again
-        iv = interval(recording, scheme_name,
-                      int(1.5 * int(e.attrs["periods"])) + rec.recorded_periods)
+        periods = answer_periods(e.attrs, rec.recorded_periods)
+        iv = _stored_interval(e.attrs, scheme_name, periods)
+        if iv is False:                       # not kept by `run`: measured now
+            iv = interval(recording, scheme_name, periods)
         if iv is None or all(v[1] is None for v in iv.values()):
             why = (f"an interval needs the DEM's temperatures at {2 * JACKKNIFE_BLOCK} recorded "
                    "periods or more")

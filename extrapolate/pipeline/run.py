@@ -44,8 +44,11 @@ def _timed(seconds, name):
     seconds[name] = time.perf_counter() - t
 
 
-def run(recording_path, out_path, settings: Settings = Settings(), progress=True):
-    """Extrapolate a recording; writes out_path and returns its root attributes."""
+def run(recording_path, out_path, settings: Settings = Settings(), progress=True, extra=None):
+    """Extrapolate a recording; writes out_path and returns its root attributes.
+    extra: a function of (the root attributes, the number of collision
+    tables) returning more root attributes, added before the file is
+    complete (the CLI's: the interval of the heating times)."""
     s = settings
     s.check()
     refuse_overwrite([recording_path], [out_path])
@@ -99,6 +102,8 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
         f.attrs["seconds_per_period"] = seconds["replay"] / max(1, s.periods)
         if rec.thermal:
             _write_balance(f, rec, chain, stores, sch, T, spreads, sch.wall_heat - heat0, mode)
+        if extra is not None:
+            f.attrs.update(extra(dict(f.attrs), len(chain.spans)))
         f.attrs["complete"] = True
         attrs = dict(f.attrs)
     return attrs
