@@ -73,6 +73,17 @@ def test_a_recorder_records_once(tmp_path):
     assert read_recording(out).complete and not (tmp_path / "rec.partial.h5").exists()
 
 
+def test_record_raises_what_run_ends_the_script_with(tmp_path):
+    """The same refusal (no start_heat) through record(): raised as Stopped
+    with its line and status, for the script to decide (it ends 0 here);
+    run() ends the script with them (test above, status 2)."""
+    p = misuse("record_raises", tmp_path / "rec.h5")
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert "raised Stopped, status 2, hard False: [misuse] error: " in p.stdout
+    assert "call start_heat" in p.stdout and "Traceback" not in p.stderr
+    assert os.listdir(tmp_path) == []
+
+
 def test_start_heat_takes_one_temperature_for_all(tmp_path):
     p = misuse("start_heat_scalar", tmp_path / "x.h5")
     assert p.returncode == 0, p.stderr[-2000:]
@@ -162,7 +173,7 @@ REFUSALS = {
     "check not callable": "check must be a function", "NaN perturbation": "a length >= 0 m",
     "negative perturbation": "a length >= 0 m", "bed into a folder": "is a folder",
     "text T0": "T0 must be one number > 0 K", "zero conductivity": "conductivity must be one",
-    "half a step": "steps must be a whole number", "negative steps": "steps must be a whole",
+    "half a step": "steps must be a whole number", "text steps": "steps must be a whole",
     "ids past the bodies": "this scene's bodies are",
     "NaN wall temperature": "the wall temperature is absolute",
 }

@@ -43,7 +43,7 @@ PROBES = {
     "text T0": lambda: heat_engines("hot", 100.0, 840.0),
     "zero conductivity": lambda: heat_engines(300.0, 0.0, 840.0),
     "half a step": lambda: run_steps("probe", 2.5, "[probe]"),
-    "negative steps": lambda: run_steps("probe", -5, "[probe]"),
+    "text steps": lambda: run_steps("probe", "5", "[probe]"),
     "ids past the bodies": lambda: positions([len(O.bodies) + 5]),
     "NaN wall temperature": lambda: HeatedWall(sids, shell_facets(), float("nan"), 20.0),
 }

@@ -197,10 +197,10 @@ def _run_interruptible(steps):
 
 def run_steps(phase, steps, prefix="[dem]"):
     """Run `steps` DEM steps, printing a progress line every PROGRESS_SECONDS
-    (a PyRunner labelled progress_runner, appended to O.engines if absent)."""
-    if (isinstance(steps, (bool, np.bool_)) or not isinstance(steps, (int, np.integer))
-            or steps < 0):
-        raise ValueError(f"{phase}: steps must be a whole number >= 0, got {steps!r}")
+    (a PyRunner labelled progress_runner, appended to O.engines if absent);
+    none for steps <= 0."""
+    if isinstance(steps, (bool, np.bool_)) or not isinstance(steps, (int, np.integer)):
+        raise ValueError(f"{phase}: steps must be a whole number, got {steps!r}")
     print(f"{prefix} {phase}: {steps} steps of {O.dt:g} s", flush=True)
     shown = [e for e in O.engines if e.label == "progress_runner"]
     CALLS["progress_runner"] = _Phase.show
