@@ -62,3 +62,14 @@ class RecorderMismatch(Error, RuntimeError):
 
 class Unstable(Error, RuntimeError):
     """The DEM went unstable (particles left the scene, or NaN)."""
+
+
+class Stopped(Error):
+    """A recording that did not complete, as one line (`str`), with the
+    exit status a script ends with (`status`: 1 a run stopped, 2 refused
+    or a full disk) and `hard`: the process must end by os._exit (HDF5
+    still holds a file whose writes failed, and crashes freeing it)."""
+
+    def __init__(self, line, status, hard=False):
+        super().__init__(line)
+        self.status, self.hard = status, hard

@@ -74,6 +74,12 @@ try:
             rec.run(T0=np.full(len(sids), -5.0))
         elif case == "no_start_heat":
             rec.run()
+        elif case == "record_raises":            # the script decides: record() raises
+            from extrapolate.dem import Stopped
+            try:
+                rec.record()
+            except Stopped as e:
+                print(f"raised Stopped, status {e.status}, hard {e.hard}: {e}", flush=True)
         elif case == "save_t1_is_output":
             start_heat(sids, 20.0, "[misuse]")
             rec.run(save_t1=out)

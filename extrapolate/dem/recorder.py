@@ -32,7 +32,7 @@ import traceback
 import numpy as np
 from yade import O
 
-from ..errors import RecorderMismatch, Unstable
+from ..errors import RecorderMismatch, Stopped, Unstable
 from ..files.outputs import disk_full, partial_name, refuse_overwrite, size_text
 from ..files.recording import read_recording
 from ..files.recording_writer import RecordingWriter
@@ -295,6 +295,11 @@ class Recorder:
     # ------------------------------------------------------------ running
 
     def run(self, T0=None, at_t1=None, save_t1=None):
+        """:meth:`record`, and a stop ends the process as :func:`ends` does:
+        one line, status 1 (2 for a refusal or a full disk)."""
+        return ends(self.record, T0, at_t1, save_t1)
+
+    def record(self, T0=None, at_t1=None, save_t1=None):
         """Record from now; returns the recording's path when complete.
 
         T0: (N,) K, the temperatures at t0 to record when no heat engine runs
@@ -304,10 +309,11 @@ class Recorder:
         starts).  save_t1: a file to save the scene to at t1 (before at_t1),
         from which :meth:`twin` runs twins that cost only their reference
         periods (if YADE cannot save it there, one line says so and the
-        recording goes on).  A run that stops (Ctrl-C, SIGTERM, an unstable DEM, an
-        error in a PyRunner, a full disk) prints one line and ends the
-        process: status 1 (2 for a full disk, whose HDF5 library state
-        cannot be freed safely)."""
+        recording goes on).  A run refused at t0, or that stops (Ctrl-C,
+        SIGTERM, an unstable DEM, an error in a PyRunner, a full disk),
+        raises :class:`~extrapolate.errors.Stopped`, its one line and the
+        status a script ends with; after a full disk (`hard`) the process
+        must end by os._exit, its HDF5 library state cannot be freed."""
         if self.writer is not None:
             self._exit("Recorder.run() was called before: a Recorder records once (make a new "
                        "one, with another output, to record again)", 2)
@@ -360,7 +366,8 @@ class Recorder:
         engine's first step after a load
         re-applies its particleT0 to every sphere: that step's conduction is
         done here instead (YADE's law on YADE's interactions of that step,
-        the same explicit step), and the spheres' T, k and Cp set back."""
+        the same explicit step), and the spheres' T, k and Cp set back.  A
+        stop ends the process as :meth:`run`'s does."""
         refuse_overwrite([state], [path, partial_name(path)])
         load_scene(state, "the state at t1")
         try:
@@ -394,10 +401,15 @@ class Recorder:
         self = cls(path, sids, round(tau / dt), 1, reference_periods, law=O.tags["law"],
                    contacts=O.tags["contacts"], wall=wall or None, check=check, attrs=attrs,
                    prefix=prefix)
+        return ends(self._twin_record, recording, at_t1)
+
+    def _twin_record(self, recording, at_t1):
+        """The twin's reference periods from the state at t1 loaded (see
+        :meth:`twin`); raises Stopped as :meth:`record` does."""
         heat = self._start()
         if heat:
             self._restart_heat()
-        refuse_overwrite([recording], [path, self.partial])
+        refuse_overwrite([recording], [self.path, self.partial])
         at_t1(self.sids)
         self.writer = RecordingWriter.twin_of(recording, self.partial, self.attrs)
 
@@ -473,7 +485,7 @@ class Recorder:
             self._stop_on_full_disk(t0, base)
         if not ok:
             print(f"{self.prefix} wrote {self.partial} (INCOMPLETE)", flush=True)
-            sys.exit(1)
+            raise Stopped(self.stop_line, 1)
         os.replace(self.partial, self.path)
         print(f"{self.prefix} wrote {self.path} (complete)", flush=True)
         return self.path
@@ -551,25 +563,26 @@ class Recorder:
     # ------------------------------------------------------------ stopping
 
     def _exit(self, why, status):
-        print(f"{self.prefix} error: {why}", file=sys.stderr, flush=True)
-        sys.exit(status)
+        raise Stopped(f"{self.prefix} error: {why}", status)
 
     def _report_stop(self, e):
-        """One line for a run stopped by Ctrl-C, SIGTERM, an unstable DEM or an
+        """The line of a run stopped by Ctrl-C, SIGTERM, an unstable DEM or an
         error in a PyRunner (YADE's "PyRunner error."; ours are named by the
-        recorder), with the traceback of an error that is not ours."""
+        recorder), kept in stop_line; the traceback of an error that is not
+        ours is printed."""
         why = self.failure or str(e) or ("Ctrl-C" if isinstance(e, KeyboardInterrupt)
                                          else type(e).__name__)
         if isinstance(e, RuntimeError) and not isinstance(e, Unstable) and why is e:
             traceback.print_exc()                # not one of ours: show where
-        print(f"{self.prefix} stopped ({why}): {self.partial} keeps every complete sample, "
-              f"complete = false; {self.path} is as it was", file=sys.stderr, flush=True)
+        self.stop_line = (f"{self.prefix} stopped ({why}): {self.partial} keeps every complete "
+                          f"sample, complete = false; {self.path} is as it was")
 
     def _stop_on_full_disk(self, t0, base):
         """The disk filled: the partial recording (unreadable where its last
         writes failed) is removed to give the space back, one line says what
-        it needs, and the run ends with status 2, by os._exit: the HDF5
-        library still holds the failed file and crashes freeing it."""
+        it needs, as a hard Stopped of status 2 (the process must end by
+        os._exit: the HDF5 library still holds the failed file and crashes
+        freeing it)."""
         partial, out = self.partial, self.path
         written = os.path.getsize(partial) if os.path.exists(partial) else 0
         done = min(1.0, (O.time - t0) / (self.period_steps * self.R * O.dt))
@@ -581,13 +594,25 @@ class Recorder:
         folder = os.path.dirname(os.path.abspath(out))
         # the removed file's space comes back when this process ends
         free = shutil.disk_usage(folder).free + written
-        print(f"{self.prefix} error: {out}: the disk is full (No space left on device) at t = "
-              f"{O.time:.4f} s: the recording had reached {size_text(written)} and {needs} "
-              f"(positions and temperatures of the reference periods on top); {folder} has "
-              f"{size_text(free)} free; {partial} removed, {out} is as it was: free some space "
-              "or write elsewhere", file=sys.stderr, flush=True)
+        raise Stopped(f"{self.prefix} error: {out}: the disk is full (No space left on "
+                      f"device) at t = {O.time:.4f} s: the recording had reached "
+                      f"{size_text(written)} and {needs} (positions and temperatures of the "
+                      f"reference periods on top); {folder} has {size_text(free)} free; "
+                      f"{partial} removed, {out} is as it was: free some space or write "
+                      "elsewhere", 2, hard=True)
+
+
+def ends(fn, *args):
+    """fn(*args), whose :class:`~extrapolate.errors.Stopped` ends the
+    process: its line on stderr, then its status (by os._exit where `hard`)."""
+    try:
+        return fn(*args)
+    except Stopped as e:
+        print(e, file=sys.stderr, flush=True)
         sys.stdout.flush()
-        os._exit(2)
+        if e.hard:
+            os._exit(e.status)
+        sys.exit(e.status)
 
 
 def running_script():
