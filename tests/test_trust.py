@@ -316,6 +316,10 @@ def test_run_keeps_the_interval_and_compare_reads_it(tmp_path, capsys, monkeypat
     assert measured == [] and out["interval"]["sampling"] == {k: v[1] for k, v in fresh.items()}
     trust.answer(tmp_path / "rec.h5", tmp_path / "e.h5", "dem")
     assert len(measured) == 1
+    with h5py.File(tmp_path / "e.h5", "a") as f:       # not run's JSON: measured afresh
+        f.attrs["interval"] = "{not json"
+    assert trust.answer(tmp_path / "rec.h5", tmp_path / "e.h5")["sampling"] == {
+        k: v[1] for k, v in fresh.items()} and len(measured) == 2
 
 
 def test_the_interval_is_widened_for_its_degrees_of_freedom():

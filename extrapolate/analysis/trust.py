@@ -470,11 +470,16 @@ def interval_attributes(recording, attrs, tables, scheme_name="exact"):
 
 def _stored_interval(attrs, scheme_name, periods):
     """The interval kept in an extrapolation's root attributes, if it was
-    measured with this scheme over these periods; else False."""
-    kept = json.loads(str(attrs.get("interval", "{}")))
-    if kept.get("scheme") != scheme_name or kept.get("max_periods") != periods:
+    measured with this scheme over these periods; else False (also for an
+    attribute that is not the JSON `run` writes: measured afresh)."""
+    try:
+        kept = json.loads(str(attrs.get("interval", "{}")))
+        if kept.get("scheme") != scheme_name or kept.get("max_periods") != periods:
+            return False
+        return kept["times"] and {k: (float(w), None if e is None else float(e))
+                                  for k, (w, e) in kept["times"].items()}
+    except (ValueError, TypeError, AttributeError, KeyError):
         return False
-    return kept["times"] and {k: tuple(v) for k, v in kept["times"].items()}
 
 
 def answer(recording, extrapolation, scheme_name="exact", rec=None):
