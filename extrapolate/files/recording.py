@@ -444,93 +444,119 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
     """
     with open_hdf5(path) as f:
         c = _Checker(f, path)
-        if "periods" in f and "dt" not in f.attrs:
-            raise RecordingError(f"{path}: an extrapolation (written by `extrapolate run`), "
-                                 "not a recording of a DEM")
-        if "twin_of" in f.attrs and "record" not in f:
-            raise RecordingError(f"{path}: a twin from the state at t1 of "
-                                 f"{f.attrs.get('twin_of_file', 'another recording')}: it holds "
-                                 "its reference periods only, not the recorded ones (give it "
-                                 "as --twin, and the recording as the recording)")
-        for a in REQUIRED_ATTRS:
-            if a not in f.attrs:
-                raise RecordingError(f"{path}: missing root attribute '{a}'")
-        for d in REQUIRED_MOTION:
-            if d not in f:
-                raise RecordingError(f"{path}: missing dataset '{d}'")
-        present = [d for d in REQUIRED_THERMAL + (CONDUCTANCE, CODED) if d in f]
-        thermal = bool(present)
-        needed = REQUIRED_THERMAL + ((CODED,) if CODED in f else (CONDUCTANCE,))
-        if thermal and any(d not in f for d in needed):
-            missing = [d for d in needed if d not in f]
-            raise RecordingError(f"{path}: missing dataset '{missing[0]}' (a recording with heat "
-                                 f"conduction needs all of {', '.join(REQUIRED_THERMAL)}; "
-                                 f"missing: {', '.join(missing)})")
-        dt, t0, t1 = (c.number(k) for k in ("dt", "t0", "t1"))
-        every = c.number("sample_every", integer=True)
-        if dt <= 0:
-            raise c.error("root attribute 'dt'", f"must be > 0 s, got {dt}")
-        if every < 1:
-            raise c.error("root attribute 'sample_every'", f"must be >= 1 DEM step, got {every}")
-        if not t1 > t0:
-            raise c.error("root attribute 't1'", f"must be after t0 = {t0} s, got {t1}")
-        complete = f.attrs.get("complete", True)
-        if not isinstance(complete, (bool, np.bool_)):
-            raise c.error("root attribute 'complete'", f"must be a boolean, got {complete!r}")
-        complete = bool(complete)
-        per_particle = ["/particles/radius", "/particles/mass", "/record/t0/position",
-                        "/record/t1/position"] + [
-            d for d in PER_PARTICLE_THERMAL if thermal] + [
-            d for d in (T1_TEMPERATURE,) if thermal and d in f] + [
-            d for d in ("/particles/material", "/particles/body_id") if d in f]
-        n = c.particle_count(per_particle)
-        radius = c.array("/particles/radius", (n,), sign=">0").astype(float)
-        mass = c.array("/particles/mass", (n,), sign=">0").astype(float)
-        x0 = c.array("/record/t0/position", (n, 3)).astype(float)
-        # an incomplete file (the run died before t1) has NaN at t1: readable,
-        # but not extrapolatable; callers check rec.complete
-        x1 = c.array("/record/t1/position", (n, 3), finite=complete).astype(float)
-        material = (c.array("/particles/material", (n,), kinds="iu")
-                    if "/particles/material" in f else np.zeros(n, int))
-        if "/particles/body_id" in f:
-            c.array("/particles/body_id", (n,), kinds="iu")
-        fields = dict(path=str(path), dt=dt, t0=t0, t1=t1, sample_every=every,
-                      complete=complete, radius=radius, mass=mass, heat_capacity=None,
-                      conductivity=None, material=np.asarray(material), x0=x0, x1=x1,
-                      T0=None, T1=None, sample_time=None, n_contact_rows=0,
-                      scene=str(f.attrs.get("scene", "")))
+        thermal, needed = _check_names(f, path)
+        fields = _times(c, f)
+        fields.update(_particles(c, f, thermal, fields["complete"]), path=str(path),
+                      heat_capacity=None, conductivity=None, T0=None, T1=None,
+                      sample_time=None, n_contact_rows=0, scene=str(f.attrs.get("scene", "")))
+        n, complete = len(fields["radius"]), fields["complete"]
         for name in ("/reference/position", "/reference/temperature"):
             if name in f and f[name].shape[1:] != ((n, 3) if name.endswith("position") else (n,)):
                 raise c.error(name, f"has shape {f[name].shape}, expected (P+1, {n}"
                                     f"{', 3' if name.endswith('position') else ''})")
         if thermal:
-            fields.update(
-                heat_capacity=c.array("/particles/heat_capacity", (n,), sign=">0").astype(float),
-                conductivity=c.array("/particles/conductivity", (n,), sign=">=0").astype(float),
-                # absolute temperatures: a value <= 0 K is not one (Celsius, or a sign lost)
-                T0=c.array("/record/t0/temperature", (n,), sign=">0").astype(float),
-                sample_time=_check_samples(c, t0, t1 - t0, every * dt, complete),
-                has_overlap="overlap" in f["/record/contacts"] or CODED in f)
-            if CODED in f:
-                fields.update(_check_coded(c, radius))
-            if T1_TEMPERATURE in f:
-                fields["T1"] = c.array(T1_TEMPERATURE, (n,), finite=complete,
-                                       sign=">0").astype(float)
-            samples = len(fields["sample_time"])
-            fields.update(_check_wall(c, samples, rows, complete, int(chunk_rows)))
-            if rows:
-                fields["n_contact_rows"], fields["offsets"] = c.samples(samples, complete,
-                                                                        int(chunk_rows))
-            else:
-                fields["n_contact_rows"] = min(len(f[d]) for d in needed
-                                               if d.startswith("/record/contacts/"))
+            fields.update(_thermal(c, f, fields, needed, rows, int(chunk_rows)))
         if "/reference/time" in f:
             fields["reference_time"] = f["/reference/time"][()]
         rid = f.attrs.get("recording_id")
         fields["identity"] = (str(rid) if rid is not None else
-                              fingerprint(x0, x1, fields["T0"], fields["T1"]))
-        fields.update(_check_boundaries(c, n, t0, t1, complete, fields["T1"] is not None))
+                              fingerprint(fields["x0"], fields["x1"], fields["T0"], fields["T1"]))
+        fields.update(_check_boundaries(c, n, fields["t0"], fields["t1"], complete,
+                                        fields["T1"] is not None))
         return Recording(**fields)
+
+
+def _check_names(f, path):
+    """Refuse a file that is no recording, or lacks a required name;
+    (whether it records heat conduction, the contact datasets it needs)."""
+    if "periods" in f and "dt" not in f.attrs:
+        raise RecordingError(f"{path}: an extrapolation (written by `extrapolate run`), "
+                             "not a recording of a DEM")
+    if "twin_of" in f.attrs and "record" not in f:
+        raise RecordingError(f"{path}: a twin from the state at t1 of "
+                             f"{f.attrs.get('twin_of_file', 'another recording')}: it holds "
+                             "its reference periods only, not the recorded ones (give it "
+                             "as --twin, and the recording as the recording)")
+    for a in REQUIRED_ATTRS:
+        if a not in f.attrs:
+            raise RecordingError(f"{path}: missing root attribute '{a}'")
+    for d in REQUIRED_MOTION:
+        if d not in f:
+            raise RecordingError(f"{path}: missing dataset '{d}'")
+    present = [d for d in REQUIRED_THERMAL + (CONDUCTANCE, CODED) if d in f]
+    thermal = bool(present)
+    needed = REQUIRED_THERMAL + ((CODED,) if CODED in f else (CONDUCTANCE,))
+    if thermal and any(d not in f for d in needed):
+        missing = [d for d in needed if d not in f]
+        raise RecordingError(f"{path}: missing dataset '{missing[0]}' (a recording with heat "
+                             f"conduction needs all of {', '.join(REQUIRED_THERMAL)}; "
+                             f"missing: {', '.join(missing)})")
+    return thermal, needed
+
+
+def _times(c, f):
+    """{dt, t0, t1 (s), sample_every, complete}, checked."""
+    dt, t0, t1 = (c.number(k) for k in ("dt", "t0", "t1"))
+    every = c.number("sample_every", integer=True)
+    if dt <= 0:
+        raise c.error("root attribute 'dt'", f"must be > 0 s, got {dt}")
+    if every < 1:
+        raise c.error("root attribute 'sample_every'", f"must be >= 1 DEM step, got {every}")
+    if not t1 > t0:
+        raise c.error("root attribute 't1'", f"must be after t0 = {t0} s, got {t1}")
+    complete = f.attrs.get("complete", True)
+    if not isinstance(complete, (bool, np.bool_)):
+        raise c.error("root attribute 'complete'", f"must be a boolean, got {complete!r}")
+    return dict(dt=dt, t0=t0, t1=t1, sample_every=every, complete=bool(complete))
+
+
+def _particles(c, f, thermal, complete):
+    """{radius (m), mass (kg), material, x0, x1 (m)}, checked, with the
+    particle count every per-particle name agrees on."""
+    per_particle = ["/particles/radius", "/particles/mass", "/record/t0/position",
+                    "/record/t1/position"] + [
+        d for d in PER_PARTICLE_THERMAL if thermal] + [
+        d for d in (T1_TEMPERATURE,) if thermal and d in f] + [
+        d for d in ("/particles/material", "/particles/body_id") if d in f]
+    n = c.particle_count(per_particle)
+    out = dict(radius=c.array("/particles/radius", (n,), sign=">0").astype(float),
+               mass=c.array("/particles/mass", (n,), sign=">0").astype(float),
+               x0=c.array("/record/t0/position", (n, 3)).astype(float),
+               # an incomplete file (the run died before t1) has NaN at t1: readable,
+               # but not extrapolatable; callers check rec.complete
+               x1=c.array("/record/t1/position", (n, 3), finite=complete).astype(float))
+    out["material"] = np.asarray(c.array("/particles/material", (n,), kinds="iu")
+                                 if "/particles/material" in f else np.zeros(n, int))
+    if "/particles/body_id" in f:
+        c.array("/particles/body_id", (n,), kinds="iu")
+    return out
+
+
+def _thermal(c, f, fields, needed, rows, chunk_rows):
+    """The heat conduction's fields: heat capacity (J/K), conductivity
+    (W/(m K)), T0 and T1 (K), the sample times, the compact coding, the
+    wall rows and the contact rows' count (and offsets, with rows), checked."""
+    n, complete = len(fields["radius"]), fields["complete"]
+    t0, t1, dt, every = fields["t0"], fields["t1"], fields["dt"], fields["sample_every"]
+    out = dict(
+        heat_capacity=c.array("/particles/heat_capacity", (n,), sign=">0").astype(float),
+        conductivity=c.array("/particles/conductivity", (n,), sign=">=0").astype(float),
+        # absolute temperatures: a value <= 0 K is not one (Celsius, or a sign lost)
+        T0=c.array("/record/t0/temperature", (n,), sign=">0").astype(float),
+        sample_time=_check_samples(c, t0, t1 - t0, every * dt, complete),
+        has_overlap="overlap" in f["/record/contacts"] or CODED in f)
+    if CODED in f:
+        out.update(_check_coded(c, fields["radius"]))
+    if T1_TEMPERATURE in f:
+        out["T1"] = c.array(T1_TEMPERATURE, (n,), finite=complete, sign=">0").astype(float)
+    samples = len(out["sample_time"])
+    out.update(_check_wall(c, samples, rows, complete, chunk_rows))
+    if rows:
+        out["n_contact_rows"], out["offsets"] = c.samples(samples, complete, chunk_rows)
+    else:
+        out["n_contact_rows"] = min(len(f[d]) for d in needed
+                                    if d.startswith("/record/contacts/"))
+    return out
 
 
 def _check_coded(c, radius):

@@ -66,21 +66,7 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
     pairs = tree.query_pairs(2.2 * radius, output_type="ndarray")
     want = int(coordination * n / 2)
     pairs = pairs[rng.permutation(len(pairs))[:want]]
-    # per pair, alternating gaps and collisions with geometric lengths (samples)
-    m = int(samples / mean_duration) + 8
-    gap = rng.geometric(1.0 / mean_duration, (len(pairs), m))
-    gap[:, 0] = rng.integers(0, samples, len(pairs))        # first contact anywhere
-    dur = rng.geometric(1.0 / mean_duration, (len(pairs), m))
-    start = np.cumsum(gap + np.hstack([np.zeros((len(pairs), 1), int), dur[:, :-1]]), axis=1)
-    stop = np.minimum(start + dur, samples)
-    ok = start < samples
-    pid, start, length = np.nonzero(ok)[0], start[ok], (stop - start)[ok]
-    # expand each collision into one row per sample
-    row_pair = np.repeat(pid, length)
-    offset = np.arange(length.sum()) - np.repeat(np.cumsum(length) - length, length)
-    sample = np.repeat(start, length) + offset
-    order = np.argsort(sample, kind="stable")
-    sample, row_pair = sample[order], row_pair[order]
+    sample, row_pair = _collision_rows(rng, len(pairs), samples, mean_duration)
     ci, cj = pairs[row_pair, 0].astype(np.int64), pairs[row_pair, 1].astype(np.int64)
     ch = h0 * (1 + 0.01 * rng.standard_normal(len(sample)))
     T0 = np.where(x0[:, 0] < 0, 30.0, 10.0)
@@ -88,21 +74,18 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
     t1 = t0 + samples * sample_every * dt
     attrs = {"dt": dt, "t0": t0, "t1": t1, "sample_every": sample_every,
              "scene": '{"synthetic": true}', "recorded_periods": periods}
-    wall = None
+    wall, rows = None, (sample, ci, cj, ch)
     if wall_temperature is not None:
         near = np.flatnonzero(np.hypot(x0[:, 0], x0[:, 1]) > R - 2 * radius)
         ws = np.repeat(np.arange(samples), len(near))
-        wi = np.tile(near, samples)
         wh = np.full(len(ws), 2 * (conductivity + wall_conductivity) * radius)
-        wall = (ws, wi, wh, np.zeros(len(ws)))
+        wall = (ws, np.tile(near, samples), wh, np.zeros(len(ws)))
         attrs.update(wall_temperature=float(wall_temperature),
                      wall_conductivity=float(wall_conductivity))
         # each sample's sphere rows, then its wall rows (j = n: the wall's node)
         order = np.argsort(np.concatenate([sample, ws]), kind="stable")
-        t_sample, t_i, t_j, t_h = (np.concatenate(v)[order] for v in (
-            (sample, ws), (ci, wi), (cj, np.full(len(ws), n)), (ch, wh)))
-    else:
-        t_sample, t_i, t_j, t_h = sample, ci, cj, ch
+        rows = tuple(np.concatenate(v)[order] for v in (
+            (sample, ws), (ci, wall[1]), (cj, np.full(len(ws), n)), (ch, wh)))
     xb = [x0, x1]          # the state at boundaries 0..R
     for _ in range(periods - 1):
         xb.append(xb[-1][rng.permutation(n)] + jitter * radius * rng.standard_normal((n, 3)))
@@ -110,15 +93,10 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
     particles = {"radius": np.full(n, radius, dtype), "mass": mass.astype(dtype),
                  "body_id": np.arange(n) + 1}
     if thermal:
-        from ..method.collisions import build_table
-        from ..method.replay import replay
         particles["heat_capacity"] = C.astype(dtype)
         particles["conductivity"] = np.full(n, conductivity, dtype)
-        Tb = [T0]
-        for r in range(1, periods + 1):
-            rows = t_sample < r * samples // periods
-            table = build_table(t_sample[rows], t_i[rows], t_j[rows], t_h[rows], max_slots=1)
-            Tb.append(replay(T0, C, table, sample_every * dt, "dem", wall_temperature)[0])
+        Tb = _boundary_temperatures(T0, C, rows, samples, periods, sample_every * dt,
+                                    wall_temperature)
         T1 = Tb[-1]
     w = RecordingWriter(path, particles, attrs, x0.astype(dtype),
                         T0.astype(dtype) if thermal else None, wall=wall is not None)
@@ -137,6 +115,104 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
     if thermal:
         out["T1"], out["Tb"] = T1, Tb
     return out
+
+
+def _collision_rows(rng, pairs, samples, mean_duration):
+    """(sample, pair) of every contact row of `pairs` pairs over `samples`
+    samples, sorted by sample: per pair, alternating gaps and collisions
+    with geometric lengths (mean `mean_duration` samples)."""
+    m = int(samples / mean_duration) + 8
+    gap = rng.geometric(1.0 / mean_duration, (pairs, m))
+    gap[:, 0] = rng.integers(0, samples, pairs)        # first contact anywhere
+    dur = rng.geometric(1.0 / mean_duration, (pairs, m))
+    start = np.cumsum(gap + np.hstack([np.zeros((pairs, 1), int), dur[:, :-1]]), axis=1)
+    stop = np.minimum(start + dur, samples)
+    ok = start < samples
+    pid, start, length = np.nonzero(ok)[0], start[ok], (stop - start)[ok]
+    # expand each collision into one row per sample
+    row_pair = np.repeat(pid, length)
+    offset = np.arange(length.sum()) - np.repeat(np.cumsum(length) - length, length)
+    sample = np.repeat(start, length) + offset
+    order = np.argsort(sample, kind="stable")
+    return sample[order], row_pair[order]
+
+
+def _boundary_temperatures(T0, C, rows, samples, periods, slot, wall_temperature):
+    """[T (K) at boundary r = 0..R]: the rows (sample, i, j, conductance
+    W/K) of the first r periods replayed from T0 with the dem scheme, slot
+    seconds a sample."""
+    from ..method.collisions import build_table
+    from ..method.replay import replay
+    t_sample, t_i, t_j, t_h = rows
+    Tb = [T0]
+    for r in range(1, periods + 1):
+        kept = t_sample < r * samples // periods
+        table = build_table(t_sample[kept], t_i[kept], t_j[kept], t_h[kept], max_slots=1)
+        Tb.append(replay(T0, C, table, slot, "dem", wall_temperature)[0])
+    return Tb
+
+
+def _neighbour_pairs(x0, r, want, rng):
+    """(P, 2) int, i < j: the pairs of centres x0 (m) closer than the
+    distance that gives `want` pairs per particle."""
+    # neighbours within d: about 0.55 (d/r)^3 of them in a bed of packing
+    # 0.55, fewer near its edges; d tuned on a sample of particles
+    n = len(x0)
+    tree = cKDTree(x0)
+    probe = x0[rng.choice(n, min(n, 5000), replace=False)]
+    d = r * (want / 0.55) ** (1 / 3)
+    for _ in range(4):
+        got = tree.query_ball_point(probe, d, return_length=True).mean() - 1
+        d *= (want / got) ** (1 / 3)
+    pairs = tree.query_pairs(d, output_type="ndarray").astype(np.int64)
+    pairs.sort(axis=1)
+    return pairs
+
+
+def _placed_collisions(stats, P, S, rng):
+    """(start, duration, pair) of each collision, sorted by start (samples
+    of S): a Poisson count per pair of the measured mean, the measured
+    durations scaled to S, one after another with random gaps."""
+    k = rng.poisson(stats["collisions_per_pair"], P)
+    pid = np.repeat(np.arange(P), k)
+    scale = S / stats["samples"]
+    dur = np.maximum(1, np.round(rng.choice(stats["durations"], len(pid)) * scale)).astype(np.int64)
+    dur = np.minimum(dur, S)
+    # keep, per pair, the collisions that fit the period one after another
+    first = np.concatenate([[0], np.cumsum(k)[:-1]])
+    used = np.cumsum(dur) - np.repeat(np.cumsum(dur)[first - 1] * (first > 0)
+                                      if len(dur) else np.zeros(0, np.int64), k)
+    fits = used <= S
+    pid, dur = pid[fits], dur[fits]
+    k = np.bincount(pid, minlength=P)
+    free = S - np.bincount(pid, weights=dur, minlength=P).astype(np.int64)
+    # the free time of each pair cut into k + 1 random gaps, the first before
+    # its first collision
+    w = rng.exponential(size=len(pid))
+    wsum = np.bincount(pid, weights=w, minlength=P) + rng.exponential(size=P)
+    gap = np.floor(free[pid] * w / wsum[pid]).astype(np.int64)
+    step = gap + dur
+    c = np.cumsum(step)
+    first = np.concatenate([[0], np.cumsum(k)[:-1]])
+    before = np.repeat(np.where(k > 0, c[np.maximum(first - 1, 0)] * (first > 0), 0), k)
+    start = c - before - dur
+    order = np.argsort(start, kind="stable")
+    return start[order], dur[order], pid[order]
+
+
+def _block_rows(st, du, pp, s0, s1):
+    """(sample, pair) of the rows in samples [s0, s1) of the collisions
+    starting at st and lasting du samples (pairs pp), sorted by sample then
+    pair."""
+    lo, hi = np.maximum(st, s0), np.minimum(st + du, s1)
+    live = hi > lo
+    lo, hi, pp = lo[live], hi[live], pp[live]
+    length = hi - lo
+    rp = np.repeat(pp, length)
+    sample = np.repeat(lo, length) + np.arange(length.sum()) - np.repeat(
+        np.cumsum(length) - length, length)
+    o = np.lexsort((rp, sample))
+    return sample[o], rp[o]
 
 
 def contact_statistics(path):
@@ -178,44 +254,9 @@ def measured_like(path, n, stats, samples=None, rng=0, block_samples=50, progres
     S = int(samples or stats["samples"])
     r = stats["radius"]
     x0, _ = drum_bed(n, r, rng, length_over_radius=max(10.0, n / 400.0))
-    # neighbours within d: about 0.55 (d/r)^3 of them in a bed of packing
-    # 0.55, fewer near its edges; d tuned on a sample of particles
-    tree = cKDTree(x0)
-    probe = x0[rng.choice(n, min(n, 5000), replace=False)]
-    want = stats["pairs_per_particle"]
-    d = r * (want / 0.55) ** (1 / 3)
-    for _ in range(4):
-        got = tree.query_ball_point(probe, d, return_length=True).mean() - 1
-        d *= (want / got) ** (1 / 3)
-    pairs = tree.query_pairs(d, output_type="ndarray").astype(np.int64)
-    pairs.sort(axis=1)
+    pairs = _neighbour_pairs(x0, r, stats["pairs_per_particle"], rng)
     P = len(pairs)
-    # collisions: a Poisson count per pair, measured durations scaled to S
-    k = rng.poisson(stats["collisions_per_pair"], P)
-    pid = np.repeat(np.arange(P), k)
-    scale = S / stats["samples"]
-    dur = np.maximum(1, np.round(rng.choice(stats["durations"], len(pid)) * scale)).astype(np.int64)
-    dur = np.minimum(dur, S)
-    # keep, per pair, the collisions that fit the period one after another
-    first = np.concatenate([[0], np.cumsum(k)[:-1]])
-    used = np.cumsum(dur) - np.repeat(np.cumsum(dur)[first - 1] * (first > 0)
-                                      if len(dur) else np.zeros(0, np.int64), k)
-    fits = used <= S
-    pid, dur = pid[fits], dur[fits]
-    k = np.bincount(pid, minlength=P)
-    free = S - np.bincount(pid, weights=dur, minlength=P).astype(np.int64)
-    # the free time of each pair cut into k + 1 random gaps, the first before
-    # its first collision
-    w = rng.exponential(size=len(pid))
-    wsum = np.bincount(pid, weights=w, minlength=P) + rng.exponential(size=P)
-    gap = np.floor(free[pid] * w / wsum[pid]).astype(np.int64)
-    step = gap + dur
-    c = np.cumsum(step)
-    first = np.concatenate([[0], np.cumsum(k)[:-1]])
-    before = np.repeat(np.where(k > 0, c[np.maximum(first - 1, 0)] * (first > 0), 0), k)
-    start = c - before - dur
-    order = np.argsort(start, kind="stable")
-    start, dur, pid = start[order], dur[order], pid[order]
+    start, dur, pid = _placed_collisions(stats, P, S, rng)
     longest = int(dur.max()) if len(dur) else 1
     C = np.full(n, stats["heat_capacity"])
     T0 = np.where(x0[:, 0] < np.median(x0[:, 0]), 30.0, 10.0)
@@ -233,16 +274,7 @@ def measured_like(path, n, stats, samples=None, rng=0, block_samples=50, progres
         s1 = min(S, s0 + block_samples)
         a = np.searchsorted(start, s0 - longest, side="left")
         b = np.searchsorted(start, s1, side="left")
-        st, du, pp = start[a:b], dur[a:b], pid[a:b]
-        lo, hi = np.maximum(st, s0), np.minimum(st + du, s1)
-        live = hi > lo
-        st, lo, hi, pp = st[live], lo[live], hi[live], pp[live]
-        length = hi - lo
-        rp = np.repeat(pp, length)
-        sample = np.repeat(lo, length) + np.arange(length.sum()) - np.repeat(
-            np.cumsum(length) - length, length)
-        o = np.lexsort((rp, sample))
-        sample, rp = sample[o], rp[o]
+        sample, rp = _block_rows(start[a:b], dur[a:b], pid[a:b], s0, s1)
         h = stats["conductance"] * (1 + stats["conductance_spread"] * rng.standard_normal(len(rp)))
         w.add_samples(t0 + np.arange(s0, s1) * every * dt, sample, pairs[rp, 0], pairs[rp, 1],
                       h, np.zeros(len(rp)))
