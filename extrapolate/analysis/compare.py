@@ -123,31 +123,10 @@ def mean_eps_rel(report, labels):
             for label in labels}
 
 
-def compare_series(rec, ref, others, cells=200, seed=0):
-    """Compare the full DEM with each of `others`, on loaded series.
-
-    rec : the Recording (its T0, heat capacities, tau); ref : the Series of
-    its reference periods (the full DEM); others : {label: Series}.
-    cells : Voronoi cells; seed : seeds the draw of their seeds.
-    Returns a plain dict (JSON-ready): one row per reference boundary, with
-    the full DEM's group means, gap and energy drift (key ``full_dem``) and,
-    per label, its group means, eps_abs (K), eps_rel, group_error (the
-    larger error of the two group means over the gap), the Eq. 10 error and
-    the energy drift; drifts are |sum C T - sum C T(t1) of the DEM| / sum C
-    T(t1) of the DEM.  A bed of several sizes also gets, per series and
-    boundary, each size class's mean temperature (``class_means``, K,
-    smallest first), the largest difference between them (``class_gap``,
-    K) and each class's :func:`~extrapolate.observables.segregation`.
-    """
-    C = rec.heat_capacity
-    hot = hot_particles(rec)
-    sizes = size_labels(rec.radius)
-    by_size = sizes.max() > 0
-
-    def classes(T, x):
-        means = class_means(T, sizes)
-        return {"class_means": means, "class_gap": max(means) - min(means),
-                "segregation": segregation(x, sizes)}
+def _matched_pairs(rec, ref, others):
+    """{label: {reference boundary index: the series' index}} of the
+    boundaries the full DEM and each of `others` share; CompareError for a
+    series of another bed or with none of them."""
     for label, s in others.items():
         if s.temperature.shape[1] != rec.n:
             raise CompareError(f"{s.path}: {s.temperature.shape[1]} particles, the recording "
@@ -159,6 +138,20 @@ def compare_series(rec, ref, others, cells=200, seed=0):
             raise CompareError(f"{s.path}: none of its {len(s.time)} boundaries "
                                f"({_span(s.time)}) is one of the reference boundaries of "
                                f"{rec.path} ({_span(ref.time)}): nothing to compare")
+    return pairs
+
+
+def _boundary_rows(rec, ref, others, pairs, hot, cells, seed):
+    """(one row per reference boundary, as compare_series returns them;
+    the particles per Voronoi cell of each boundary)."""
+    C = rec.heat_capacity
+    sizes = size_labels(rec.radius)
+    by_size = sizes.max() > 0
+
+    def classes(T, x):
+        means = class_means(T, sizes)
+        return {"class_means": means, "class_gap": max(means) - min(means),
+                "segregation": segregation(x, sizes)}
     energy0 = float(C @ ref.temperature[0])
     rows, counts, last = [], [], {}
     for a, t in enumerate(ref.time):
@@ -195,6 +188,28 @@ def compare_series(rec, ref, others, cells=200, seed=0):
             last[label] = a, b
             row[label] = out
         rows.append(row)
+    return rows, counts
+
+
+def compare_series(rec, ref, others, cells=200, seed=0):
+    """Compare the full DEM with each of `others`, on loaded series.
+
+    rec : the Recording (its T0, heat capacities, tau); ref : the Series of
+    its reference periods (the full DEM); others : {label: Series}.
+    cells : Voronoi cells; seed : seeds the draw of their seeds.
+    Returns a plain dict (JSON-ready): one row per reference boundary, with
+    the full DEM's group means, gap and energy drift (key ``full_dem``) and,
+    per label, its group means, eps_abs (K), eps_rel, group_error (the
+    larger error of the two group means over the gap), the Eq. 10 error and
+    the energy drift; drifts are |sum C T - sum C T(t1) of the DEM| / sum C
+    T(t1) of the DEM.  A bed of several sizes also gets, per series and
+    boundary, each size class's mean temperature (``class_means``, K,
+    smallest first), the largest difference between them (``class_gap``,
+    K) and each class's :func:`~extrapolate.observables.segregation`.
+    """
+    hot = hot_particles(rec)
+    rows, counts = _boundary_rows(rec, ref, others, _matched_pairs(rec, ref, others), hot,
+                                  cells, seed)
     counts = np.concatenate(counts)
     gap0 = abs(np.subtract(*group_means(rec.T0, hot)))
     # fall times and decay over the boundaries every series has: all are
@@ -288,6 +303,30 @@ def _observables(report):
     return ("gap", "spread", "lacey") + (("class_gap", "segregation") if mixture else ())
 
 
+def _time_envelope(ft, label, twins, fractions, tolerance):
+    """{"NAME F": `label`'s fall time against the DEM's and twins' (fall
+    times `ft` of the report): see :func:`envelope`}."""
+    times = {}
+    for name in ("gap", "spread"):
+        for f in fractions:
+            key = str(f)
+            dem, x = ft["full_dem"][name][key], ft[label][name][key]
+            tw = [ft[t][name][key] for t in twins]
+            if dem is None or x is None or None in tw:
+                times[f"{name} {key}"] = {"value": x, "full_dem": dem, "twins": tw, "inside": None}
+                continue
+            lo, hi = (float(v) for v in bounds(tw + [dem]))
+            narrow = hi - lo < tolerance * dem
+            mean, sd = float(np.mean(tw + [dem])), float(np.std(tw + [dem], ddof=1))
+            times[f"{name} {key}"] = {
+                "value": x, "full_dem": dem, "lo": lo, "hi": hi,
+                "inside": bool(inside(x, tw + [dem])),
+                "within_tolerance_of_dem": bool(abs(x - dem) <= tolerance * dem) if narrow else None,
+                "ensemble_mean": mean, "ensemble_sd": sd,
+                "bias_in_sd": (x - mean) / sd if sd > 0 else None}
+    return times
+
+
 def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02):
     """Where `label` stands against the DEM's own spread, measured by the
     report's twins (labels starting with "twin"); None without twins.
@@ -330,25 +369,7 @@ def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02
             row["eps_rel"] = {"value": b[label]["eps_rel"], "twins_median": median,
                               "at_or_below": bool(b[label]["eps_rel"] <= median)}
         rows.append(row)
-    times = {}
-    ft = report["fall_times"]
-    for name in ("gap", "spread"):
-        for f in fractions:
-            key = str(f)
-            dem, x = ft["full_dem"][name][key], ft[label][name][key]
-            tw = [ft[t][name][key] for t in twins]
-            if dem is None or x is None or None in tw:
-                times[f"{name} {key}"] = {"value": x, "full_dem": dem, "twins": tw, "inside": None}
-                continue
-            lo, hi = (float(v) for v in bounds(tw + [dem]))
-            narrow = hi - lo < tolerance * dem
-            mean, sd = float(np.mean(tw + [dem])), float(np.std(tw + [dem], ddof=1))
-            times[f"{name} {key}"] = {
-                "value": x, "full_dem": dem, "lo": lo, "hi": hi,
-                "inside": bool(inside(x, tw + [dem])),
-                "within_tolerance_of_dem": bool(abs(x - dem) <= tolerance * dem) if narrow else None,
-                "ensemble_mean": mean, "ensemble_sd": sd,
-                "bias_in_sd": (x - mean) / sd if sd > 0 else None}
+    times = _time_envelope(report["fall_times"], label, twins, fractions, tolerance)
     by_cells = {c: {"value": v[label], "twins_median": float(np.median([v[t] for t in twins])),
                     "at_or_below": bool(v[label] <= np.median([v[t] for t in twins]))}
                 for c, v in report.get("eps_rel_by_cells", {}).items()}
@@ -417,11 +438,21 @@ def summary(r):
         lines.append(f"recorded period replayed from t0 (sampling + splitting): eps_rel "
                      f"{rp['eps_rel']:.2%} at t1, max |dT| {rp['max_error']:.3g} K")
     labels = [k for k in r["others"] if k == "extrapolated" or k.startswith("twin")][:3]
+    lines += _boundary_lines(r, labels) + _fall_time_lines(r)
+    if r.get("envelope"):
+        lines += _envelope_lines(r)
+    if r.get("timing"):
+        lines += _timing_lines(r["timing"])
+    return "\n".join(lines)
+
+
+def _boundary_lines(r, labels):
+    """The table of the period boundaries (Eq. 9 and 10, the groups' error
+    of each of `labels`), and the size classes at the last."""
     head = f"{'k':>4} {'time s':>8} {'gap K':>7}" + "".join(
         f" {lab + ' eps_rel':>20} {'eps_abs K':>10} {'Eq.10':>8} {'groups':>7}" for lab in labels)
-    lines.append(head)
-    lines.append("  (eps: Voronoi cells, Eq. 9; Eq.10: exchanged energy; groups: hot and cold "
-                 "means, larger error over the gap)")
+    lines = [head, "  (eps: Voronoi cells, Eq. 9; Eq.10: exchanged energy; groups: hot and "
+                   "cold means, larger error over the gap)"]
     for row in r["boundaries"]:
         if row["k"] == 0:
             continue
@@ -440,9 +471,16 @@ def summary(r):
                          f"{m:.3f} / {s:.3f}" for m, s in zip(last[lab]["class_means"],
                                                               last[lab]["segregation"]))
                          for lab in ["full_dem", *labels] if lab in last))
+    return lines
+
+
+def _fall_time_lines(r):
+    """The times to 50 and 25 % of each run, the extrapolation's with its
+    interval, and the interval's line."""
     ft = r.get("fall_times", {})
     iv = r.get("interval")
     sigmas = (iv or {}).get("sampling")
+    lines = []
     for name, what in (("gap", "hot-cold gap"), ("spread", "std(T)")):
         def show(v, lab, f):
             sigma = (sigmas or {}).get(interval_key(name, f))
@@ -460,46 +498,53 @@ def summary(r):
                      "widened: twice it is the 95 % interval; extrapolate check says whether to "
                      "trust it)" if iv["sampling"] else
                      f"no interval of the extrapolated times: {iv['why']}")
-    env = r.get("envelope")
-    if env:
-        rows = env["boundaries"]
-        lines.append(f"against the DEM and its {len(env['twins'])} twin(s), over {len(rows)} "
-                     "boundaries: " + "; ".join(
-                         f"{name} inside the envelope at {sum(b[name]['inside'] for b in rows)}"
-                         for name in _observables(r))
-                     + f"; eps_rel at or below the twins' median at "
-                     f"{sum(b['eps_rel']['at_or_below'] for b in rows if 'eps_rel' in b)} of "
-                     f"{sum('eps_rel' in b for b in rows)}")
-        for c, v in env["eps_rel_by_cells"].items():
-            lines.append(f"  Eq. 9 with {c} cells, mean over the boundaries: {v['value']:.2%}, the "
-                         f"twins' median {v['twins_median']:.2%}"
-                         + ("" if v["at_or_below"] else " (ABOVE)"))
-        for key, v in env["fall_times"].items():
-            if v["inside"] is not None:
-                value = (f"{v['value']:.3g} +- {v['interval']:.2g} s" if "interval" in v else
-                         f"{v['value']:.3g} s")
-                within = ("" if "mean_in_interval" not in v else
-                          "; their mean " + ("inside" if v["mean_in_interval"] else "OUTSIDE")
-                          + " its 2-sigma interval")
-                lines.append(f"  time for the {key} fraction: {value}, DEM and twins "
-                             f"{v['lo']:.3g}-{v['hi']:.3g} s: "
-                             + ("inside" if v["inside"] else "OUTSIDE") + within
-                             + ("" if v["bias_in_sd"] is None else
-                                f"; {v['bias_in_sd']:+.1f} of their standard deviations from "
-                                f"their mean {v['ensemble_mean']:.3g} s"))
-    t = r.get("timing")
-    if t:
-        d, e = t["full_dem"], t["extrapolated"]
-        lines.append(f"{'seconds':<24} {'full DEM':>10} {'extrapolated':>13}")
-        for key, name in (("until_t1", "until t1"), ("pairing", "pairing"),
-                          ("table", "collision table"), ("one_period", "one period"),
-                          ("total", f"total, {t['periods']} periods")):
-            lines.append(f"{name:<24} {d[key]:>10.4g} {e[key]:>13.4g}")
-        lines.append(f"gain: {t['gain_per_period']:.0f}x per period, "
-                     f"{t['gain_total']:.1f}x over {t['periods']} periods, counting the DEM "
-                     f"until t1 ({t['recorded_periods']} recorded periods: the check and the "
-                     "interval need no more)"
-                     + (f"; {t['gain_with_reference_check']:.1f}x counting also the "
-                        f"{t['dem_periods_measured']} reference periods of plain DEM the check "
-                        "from reference periods uses" if t["dem_periods_measured"] else ""))
-    return "\n".join(lines)
+    return lines
+
+
+def _envelope_lines(r):
+    """The extrapolation against the DEM and twins' envelope."""
+    env = r["envelope"]
+    rows = env["boundaries"]
+    lines = [f"against the DEM and its {len(env['twins'])} twin(s), over {len(rows)} "
+             "boundaries: " + "; ".join(
+                 f"{name} inside the envelope at {sum(b[name]['inside'] for b in rows)}"
+                 for name in _observables(r))
+             + f"; eps_rel at or below the twins' median at "
+             f"{sum(b['eps_rel']['at_or_below'] for b in rows if 'eps_rel' in b)} of "
+             f"{sum('eps_rel' in b for b in rows)}"]
+    for c, v in env["eps_rel_by_cells"].items():
+        lines.append(f"  Eq. 9 with {c} cells, mean over the boundaries: {v['value']:.2%}, the "
+                     f"twins' median {v['twins_median']:.2%}"
+                     + ("" if v["at_or_below"] else " (ABOVE)"))
+    for key, v in env["fall_times"].items():
+        if v["inside"] is not None:
+            value = (f"{v['value']:.3g} +- {v['interval']:.2g} s" if "interval" in v else
+                     f"{v['value']:.3g} s")
+            within = ("" if "mean_in_interval" not in v else
+                      "; their mean " + ("inside" if v["mean_in_interval"] else "OUTSIDE")
+                      + " its 2-sigma interval")
+            lines.append(f"  time for the {key} fraction: {value}, DEM and twins "
+                         f"{v['lo']:.3g}-{v['hi']:.3g} s: "
+                         + ("inside" if v["inside"] else "OUTSIDE") + within
+                         + ("" if v["bias_in_sd"] is None else
+                            f"; {v['bias_in_sd']:+.1f} of their standard deviations from "
+                            f"their mean {v['ensemble_mean']:.3g} s"))
+    return lines
+
+
+def _timing_lines(t):
+    """The timing table and the gain lines."""
+    d, e = t["full_dem"], t["extrapolated"]
+    lines = [f"{'seconds':<24} {'full DEM':>10} {'extrapolated':>13}"]
+    for key, name in (("until_t1", "until t1"), ("pairing", "pairing"),
+                      ("table", "collision table"), ("one_period", "one period"),
+                      ("total", f"total, {t['periods']} periods")):
+        lines.append(f"{name:<24} {d[key]:>10.4g} {e[key]:>13.4g}")
+    lines.append(f"gain: {t['gain_per_period']:.0f}x per period, "
+                 f"{t['gain_total']:.1f}x over {t['periods']} periods, counting the DEM "
+                 f"until t1 ({t['recorded_periods']} recorded periods: the check and the "
+                 "interval need no more)"
+                 + (f"; {t['gain_with_reference_check']:.1f}x counting also the "
+                    f"{t['dem_periods_measured']} reference periods of plain DEM the check "
+                    "from reference periods uses" if t["dem_periods_measured"] else ""))
+    return lines

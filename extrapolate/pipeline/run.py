@@ -66,13 +66,7 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
     with writing(out_path, need=f"its stored period boundaries need {size_text(need)} and "
                                 f"its collision tables up to {size_text(tables)}, HDF5's "
                                 "own overhead on top") as f:
-        f.attrs.update({"recording": str(recording_path), "recording_id": rec.identity,
-                        "periods": s.periods, "sample_factor": s.sample_factor,
-                        "scheme": s.scheme, "pairing_period": s.group * rec.tau, "t1": rec.t1,
-                        "max_duration_steps": -1 if s.max_duration is None else s.max_duration,
-                        "recorded_periods": rec.recorded_periods, "group": s.group,
-                        "chain": mode,
-                        "seed": s.seed, "thermal_case": s.case.describe(), "complete": False})
+        f.attrs.update(_settings(recording_path, rec, s, mode))
         with _timed(seconds, "pairing"):
             chain = chains.build(rec, mode, s.periods, s.seed, s.group, s.tables)
         _write_chain(f, rec, chain)
@@ -107,6 +101,17 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
         f.attrs["complete"] = True
         attrs = dict(f.attrs)
     return attrs
+
+
+def _settings(recording_path, rec, s, mode):
+    """The extrapolation's root attributes known before it runs: what it
+    was made from and with (docs/data-contract.md)."""
+    return {"recording": str(recording_path), "recording_id": rec.identity,
+            "periods": s.periods, "sample_factor": s.sample_factor,
+            "scheme": s.scheme, "pairing_period": s.group * rec.tau, "t1": rec.t1,
+            "max_duration_steps": -1 if s.max_duration is None else s.max_duration,
+            "recorded_periods": rec.recorded_periods, "group": s.group, "chain": mode,
+            "seed": s.seed, "thermal_case": s.case.describe(), "complete": False}
 
 
 def check_room(folder, n, thermal, s, files=1):
