@@ -105,6 +105,45 @@ def _quiet_option(p):
     p.add_argument("--quiet", action="store_true", help="no progress line")
 
 
+def _chain_options(r, D):
+    """run's options of the chain of tables."""
+    r.add_argument("--chain", choices=("auto",) + chains.MODES, default=D.chain,
+                   help="a recording of R >= 2 periods (time.recorded_periods): random: "
+                        "each period replays one of them drawn at random (seeded); cycle: "
+                        "them in their recorded order; blocks: from one drawn at random "
+                        "(seeded) on in their recorded order to the last, again and again; "
+                        "none: the last one alone, with its own pairing; auto: cycle with two "
+                        "tables or more (default %(default)s)")
+    r.add_argument("--group", type=_positive_int, default=D.group, metavar="M",
+                   help="extrapolated period (pairing period) of M recorded periods: tables "
+                        "of M consecutive recorded periods each, cut from the recording's "
+                        "end (default %(default)s)")
+    r.add_argument("--tables", type=_positive_int, default=None, metavar="L",
+                   help="chain the last L tables only (default: all the recording holds)")
+    r.add_argument("--chain-seed", type=_seed, default=D.seed, metavar="SEED",
+                   help="seed of the random and blocks chains (default %(default)s)")
+
+
+def _case_options(r):
+    """run's options of another thermal case."""
+    case = r.add_argument_group(
+        "another thermal case", "the same recorded flow with other thermal properties (no new "
+        "DEM): conductances computed from the recorded overlaps; T(t1) is the recorded periods "
+        "replayed from the case's T(t0); `compare` refuses the result (the DEM is not its "
+        "reference)")
+    case.add_argument("--conductivity", type=float, metavar="K",
+                      help="W/(m K), every particle (default: the recording's)")
+    case.add_argument("--specific-heat", type=float, metavar="CP",
+                      help="J/(kg K): heat capacity = mass x CP (default: the recording's)")
+    case.add_argument("--law", choices=tuple(LAWS),
+                      help="conductance law (default: the recording's)")
+    case.add_argument("--initial", metavar="SPEC",
+                      help="T(t0): halves:AXIS (the half with the smaller coordinate along x, y "
+                           "or z hot, at the scene's hot and cold temperatures), "
+                           "layers:AXIS[:COUNT] (COUNT layers, default 4, hot first) or a .npy "
+                           "file of N temperatures in K (default: the recording's)")
+
+
 def _run_parser(sub, D):
     r = sub.add_parser("run", help="pair, build the collision table, replay K periods",
                        description="Pair the particles at t1 with those at t0, build the "
@@ -131,37 +170,8 @@ def _run_parser(sub, D):
                         "collision as the exact two-body solution; dem: the DEM's explicit "
                         "scheme, all contacts of a sample at once (ignores --max-duration) "
                         "(default %(default)s)")
-    r.add_argument("--chain", choices=("auto",) + chains.MODES, default=D.chain,
-                   help="a recording of R >= 2 periods (time.recorded_periods): random: "
-                        "each period replays one of them drawn at random (seeded); cycle: "
-                        "them in their recorded order; blocks: from one drawn at random "
-                        "(seeded) on in their recorded order to the last, again and again; "
-                        "none: the last one alone, with its own pairing; auto: cycle with two "
-                        "tables or more (default %(default)s)")
-    r.add_argument("--group", type=_positive_int, default=D.group, metavar="M",
-                   help="extrapolated period (pairing period) of M recorded periods: tables "
-                        "of M consecutive recorded periods each, cut from the recording's "
-                        "end (default %(default)s)")
-    r.add_argument("--tables", type=_positive_int, default=None, metavar="L",
-                   help="chain the last L tables only (default: all the recording holds)")
-    r.add_argument("--chain-seed", type=_seed, default=D.seed, metavar="SEED",
-                   help="seed of the random and blocks chains (default %(default)s)")
-    case = r.add_argument_group(
-        "another thermal case", "the same recorded flow with other thermal properties (no new "
-        "DEM): conductances computed from the recorded overlaps; T(t1) is the recorded periods "
-        "replayed from the case's T(t0); `compare` refuses the result (the DEM is not its "
-        "reference)")
-    case.add_argument("--conductivity", type=float, metavar="K",
-                      help="W/(m K), every particle (default: the recording's)")
-    case.add_argument("--specific-heat", type=float, metavar="CP",
-                      help="J/(kg K): heat capacity = mass x CP (default: the recording's)")
-    case.add_argument("--law", choices=tuple(LAWS),
-                      help="conductance law (default: the recording's)")
-    case.add_argument("--initial", metavar="SPEC",
-                      help="T(t0): halves:AXIS (the half with the smaller coordinate along x, y "
-                           "or z hot, at the scene's hot and cold temperatures), "
-                           "layers:AXIS[:COUNT] (COUNT layers, default 4, hot first) or a .npy "
-                           "file of N temperatures in K (default: the recording's)")
+    _chain_options(r, D)
+    _case_options(r)
     r.add_argument("--save-every", type=_positive_int, default=D.save_every, metavar="S",
                    help="store temperatures and positions every S-th period boundary "
                         "(and the last one) (default %(default)s)")

@@ -252,6 +252,27 @@ def build_chains(rec, group, modes, seed=0):
     return out
 
 
+def _traced_extrapolation(rec, chain, tables, use, name, tau):
+    """The chain extrapolated by the scheme `name` from the tables `use`:
+    (its series, the recorded period's T (K), replay seconds, peak bytes)."""
+    sch = tables.scheme(name)
+    stores = tables.stores(sch, use)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        (series, recorded, seconds), _, peak = traced(_extrapolate, rec, chain, stores, sch, tau)
+    return series, recorded, seconds, peak
+
+
+def _accuracy(r, rp):
+    """The row's errors from compare_series' report `r` of the
+    extrapolation "e" and the recorded period's error `rp`."""
+    later = [b["e"] for b in r["boundaries"] if b["k"] > 0 and "e" in b]
+    return {"eps_rel_mean": float(np.mean([e["eps_rel"] for e in later])),
+            "eps_rel_worst": float(np.max([e["eps_rel"] for e in later])),
+            "exchange_error_mean": float(np.mean([abs(e["exchange_error"]) for e in later])),
+            "recorded_eps_rel": rp["eps_rel"], "recorded_max_error_K": rp["max_error"]}
+
+
 def measure_table(studied, table, members, chain_of, cells=40, seed=0, workdir=None):
     """The points `members` that share the tables `table` = (group, key) of
     the recording `studied` (:func:`load_studied`):
@@ -273,6 +294,7 @@ def measure_table(studied, table, members, chain_of, cells=40, seed=0, workdir=N
     recorded_s = record_s / R
     spans = chains.spans(R, group, "random")
     tau = group * rec.tau
+    full = until_t0 + R * plain_s + count * group * plain_s     # s, the full DEM's
     with scratch(workdir) as f:
         tables = Tables(rec, f, spans, (n, max_slots), traced_build=True)
         stored = [storage_bytes(g) for g in tables.groups]
@@ -283,29 +305,19 @@ def measure_table(studied, table, members, chain_of, cells=40, seed=0, workdir=N
                 continue
             chain, seconds_pairing = chain_of[c, L]
             use = list(range(len(spans)))[-len(chain.spans):]
-            sch = tables.scheme(name)
-            stores = tables.stores(sch, use)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                (series, recorded, seconds), _, peak = traced(_extrapolate, rec, chain, stores,
-                                                               sch, tau)
+            series, recorded, seconds, peak = _traced_extrapolation(rec, chain, tables, use,
+                                                                    name, tau)
             r = compare_series(rec, ref, {"e": series, **others}, cells=cells, seed=seed)
-            rp = recorded_period_error(rec, recorded, cells=cells, seed=seed)
-            later = [b["e"] for b in r["boundaries"] if b["k"] > 0 and "e" in b]
             seconds_table = sum(tables.seconds[q] for q in use)
             first = int(chain.spans[0, 0])          # the DEM runs plain until here
             dem_recording = until_t0 + first * plain_s + (R - first) * recorded_s
             user = dem_recording + seconds_pairing + seconds_table + seconds
-            full = until_t0 + R * plain_s + count * group * plain_s
             measured[c, L, name] = {
                 "recording": str(recording), "pairing_period_s": tau,
                 "tau_rotations": rotations, "group": group, "chain": c, "tables": len(use),
                 "sample_factor": n, "scheme": name,
                 "max_slots": "none" if max_slots is None else max_slots,
-                "eps_rel_mean": float(np.mean([e["eps_rel"] for e in later])),
-                "eps_rel_worst": float(np.max([e["eps_rel"] for e in later])),
-                "exchange_error_mean": float(np.mean([abs(e["exchange_error"]) for e in later])),
-                "recorded_eps_rel": rp["eps_rel"], "recorded_max_error_K": rp["max_error"],
+                **_accuracy(r, recorded_period_error(rec, recorded, cells=cells, seed=seed)),
                 "rows": int(sum(tables.rows[q] for q in use)),
                 "table_bytes": int(sum(stored[q] for q in use)),
                 "peak_memory_bytes": int(peak),

@@ -72,6 +72,23 @@ def parse_value(text):
 def validate(scene):
     """Check every key, type and limit; returns the scene with derived values
     under ``derived`` (seconds, step counts, capacities).  Raises SceneError."""
+    _check_keys(scene)
+    _check_classes(scene["particles"])
+    _check_lifters(scene)
+    _check_effects(scene)
+    scene["derived"] = derived = _derive(scene)
+    _check_steps(scene, derived)
+    _check_period(scene, derived)
+    bed_geometry.check_fill(scene, derived)
+    stability.check_dem_step(scene, derived)
+    if "conduction" in scene["scene"]["effects"]:
+        stability.check_thermal_step(scene, derived)
+    return scene
+
+
+def _check_keys(scene):
+    """Every section and key known, the defaults filled in, every value of
+    its type and within its range (SceneError)."""
     for section in scene:
         if section not in SCHEMA and section != "derived":
             raise SceneError(f"unknown scene section [{section}]")
@@ -107,8 +124,11 @@ def validate(scene):
                 raise SceneError(f"scene key {section}.{key} = {v!r}"
                                  + (f" {unit}" if unit else "") + " is out of range: it must "
                                  f"be {allowed_text(ok, unit)}")
-    _check_classes(scene["particles"])
-    _check_lifters(scene)
+
+
+def _check_effects(scene):
+    """The effects known and consistent with the laws and the spin-up
+    (SceneError)."""
     effects = scene["scene"]["effects"]
     for e in effects:
         if e not in EFFECTS:
@@ -126,14 +146,6 @@ def validate(scene):
     if "rotation" in effects and scene["time"]["spin_up"] < 1:
         raise SceneError("time.spin_up must be at least 1 rotation before the recorded "
                          f"period starts, got {scene['time']['spin_up']}")
-    scene["derived"] = derived = _derive(scene)
-    _check_steps(scene, derived)
-    _check_period(scene, derived)
-    bed_geometry.check_fill(scene, derived)
-    stability.check_dem_step(scene, derived)
-    if "conduction" in effects:
-        stability.check_thermal_step(scene, derived)
-    return scene
 
 
 def _check_classes(p):

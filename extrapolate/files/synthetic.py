@@ -76,16 +76,10 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
              "scene": '{"synthetic": true}', "recorded_periods": periods}
     wall, rows = None, (sample, ci, cj, ch)
     if wall_temperature is not None:
-        near = np.flatnonzero(np.hypot(x0[:, 0], x0[:, 1]) > R - 2 * radius)
-        ws = np.repeat(np.arange(samples), len(near))
-        wh = np.full(len(ws), 2 * (conductivity + wall_conductivity) * radius)
-        wall = (ws, np.tile(near, samples), wh, np.zeros(len(ws)))
         attrs.update(wall_temperature=float(wall_temperature),
                      wall_conductivity=float(wall_conductivity))
-        # each sample's sphere rows, then its wall rows (j = n: the wall's node)
-        order = np.argsort(np.concatenate([sample, ws]), kind="stable")
-        rows = tuple(np.concatenate(v)[order] for v in (
-            (sample, ws), (ci, wall[1]), (cj, np.full(len(ws), n)), (ch, wh)))
+        wall, rows = _wall_rows(x0, R, radius, samples, 2 * (conductivity + wall_conductivity)
+                                * radius, rows)
     xb = [x0, x1]          # the state at boundaries 0..R
     for _ in range(periods - 1):
         xb.append(xb[-1][rng.permutation(n)] + jitter * radius * rng.standard_normal((n, 3)))
@@ -98,23 +92,47 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
         Tb = _boundary_temperatures(T0, C, rows, samples, periods, sample_every * dt,
                                     wall_temperature)
         T1 = Tb[-1]
-    w = RecordingWriter(path, particles, attrs, x0.astype(dtype),
-                        T0.astype(dtype) if thermal else None, wall=wall is not None)
-    if thermal:
-        w.add_samples(t0 + np.arange(samples) * sample_every * dt, sample, ci, cj, ch,
-                      np.zeros(len(ch)), wall)
-    for r in range(1, periods):
-        w.add_boundary(t0 + r * (t1 - t0) / periods, xb[r].astype(dtype),
-                       Tb[r].astype(dtype) if thermal else None)
-    if thermal:
-        w.set_t1(x1.astype(dtype), T1.astype(dtype))
-    else:
-        w.set_t1(x1.astype(dtype))
-    w.close()
+    _write(path, particles, attrs, xb, samples, (sample, ci, cj, ch), wall,
+           Tb if thermal else None, dtype)
     out = dict(x0=x0, x1=x1, C=C, sample=sample, i=ci, j=cj, H=ch, T0=T0, xb=xb, wall=wall)
     if thermal:
         out["T1"], out["Tb"] = T1, Tb
     return out
+
+
+def _wall_rows(x0, R, radius, samples, h, rows):
+    """The wall's rows (sample, sphere, conductance h W/K, overlap) of the
+    spheres of x0 (m) within two radii of the shell of radius R (m), at
+    every sample, and the sphere rows `rows` with them: each sample's
+    sphere rows, then its wall rows (j = N: the wall's node)."""
+    sample, ci, cj, ch = rows
+    near = np.flatnonzero(np.hypot(x0[:, 0], x0[:, 1]) > R - 2 * radius)
+    ws = np.repeat(np.arange(samples), len(near))
+    wh = np.full(len(ws), h)
+    wall = (ws, np.tile(near, samples), wh, np.zeros(len(ws)))
+    order = np.argsort(np.concatenate([sample, ws]), kind="stable")
+    return wall, tuple(np.concatenate(v)[order] for v in (
+        (sample, ws), (ci, wall[1]), (cj, np.full(len(ws), len(x0))), (ch, wh)))
+
+
+def _write(path, particles, attrs, xb, samples, rows, wall, Tb, dtype):
+    """The recording at `path`: positions xb (m) and temperatures Tb (K;
+    None: motion only) at the boundaries 0..R, the contact rows (sample, i,
+    j, conductance W/K) of `samples` samples and the wall rows, in `dtype`."""
+    t0, t1, periods = attrs["t0"], attrs["t1"], len(xb) - 1
+    w = RecordingWriter(path, particles, attrs, xb[0].astype(dtype),
+                        None if Tb is None else Tb[0].astype(dtype), wall=wall is not None)
+    if Tb is not None:
+        w.add_samples(t0 + np.arange(samples) * attrs["sample_every"] * attrs["dt"], *rows,
+                      np.zeros(len(rows[0])), wall)
+    for r in range(1, periods):
+        w.add_boundary(t0 + r * (t1 - t0) / periods, xb[r].astype(dtype),
+                       None if Tb is None else Tb[r].astype(dtype))
+    if Tb is not None:
+        w.set_t1(xb[-1].astype(dtype), Tb[-1].astype(dtype))
+    else:
+        w.set_t1(xb[-1].astype(dtype))
+    w.close()
 
 
 def _collision_rows(rng, pairs, samples, mean_duration):

@@ -205,29 +205,12 @@ def stream_table(contacts, offsets, sample_factor=1, max_slots=None, window_rows
     while q0 < n_slots:
         q1 = int(np.searchsorted(slot_row, slot_row[q0] + window_rows, side="right")) - 1
         q1 = min(max(q1, q0 + 1), n_slots)
-        sample, i, j, h = contacts(slot_row[q0], slot_row[q1])
-        keep = np.flatnonzero(sample % n == 0)
-        q = np.ascontiguousarray(sample[keep] // n, np.int64)
-        i = np.ascontiguousarray(i[keep], np.int64)
-        j = np.ascontiguousarray(j[keep], np.int64)
-        h = np.ascontiguousarray(h[keep], np.float64)
+        q, i, j, h = _slot_rows(*contacts(slot_row[q0], slot_row[q1]), n)
         if state is None:
             N = n_particles if n_particles is not None else int(j.max()) + 1 if len(j) else 1
             state = _state(N, WIDTH)
-        held = len(buf["i"])
-        out = {k: np.empty(held + len(q), v.dtype) for k, v in buf.items()}
-        for k in out:
-            out[k][:held] = buf[k]
-        total, r = first + held, 0
-        while r < len(q):
-            total, done = _pieces(q[r:], i[r:], j[r:], h[r:], m, *state, first, total,
-                                  out["i"], out["j"], out["start"], out["slots"],
-                                  out["conductance"])
-            r += done
-            if r < len(q):
-                state = _widen(state)
-        size = total - first
-        out = {k: v[:size] for k, v in out.items()}
+        state, out = _grow(state, buf, first, q, i, j, h, m)
+        size = len(out["i"])
         # pieces that can still grow: shorter than m and in contact at the last slot
         partner, last, length, open_piece = state
         growing = (partner >= 0) & (last == q1 - 1) & (length < m)
@@ -238,6 +221,34 @@ def stream_table(contacts, offsets, sample_factor=1, max_slots=None, window_rows
         q0 = q1
     if len(buf["i"]):
         yield _as_table(buf)
+
+
+def _slot_rows(sample, i, j, h, n):
+    """The rows of every n-th sample, as (slot, i, j, conductance) arrays of
+    the kernels' types."""
+    keep = np.flatnonzero(sample % n == 0)
+    return (np.ascontiguousarray(sample[keep] // n, np.int64),
+            np.ascontiguousarray(i[keep], np.int64), np.ascontiguousarray(j[keep], np.int64),
+            np.ascontiguousarray(h[keep], np.float64))
+
+
+def _grow(state, buf, first, q, i, j, h, m):
+    """The pieces held in `buf` (numbered from `first`) grown and added to
+    by the window's rows (q, i, j, h), the open runs' state widened as
+    needed; returns (state, the pieces)."""
+    held = len(buf["i"])
+    out = {k: np.empty(held + len(q), v.dtype) for k, v in buf.items()}
+    for k in out:
+        out[k][:held] = buf[k]
+    total, r = first + held, 0
+    while r < len(q):
+        total, done = _pieces(q[r:], i[r:], j[r:], h[r:], m, *state, first, total,
+                              out["i"], out["j"], out["start"], out["slots"],
+                              out["conductance"])
+        r += done
+        if r < len(q):
+            state = _widen(state)
+    return state, {k: v[:total - first] for k, v in out.items()}
 
 
 def _as_table(pieces):
