@@ -62,10 +62,8 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
     # x1: the same bed one period later: particles have swapped places
     # (a permutation) and moved a little (jitter, in radii)
     x1 = x0[rng.permutation(n)] + jitter * radius * rng.standard_normal((n, 3))
-    tree = cKDTree(x0)
-    pairs = tree.query_pairs(2.2 * radius, output_type="ndarray")
-    want = int(coordination * n / 2)
-    pairs = pairs[rng.permutation(len(pairs))[:want]]
+    pairs = cKDTree(x0).query_pairs(2.2 * radius, output_type="ndarray")
+    pairs = pairs[rng.permutation(len(pairs))[:int(coordination * n / 2)]]
     sample, row_pair = _collision_rows(rng, len(pairs), samples, mean_duration)
     ci, cj = pairs[row_pair, 0].astype(np.int64), pairs[row_pair, 1].astype(np.int64)
     ch = h0 * (1 + 0.01 * rng.standard_normal(len(sample)))
@@ -91,13 +89,10 @@ def recording(path, n=500, samples=200, dt=1e-4, sample_every=1, radius=0.005,
         particles["conductivity"] = np.full(n, conductivity, dtype)
         Tb = _boundary_temperatures(T0, C, rows, samples, periods, sample_every * dt,
                                     wall_temperature)
-        T1 = Tb[-1]
     _write(path, particles, attrs, xb, samples, (sample, ci, cj, ch), wall,
            Tb if thermal else None, dtype)
-    out = dict(x0=x0, x1=x1, C=C, sample=sample, i=ci, j=cj, H=ch, T0=T0, xb=xb, wall=wall)
-    if thermal:
-        out["T1"], out["Tb"] = T1, Tb
-    return out
+    return dict(x0=x0, x1=x1, C=C, sample=sample, i=ci, j=cj, H=ch, T0=T0, xb=xb, wall=wall,
+                **({"T1": Tb[-1], "Tb": Tb} if thermal else {}))
 
 
 def _wall_rows(x0, R, radius, samples, h, rows):
