@@ -139,7 +139,8 @@ class Recorder:
         law's, for extrapolations that conduct what the DEM did not).
     check : a function of the positions (N, 3) that returns them or raises
         Unstable (default: finite).
-    attrs : more root attributes (the scene, its file, ...);
+    attrs : more root attributes (the scene, its file, ...: text or
+        numbers; not those the Recorder writes itself, OWN_ATTRS);
         seconds_until_t0 is by default the wall clock from this object's
         making to t0 (make it before the DEM runs).
     prefix : what the progress lines start with.
@@ -315,8 +316,8 @@ class Recorder:
         status a script ends with; after a full disk (`hard`) the process
         must end by os._exit, its HDF5 library state cannot be freed."""
         if self.writer is not None:
-            self._exit("Recorder.run() was called before: a Recorder records once (make a new "
-                       "one, with another output, to record again)", 2)
+            self._exit("this Recorder recorded before (run() or record()): a Recorder records "
+                       "once (make a new one, with another output, to record again)", 2)
         if save_t1 is not None:
             try:
                 refuse_overwrite([self.path, self.partial, *running_script()], [save_t1])
