@@ -319,7 +319,8 @@ def test_a_full_disk_is_one_line(files, small_disk):
     """extrapolate run onto a disk that fills while it writes: exit 2, one
     line naming the file (no traceback, no segfault), the earlier output
     kept, no temporary file left."""
-    synthetic.recording(files / "big.h5", n=1500, samples=40, rng=4)
+    # tables large enough to fill 600 kB through the filters (40 samples did not)
+    synthetic.recording(files / "big.h5", n=1500, samples=400, rng=4)
     (small_disk / "e.h5").write_bytes(b"earlier")
     r = cli("run", files / "big.h5", "-o", small_disk / "e.h5", "--periods", "3", "--quiet")
     assert r.returncode == 2, r.stderr

@@ -28,19 +28,26 @@ def scratch(folder=None):
         yield f
 
 
+#: HDF5's filters for the tables an extrapolation keeps (any HDF5 library
+#: reads them): a table 0.225 of its size, for about 1.4 s more to write
+#: and 0.3 s more to read 9 M rows (docs/results.md)
+TABLE_FILTERS = {"shuffle": True, "compression": "gzip", "compression_opts": 1}
+
+
 class TableWriter:
     """Appends table parts (dicts of COLUMNS arrays, in order) to an HDF5
     group; slot in s; expected_rows (an upper bound will do) sizes the HDF5
     chunks; the sampling factor and the longest piece in slots (None:
-    whole collisions, stored as -1) are stored on the group."""
+    whole collisions, stored as -1) are stored on the group; compress:
+    through TABLE_FILTERS."""
 
     def __init__(self, group: h5py.Group, slot: float, expected_rows=1 << 18, sample_factor=1,
-                 max_slots=None):
+                 max_slots=None, compress=False):
         self.group, self.rows = group, 0
         chunk = int(min(1 << 16, max(1024, expected_rows)))   # small tables stay small
         for name, dtype in COLUMNS.items():
             d = group.create_dataset(name, shape=(0,), dtype=dtype, chunks=(chunk,),
-                                     maxshape=(None,))
+                                     maxshape=(None,), **(TABLE_FILTERS if compress else {}))
             d.attrs["units"] = UNITS[name]
         group.attrs["slot_seconds"] = slot
         group.attrs["sample_factor"] = sample_factor

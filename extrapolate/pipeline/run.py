@@ -190,7 +190,7 @@ def _lead_in(f, rec, chain, s, sch):
     """T at the chain's first boundary (after t0), replayed from T(t0)
     through the recorded periods before it (their table kept in /lead_in)."""
     lead = Tables(rec, f, [(0, int(chain.spans[0, 0]))], s.table_key(rec.sample_every),
-                  names=["lead_in"], chunk_rows=s.chunk_rows)
+                  names=["lead_in"], chunk_rows=s.chunk_rows, compress=True)
     store, = lead.stores(sch, chunk_rows=s.chunk_rows, cache_bytes=0)        # read once
     return sch.replay(rec.T0, store)
 
@@ -211,7 +211,7 @@ def _write_tables(f, rec, chain, s, sch):
             budget = available
     tables = Tables(rec, f, chain.spans, s.table_key(rec.sample_every),
                     names=["table"] if L == 1 else [f"tables/{q}" for q in range(L)],
-                    chunk_rows=s.chunk_rows)
+                    chunk_rows=s.chunk_rows, compress=True)
     stores = tables.stores(sch, chunk_rows=s.chunk_rows, cache_bytes=budget // L)
     f.attrs["table_rows"] = sum(t.rows for t in stores)
     f.attrs["tables_in_memory"] = all(t.cached for t in stores)

@@ -15,12 +15,14 @@ from ..method.extrapolation import Settings, slot_seconds
 from ..method.replay import scheme
 
 
-def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22, span=None):
+def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22, span=None,
+                compress=False):
     """Build the collision table of `rec` into the HDF5 group `group`,
     window by window (memory: one window's rows and the pieces not yet
     handed out); returns the rows written.  span: the recorded periods
     [s, e) whose contacts make the table (None: all of [t0, t1]; a span
-    that is the whole recording is written as None)."""
+    that is the whole recording is written as None); compress: through
+    the table store's TABLE_FILTERS (the tables an extrapolation keeps)."""
     if span is not None and tuple(span) == (0, rec.recorded_periods):
         span = None
     off = rec.row_offsets                    # sphere contacts, then wall contacts
@@ -34,7 +36,7 @@ def write_table(rec, group, sample_factor, max_slots, chunk_rows=1 << 22, span=N
 
     writer = TableWriter(group, slot_seconds(rec, sample_factor),
                          expected_rows=(offsets[-1] - offsets[0]) // sample_factor + 1,
-                         sample_factor=sample_factor, max_slots=max_slots)
+                         sample_factor=sample_factor, max_slots=max_slots, compress=compress)
     if span is not None:
         group.attrs["recorded_periods"] = np.asarray(span)
     for part in stream_table(contacts, offsets, sample_factor, max_slots,
@@ -69,14 +71,15 @@ class Tables:
         ``Settings.table_key`` gives it (None: the default Settings').
     names : the groups' names (None: t0, t1, ...); chunk_rows : rows per
         window of the build.  traced_build : measure each build's peak
-        Python heap (tracemalloc, slower).
+        Python heap (tracemalloc, slower).  compress : the tables through
+        HDF5's filters (those an extrapolation keeps; not scratch ones).
 
     After it: ``groups``, ``rows``, ``seconds`` (wall clock of each build)
     and, when traced, ``peak_bytes``, one entry per table.
     """
 
     def __init__(self, rec, parent, spans=None, key=None, names=None, chunk_rows=1 << 22,
-                 traced_build=False):
+                 traced_build=False, compress=False):
         self.rec = rec
         self.spans = (chains.spans(rec.recorded_periods, 1, "cycle") if spans is None
                       else np.asarray(spans, np.int64))
@@ -98,11 +101,11 @@ class Tables:
             g = parent.create_group(name)
             args = (rec, g, self.sample_factor, self.max_slots, chunk_rows)
             if traced_build:
-                rows, seconds, peak = traced(write_table, *args, span=span)
+                rows, seconds, peak = traced(write_table, *args, span=span, compress=compress)
                 self.peak_bytes.append(peak)
             else:
                 t = time.perf_counter()
-                rows = write_table(*args, span=span)
+                rows = write_table(*args, span=span, compress=compress)
                 seconds = time.perf_counter() - t
             self.groups.append(g)
             self.rows.append(rows)
