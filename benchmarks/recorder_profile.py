@@ -59,7 +59,7 @@ def timed(owner, name, label):
     setattr(owner, name, wrapper)
 
 
-if "skin" in options:       # instead of the Recorder's (recorder.SKIN_PER_STEP x n, at most SKIN_MAX)
+if "skin" in options:       # instead of the Recorder's: SKIN_PER_STEP x n, at most SKIN_MAX
     made = ContactFinder.__init__
     ContactFinder.__init__ = lambda self, radius, skin=None: made(
         self, radius, float(options["skin"]) * float(max(radius)))

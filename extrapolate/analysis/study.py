@@ -41,7 +41,7 @@ from ..files.series import Series, check_twin, load_series
 from ..files.table_store import scratch, storage_bytes
 from ..method import chain as chains, motion
 from ..method.extrapolation import Settings, periods, replay_recorded
-from ..method.replay import SCHEMES, scheme
+from ..method.replay import SCHEMES
 from ..observables import inside
 from ..parallel import mapper
 from ..pipeline.tables import Tables, traced
