@@ -42,3 +42,38 @@ def test_bad_input_is_refused():
         ContactFinder(np.full(3, 0.005), skin=0.0)
     with pytest.raises(ValueError, match=r"\(3, 3\)"):
         ContactFinder(np.full(3, 0.005))(np.zeros((2, 3)))
+
+
+def near_pairs_dense(x, r, skin):
+    i, j = np.triu_indices(len(x), 1)
+    k = np.linalg.norm(x[j] - x[i], axis=1) <= r[i] + r[j] + skin
+    return i[k], j[k]
+
+
+@pytest.mark.parametrize("n, box", [(1, 0.01), (2, 0.01), (300, 0.05), (300, 50.0),
+                                    (3000, 0.2)])
+def test_candidate_pairs_are_every_pair_within_reach(n, box):
+    """The grid's candidates against every pair, dense and sparse beds (a
+    box a thousand times the spheres' reach: the grid's cells widen to stay
+    under 8 N + 64), a flat bed, and spheres on a cell's boundary."""
+    from extrapolate.dem.contacts import _near_pairs
+    rng = np.random.default_rng(n)
+    r = rng.uniform(0.004, 0.006, n)
+    skin = 0.3 * r.max()
+    reach = 2 * r.max() + skin
+    beds = [rng.uniform(0, box, (n, 3)), rng.uniform(0, box, (n, 3)) * [1, 1, 0],
+            np.round(rng.uniform(0, box, (n, 3)) / reach) * reach]
+    for x in beds:
+        got, want = _near_pairs(x, r, skin, reach), near_pairs_dense(x, r, skin)
+        for a, b in zip(got, want):
+            np.testing.assert_array_equal(a, b)
+    if n >= 300 and box < 1:                           # pairs were there to find
+        assert len(near_pairs_dense(beds[0], r, skin)[0]) > n
+
+
+def test_positions_that_are_not_finite_are_refused():
+    x = np.zeros((3, 3))
+    x[1] = [0.1, 0.2, 0.3]
+    x[2, 0] = np.nan
+    with pytest.raises(ValueError, match="not finite"):
+        ContactFinder(np.full(3, 0.005))(x)

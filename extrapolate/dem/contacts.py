@@ -7,23 +7,21 @@ and its default ``neverErase = False``) and an interaction detection factor of
 exactly the pairs that overlap, overlap = r_i + r_j - |x_j - x_i| >= 0:
 checked over 3,000 steps of the demo drum (identical sets, overlaps within
 2e-18 m), and checked again by the recorder on every flush.  Finding them
-from positions is array work (the k-d tree's candidates, then two
-compiled loops a sample) and costs a fraction of reading YADE's
+from positions is array work (compiled loops: the candidates on a grid
+of cells, their distances each sample) and costs a fraction of reading YADE's
 interactions one Python object at a time.
 """
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
-
 from ..method.jit import njit
 
 
 class ContactFinder:
     """Overlapping pairs of spheres, step after step, with a Verlet list.
 
-    Candidate pairs (centres closer than r_i + r_j + skin) are found by a
-    k-d tree and kept until some sphere has moved more than skin / 2 since,
+    Candidate pairs (centres closer than r_i + r_j + skin) are found on a
+    grid of cells one reach wide and kept until some sphere has moved more than skin / 2 since,
     so that no pair can have come into contact unseen; each call measures
     the candidates' distances again.
 
@@ -45,12 +43,10 @@ class ContactFinder:
         self.rebuilds = 0
 
     def _build(self, x):
-        reach = 2 * self.r.max() + self.skin
-        p = cKDTree(x).query_pairs(reach, output_type="ndarray")
-        i, j = p[:, 0], p[:, 1]
-        near = np.linalg.norm(x[j] - x[i], axis=1) <= self.r[i] + self.r[j] + self.skin
-        order = np.lexsort((j[near], i[near]))
-        self.i, self.j = i[near][order], j[near][order]
+        if not np.isfinite(x).all():
+            raise ValueError("positions are not finite: no contacts can be found")
+        i, j = _near_pairs(x, self.r, self.skin, 2 * self.r.max() + self.skin)
+        self.i, self.j = i, j
         self.rsum = self.r[self.i] + self.r[self.j]
         self.x_built = x.copy()
         self.rebuilds += 1
@@ -65,6 +61,64 @@ class ContactFinder:
             self._build(x)
         k, overlap = _touching(x, self.i, self.j, self.rsum)
         return self.i[k], self.j[k], overlap
+
+
+@njit()
+def _near_pairs(x, r, skin, reach):
+    """The pairs i < j of centres x (N, 3) m (finite) no further apart than
+    r_i + r_j + skin (m, the distance computed as numpy's norm does), sorted
+    by (i, j): each sphere against those of its own and the 26 neighbouring
+    cells of a grid at least `reach` m wide (reach >= 2 max r + skin), of at
+    most 8 N + 64 cells (wider cells where the spheres are sparse)."""
+    n = x.shape[0]
+    lo, extent = np.empty(3), np.empty(3)
+    for a in range(3):
+        lo[a] = x[:, a].min()
+        extent[a] = x[:, a].max() - lo[a]
+    width = reach
+    while (int(extent[0] / width) + 1) * (int(extent[1] / width) + 1) \
+            * (int(extent[2] / width) + 1) > 8 * n + 64:
+        width *= 1.5
+    cells = np.empty(3, np.int64)
+    for a in range(3):
+        cells[a] = int(extent[a] / width) + 1
+    at = np.empty((n, 3), np.int64)
+    count = np.zeros(cells[0] * cells[1] * cells[2] + 1, np.int64)
+    for p in range(n):
+        for a in range(3):
+            at[p, a] = min(int((x[p, a] - lo[a]) / width), cells[a] - 1)
+        count[(at[p, 0] * cells[1] + at[p, 1]) * cells[2] + at[p, 2] + 1] += 1
+    first = np.cumsum(count)                  # cell g holds members[first[g]:first[g + 1]]
+    members, filled = np.empty(n, np.int64), first[:-1].copy()
+    for p in range(n):
+        g = (at[p, 0] * cells[1] + at[p, 1]) * cells[2] + at[p, 2]
+        members[filled[g]] = p
+        filled[g] += 1
+    i, j = np.empty(16 * n + 16, np.int64), np.empty(16 * n + 16, np.int64)
+    m = 0
+    for p in range(n):
+        start = m
+        for gx in range(max(at[p, 0] - 1, 0), min(at[p, 0] + 2, cells[0])):
+            for gy in range(max(at[p, 1] - 1, 0), min(at[p, 1] + 2, cells[1])):
+                for gz in range(max(at[p, 2] - 1, 0), min(at[p, 2] + 2, cells[2])):
+                    g = (gx * cells[1] + gy) * cells[2] + gz
+                    for k in range(first[g], first[g + 1]):
+                        q = members[k]
+                        if q <= p:
+                            continue
+                        dx, dy, dz = x[q, 0] - x[p, 0], x[q, 1] - x[p, 1], x[q, 2] - x[p, 2]
+                        if np.sqrt(dx * dx + dy * dy + dz * dz) <= r[p] + r[q] + skin:
+                            if m == len(i):
+                                i, j = np.concatenate((i, i)), np.concatenate((j, j))
+                            i[m], j[m] = p, q
+                            m += 1
+        for a in range(start + 1, m):         # the few of sphere p in order: insertion sort
+            q, b = j[a], a
+            while b > start and j[b - 1] > q:
+                j[b] = j[b - 1]
+                b -= 1
+            j[b] = q
+    return i[:m], j[:m]
 
 
 @njit()

@@ -192,6 +192,7 @@ class Recorder:
         self.given = {"k": conductivity, "Cp": specific_heat}
         self.made = time.monotonic()             # seconds_until_t0 counts from here
         self.buf, self.wall_buf, self.times, self.count = [], [], [], 0
+        self.position_times, self.position_buf = [], []      # written with the samples
         self.failure, self.writer = None, None
         self.last_flush = time.monotonic()
 
@@ -274,6 +275,11 @@ class Recorder:
             raise RecorderMismatch(self.failure)
 
     def flush(self):
+        """The buffered position and contact samples written (contacts
+        checked: conductances finite)."""
+        if self.position_times:
+            self.writer.add_positions(self.position_times, np.array(self.position_buf))
+            self.position_times, self.position_buf = [], []
         if not self.times:
             return
         sample, i, j, overlap = stacked(self.buf, self.count)
@@ -549,7 +555,8 @@ class Recorder:
         return x1, T1
 
     def _add_position(self):
-        self.writer.add_position(O.time, positions(self.sids))
+        self.position_times.append(O.time)
+        self.position_buf.append(positions(self.sids))
 
     def _reference(self, timing, x1, T1):
         """The full DEM's reference periods after t1, a snapshot at each end."""

@@ -190,8 +190,12 @@ class RecordingWriter:
         self.n_samples += len(times)
 
     def add_position(self, t, x):
-        self._append("/record/positions/position", np.asarray(x, float)[None])
-        self._append("/record/positions/time", [t])
+        self.add_positions([t], np.asarray(x, float)[None])
+
+    def add_positions(self, times, x):
+        """Position samples: times (S,) s, x (S, N, 3) m."""
+        self._append("/record/positions/position", np.asarray(x, float))
+        self._append("/record/positions/time", np.asarray(times, float))
 
     def add_boundary(self, t, x, T=None):
         """The state at an inner boundary t0 + r tau (r = 1..R-1)."""
