@@ -120,7 +120,7 @@ def _chain_options(r, D):
                         "end (default %(default)s)")
     r.add_argument("--tables", type=_positive_int, default=None, metavar="L",
                    help="chain the last L tables only (default: all the recording holds)")
-    r.add_argument("--chain-seed", type=_seed, default=D.seed, metavar="SEED",
+    r.add_argument("--chain-seed", type=_seed, default=D.chain_seed, metavar="SEED",
                    help="seed of the random and blocks chains (default %(default)s)")
 
 
@@ -202,7 +202,8 @@ def _run(args):
                         sample_factor=Settings.sample_factor if factor is None else factor,
                         max_duration=args.max_duration, scheme=args.scheme,
                         save_every=args.save_every, chunk_rows=args.chunk_rows,
-                        cache_bytes=args.cache, chain=args.chain, seed=args.chain_seed, group=args.group,
+                        cache_bytes=args.cache, chain=args.chain, chain_seed=args.chain_seed,
+                        group=args.group,
                         tables=args.tables,
                         case=ThermalCase(args.conductivity, args.specific_heat, args.law,
                                          args.initial))

@@ -104,7 +104,7 @@ def test_random_chain_conserves_energy_and_stays_bounded(chained, tmp_path):
     DEM did, the sequence fixed by its seed."""
     path, d = chained
     K = 40
-    attrs = run(path, tmp_path / "r.h5", Settings(periods=K, chain="random", seed=3),
+    attrs = run(path, tmp_path / "r.h5", Settings(periods=K, chain="random", chain_seed=3),
                 progress=False)
     T, x, seq, moves, maps = _read(tmp_path / "r.h5", "/periods/temperature", "/periods/position",
                                    "/chain/sequence", "/chain/transitions", "/chain/pairing")
@@ -137,7 +137,7 @@ def test_blocks_enter_the_recording_at_random_and_play_it_on(chained, tmp_path):
     assert not np.array_equal(chains.sequence("blocks", 5, 400, 3), seq)
     path, d = chained
     K = 40
-    attrs = run(path, tmp_path / "b.h5", Settings(periods=K, chain="blocks", seed=5),
+    attrs = run(path, tmp_path / "b.h5", Settings(periods=K, chain="blocks", chain_seed=5),
                 progress=False)
     T, x, seq, moves, maps = _read(tmp_path / "b.h5", "/periods/temperature", "/periods/position",
                                    "/chain/sequence", "/chain/transitions", "/chain/pairing")

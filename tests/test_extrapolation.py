@@ -283,3 +283,22 @@ def test_settings_are_refused_by_their_own_name(field, value, said):
         Settings(**{field: value}).check()
     assert e.value.setting == field
     assert e.value.naming("--x").startswith("--x")
+
+
+def test_the_chains_seed_keeps_its_old_name_with_a_warning():
+    # chain_seed is the name from option (--chain-seed) to setting; the old
+    # Settings.seed still works, warned, and replace() does not warn
+    import dataclasses
+    import warnings
+    with pytest.warns(DeprecationWarning, match="Settings.chain_seed"):
+        old = Settings(periods=3, seed=7)
+    assert old == Settings(periods=3, chain_seed=7)
+    with pytest.warns(DeprecationWarning, match="Settings.chain_seed"):
+        assert old.seed == 7
+    with pytest.warns(DeprecationWarning):
+        old.seed = 9
+    assert old.chain_seed == 9
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert dataclasses.replace(old, periods=4).chain_seed == 9
+        assert Settings(2, chain_seed=1).periods == 2

@@ -251,6 +251,13 @@ def _fall_times(rows, labels):
             for label in labels}
 
 
+
+def fall_time(report, label, name, fraction):
+    """From a comparison (compare, compare_series): when `name` ("gap" or
+    "spread") of series `label` falls to `fraction` of its first value, s
+    (None: not within the boundaries compared)."""
+    return report["fall_times"][label][name][str(fraction)]
+
 def load_recording(path):
     """The recording, checked (not its contact rows, which compare does not read)."""
     try:

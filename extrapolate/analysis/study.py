@@ -46,7 +46,7 @@ from ..observables import inside
 from ..parallel import mapper
 from ..pipeline.tables import Tables, traced
 from . import timing
-from .compare import compare_series, recorded_period_error, twin_labels
+from .compare import compare_series, fall_time, recorded_period_error, twin_labels
 
 #: the default grid: sampling factors, maximum durations (DEM steps; None:
 #: collisions kept whole), schemes, groups of recorded periods per pairing
@@ -166,12 +166,11 @@ def spread_in_twin_spreads(report, label, twins):
 
 def _observables(report, twins):
     """The row's fields on fall times, std(T) and Eq. 9 against the twins."""
-    ft = report["fall_times"]
     out = {"twins_worst_time_error": float("nan")}
     for name, f in FALLS:
-        key, col = str(f), f"{name}_t{int(100 * f)}"
-        x, dem = ft["e"][name][key], ft["full_dem"][name][key]
-        tw = [ft[t][name][key] for t in twins]
+        col = f"{name}_t{int(100 * f)}"
+        x, dem = fall_time(report, "e", name, f), fall_time(report, "full_dem", name, f)
+        tw = [fall_time(report, t, name, f) for t in twins]
         out[f"{col}_s"], out[f"{col}_dem_s"] = _num(x), _num(dem)
         out[f"{col}_error"] = (x - dem) / dem if x is not None and dem else float("nan")
         known = twins and x is not None and dem is not None and None not in tw

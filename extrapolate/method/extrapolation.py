@@ -6,6 +6,8 @@ driver that writes an extrapolation file from a recording is
 from __future__ import annotations
 
 import dataclasses
+import functools
+import warnings
 
 import numpy as np
 
@@ -29,7 +31,8 @@ class Settings:
     chain: str = "auto"           # chains.MODES, or auto: cycle with 2 tables or more
     group: int = 1                # recorded periods per extrapolated period (and table)
     tables: int | None = None     # the chain's tables: the last ones (None: all that fit)
-    seed: int = 0                 # of the random and blocks chains
+    chain_seed: int = 0           # of the random and blocks chains (--chain-seed; the
+    #                               extrapolation's attribute seed)
     case: thermal_case.ThermalCase = dataclasses.field(default_factory=thermal_case.ThermalCase)
 
     def check(self):
@@ -87,6 +90,33 @@ class Settings:
         asked = max_slots_for(self.max_duration, recording_sample_every * self.sample_factor)
         return self.sample_factor, scheme_class(self.scheme).table_slots(asked)
 
+
+
+def _seed_renamed():
+    """Settings(seed=...) and Settings.seed, the chain's seed's old name:
+    still taken, with a DeprecationWarning (the name is chain_seed, as the
+    option --chain-seed)."""
+    init = Settings.__init__
+    why = "Settings.seed is deprecated, and will go: it is Settings.chain_seed"
+
+    @functools.wraps(init)
+    def __init__(self, *args, seed=None, **kwargs):
+        if seed is not None:
+            warnings.warn(why, DeprecationWarning, stacklevel=2)
+            kwargs["chain_seed"] = seed
+        init(self, *args, **kwargs)
+
+    def get(self):
+        warnings.warn(why, DeprecationWarning, stacklevel=2)
+        return self.chain_seed
+
+    def put(self, value):
+        warnings.warn(why, DeprecationWarning, stacklevel=2)
+        self.chain_seed = value
+    Settings.__init__, Settings.seed = __init__, property(get, put)
+
+
+_seed_renamed()
 
 def slot_seconds(rec, sample_factor):
     """Seconds between two kept samples of `rec`: one slot of its table."""

@@ -68,7 +68,7 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
                                 "own overhead on top") as f:
         f.attrs.update(_settings(recording_path, rec, s, mode))
         with _timed(seconds, "pairing"):
-            chain = chains.build(rec, mode, s.periods, s.seed, s.group, s.tables)
+            chain = chains.build(rec, mode, s.periods, s.chain_seed, s.group, s.tables)
         _write_chain(f, rec, chain)
         stores, sch, warning = [None] * len(chain.spans), None, None
         if rec.thermal:
@@ -111,7 +111,7 @@ def _settings(recording_path, rec, s, mode):
             "scheme": s.scheme, "pairing_period": s.group * rec.tau, "t1": rec.t1,
             "max_duration_steps": -1 if s.max_duration is None else s.max_duration,
             "recorded_periods": rec.recorded_periods, "group": s.group, "chain": mode,
-            "seed": s.seed, "thermal_case": s.case.describe(), "complete": False}
+            "seed": s.chain_seed, "thermal_case": s.case.describe(), "complete": False}
 
 
 def check_room(folder, n, thermal, s, files=1):
