@@ -84,6 +84,10 @@ def test_chaos_free_observables(ref, tmp_path):
     r = compare.compare(path, {"e": tmp_path / "same.h5"}, cells=20)
     assert r["fall_times"]["e"] == r["fall_times"]["full_dem"]
     assert r["fall_times"]["full_dem"]["spread"]["0.75"] is not None
+    # the results object reads what its JSON holds, and writes as the dict it is
+    t = r.fall_time("full_dem", "spread", 0.75)
+    assert t == r["fall_times"]["full_dem"]["spread"]["0.75"] and t > 0
+    assert json.dumps(r) == json.dumps(dict(r))
     for row in r["boundaries"]:
         assert row["e"]["spread"] == row["full_dem"]["spread"] == pytest.approx(T[row["k"]].std())
         assert row["e"]["lacey"] == row["full_dem"]["lacey"]

@@ -94,6 +94,17 @@ def default_cells(n):
     return max(1, min(CELLS, n // PER_CELL))
 
 
+class Comparison(dict):
+    """What :func:`compare_series` (and :func:`compare`, :func:`report`)
+    measured: the JSON-shaped dict ``compare --report`` writes, read
+    through its methods rather than its text keys."""
+
+    def fall_time(self, label, name, fraction):
+        """When `name` ("gap" or "spread") of series `label` falls to
+        `fraction` of its first value, s (None: not within the boundaries
+        compared)."""
+        return self["fall_times"][label][name][str(fraction)]
+
 def compare(recording, others, cells=None, seed=0, cell_counts=(), rec=None):
     """:func:`compare_series` from files: the recording (with reference
     periods) and {label: path} of extrapolations (complete, made from that
@@ -107,8 +118,8 @@ def compare(recording, others, cells=None, seed=0, cell_counts=(), rec=None):
     series = {label: load_series(p, made_from=None if label.startswith("twin") else rec,
                                  twin_of=rec if label.startswith("twin") else None)
               for label, p in others.items()}
-    out = {"recording": str(recording), "others": {k: str(v) for k, v in others.items()},
-           **compare_series(rec, ref, series, cells, seed)}
+    out = Comparison(recording=str(recording), others={k: str(v) for k, v in others.items()},
+                     **compare_series(rec, ref, series, cells, seed))
     if cell_counts:
         out["eps_rel_by_cells"] = {str(c): mean_eps_rel(compare_series(rec, ref, series, c, seed),
                                                         others)
@@ -197,7 +208,7 @@ def compare_series(rec, ref, others, cells=200, seed=0):
     rec : the Recording (its T0, heat capacities, tau); ref : the Series of
     its reference periods (the full DEM); others : {label: Series}.
     cells : Voronoi cells; seed : seeds the draw of their seeds.
-    Returns a plain dict (JSON-ready): one row per reference boundary, with
+    Returns a :class:`Comparison` (JSON-ready): one row per reference boundary, with
     the full DEM's group means, gap and energy drift (key ``full_dem``) and,
     per label, its group means, eps_abs (K), eps_rel, group_error (the
     larger error of the two group means over the gap), the Eq. 10 error and
@@ -218,7 +229,7 @@ def compare_series(rec, ref, others, cells=200, seed=0):
     labels = ["full_dem", *others]
     common = [r for r in rows if all(label in r for label in labels)]
     step = float(np.median(np.diff([r["time"] for r in common]))) if len(common) > 1 else 0.0
-    return {"particles": rec.n, "cells": cells, "seed": seed, "tau": rec.tau,
+    return Comparison({"particles": rec.n, "cells": cells, "seed": seed, "tau": rec.tau,
             "particles_per_cell": {"mean": float(counts.mean()), "min": int(counts.min()),
                                    "max": int(counts.max())},
             "gap_t0": float(gap0), "gap_last_over_t0": rows[-1]["gap"] / gap0,
@@ -226,7 +237,7 @@ def compare_series(rec, ref, others, cells=200, seed=0):
             "decay_per_period": {label: _json(decay ** (rec.tau / step) if step else decay)
                                  for label, decay in ((label, decay_per_period(
                                      [r[label]["spread"] for r in common])) for label in labels)},
-            "boundaries": rows}
+            "boundaries": rows})
 
 
 def _span(t):
@@ -251,12 +262,6 @@ def _fall_times(rows, labels):
             for label in labels}
 
 
-
-def fall_time(report, label, name, fraction):
-    """From a comparison (compare, compare_series): when `name` ("gap" or
-    "spread") of series `label` falls to `fraction` of its first value, s
-    (None: not within the boundaries compared)."""
-    return report["fall_times"][label][name][str(fraction)]
 
 def load_recording(path):
     """The recording, checked (not its contact rows, which compare does not read)."""

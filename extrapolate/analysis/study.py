@@ -46,7 +46,7 @@ from ..observables import inside
 from ..parallel import mapper
 from ..pipeline.tables import Tables, traced
 from . import timing
-from .compare import compare_series, fall_time, recorded_period_error, twin_labels
+from .compare import compare_series, recorded_period_error, twin_labels
 
 #: the default grid: sampling factors, maximum durations (DEM steps; None:
 #: collisions kept whole), schemes, groups of recorded periods per pairing
@@ -169,8 +169,8 @@ def _observables(report, twins):
     out = {"twins_worst_time_error": float("nan")}
     for name, f in FALLS:
         col = f"{name}_t{int(100 * f)}"
-        x, dem = fall_time(report, "e", name, f), fall_time(report, "full_dem", name, f)
-        tw = [fall_time(report, t, name, f) for t in twins]
+        x, dem = report.fall_time("e", name, f), report.fall_time("full_dem", name, f)
+        tw = [report.fall_time(t, name, f) for t in twins]
         out[f"{col}_s"], out[f"{col}_dem_s"] = _num(x), _num(dem)
         out[f"{col}_error"] = (x - dem) / dem if x is not None and dem else float("nan")
         known = twins and x is not None and dem is not None and None not in tw
