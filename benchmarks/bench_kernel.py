@@ -18,7 +18,7 @@ import time
 import numpy as np
 from scipy.spatial import cKDTree
 
-from extrapolate.method.replay import _pairwise
+from extrapolate.method.replay import pairwise_updates
 
 
 def morton_order(x, bits=10):
@@ -32,11 +32,11 @@ def morton_order(x, bits=10):
 
 
 def ns_per_row(T, i, j, alpha, beta, passes=3):
-    _pairwise(T, i[:10], j[:10], alpha[:10], beta[:10], -1)      # compiled before timing
+    pairwise_updates(T, i[:10], j[:10], alpha[:10], beta[:10], -1)      # compiled before timing
     best = np.inf
     for _ in range(passes):
         t = time.perf_counter()
-        _pairwise(T, i, j, alpha, beta, -1)
+        pairwise_updates(T, i, j, alpha, beta, -1)
         best = min(best, time.perf_counter() - t)
     return 1e9 * best / len(i)
 

@@ -29,7 +29,7 @@ import os
 import numpy as np
 
 from extrapolate.observables import fall_times, hot_labels
-from extrapolate.cli import _positive_int, _seed
+from extrapolate.cli import positive_int, seed_number
 from extrapolate.files.recording import read_recording
 from extrapolate.files.series import load_series
 from extrapolate.files.table_store import scratch
@@ -76,9 +76,9 @@ def extrapolate(rp, sequence):
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("folders", nargs="+")
-    p.add_argument("--seeds", type=_positive_int, default=6, help="seeds of each random chain")
-    p.add_argument("--first-seed", type=_seed, default=1, help="the first of them (0: the default's)")
-    p.add_argument("--windows", type=_positive_int, nargs="*", default=(), metavar="L",
+    p.add_argument("--seeds", type=positive_int, default=6, help="seeds of each random chain")
+    p.add_argument("--first-seed", type=seed_number, default=1, help="the first of them (0: the default's)")
+    p.add_argument("--windows", type=positive_int, nargs="*", default=(), metavar="L",
                    help="also the cycles of each disjoint window of L recorded periods")
     a = p.parse_args()
     seeds = range(a.first_seed, a.first_seed + a.seeds)

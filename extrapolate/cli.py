@@ -47,7 +47,8 @@ def _count(low):
     return count
 
 
-_positive_int, _periods = _count(1), _count(0)
+#: option types the evidence scripts share (`_periods` is run's alone)
+positive_int, _periods = _count(1), _count(0)
 
 
 def _gib(text):
@@ -71,7 +72,7 @@ def _fraction(text):
     return v
 
 
-def _seed(text):
+def seed_number(text):
     """A seed of numpy's generators, stored as a 64-bit attribute."""
     v = _int(text)
     if not 0 <= v < 2**63:
@@ -82,7 +83,7 @@ def _seed(text):
 def _duration(text):
     if text.lower() in ("none", "unlimited", "inf"):
         return None
-    return _positive_int(text)
+    return positive_int(text)
 
 
 def _twin_option(p, text="recording of a twin DEM (repeat for several)"):
@@ -91,7 +92,7 @@ def _twin_option(p, text="recording of a twin DEM (repeat for several)"):
 
 def _report_options(p, what="report"):
     """--report FILE, --timing-periods P of a command that reports."""
-    p.add_argument("--timing-periods", type=_positive_int, default=100, metavar="P",
+    p.add_argument("--timing-periods", type=positive_int, default=100, metavar="P",
                    help="periods in the timing table's totals (default 100)")
     p.add_argument("--report", metavar="FILE", help=f"also write the {what} as JSON to FILE")
 
@@ -114,13 +115,13 @@ def _chain_options(r, D):
                         "(seeded) on in their recorded order to the last, again and again; "
                         "none: the last one alone, with its own pairing; auto: cycle with two "
                         "tables or more (default %(default)s)")
-    r.add_argument("--group", type=_positive_int, default=D.group, metavar="M",
+    r.add_argument("--group", type=positive_int, default=D.group, metavar="M",
                    help="extrapolated period (pairing period) of M recorded periods: tables "
                         "of M consecutive recorded periods each, cut from the recording's "
                         "end (default %(default)s)")
-    r.add_argument("--tables", type=_positive_int, default=None, metavar="L",
+    r.add_argument("--tables", type=positive_int, default=None, metavar="L",
                    help="chain the last L tables only (default: all the recording holds)")
-    r.add_argument("--chain-seed", type=_seed, default=D.chain_seed, metavar="SEED",
+    r.add_argument("--chain-seed", type=seed_number, default=D.chain_seed, metavar="SEED",
                    help="seed of the random and blocks chains (default %(default)s)")
 
 
@@ -154,11 +155,11 @@ def _run_parser(sub, D):
     r.add_argument("--periods", type=_periods, default=D.periods, metavar="K",
                    help="number of periods tau = t1 - t0 to extrapolate after t1 "
                         "(default %(default)s)")
-    r.add_argument("--sample-factor", type=_positive_int, default=None, metavar="N",
+    r.add_argument("--sample-factor", type=positive_int, default=None, metavar="N",
                    help="sampling factor n: keep every N-th recorded contact sample; a kept "
                         "contact acts for N x (recording's sample_every) x dt seconds "
                         f"(default {D.sample_factor})")
-    r.add_argument("--sample-every", type=_positive_int, default=None, help=argparse.SUPPRESS)
+    r.add_argument("--sample-every", type=positive_int, default=None, help=argparse.SUPPRESS)
     r.add_argument("--max-duration", type=_duration, default=D.max_duration, metavar="STEPS",
                    help="maximum collision duration Delta t_c^max, in DEM steps (dt each); "
                         "longer collisions are split into pieces of at most this many steps, "
@@ -172,10 +173,10 @@ def _run_parser(sub, D):
                         "(default %(default)s)")
     _chain_options(r, D)
     _case_options(r)
-    r.add_argument("--save-every", type=_positive_int, default=D.save_every, metavar="S",
+    r.add_argument("--save-every", type=positive_int, default=D.save_every, metavar="S",
                    help="store temperatures and positions every S-th period boundary "
                         "(and the last one) (default %(default)s)")
-    r.add_argument("--chunk-rows", type=_positive_int, default=D.chunk_rows, metavar="ROWS",
+    r.add_argument("--chunk-rows", type=positive_int, default=D.chunk_rows, metavar="ROWS",
                    help="collision-table rows read per chunk during replay (default "
                         "%(default)s, about 100 MB)")
     r.add_argument("--cache", type=_gib, default=None, metavar="GIB",
@@ -236,12 +237,12 @@ def _compare_parser(sub, D):
     _twin_option(c, "recording of a twin DEM (same scene, time.perturbation > 0; repeat for "
                     "several, perturbed at t1 with time.perturb_at=\"t1\" and time.twin = 1, "
                     "2, ...): its errors are the yardstick")
-    c.add_argument("--cells", type=_positive_int, default=None,
+    c.add_argument("--cells", type=positive_int, default=None,
                    help=f"Voronoi cells, seeds drawn among the DEM's particles (default "
                         f"{compare.CELLS}, or one per {compare.PER_CELL} particles on a smaller "
                         "bed)")
-    c.add_argument("--seed", type=_seed, default=0, help="seed of the Voronoi seeds (default 0)")
-    c.add_argument("--cell-counts", type=_positive_int, nargs="+", default=(), metavar="C",
+    c.add_argument("--seed", type=seed_number, default=0, help="seed of the Voronoi seeds (default 0)")
+    c.add_argument("--cell-counts", type=positive_int, nargs="+", default=(), metavar="C",
                    help="also the mean eps_rel over the boundaries for each of these cell "
                         "counts (against the twins' median with --twin)")
     _report_options(c)
@@ -301,21 +302,21 @@ def _study_parser(sub, D):
     st.add_argument("recordings", nargs="+", help="recordings (one, with --twin)")
     _twin_option(st, "a twin DEM of the recording perturbed at t1 (repeat for several): "
                      "observables against the DEM's own spread, and the recommendation")
-    st.add_argument("--groups", type=_positive_int, nargs="+", default=None, metavar="M",
+    st.add_argument("--groups", type=positive_int, nargs="+", default=None, metavar="M",
                     help="pairing periods of M recorded periods (default 1 2 4, those the "
                          "recording holds)")
     st.add_argument("--chains", nargs="+", choices=chains.MODES, default=None,
                     help="chain modes (default none cycle random)")
-    st.add_argument("--tables", type=_positive_int, nargs="+", default=None, metavar="L",
+    st.add_argument("--tables", type=positive_int, nargs="+", default=None, metavar="L",
                     help="chains of the last L tables (default 2 4 8, those that fit)")
     st.add_argument("--csv", required=True, help="CSV file to write (one row per point)")
     st.add_argument("--grid", choices=("full", "small"), default="full",
                     help="full: n 1 2 5 10 20, maximum duration 1 5 10 20 50 100 none steps, "
                          "every scheme; small: n 1 5, maximum 1 10 none (default full)")
-    st.add_argument("--cells", type=_positive_int, default=40, help="Voronoi cells (default 40)")
-    st.add_argument("--seed", type=_seed, default=0,
+    st.add_argument("--cells", type=positive_int, default=40, help="Voronoi cells (default 40)")
+    st.add_argument("--seed", type=seed_number, default=0,
                     help="seed of the Voronoi seeds and random chains (default 0)")
-    st.add_argument("--workers", type=_positive_int, default=1,
+    st.add_argument("--workers", type=positive_int, default=1,
                     help="points measured in parallel (default 1: timings alone on a core)")
 
 
@@ -351,7 +352,7 @@ def _sweep_parser(sub, D):
     sw.add_argument("--periods", type=_periods, default=D.periods, metavar="K",
                     help="periods after t1 (default %(default)s)")
     _scheme_option(sw, D.scheme)
-    sw.add_argument("--workers", type=_positive_int, default=1,
+    sw.add_argument("--workers", type=positive_int, default=1,
                     help="cases extrapolated at once (default 1)")
     sw.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                     help="run the cases on this Dask cluster instead of --workers processes "
@@ -384,7 +385,7 @@ def _check_parser(sub, D):
                                     "which also sees a flow that changes after t1.")
     ck.add_argument("recording", help="recording HDF5 file (with the DEM's temperatures)")
     _scheme_option(ck, D.scheme)
-    ck.add_argument("--horizon", type=_positive_int, default=None, metavar="K",
+    ck.add_argument("--horizon", type=positive_int, default=None, metavar="K",
                     help="periods the answer is wanted over: prints the recorded periods a "
                          "tolerance needs, their DEM seconds and the gain over the full DEM")
     ck.add_argument("--tolerance", type=_fraction, default=trust.TOLERANCE, metavar="F",

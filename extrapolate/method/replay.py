@@ -71,7 +71,7 @@ def _exchange(T, a, b, alpha, beta, wall):
 
 
 @njit(nogil=True)
-def _pairwise(T, i, j, alpha, beta, wall):
+def pairwise_updates(T, i, j, alpha, beta, wall):
     """Sequential pair updates, rows in order; node `wall` (-1: none) keeps
     its temperature.  Returns the heat that entered through the wall, J."""
     heat = 0.0
@@ -231,7 +231,7 @@ class _Pairwise(Scheme):
         return (i, j, alpha, beta)
 
     def apply(self, T, chunk):
-        self.wall_heat += _pairwise(T, *(self.prepare(chunk) if isinstance(chunk, dict)
+        self.wall_heat += pairwise_updates(T, *(self.prepare(chunk) if isinstance(chunk, dict)
                                          else chunk), self.wall)
         return T
 
