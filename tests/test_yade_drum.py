@@ -214,7 +214,8 @@ def test_a_size_mixture(tmp_path):
     out = tmp_path / "mix.h5"
     yade(DRUM, os.path.join(os.path.dirname(TINY), "mixture.toml"), out, "particles.count=90",
          "drum.rotation_period=0.2", "time.settle=0.02", "time.spin_up=1.0", "time.tau=0.1",
-         "time.recorded_periods=1", "time.reference_periods=0")
+         "time.recorded_periods=1", "time.reference_periods=0",
+         "time.sample_every=1")                       # every step: the replay is YADE's
     rec = read_recording(out, rows=False)
     radii, counts = np.unique(rec.radius, return_counts=True)
     assert radii.tolist() == [0.0025, 0.005] and counts.tolist() == [80, 10]

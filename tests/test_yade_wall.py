@@ -134,7 +134,8 @@ def test_lifters_conduct_as_the_scene_says(tmp_path):
         yade(DRUM, str(TINY).replace("tiny.toml", "lifters.toml"), out,
              'scene.effects=["gravity", "rotation", "rolling_resistance", "conduction", '
              '"wall_conduction"]', "time.settle=0.1", "time.tau=0.1", "time.recorded_periods=1",
-             "time.reference_periods=0", f'drum.lifter_thermal="{thermal}"', *HEATED)
+             "time.reference_periods=0", "time.sample_every=1",   # every step: YADE's T(t1)
+             f'drum.lifter_thermal="{thermal}"', *HEATED)
         with h5py.File(out) as f:
             C = f["/particles/heat_capacity"][()]
             T0, T1 = f["/record/t0/temperature"][()], f["/record/t1/temperature"][()]
