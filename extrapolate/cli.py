@@ -204,8 +204,7 @@ def _run(args):
                         max_duration=args.max_duration, scheme=args.scheme,
                         save_every=args.save_every, chunk_rows=args.chunk_rows,
                         cache_bytes=args.cache, chain=args.chain, chain_seed=args.chain_seed,
-                        group=args.group,
-                        tables=args.tables,
+                        group=args.group, tables=args.tables,
                         case=ThermalCase(args.conductivity, args.specific_heat, args.law,
                                          args.initial))
     answered = args.interval and not settings.case.given
@@ -241,7 +240,8 @@ def _compare_parser(sub, D):
                    help=f"Voronoi cells, seeds drawn among the DEM's particles (default "
                         f"{compare.CELLS}, or one per {compare.PER_CELL} particles on a smaller "
                         "bed)")
-    c.add_argument("--seed", type=seed_number, default=0, help="seed of the Voronoi seeds (default 0)")
+    c.add_argument("--seed", type=seed_number, default=0,
+                   help="seed of the Voronoi seeds (default 0)")
     c.add_argument("--cell-counts", type=positive_int, nargs="+", default=(), metavar="C",
                    help="also the mean eps_rel over the boundaries for each of these cell "
                         "counts (against the twins' median with --twin)")

@@ -105,6 +105,7 @@ class Comparison(dict):
         compared)."""
         return self["fall_times"][label][name][str(fraction)]
 
+
 def compare(recording, others, cells=None, seed=0, cell_counts=(), rec=None):
     """:func:`compare_series` from files: the recording (with reference
     periods) and {label: path} of extrapolations (complete, made from that
@@ -208,8 +209,8 @@ def compare_series(rec, ref, others, cells=200, seed=0):
     rec : the Recording (its T0, heat capacities, tau); ref : the Series of
     its reference periods (the full DEM); others : {label: Series}.
     cells : Voronoi cells; seed : seeds the draw of their seeds.
-    Returns a :class:`Comparison` (JSON-ready): one row per reference boundary, with
-    the full DEM's group means, gap and energy drift (key ``full_dem``) and,
+    Returns a :class:`Comparison` (JSON-ready): one row per reference
+    boundary, with the full DEM's group means, gap and energy drift (key ``full_dem``) and,
     per label, its group means, eps_abs (K), eps_rel, group_error (the
     larger error of the two group means over the gap), the Eq. 10 error and
     the energy drift; drifts are |sum C T - sum C T(t1) of the DEM| / sum C
@@ -260,7 +261,6 @@ def _fall_times(rows, labels):
                            fall_times(t, [_observable(r, label, name) for r in rows]).items()}
                     for name in ("gap", "spread")}
             for label in labels}
-
 
 
 def load_recording(path):

@@ -8,12 +8,13 @@ exactly the pairs that overlap, overlap = r_i + r_j - |x_j - x_i| >= 0:
 checked over 3,000 steps of the demo drum (identical sets, overlaps within
 2e-18 m), and checked again by the recorder on every flush.  Finding them
 from positions is array work (compiled loops: the candidates on a grid
-of cells, their distances each sample) and costs a fraction of reading YADE's
-interactions one Python object at a time.
+of cells, their distances each sample) and costs a fraction of reading
+YADE's interactions one Python object at a time.
 """
 from __future__ import annotations
 
 import numpy as np
+
 from ..method.jit import njit
 
 
@@ -21,8 +22,9 @@ class ContactFinder:
     """Overlapping pairs of spheres, step after step, with a Verlet list.
 
     Candidate pairs (centres closer than r_i + r_j + skin) are found on a
-    grid of cells one reach wide and kept until some sphere has moved more than skin / 2 since,
-    so that no pair can have come into contact unseen; each call measures
+    grid of cells at least 2 max r + skin wide and kept until some sphere
+    has moved more than skin / 2 since, so that no pair can have come into
+    contact unseen; each call measures
     the candidates' distances again.
 
     Parameters
@@ -45,8 +47,7 @@ class ContactFinder:
     def _build(self, x):
         if not np.isfinite(x).all():
             raise ValueError("positions are not finite: no contacts can be found")
-        i, j = _near_pairs(x, self.r, self.skin, 2 * self.r.max() + self.skin)
-        self.i, self.j = i, j
+        self.i, self.j = _near_pairs(x, self.r, self.skin, 2 * self.r.max() + self.skin)
         self.rsum = self.r[self.i] + self.r[self.j]
         self.x_built = x.copy()
         self.rebuilds += 1
