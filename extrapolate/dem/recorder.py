@@ -406,8 +406,8 @@ class Recorder:
             wall = HeatedWall(sids, wall["facets"], wall["temperature"], wall["conductivity"],
                               wall["contacts"], wall.get("every", 1))
         # the recording's pace (which the wall's exchange keeps), not the library's default
-        self = cls(path, sids, round(tau / dt), 1, reference_periods, rec.sample_every,
-                   law=O.tags["law"],
+        self = cls(path, sids, round(tau / dt), 1, reference_periods,
+                   sample_every=rec.sample_every, law=O.tags["law"],
                    contacts=O.tags["contacts"], wall=wall or None, check=check, attrs=attrs,
                    prefix=prefix)
         return ends(self._twin_record, recording, at_t1)
