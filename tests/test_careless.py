@@ -493,3 +493,121 @@ def test_study_of_a_dem_killed_after_t1_says_so(tmp_path, capsys):
         f.attrs["complete"] = False
     assert main(["study", str(tmp_path / "r.h5"), "--csv", str(tmp_path / "s.csv")]) == 2
     assert "stopped after t1, during its reference periods" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------ round five
+
+def test_a_sample_factor_longer_than_a_period_is_refused(tmp_path, capsys):
+    """On a recording of several periods, a sample factor beyond one
+    period's samples (but within the whole recording's) would let a kept
+    contact act longer than its period: refused, naming the table's
+    samples; the largest that fits runs, and with --group 2 twice that."""
+    synthetic.recording(tmp_path / "r.h5", n=N, samples=400, rng=1, periods=4)
+    out = tmp_path / "e.h5"
+    for factor in (400, 200, 101):
+        assert main(["run", str(tmp_path / "r.h5"), "-o", str(out), "--sample-factor",
+                     str(factor), "--quiet", "--no-interval"]) == 2
+        err = capsys.readouterr().err
+        assert f"--sample-factor {factor} is larger than the 100 contact samples" in err
+        assert not out.exists()
+    assert main(["run", str(tmp_path / "r.h5"), "-o", str(out), "--sample-factor", "100",
+                 "--periods", "2", "--quiet", "--no-interval"]) == 0
+    assert main(["run", str(tmp_path / "r.h5"), "-o", str(tmp_path / "g.h5"), "--sample-factor",
+                 "200", "--group", "2", "--periods", "2", "--quiet", "--no-interval"]) == 0
+
+
+def test_the_same_twin_twice_is_refused(tmp_path, capsys):
+    """A twin given twice (or a copy of it: the same recording_id) would
+    count as two DEMs of the ensemble: refused in one line."""
+    from test_compare import _other, _reference
+    x, T, _, _ = _reference(tmp_path / "rec.h5")
+    _reference(tmp_path / "twin.h5", rng=1)
+    _other(tmp_path / "ext.h5", x, T)
+    shutil.copy(tmp_path / "twin.h5", tmp_path / "copy.h5")
+    others = {"extrapolated": tmp_path / "ext.h5", "twin1": tmp_path / "twin.h5"}
+    for again in ("twin.h5", "copy.h5"):
+        with pytest.raises(compare.CompareError, match="the same DEM run as the twin"):
+            compare.compare(tmp_path / "rec.h5", {**others, "twin2": tmp_path / again}, cells=10)
+    assert len(compare.compare(tmp_path / "rec.h5", others, cells=10)["others"]) == 2
+
+
+def test_run_of_a_motion_only_recording_says_it_has_no_interval(tmp_path, capsys):
+    """run of a recording without a heat engine writes its extrapolation
+    and says there is no interval, exit 0 (it was a KeyError, exit 1)."""
+    synthetic.recording(tmp_path / "m.h5", n=60, samples=20, thermal=False)
+    assert main(["run", str(tmp_path / "m.h5"), "-o", str(tmp_path / "e.h5"), "--periods", "2",
+                 "--quiet"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert "motion only" in out["interval_relative"] and out["heating_times_after_t1"] == {}
+    with h5py.File(tmp_path / "e.h5") as f:
+        assert f.attrs["complete"]
+
+
+@pytest.mark.parametrize("periods, samples, recorded, words", [
+    (1, 40, 1, "an interval needs 4 recorded periods or more (time.recorded_periods): "),
+    (2, 80, 8, "no heating time is reached within the 11 periods"),
+])
+def test_why_there_is_no_interval_is_the_reason(tmp_path, capsys, periods, samples, recorded,
+                                                words):
+    """A one-period recording lacks recorded periods (it was blamed on the
+    chain); an extrapolation too short to reach a heating time of a
+    recording of 8 is too short (it was told to record 4 or more)."""
+    synthetic.recording(tmp_path / "r.h5", n=N, samples=samples, rng=1, periods=recorded)
+    assert main(["run", str(tmp_path / "r.h5"), "-o", str(tmp_path / "e.h5"), "--periods",
+                 str(periods), "--quiet"]) == 0
+    assert words in json.loads(capsys.readouterr().out)["interval_relative"]
+
+
+def test_a_uniform_start_gives_no_heating_times_and_no_warning(tmp_path, capsys):
+    """A recording whose bed is at one temperature from t0: no gap (no
+    particle is hot), no spread to fall: no heating times, and no numpy
+    warning on the way."""
+    synthetic.recording(tmp_path / "r.h5", n=N, samples=80, rng=1, periods=8)
+    with h5py.File(tmp_path / "r.h5", "a") as f:
+        for name in ("record/t0/temperature", "record/t1/temperature",
+                     "record/boundaries/temperature"):
+            f[name][...] = 300.0
+    assert main(["run", str(tmp_path / "r.h5"), "-o", str(tmp_path / "e.h5"), "--periods", "3",
+                 "--quiet"]) == 0
+    got = capsys.readouterr()
+    assert "warning" not in got.err and json.loads(got.out)["heating_times_after_t1"] == {}
+
+
+def test_check_of_a_damaged_inner_boundary_is_one_line(tmp_path, capsys):
+    """A recorded boundary whose every particle is at 20 K, between
+    boundaries with a spread, is damage (conduction evens a bed out only
+    in infinite time): refused naming the dataset and its index, not a
+    bias of +- 35741 % and a numpy warning."""
+    from test_trust import rigid
+    rigid(tmp_path / "r.h5", recorded=8, P=2)
+    with h5py.File(tmp_path / "r.h5", "a") as f:
+        f["record/boundaries/temperature"][3] = 20.0
+    assert main(["check", str(tmp_path / "r.h5")]) == 2
+    err = capsys.readouterr().err
+    assert "/record/boundaries/temperature[3]: the bed at one temperature (20 K)" in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_an_undecided_recorded_check_asks_for_recorded_periods():
+    """The cross-validation over recorded periods that cannot decide asks
+    for more recorded periods, not for reference periods the recording
+    may not have."""
+    from extrapolate.analysis import trust
+    b = trust.Bias(-0.1, -0.1, 0.01, 0.5, 8)
+    assert "more recorded periods would tell" in trust.verdict(b, "recorded")
+    assert "more reference periods would tell" in trust.verdict(b)
+
+
+@pytest.mark.parametrize("options, words", [
+    (["--chains", "blocks", "--groups", "2"],
+     "no chain blocks of 2, 4, 8 tables fits it: a pairing period of M recorded periods gives "
+     "R // M tables (1 with M = 2; --tables"),
+    (["--tables", "3"], "no chain cycle of 3 tables fits it"),
+    (["--groups", "3"], "no pairing period of 3 recorded periods fits it (--groups: choose M <= 2)"),
+])
+def test_study_refusals_name_the_option_that_does_not_fit(tmp_path, capsys, options, words):
+    from test_trust import rigid
+    rigid(tmp_path / "r.h5", recorded=2, P=4)
+    assert main(["study", str(tmp_path / "r.h5"), "--csv", str(tmp_path / "s.csv"), "--grid",
+                 "small", *options]) == 2
+    assert words in capsys.readouterr().err and not (tmp_path / "s.csv").exists()

@@ -322,6 +322,41 @@ def test_run_keeps_the_interval_and_compare_reads_it(tmp_path, capsys, monkeypat
         k: v[1] for k, v in fresh.items()} and len(measured) == 2
 
 
+@pytest.mark.parametrize("edit", [
+    lambda t: t.update({"gap 50%": [t["gap 50%"][0], float("nan")]}),      # NaN error
+    lambda t: t.update({"gap 50%": [t["gap 50%"][0], -0.068]}),            # negative
+    lambda t: t.update({"gap 50%": [t["gap 50%"][0], float("inf")]}),
+    lambda t: t.update({"gap 50%": [-3.0, 0.01]}),                         # a time before t1
+    lambda t: t.update({"foo 50%": [1.0, 0.01]}),                          # not a known name
+    lambda t: t.pop("std 25%"),
+    "recording_id", "no id"])
+def test_a_kept_interval_that_does_not_fit_is_measured_afresh(tmp_path, edit, monkeypatch):
+    """The interval `run` keeps is a cache: one whose errors are NaN,
+    infinite or negative, whose times are negative, whose names are not the
+    interval's, or that was measured for another recording (its
+    recording_id; or none, as before it was kept) is measured afresh, not
+    printed."""
+    c = np.array([1.0, 1.3, 0.8, 1.1, 0.9, 1.2, 1.0, 0.7])
+    rigid(tmp_path / "rec.h5", recorded=8, P=300, factors=c)
+    e = tmp_path / "e.h5"
+    assert main(["run", str(tmp_path / "rec.h5"), "-o", str(e), "--periods", "300",
+                 "--quiet"]) == 0
+    with h5py.File(e, "a") as f:
+        kept = json.loads(f.attrs["interval"])
+        if edit == "recording_id":
+            kept["recording_id"] = "another"
+        elif edit == "no id":
+            del kept["recording_id"]
+        else:
+            edit(kept["times"])
+        f.attrs["interval"] = json.dumps(kept)
+    fresh = trust.interval(tmp_path / "rec.h5", "exact", 458)
+    measured = []
+    monkeypatch.setattr(trust, "interval", lambda *a, **k: measured.append(a) or fresh)
+    assert trust.answer(tmp_path / "rec.h5", e)["sampling"] == {k: v[1] for k, v in fresh.items()}
+    assert len(measured) == 1
+
+
 def test_the_interval_is_widened_for_its_degrees_of_freedom():
     """Twice the widened error is Student's t 95 % quantile of blocks - 1
     degrees of freedom: 12.71 / 2 for two blocks, 2.365 / 2 for eight."""

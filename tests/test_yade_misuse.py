@@ -29,7 +29,7 @@ def misuse(case, out, *flags):
     ("facet", (), 3, "is a Facet"),
     ("short_period", (), 3, "longer than the period of 5 steps"),
     ("threads", ("-j2",), 3, "run without -j"),
-    ("background", (), 3, "O.run() is running"),
+    ("background", (), 3, "O.run() was running in the background (it is paused now)"),
     ("no_start_heat", (), 2, "call start_heat"),
     ("negative_T0", (), 2, "T0 must be"),
     ("save_t1_is_output", (), 2, "save_t1"),
@@ -175,7 +175,8 @@ REFUSALS = {
     "text T0": "T0 must be one number > 0 K", "zero conductivity": "conductivity must be one",
     "half a step": "steps must be a whole number", "text steps": "steps must be a whole",
     "ids past the bodies": "this scene's bodies are",
-    "NaN wall temperature": "the wall temperature is absolute",
+    "NaN wall temperature": "the wall temperature (absolute) must be one number > 0 K",
+    "text wall temperature": "the wall temperature (absolute) must be one number > 0 K",
 }
 
 

@@ -46,6 +46,7 @@ PROBES = {
     "text steps": lambda: run_steps("probe", "5", "[probe]"),
     "ids past the bodies": lambda: positions([len(O.bodies) + 5]),
     "NaN wall temperature": lambda: HeatedWall(sids, shell_facets(), float("nan"), 20.0),
+    "text wall temperature": lambda: HeatedWall(sids, shell_facets(), "350", 20.0),
 }
 for name, probe in PROBES.items():
     try:

@@ -34,11 +34,7 @@ try:
         recorder(sys.argv[0])
     elif case == "background":
         O.run()                                  # in the background, as a careless user does
-        try:
-            recorder()
-        finally:
-            O.pause()
-            O.wait()
+        recorder()                               # refused: the script ends while it ran
     elif case == "heat_first":
         names = [type(e).__name__ for e in O.engines]
         heat = [e for e, n in zip(O.engines, names) if n in ("FlowEngine", "ThermalEngine")]

@@ -20,7 +20,7 @@ from scipy.spatial import cKDTree
 from ..errors import FileError as CompareError, RecordingError, SettingError
 from ..files.extrapolation_file import read_extrapolation
 from ..files.recording import read_recording
-from ..files.series import load_series
+from ..files.series import load_series, refuse_repeated_twins
 from ..observables import (bounds, class_means, decay_per_period, fall_times, hot_labels, inside,
                           lacey, segregation, size_labels, spread)
 from . import timing
@@ -114,6 +114,7 @@ def compare(recording, others, cells=None, seed=0, cell_counts=(), rec=None):
     counts (``eps_rel_by_cells``).  cells: None for :func:`default_cells`.
     rec: the recording already read (:func:`load_recording`), or None."""
     rec = load_recording(recording) if rec is None else rec
+    refuse_repeated_twins([p for label, p in others.items() if label.startswith("twin")])
     cells = default_cells(rec.n) if cells is None else cells
     ref = load_series(recording)
     series = {label: load_series(p, made_from=None if label.startswith("twin") else rec,

@@ -18,7 +18,7 @@ import numpy as np
 from ..errors import FileError
 from ..files.extrapolation_file import read_spans
 from ..files.recording import read_recording, root_attributes
-from ..files.series import load_series
+from ..files.series import load_series, refuse_repeated_twins
 from ..observables import inside
 from . import timing
 
@@ -67,6 +67,7 @@ def report(recording, extrapolations, twins=(), periods=100):
     if rec.wall_temperature is None:
         raise FileError(f"{recording}: no wall temperature (a scene without "
                         "wall_conduction): nothing heats the bed")
+    refuse_repeated_twins(twins)
     start = float(rec.T0 @ rec.heat_capacity / rec.heat_capacity.sum())
     t_pre, T_pre = _prefix(rec)
     out = {"recording": str(recording), "wall_temperature": rec.wall_temperature,
@@ -115,15 +116,14 @@ def _interval(recording_interval, extrapolation, rec, reach, dem):
     widened by its standard error}}.  reach: the extrapolation's reach
     times (s from t0); dem: {f: the DEM's and twins' (inf: not reached)};
     recording_interval(): trust.interval of the recording."""
-    from .trust import interval_applies
-    attrs = root_attributes(extrapolation)
-    tables = len(read_spans(extrapolation))
-    iv = recording_interval() if interval_applies(attrs, rec.recorded_periods, tables) else None
+    from .trust import no_interval
+    why = no_interval(rec, root_attributes(extrapolation), len(read_spans(extrapolation)))
+    iv = recording_interval() if why is None else None
     # the mean covers the fraction f of the way when its distance to the wall falls to 1 - f
     sigma = {f: (iv or {}).get(f"wall {1 - f:.0%}", (None, None))[1] for f in FRACTIONS}
     if all(v is None for v in sigma.values()):
-        return {"sampling": None, "why": "measured for the default chain (a cycle of every "
-                "recorded period) of 4 recorded periods or more", "half": {}, "mean_inside": {}}
+        return {"sampling": None, "why": why or "the interval's cycles reach no heating time",
+                "half": {}, "mean_inside": {}}
     half = {f: sigma[f] * (reach[f] - rec.t1) for f in FRACTIONS
             if np.isfinite(reach[f]) and sigma[f] is not None}
     inside_ = {}

@@ -37,7 +37,7 @@ import numpy as np
 from ..errors import RecordingError
 from ..files.outputs import refuse_overwrite, write_csv
 from ..files.recording import read_recording, root_attributes
-from ..files.series import Series, check_twin, load_series
+from ..files.series import Series, check_twin, load_series, refuse_repeated_twins
 from ..files.table_store import scratch, storage_bytes
 from ..method import chain as chains, motion
 from ..method.extrapolation import Settings, periods, replay_recorded
@@ -225,6 +225,7 @@ def load_studied(path, twins=()):
     if why:
         raise RecordingError(f"{path}: cannot be studied: {why}")
     t = rec.reference_time
+    refuse_repeated_twins(twins)
     for p in twins:
         tt = check_twin(p, rec)
         if len(tt) != len(t) or not np.allclose(tt, t, rtol=0, atol=1e-9):
@@ -332,6 +333,26 @@ def measure_table(studied, table, members, chain_of, cells=40, seed=0, workdir=N
             for p in members]
 
 
+def _unfit(grid, R, chosen):
+    """What of `grid` does not fit a recording of R recorded periods, its
+    option named (None where every pairing period and chain asked for has a
+    point among `chosen`)."""
+    groups = grid.get("group", (1,))
+    fit = [g for g in groups if g <= R]
+    if not fit:
+        return (f"no pairing period of {', '.join(map(str, groups))} recorded periods fits it "
+                f"(--groups: choose M <= {R})")
+    dropped = [c for c in grid.get("chain", ()) if c != "none"
+               and not any(p.chain == c for p in chosen)
+               and (any(R // g >= 2 for g in fit) or not chosen)]
+    if not dropped:
+        return None
+    held = ", ".join(f"{R // g} with M = {g}" for g in fit)
+    return (f"no chain {dropped[0]} of {', '.join(map(str, grid.get('tables', ())))} tables "
+            f"fits it: a pairing period of M recorded periods gives R // M tables ({held}; "
+            "--tables: choose fewer, or --groups a shorter pairing period, or --chains none)")
+
+
 def _measure(args):
     return measure_table(*args)
 
@@ -355,17 +376,9 @@ def study(recordings, grid=GRID, cells=40, seed=0, csv_path=None, workers=1, pro
         rec = studied.rec
         sample_every, R = rec.sample_every, rec.recorded_periods
         chosen = points(grid, R)
-        if not chosen:
-            raise ValueError(f"{path}: holds {R} recorded period{'s' * (R > 1)}: no pairing "
-                             f"period of {', '.join(map(str, grid.get('group', (1,))))} recorded "
-                             "periods fits it (choose fewer)")
-        dropped = [c for c in grid.get("chain", ()) if c != "none"
-                   and not any(p.chain == c for p in chosen)
-                   and any(R // g >= 2 for g in grid.get("group", (1,)))]
-        if dropped:
-            raise ValueError(f"{path}: holds {R} recorded periods: no chain {dropped[0]} of "
-                             f"{', '.join(map(str, grid.get('tables', ())))} tables fits it "
-                             f"(a pairing period of M recorded periods gives R // M tables)")
+        unfit = _unfit(grid, R, chosen)
+        if unfit:
+            raise ValueError(f"{path}: holds {R} recorded period{'s' * (R > 1)}: {unfit}")
         tables = by_table(chosen, sample_every)
         for g in sorted({group for (group, _), _ in tables}):
             modes = sorted({(p.chain, p.tables) for (group, _), members in tables if group == g

@@ -421,6 +421,12 @@ def _checkable(rec, recording):
     if not np.ptp(rec.T1) > 1e-12 * rec.T1.max():
         raise ValueError(f"{recording}: the bed is at one temperature at t1 "
                          f"({rec.T1.max():g} K): its spread has nothing to decay, nothing to check")
+    for r in range(1, rec.recorded_periods if rec.inner_T is not None else 1):
+        T = rec.boundary_temperature(r)
+        if not np.ptp(T) > 1e-12 * T.max():   # conduction evens a bed out, never in finite time
+            raise ValueError(f"{recording}: /record/boundaries/temperature[{r - 1}]: the bed at "
+                             f"one temperature ({T.max():g} K) at recorded boundary {r}, "
+                             "between boundaries where it has a spread: a damaged recording")
 
 
 def interval(recording, scheme_name="exact", max_periods=MAX_PERIODS):
@@ -465,21 +471,54 @@ def interval_attributes(recording, attrs, tables, scheme_name="exact"):
         return {}
     periods = answer_periods(attrs, R)
     return {"interval": json.dumps({"scheme": scheme_name, "max_periods": periods,
+                                    "recording_id": str(attrs["recording_id"]),
                                     "times": interval(recording, scheme_name, periods)})}
 
 
-def _stored_interval(attrs, scheme_name, periods):
+def interval_keys(rec):
+    """The names of the heating times the interval of `rec` covers."""
+    return {f"{n} {f:.0%}" for n in observables_of(rec) for f in FRACTIONS}
+
+
+def _stored_interval(attrs, scheme_name, periods, rec):
     """The interval kept in an extrapolation's root attributes, if it was
-    measured with this scheme over these periods; else False (also for an
-    attribute that is not the JSON `run` writes: measured afresh)."""
+    measured for the Recording `rec` (its recording_id) with this scheme
+    over these periods and holds what :func:`interval` gives (rec's names,
+    times >= 0 or NaN, errors finite and >= 0 or None); else False (also
+    for an attribute that is not the JSON `run` writes): a cache, measured
+    afresh where it does not fit."""
     try:
         kept = json.loads(str(attrs.get("interval", "{}")))
-        if kept.get("scheme") != scheme_name or kept.get("max_periods") != periods:
+        if (kept.get("scheme") != scheme_name or kept.get("max_periods") != periods
+                or kept.get("recording_id") != rec.identity):
             return False
-        return kept["times"] and {k: (float(w), None if e is None else float(e))
-                                  for k, (w, e) in kept["times"].items()}
+        if kept["times"] is None:
+            return None
+        times = {k: (float(w), None if e is None else float(e))
+                 for k, (w, e) in kept["times"].items()}
     except (ValueError, TypeError, AttributeError, KeyError):
         return False
+    if set(times) != interval_keys(rec) or not all(
+            (np.isnan(w) or w >= 0) and (e is None or (np.isfinite(e) and e >= 0))
+            for w, e in times.values()):
+        return False
+    return times
+
+
+def no_interval(rec, attrs, tables):
+    """Why the extrapolation (its root attributes `attrs`, `tables`
+    collision tables) of the Recording `rec` gets no interval, before one
+    is measured; None where it may get one."""
+    R = rec.recorded_periods
+    if R < 2 * JACKKNIFE_BLOCK:
+        return (f"an interval needs {2 * JACKKNIFE_BLOCK} recorded periods or more "
+                f"(time.recorded_periods): {rec.path} has {R}")
+    if rec.inner_T is None:
+        return (f"an interval needs the DEM's temperatures at the recorded boundaries "
+                f"(/record/boundaries/temperature): {rec.path} has none")
+    if not interval_applies(attrs, R, tables):
+        return "the interval is measured for the default chain (a cycle of every recorded period)"
+    return None
 
 
 def answer(recording, extrapolation, scheme_name="exact", rec=None):
@@ -491,29 +530,35 @@ def answer(recording, extrapolation, scheme_name="exact", rec=None):
     jackknife's (:func:`interval`) for the default chain only.  rec: the
     recording already read (rows or not), or None."""
     rec = read_recording(recording, rows=False) if rec is None else rec
+    if not rec.thermal:
+        return {"sampling": {}, "times": {}, "why": "a recording of the motion only (no heat "
+                "engine) has no temperatures: no heating times, no interval"}
     e = read_extrapolation(extrapolation, made_from=rec, own_case=False, temperatures=True)
     tables = len(read_spans(extrapolation))
-    why = None
-    if rec.T0 is None:
-        return {"sampling": {}, "times": {}, "why": "motion only"}
-    iv = None
-    if not interval_applies(e.attrs, rec.recorded_periods, tables):
-        why = "the interval is measured for the default chain (a cycle of every recorded period)"
-    else:
+    iv, why = None, no_interval(rec, e.attrs, tables)
+    if why is None:
         periods = answer_periods(e.attrs, rec.recorded_periods)
-        iv = _stored_interval(e.attrs, scheme_name, periods)
+        iv = _stored_interval(e.attrs, scheme_name, periods, rec)
         if iv is False:                       # not kept by `run`: measured now
             iv = interval(recording, scheme_name, periods)
-        if iv is None or all(v[1] is None for v in iv.values()):
-            why = (f"an interval needs the DEM's temperatures at {2 * JACKKNIFE_BLOCK} recorded "
-                   "periods or more")
+        if iv is None:
+            why = f"{rec.path}: the bed is at one temperature at t1: nothing to time"
+        elif all(v[1] is None for v in iv.values()):
+            why = (f"no heating time is reached within the {periods} periods the interval "
+                   "is measured over (1.5 times the extrapolated periods, after the recorded "
+                   "ones): extrapolate more periods")
     sigma = {} if why else {k: v[1] for k, v in iv.items()}
     t = e.time - e.time[0]
     hot = hot_labels(rec.T0)
+    observed = {"std": e.temperature.std(1)}
+    if hot.any() and not hot.all():           # a T(t0) of one temperature labels none hot
+        observed["gap"] = np.abs(e.temperature[:, hot].mean(1) - e.temperature[:, ~hot].mean(1))
     times = {}
-    for name, series in (("gap", e.temperature[:, hot].mean(1) - e.temperature[:, ~hot].mean(1)),
-                         ("std", e.temperature.std(1))):
-        for f, v in fall_times(t, np.abs(series), FRACTIONS).items():
+    for name in ("gap", "std"):
+        series = observed.get(name)
+        if series is None or not series[0] > 0:    # nothing that falls
+            continue
+        for f, v in fall_times(t, series, FRACTIONS).items():
             key = f"{name} {f:.0%}"
             times[key] = [v, None if sigma.get(key) is None else sigma[key] * v]
     return {"sampling": sigma, "times": times, "why": why}
@@ -679,7 +724,7 @@ def verdict(b, fields="reference"):
     periods)."""
     v = b.verdict()
     said = {"consistent": f"the assumption holds to within {TOLERANCE:.0%}",
-            "undecided": "not resolved: more reference periods would tell"}.get(
+            "undecided": f"not resolved: more {fields} periods would tell"}.get(
         v, f"the recorded periods conduct {v} than the flow after them: the "
            "extrapolation's assumption does not hold here, and its heating times can be off "
            "by more than that, early or late: check them against twins")

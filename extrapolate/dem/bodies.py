@@ -9,6 +9,16 @@ import numpy as np
 from yade import O, Vector3, utils
 
 
+def one_number(name, v, unit, low=0.0, strict=True):
+    """v as a float, or ValueError in the library's words unless it is one
+    finite number (not a bool, not text) > low (>= low with strict False)."""
+    if (isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number))
+            or not np.isfinite(v) or not (v > low if strict else v >= low)):
+        raise ValueError(f"{name} must be one number {'>' if strict else '>='} {low:g} {unit}, "
+                         f"got {v!r}")
+    return float(v)
+
+
 def check_ids(sids):
     """The sphere ids as a list, or ValueError unless they are consecutive
     body ids of spheres."""

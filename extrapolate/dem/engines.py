@@ -15,7 +15,7 @@ from yade import O, FlowEngine, PyRunner, ThermalEngine, ThermalState
 
 from ..files.outputs import disk_full
 from ..progress import Progress
-from .bodies import positions, set_temperatures
+from .bodies import one_number, positions, set_temperatures
 
 PROGRESS_SECONDS = 5.0   # wall-clock seconds between two progress lines
 POLL_SECONDS = 0.05      # wall-clock seconds between two looks for a signal
@@ -43,9 +43,7 @@ def heat_engines(T0, conductivity, specific_heat, law="yade"):
         raise ValueError(f"unknown conductance law {law!r}: 'yade' or 'kern'")
     for name, v, unit in (("T0", T0, "K"), ("conductivity", conductivity, "W/(m K)"),
                           ("specific_heat", specific_heat, "J/(kg K)")):
-        if (isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number))
-                or not (np.isfinite(v) and v > 0)):
-            raise ValueError(f"{name} must be one number > 0 {unit} (every sphere's), got {v!r}")
+        one_number(name, v, unit)
     return [
         # ThermalEngine dereferences a FlowEngine: a dead one, never run
         FlowEngine(dead=True, label="flow"),
@@ -244,9 +242,18 @@ def engine_settings():
     return out
 
 
-#: why a Recorder is refused while the DEM runs in the background
-RUNNING = ("O.run() is running in the background: make the Recorder and call its run() with the "
-           "DEM paused (O.pause(), O.wait()); it runs the steps it records itself")
+def running_refused():
+    """Why a Recorder is refused while O.run() runs in the background, or
+    None.  The run is paused first (O.pause(), O.wait()): a script that
+    ends on the refusal while YADE's thread still steps the scene (its
+    PyRunners in Python) dies by a signal instead of its error."""
+    if not O.running:
+        return None
+    O.pause()
+    O.wait()
+    return ("O.run() was running in the background (it is paused now): make the Recorder and "
+            "call its run() with the DEM paused (O.pause(), O.wait()); it runs the steps it "
+            "records itself")
 
 
 def dead_heat_engine():

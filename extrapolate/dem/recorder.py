@@ -40,8 +40,9 @@ from ..method.conductance import LAWS, conductance
 from .bed import load_scene, save_scene
 from .bodies import check_ids, particles, positions, sphere_data, temperatures
 from .contacts import ContactFinder, stacked
-from .engines import (RUNNING, after_load, dead_heat_engine, engine_settings, engines_refused,
-                      insert_after, live_heat_engine, remove, run_steps, runner, threads_refused)
+from .engines import (after_load, dead_heat_engine, engine_settings, engines_refused,
+                      insert_after, live_heat_engine, remove, run_steps, running_refused, runner,
+                      threads_refused)
 from .walls import CONTACTS, HeatedWall
 
 CONTACT = operator.attrgetter("id1", "id2", "geom.penetrationDepth")
@@ -181,7 +182,7 @@ class Recorder:
             if v is not None:
                 per_sphere(name, v, len(self.sids))
         attrs = checked_attrs(attrs)
-        why = engines_refused() or (O.running and RUNNING)
+        why = engines_refused() or running_refused()
         if why:
             raise ValueError(why)
         self.period_steps, self.R, self.P = int(period_steps), int(recorded_periods), \
@@ -431,7 +432,7 @@ class Recorder:
         """At t0 (or after a load): checks, the wall attached, the spheres
         read; whether a heat engine runs."""
         heat = live_heat_engine() is not None
-        why = (threads_refused(heat) or engines_refused() or (O.running and RUNNING)
+        why = (threads_refused(heat) or engines_refused() or running_refused()
                or (not heat and dead_heat_engine()))
         if why:
             self._exit(why, 2)

@@ -20,7 +20,7 @@ from yade import O
 
 from ..errors import RecorderMismatch
 from ..method.conductance import wall_conductance
-from .bodies import check_ids, positions
+from .bodies import check_ids, one_number, positions
 from .engines import insert_after, runner
 from .wall_contacts import ShellContacts
 
@@ -46,10 +46,8 @@ class HeatedWall:
                  every=1):
         if contacts not in CONTACTS:
             raise ValueError(f"contacts must be one of {', '.join(CONTACTS)}, got {contacts!r}")
-        if not temperature > 0:
-            raise ValueError(f"the wall temperature is absolute: > 0 K, got {temperature}")
-        if not conductivity >= 0:
-            raise ValueError(f"the wall conductivity must be >= 0 W/(m K), got {conductivity}")
+        temperature = one_number("the wall temperature (absolute)", temperature, "K")
+        conductivity = one_number("the wall conductivity", conductivity, "W/(m K)", strict=False)
         if int(every) != every or every < 1:
             raise ValueError(f"every must be a whole number of DEM steps >= 1, got {every!r}")
         self.every = int(every)

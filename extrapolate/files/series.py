@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 
 import numpy as np
 
@@ -72,6 +73,20 @@ def check_twin(path, rec):
     with open_hdf5(path) as f:
         _check_twin(f, path, rec)
         return f["reference/time"][()] if "reference/time" in f else np.zeros(0)
+
+
+def refuse_repeated_twins(paths):
+    """Refuse twins of which two are one DEM run (the same recording_id:
+    one file given twice, or a copy of it): each twin counts as one DEM of
+    the ensemble."""
+    seen = {}
+    for p in paths:
+        with open_hdf5(p) as f:
+            key = str(f.attrs.get("recording_id", os.path.realpath(p)))
+        if key in seen:
+            raise FileError(f"{p}: the same DEM run as the twin {seen[key]} (the same "
+                            "recording_id): give each twin once")
+        seen[key] = p
 
 
 def _check_twin(f, path, rec):

@@ -74,9 +74,15 @@ class Settings:
             raise SettingError("tables", f"{{setting}} {self.tables}: {rec.path} holds "
                                f"{rec.recorded_periods // self.group} tables of {self.group} "
                                "recorded periods")
-        if rec.thermal and self.sample_factor > len(rec.sample_time):
-            raise SettingError("sample_factor", f"{{setting}} {self.sample_factor} is larger "
-                               f"than the {len(rec.sample_time)} contact samples of {rec.path}")
+        if rec.thermal:             # a kept contact may not act longer than its table's span
+            spans = [rec.period_samples(r + self.group - 1)[1] - rec.period_samples(r)[0]
+                     for r in range(0, rec.recorded_periods - self.group + 1, self.group)]
+            if self.sample_factor > min(spans):
+                what = (f"the {min(spans)} contact samples of {rec.path}" if len(spans) == 1
+                        else f"the {min(spans)} contact samples of the shortest table of "
+                             f"{rec.path} ({self.group} of its recorded periods)")
+                raise SettingError("sample_factor", f"{{setting}} {self.sample_factor} is "
+                                   f"larger than {what}")
 
     def saved(self):
         """The period boundaries k stored: every save_every-th, and the last."""
