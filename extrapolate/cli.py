@@ -80,6 +80,19 @@ def seed_number(text):
     return v
 
 
+def _scale(text):
+    """A conductance scale: a finite number > 0, or auto."""
+    if text == "auto":
+        return text
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number > 0 or auto, got {text!r}") from None
+    if not (np.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0 or auto, got {text}")
+    return v
+
+
 def _duration(text):
     if text.lower() in ("none", "unlimited", "inf"):
         return None
@@ -173,6 +186,15 @@ def _run_parser(sub, D):
                         "(default %(default)s)")
     _chain_options(r, D)
     _case_options(r)
+    r.add_argument("--conductance-scale", type=_scale, default=D.conductance_scale,
+                   metavar="C|auto",
+                   help="every replayed conductance times C; auto: the C for which the "
+                        "recording's cross-validation (extrapolate check) finds no bias, where "
+                        f"it finds one of {trust.DEBIAS:.0%} or more (else 1): the pairing "
+                        "hands particles neighbours of other temperatures, and the replay "
+                        "conducts faster than the DEM did (docs/trust.md section 17; needs "
+                        f"{trust.MIN_RECORDED} recorded periods with the DEM's temperatures) "
+                        "(default %(default)s)")
     r.add_argument("--save-every", type=positive_int, default=D.save_every, metavar="S",
                    help="store temperatures and positions every S-th period boundary "
                         "(and the last one) (default %(default)s)")
@@ -199,7 +221,10 @@ def _run(args):
             raise ValueError(f"--sample-factor {factor} and --sample-every {args.sample_every} "
                              "disagree (they are the same option)")
         factor = args.sample_every
-    settings = Settings(periods=args.periods,
+    scale = args.conductance_scale
+    if scale == "auto":
+        scale = _debiased_scale(args.recording, args.scheme)
+    settings = Settings(periods=args.periods, conductance_scale=scale,
                         sample_factor=Settings.sample_factor if factor is None else factor,
                         max_duration=args.max_duration, scheme=args.scheme,
                         save_every=args.save_every, chunk_rows=args.chunk_rows,
@@ -531,6 +556,23 @@ def main(argv=None):
     except outputs.Interrupted as e:
         print(f"{e}: {args.command} stopped; earlier outputs are untouched", file=sys.stderr)
         return 128 + e.signum
+
+
+def _debiased_scale(recording, scheme):
+    """run --conductance-scale auto: the scale trust.debiased chooses, said
+    on stderr with why."""
+    d = trust.debias(recording, scheme)
+    said = (f"the recording's cross-validation finds the replay's decay after a pairing "
+            f"{d.before.bias:+.1%} +- {d.before.error:.1%} against the DEM's own")
+    if d.applied:
+        print(f"conductance scale {d.scale:.4g}: {said}; a pairing adds {d.pairing:+.1%} +- "
+              f"{d.pairing_error:.1%} of a period's decay, the tables alone {d.tables:+.2%}; "
+              f"the default cycle pairs once every {d.before.count} periods: "
+              f"{d.chain:+.2%} a period, removed", file=sys.stderr)
+    else:
+        print(f"conductance scale 1: {said} (below {trust.DEBIAS:.0%}, or not significant)",
+              file=sys.stderr)
+    return d.scale
 
 
 def _answer(recording, extrapolation, scheme):

@@ -15,7 +15,8 @@ from extrapolate.method.replay import replay
 N, S, DT = 64, 30, 1e-3
 
 
-def rigid(path, reference_factor=1.0, recorded=1, P=8, spreads=None, factors=None):
+def rigid(path, reference_factor=1.0, recorded=1, P=8, spreads=None, factors=None,
+          dem_factor=1.0):
     """A bed that does not move (the pairing is the identity): every
     neighbour pair touches at every sample; the reference periods are its
     own table replayed again and again, with the conductances times
@@ -23,7 +24,9 @@ def rigid(path, reference_factor=1.0, recorded=1, P=8, spreads=None, factors=Non
     `spreads` (P factors), T(t1)'s deviations from its mean scaled by their
     running product, so that period k's decay is 2 log spreads[k].
     factors: (recorded,) the conductances of each recorded period times
-    these (default all 1)."""
+    these (default all 1).  dem_factor: the DEM's temperatures at the
+    recorded boundaries conducted with the recorded conductances times it
+    (1: by the recorded ones)."""
     factors = np.ones(recorded) if factors is None else np.asarray(factors, float)
     g = np.arange(4) * 0.0101
     x = np.array([(a, b, c) for a in g for b in g for c in g], float)
@@ -42,7 +45,7 @@ def rigid(path, reference_factor=1.0, recorded=1, P=8, spreads=None, factors=Non
         return build_table(sample[keep] - first, ii[keep], jj[keep], factor * h[keep],
                            max_slots=max_slots_for(10, 1))
 
-    T1 = replay(T0, C, table(1.0, samples), DT, "exact")[0]
+    T1 = replay(T0, C, table(dem_factor, samples), DT, "exact")[0]
     w = RecordingWriter(path, {"radius": np.full(N, 0.005), "mass": C / 840,
                                "heat_capacity": C, "conductivity": np.full(N, 2.0)},
                         {"dt": DT, "t0": 1.0, "t1": 1.0 + samples * DT, "sample_every": 1,
@@ -50,7 +53,7 @@ def rigid(path, reference_factor=1.0, recorded=1, P=8, spreads=None, factors=Non
     w.add_samples(1.0 + np.arange(samples) * DT, sample, ii, jj, h, np.zeros(len(h)))
     T = T0
     for r in range(1, recorded):
-        T = replay(T, C, table(1.0, r * S, (r - 1) * S), DT, "exact")[0]
+        T = replay(T, C, table(dem_factor, r * S, (r - 1) * S), DT, "exact")[0]
         w.add_boundary(1.0 + r * S * DT, x, T)
     w.set_t1(x, T1)
     T, one = T1, table(reference_factor / factors[0], S)
@@ -362,3 +365,70 @@ def test_the_interval_is_widened_for_its_degrees_of_freedom():
     degrees of freedom: 12.71 / 2 for two blocks, 2.365 / 2 for eight."""
     assert trust.widening(2) == pytest.approx(12.706 / 2, rel=1e-4)
     assert trust.widening(8) == pytest.approx(2.3646 / 2, rel=1e-4)
+
+
+def test_a_scaled_replay_is_the_replay_of_scaled_conductances(tmp_path):
+    """PeriodTables.scaled(c) replays a field as the tables of a recording
+    whose every conductance is c times larger: to round-off."""
+    from extrapolate.files import synthetic
+    from extrapolate.files.recording import read_recording
+    from extrapolate.files.table_store import scratch
+    synthetic.recording(tmp_path / "a.h5", n=N, samples=40, rng=1, periods=4,
+                        conductance=0.2)
+    synthetic.recording(tmp_path / "b.h5", n=N, samples=40, rng=1, periods=4,
+                        conductance=0.5)
+    a, b = read_recording(tmp_path / "a.h5"), read_recording(tmp_path / "b.h5")
+    T = a.boundary_temperature(1)
+    with scratch() as fa, scratch() as fb:
+        ta, tb = trust.PeriodTables(a, fa).scaled(2.5), trust.PeriodTables(b, fb)
+        for q in (0, 2, 3):
+            got = ta.scheme.replay(T, ta.stores[q])
+            want = tb.scheme.replay(T, tb.stores[q])
+            assert np.abs(got - want).max() < 1e-12 and np.abs(got - T).max() > 1e-3
+
+
+@pytest.mark.parametrize("dem_factor", [0.5, 0.8, 1.6])
+def test_the_debiased_scale_is_the_conductance_the_dem_had(tmp_path, dem_factor):
+    """A rigid bed whose DEM conducted with the recorded conductances times
+    dem_factor: the cross-validation finds the bias, all of it the tables'
+    own (the pairing is the identity: it adds nothing, to round-off), and
+    the scale that removes it is dem_factor (a decay about proportional to
+    the conductances: to 2 %); applied where the bias is 10 % or more."""
+    rigid(tmp_path / "rec.h5", recorded=8, P=2, dem_factor=dem_factor)
+    d = trust.debias(tmp_path / "rec.h5")
+    assert d.applied and abs(d.before.bias) > 0.1
+    assert d.scale == pytest.approx(dem_factor, rel=0.02) and abs(d.pairing) < 1e-12
+
+
+def test_no_bias_keeps_scale_one(tmp_path, capsys):
+    """Where the cross-validation finds no bias, auto keeps the recorded
+    conductances: the extrapolation is the default's, bit for bit."""
+    import h5py
+    rigid(tmp_path / "rec.h5", recorded=8, P=2)
+    d = trust.debias(tmp_path / "rec.h5")
+    assert not d.applied and d.scale == 1.0
+    for name, extra in (("a.h5", ["--conductance-scale", "auto"]), ("d.h5", [])):
+        assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / name), "--periods",
+                     "5", "--quiet", *extra]) == 0
+    assert "conductance scale 1:" in capsys.readouterr().err
+    with h5py.File(tmp_path / "a.h5") as fa, h5py.File(tmp_path / "d.h5") as fd:
+        assert np.array_equal(fa["periods/temperature"][()], fd["periods/temperature"][()])
+        assert "conductance_scale" not in fa.attrs
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "nan", "inf", "x"])
+def test_a_bad_conductance_scale_is_one_line(tmp_path, capsys, value):
+    rigid(tmp_path / "rec.h5", recorded=8, P=2)
+    with pytest.raises(SystemExit) as e:
+        main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "e.h5"),
+              "--conductance-scale", value])
+    assert e.value.code == 2 and "--conductance-scale: must be a" in capsys.readouterr().err
+    assert not (tmp_path / "e.h5").exists()
+
+
+def test_auto_scale_of_a_short_recording_is_one_line(tmp_path, capsys):
+    rigid(tmp_path / "rec.h5", recorded=2, P=2)
+    assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "e.h5"),
+                 "--conductance-scale", "auto"]) == 2
+    assert "needs 4 recorded periods or more" in capsys.readouterr().err
+    assert not (tmp_path / "e.h5").exists()

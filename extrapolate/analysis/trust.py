@@ -26,6 +26,7 @@ sample: its late heating times carry that relative error, early or late.
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 import math
@@ -120,12 +121,20 @@ class PeriodTables:
     in the HDF5 file `file`, the scheme that replays them and their stores,
     and the pairing's groups of the bed."""
 
-    def __init__(self, rec, file, scheme_name="exact"):
+    def __init__(self, rec, file, scheme_name="exact", scale=1.0):
         self.rec = rec
-        tables = Tables(rec, file, key=Settings(scheme=scheme_name).table_key(rec.sample_every))
-        self.scheme = tables.scheme(scheme_name)
-        self.stores = tables.stores(self.scheme)
+        self.tables = Tables(rec, file, key=Settings(scheme=scheme_name).table_key(rec.sample_every))
+        self.scheme = self.tables.scheme(scheme_name, scale)
+        self.stores = self.tables.stores(self.scheme)
         self.groups = groups_of(rec.radius, rec.material)
+
+    def scaled(self, scale):
+        """These tables replayed with every conductance times `scale` (the
+        same tables; their scheme and stores anew)."""
+        out = copy.copy(self)
+        out.scheme = self.tables.scheme(self.scheme.name, scale)
+        out.stores = self.tables.stores(out.scheme)
+        return out
 
     def through(self, x, T, q):
         """The field T (K) of particles at x (m), paired onto the start of
@@ -204,6 +213,66 @@ def cross_check(rec, tables, window=None):
     effects = table_effects(decays)
     return CrossCheck(decays, own, bias([row[~np.isnan(row)] for row in decays], own),
                       effects, table_sampling_error(effects))
+
+
+#: a bias of the cross-validation this large (relative, and significant) is removed by
+#: `run --conductance-scale auto`
+DEBIAS = 0.10
+
+
+@dataclasses.dataclass
+class Debiased:
+    """The conductance scale that removes the default chain's bias, as the
+    recording measures it (docs/trust.md section 17): `before`, the Bias of
+    the cross-validation (every replay after a pairing); `tables`, the
+    replays through their own tables (no pairing) against the DEM's own
+    periods, relative (the tables' own part); `pairing`, what a pairing
+    adds (the cross replays against the own-table replays, relative to the
+    DEM's own decay) and its standard error; `chain`, the default cycle's
+    bias a period, tables + pairing / R (it pairs once a round of R
+    periods); `scale`, 1 / (1 + chain) (a decay about proportional to the
+    conductances) where `applied` (the cross-validation's bias at least
+    DEBIAS and significant), else 1."""
+    scale: float
+    before: Bias
+    tables: float
+    pairing: float
+    pairing_error: float
+    chain: float
+    applied: bool
+
+
+def debiased(rec, tables):
+    """The :class:`Debiased` of the Recording `rec` (its DEM temperatures at
+    the recorded boundaries), `tables` its PeriodTables."""
+    cc = cross_check(rec, tables)
+    C, R = rec.heat_capacity, rec.recorded_periods
+    fields = [(rec.boundary_position(b), rec.boundary_temperature(b)) for b in range(R)]
+    through_own = np.array([tables.through(x, T, b) for b, (x, T) in enumerate(fields)])
+    extra = np.nanmean(cc.decays, axis=1) - through_own        # a pairing's, per field
+    own = cc.own.mean()
+    pairing = float(extra.mean() / own)
+    error = float(extra.std(ddof=1) / np.sqrt(R) / abs(own))
+    table_part = float(through_own.mean() / own - 1)
+    chain = table_part + pairing / R
+    b = cc.bias
+    applied = abs(b.bias) >= DEBIAS and abs(b.bias) >= SIGNIFICANCE * b.error
+    return Debiased(1 / (1 + chain) if applied else 1.0, b, table_part, pairing, error, chain,
+                    applied)
+
+
+def debias(recording, scheme_name="exact"):
+    """:func:`debiased` of the recording at `recording` (a path): refused as
+    the check refuses, and below MIN_RECORDED recorded periods with the
+    DEM's temperatures (ValueError, one line)."""
+    rec = read_recording(recording)
+    _checkable(rec, recording)
+    if rec.recorded_periods < MIN_RECORDED or rec.inner_T is None:
+        raise ValueError(f"{recording}: --conductance-scale auto needs {MIN_RECORDED} recorded "
+                         f"periods or more with the DEM's temperatures at their boundaries "
+                         f"(it has {rec.recorded_periods}): give a number")
+    with scratch() as file:
+        return debiased(rec, PeriodTables(rec, file, scheme_name))
 
 
 #: periods the cycles of the jackknife run (at least two rounds), and the first ones left
@@ -429,10 +498,11 @@ def _checkable(rec, recording):
                              "between boundaries where it has a spread: a damaged recording")
 
 
-def interval(recording, scheme_name="exact", max_periods=MAX_PERIODS):
-    """:func:`time_jackknife` of the recording's recorded periods: {"NAME
-    F%": (periods after t1, relative standard error)}, the errors the
-    default extrapolation's heating times carry.  None where the
+def interval(recording, scheme_name="exact", max_periods=MAX_PERIODS, scale=1.0):
+    """:func:`time_jackknife` of the recording's recorded periods (their
+    conductances times `scale`): {"NAME F%": (periods after t1, relative
+    standard error)}, the errors the default extrapolation's heating times
+    carry.  None where the
     recording has no DEM temperatures at fewer than 2 x JACKKNIFE_BLOCK
     recorded boundaries, or a bed at one temperature."""
     rec = read_recording(recording)
@@ -441,7 +511,8 @@ def interval(recording, scheme_name="exact", max_periods=MAX_PERIODS):
             or (rec.wall_temperature is None and not np.ptp(rec.T1) > 1e-12 * rec.T1.max())):
         return None
     with scratch() as file:
-        return time_jackknife(rec, PeriodTables(rec, file, scheme_name), max_periods=max_periods)
+        return time_jackknife(rec, PeriodTables(rec, file, scheme_name, scale),
+                              max_periods=max_periods)
 
 
 def interval_applies(attrs, rec_periods, tables):
@@ -469,10 +540,11 @@ def interval_attributes(recording, attrs, tables, scheme_name="exact"):
     R = int(attrs["recorded_periods"])
     if not interval_applies(attrs, R, tables):
         return {}
-    periods = answer_periods(attrs, R)
-    return {"interval": json.dumps({"scheme": scheme_name, "max_periods": periods,
-                                    "recording_id": str(attrs["recording_id"]),
-                                    "times": interval(recording, scheme_name, periods)})}
+    periods, scale = answer_periods(attrs, R), float(attrs.get("conductance_scale", 1.0))
+    kept = {"scheme": scheme_name, "max_periods": periods,
+            "recording_id": str(attrs["recording_id"]),
+            "times": interval(recording, scheme_name, periods, scale)}
+    return {"interval": json.dumps(kept if scale == 1 else {**kept, "conductance_scale": scale})}
 
 
 def interval_keys(rec):
@@ -490,7 +562,8 @@ def _stored_interval(attrs, scheme_name, periods, rec):
     try:
         kept = json.loads(str(attrs.get("interval", "{}")))
         if (kept.get("scheme") != scheme_name or kept.get("max_periods") != periods
-                or kept.get("recording_id") != rec.identity):
+                or kept.get("recording_id") != rec.identity
+                or kept.get("conductance_scale", 1.0) != attrs.get("conductance_scale", 1.0)):
             return False
         if kept["times"] is None:
             return None
@@ -540,7 +613,8 @@ def answer(recording, extrapolation, scheme_name="exact", rec=None):
         periods = answer_periods(e.attrs, rec.recorded_periods)
         iv = _stored_interval(e.attrs, scheme_name, periods, rec)
         if iv is False:                       # not kept by `run`: measured now
-            iv = interval(recording, scheme_name, periods)
+            iv = interval(recording, scheme_name, periods,
+                          float(e.attrs.get("conductance_scale", 1.0)))
         if iv is None:
             why = f"{rec.path}: the bed is at one temperature at t1: nothing to time"
         elif all(v[1] is None for v in iv.values()):

@@ -34,6 +34,8 @@ class Settings:
     chain_seed: int = 0           # of the random and blocks chains (--chain-seed; the
     #                               extrapolation's attribute seed)
     case: thermal_case.ThermalCase = dataclasses.field(default_factory=thermal_case.ThermalCase)
+    conductance_scale: float = 1.0    # every replayed conductance times it (1: as recorded;
+    #                                   analysis.trust.debiased chooses one from the recording)
 
     def check(self):
         """Refuse settings out of their range: SettingError naming the field
@@ -46,6 +48,9 @@ class Settings:
         if self.cache_bytes is not None and self.cache_bytes < 0:
             raise SettingError("cache_bytes", "{setting} must be >= 0 bytes or None, got "
                                f"{self.cache_bytes}")
+        if not (np.isfinite(self.conductance_scale) and self.conductance_scale > 0):
+            raise SettingError("conductance_scale", "{setting} must be a finite number > 0, got "
+                               f"{self.conductance_scale}")
         if self.max_duration is not None and not self.max_duration > 0:
             raise SettingError("max_duration", "{setting} must be > 0 DEM steps or None "
                                f"(kept whole), got {self.max_duration}")

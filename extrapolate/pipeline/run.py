@@ -72,7 +72,8 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
         _write_chain(f, rec, chain)
         stores, sch, warning = [None] * len(chain.spans), None, None
         if rec.thermal:
-            sch = scheme(s.scheme, rec.heat_capacity, slot_seconds(rec, s.sample_factor),
+            sch = scheme(s.scheme, rec.heat_capacity,
+                         slot_seconds(rec, s.sample_factor) * s.conductance_scale,
                          rec.wall_temperature)
             with _timed(seconds, "table"):
                 stores = _write_tables(f, rec, chain, s, sch)
@@ -111,7 +112,8 @@ def _settings(recording_path, rec, s, mode):
             "scheme": s.scheme, "pairing_period": s.group * rec.tau, "t1": rec.t1,
             "max_duration_steps": -1 if s.max_duration is None else s.max_duration,
             "recorded_periods": rec.recorded_periods, "group": s.group, "chain": mode,
-            "seed": s.chain_seed, "thermal_case": s.case.describe(), "complete": False}
+            "seed": s.chain_seed, "thermal_case": s.case.describe(), "complete": False,
+            **({} if s.conductance_scale == 1 else {"conductance_scale": s.conductance_scale})}
 
 
 def check_room(folder, n, thermal, s, files=1):

@@ -111,11 +111,12 @@ class Tables:
             self.rows.append(rows)
             self.seconds.append(seconds)
 
-    def scheme(self, name="exact"):
+    def scheme(self, name="exact", scale=1.0):
         """The scheme called `name` for these tables (their slot, the
-        recording's heat capacities and wall)."""
+        recording's heat capacities and wall); scale: every conductance
+        times it (the slot times it: a row exchanges H x slot)."""
         rec = self.rec
-        return scheme(name, rec.heat_capacity, slot_seconds(rec, self.sample_factor),
+        return scheme(name, rec.heat_capacity, slot_seconds(rec, self.sample_factor) * scale,
                       rec.wall_temperature)
 
     def stores(self, sch, which=None, chunk_rows=1 << 22, cache_bytes=None):
