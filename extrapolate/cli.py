@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import os
 import sys
@@ -18,7 +19,7 @@ from .method.conductance import LAWS
 from .method.extrapolation import Settings
 from .method.replay import SCHEMES
 from .method.thermal_case import ThermalCase
-from .pipeline.run import run
+from .pipeline.run import preflight, run
 from .progress import Progress
 
 #: fewer particles than this per Voronoi cell on average, and a cell mean is noise
@@ -186,7 +187,7 @@ def _run_parser(sub, D):
                         "(default %(default)s)")
     _chain_options(r, D)
     _case_options(r)
-    r.add_argument("--conductance-scale", type=_scale, default=D.conductance_scale,
+    r.add_argument("--conductance-scale", type=_scale, default="auto",
                    metavar="C|auto",
                    help="every replayed conductance times C; auto: where the recording's "
                         "cross-validation (extrapolate check) finds a bias of "
@@ -221,10 +222,14 @@ def _run(args):
             raise ValueError(f"--sample-factor {factor} and --sample-every {args.sample_every} "
                              "disagree (they are the same option)")
         factor = args.sample_every
-    scale = args.conductance_scale
-    if scale == "auto":
-        scale = _debiased_scale(args.recording, args.scheme)
-    settings = Settings(periods=args.periods, conductance_scale=scale,
+    scale, found = args.conductance_scale, None
+    other = ("another thermal case (the pairing's bias is measured on the DEM's own)"
+             if any(v is not None for v in (args.conductivity, args.specific_heat, args.law,
+                                            args.initial)) else
+             "not the default chain (the scale is measured for the cycle of every recorded "
+             "period, one a period)" if args.chain not in ("auto", "cycle") or args.group != 1
+             or args.tables is not None else None)
+    settings = Settings(periods=args.periods,
                         sample_factor=Settings.sample_factor if factor is None else factor,
                         max_duration=args.max_duration, scheme=args.scheme,
                         save_every=args.save_every, chunk_rows=args.chunk_rows,
@@ -232,18 +237,25 @@ def _run(args):
                         group=args.group, tables=args.tables,
                         case=ThermalCase(args.conductivity, args.specific_heat, args.law,
                                          args.initial))
+    chosen, rec = {}, None
+    if scale == "auto":                # measured once the run's own checks have passed
+        rec = preflight(args.recording, args.output, settings)
+        scale, found, why = _debiased_scale(rec, args.scheme, other)
+        chosen = {"conductance_scale": scale, "conductance_scale_why": why}
+    settings = dataclasses.replace(settings, conductance_scale=scale)
     answered = args.interval and not settings.case.given
 
     def interval(attrs, tables):      # measured once, kept in the extrapolation for compare
         if attrs.get("wall_temperature") is not None:
             return {}
-        return trust.interval_attributes(args.recording, attrs, tables, args.scheme)
+        return trust.interval_attributes(args.recording, attrs, tables, args.scheme, found)
     attrs = run(args.recording, args.output, settings, progress=not args.quiet,
-                extra=interval if answered else None)
+                extra=interval if answered else None, rec=rec)
     shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
              if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured",
                               "pairing_", "spread_decay", "period_map", "chain",
                               "tables_in_memory", "wall_"))}
+    shown.update(chosen)
     if answered and attrs.get("wall_temperature") is None:
         shown.update(_answer(args.recording, args.output, args.scheme))
     print(json.dumps(shown, indent=1))
@@ -558,21 +570,23 @@ def main(argv=None):
         return 128 + e.signum
 
 
-def _debiased_scale(recording, scheme):
-    """run --conductance-scale auto: the scale trust.debiased chooses, said
-    on stderr with why."""
-    d = trust.debias(recording, scheme)
+def _debiased_scale(rec, scheme, other):
+    """run --conductance-scale auto: (the scale trust.debiased chooses for
+    the Recording `rec`, the Debiased or None, why in words); other: why
+    no scale is measured for this run (another case or chain), or None."""
+    d = None if other else trust.debias(rec, scheme)
+    if d is None:
+        return 1.0, None, other or (
+            f"the recording cannot measure the pairing's bias (it needs {trust.MIN_RECORDED} "
+            "recorded periods or more with the DEM's temperatures, no heated wall)")
     said = (f"the recording's cross-validation finds the replay's decay after a pairing "
             f"{d.before.bias:+.1%} +- {d.before.error:.1%} against the DEM's own")
-    if d.applied:
-        print(f"conductance scale {d.scale:.4g}: {said}; a pairing adds {d.pairing:+.1%} +- "
-              f"{d.pairing_error:.1%} of a period's decay, the tables alone {d.tables:+.2%}; "
-              f"the default cycle pairs once every {d.before.count} periods: "
-              f"{d.chain:+.2%} a period, removed", file=sys.stderr)
-    else:
-        print(f"conductance scale 1: {said} (below {trust.DEBIAS:.0%}, or not significant)",
-              file=sys.stderr)
-    return d.scale
+    if not d.applied:
+        return 1.0, d, f"{said}: below {trust.DEBIAS:.0%}, or not significant"
+    return d.scale, d, (f"{said}; a pairing adds {d.pairing:+.1%} +- {d.pairing_error:.1%} of a "
+                        f"period's decay, the tables alone {d.tables:+.2%}; the default cycle "
+                        f"pairs once every {d.before.count} periods: {d.chain:+.2%} a period, "
+                        "removed")
 
 
 def _answer(recording, extrapolation, scheme):
@@ -580,5 +594,8 @@ def _answer(recording, extrapolation, scheme):
     a = trust.answer(recording, extrapolation, scheme)
     times = {k: ("not reached" if not np.isfinite(t) else f"{t:.4g} s" if d is None else
                  f"{t:.4g} +- {d:.2g} s") for k, (t, d) in a["times"].items()}
-    return {"heating_times_after_t1": times,
-            "interval_relative": a["sampling"] if a["why"] is None else a["why"]}
+    out = {"heating_times_after_t1": times,
+           "interval_relative": a["sampling"] if a["why"] is None else a["why"]}
+    if a["bias"] is not None:
+        out["pairing_bias"] = a["bias"]
+    return out

@@ -249,15 +249,18 @@ def test_the_cost_of_a_recording_without_timings_is_said_unknown(tmp_path, capsy
 
 
 def test_run_prints_its_heating_times_with_their_interval(tmp_path, capsys):
-    """run of the default chain: each heating time after t1 with the
-    jackknife's interval (the same relative error on each); another chain:
-    the times without one, and why."""
+    """run of the default chain: each heating time after t1 with its
+    interval, the jackknife's and what the pairing's bias adds in
+    quadrature (the same relative error on each); another chain: the times
+    without one, and why."""
     c = np.array([1.0, 1.3, 0.8, 1.1, 0.9, 1.2, 1.0, 0.7])
     rigid(tmp_path / "rec.h5", recorded=8, P=0, factors=c)
     sigma = trust.check(tmp_path / "rec.h5").recorded.times["std 50%"][1]
     assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "e.h5"), "--periods",
                  "300", "--quiet"]) == 0
     out = json.loads(capsys.readouterr().out)
+    sigma = np.hypot(sigma, trust.bias_sigma(out["pairing_bias"]))     # the jackknife's and the bias's
+    assert trust.bias_sigma(out["pairing_bias"]) > 0
     assert out["interval_relative"]["std 50%"] == pytest.approx(sigma, rel=1e-12)
     t, _, d, unit = out["heating_times_after_t1"]["std 50%"].split()
     assert unit == "s" and float(d) == pytest.approx(sigma * float(t), rel=0.05)
@@ -282,6 +285,8 @@ def test_compare_puts_the_interval_on_the_times_after_t1(tmp_path):
     run(tmp_path / "rec.h5", tmp_path / "e.h5", Settings(periods=300), progress=False)
     out = compare.report(tmp_path / "rec.h5", tmp_path / "e.h5", [tmp_path / "twin.h5"], cells=8)
     iv = trust.interval(tmp_path / "rec.h5")
+    extra = trust.bias_sigma(trust.measured_bias(tmp_path / "rec.h5"))
+    iv = {k: (w, np.hypot(e, extra)) for k, (w, e) in iv.items()}     # and the pairing's bias
     t1 = out["boundaries"][0]["time"]
     assert out["interval"]["sampling"] == {k: v[1] for k, v in iv.items()}
     checked = 0
@@ -313,16 +318,19 @@ def test_run_keeps_the_interval_and_compare_reads_it(tmp_path, capsys, monkeypat
     assert kept["scheme"] == "exact" and kept["max_periods"] == 450 + 8
     fresh = trust.interval(tmp_path / "rec.h5", "exact", 458)
     assert {k: tuple(v) for k, v in kept["times"].items()} == fresh
+    extra = trust.bias_sigma(kept["bias"])
+    assert extra > 0 and kept["bias"] == trust.measured_bias(tmp_path / "rec.h5")
+    combined = {k: np.hypot(v[1], extra) for k, v in fresh.items()}
     measured = []
     monkeypatch.setattr(trust, "interval", lambda *a, **k: measured.append(a) or fresh)
     out = compare.report(tmp_path / "rec.h5", tmp_path / "e.h5", [], cells=8)
-    assert measured == [] and out["interval"]["sampling"] == {k: v[1] for k, v in fresh.items()}
+    assert measured == [] and out["interval"]["sampling"] == combined
     trust.answer(tmp_path / "rec.h5", tmp_path / "e.h5", "dem")
     assert len(measured) == 1
     with h5py.File(tmp_path / "e.h5", "a") as f:       # not run's JSON: measured afresh
         f.attrs["interval"] = "{not json"
-    assert trust.answer(tmp_path / "rec.h5", tmp_path / "e.h5")["sampling"] == {
-        k: v[1] for k, v in fresh.items()} and len(measured) == 2
+    assert trust.answer(tmp_path / "rec.h5", tmp_path / "e.h5")["sampling"] == combined
+    assert len(measured) == 2
 
 
 @pytest.mark.parametrize("edit", [
@@ -332,12 +340,13 @@ def test_run_keeps_the_interval_and_compare_reads_it(tmp_path, capsys, monkeypat
     lambda t: t.update({"gap 50%": [-3.0, 0.01]}),                         # a time before t1
     lambda t: t.update({"foo 50%": [1.0, 0.01]}),                          # not a known name
     lambda t: t.pop("std 25%"),
-    "recording_id", "no id"])
+    "recording_id", "no id", "bias NaN", "no bias"])
 def test_a_kept_interval_that_does_not_fit_is_measured_afresh(tmp_path, edit, monkeypatch):
     """The interval `run` keeps is a cache: one whose errors are NaN,
     infinite or negative, whose times are negative, whose names are not the
     interval's, or that was measured for another recording (its
-    recording_id; or none, as before it was kept) is measured afresh, not
+    recording_id; or none, as before it was kept), or whose pairing bias is
+    not finite or absent (kept before it was), is measured afresh, not
     printed."""
     c = np.array([1.0, 1.3, 0.8, 1.1, 0.9, 1.2, 1.0, 0.7])
     rigid(tmp_path / "rec.h5", recorded=8, P=300, factors=c)
@@ -350,13 +359,19 @@ def test_a_kept_interval_that_does_not_fit_is_measured_afresh(tmp_path, edit, mo
             kept["recording_id"] = "another"
         elif edit == "no id":
             del kept["recording_id"]
+        elif edit == "bias NaN":
+            kept["bias"]["chain"] = float("nan")
+        elif edit == "no bias":                       # kept before the bias was
+            del kept["bias"]
         else:
             edit(kept["times"])
         f.attrs["interval"] = json.dumps(kept)
     fresh = trust.interval(tmp_path / "rec.h5", "exact", 458)
+    extra = trust.bias_sigma(trust.measured_bias(tmp_path / "rec.h5"))
     measured = []
     monkeypatch.setattr(trust, "interval", lambda *a, **k: measured.append(a) or fresh)
-    assert trust.answer(tmp_path / "rec.h5", e)["sampling"] == {k: v[1] for k, v in fresh.items()}
+    assert trust.answer(tmp_path / "rec.h5", e)["sampling"] == {
+        k: np.hypot(v[1], extra) for k, v in fresh.items()}
     assert len(measured) == 1
 
 
@@ -401,16 +416,20 @@ def test_the_debiased_scale_is_the_conductance_the_dem_had(tmp_path, dem_factor)
 
 
 def test_no_bias_keeps_scale_one(tmp_path, capsys):
-    """Where the cross-validation finds no bias, auto keeps the recorded
-    conductances: the extrapolation is the default's, bit for bit."""
+    """Where the cross-validation finds no bias, auto (the default) keeps
+    the recorded conductances, and says why in run's summary: the
+    extrapolation is the one of scale 1, bit for bit."""
     import h5py
     rigid(tmp_path / "rec.h5", recorded=8, P=2)
     d = trust.debias(tmp_path / "rec.h5")
     assert not d.applied and d.scale == 1.0
-    for name, extra in (("a.h5", ["--conductance-scale", "auto"]), ("d.h5", [])):
-        assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / name), "--periods",
-                     "5", "--quiet", *extra]) == 0
-    assert "conductance scale 1:" in capsys.readouterr().err
+    said = []
+    for name, extra in (("a.h5", []), ("d.h5", ["--conductance-scale", "1"])):
+        assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / name),
+                     "--periods", "5", "--quiet", *extra]) == 0
+        said.append(json.loads(capsys.readouterr().out))
+    assert said[0]["conductance_scale"] == 1.0 and "below 10%" in said[0]["conductance_scale_why"]
+    assert "conductance_scale" not in said[1]
     with h5py.File(tmp_path / "a.h5") as fa, h5py.File(tmp_path / "d.h5") as fd:
         assert np.array_equal(fa["periods/temperature"][()], fd["periods/temperature"][()])
         assert "conductance_scale" not in fa.attrs
@@ -426,9 +445,18 @@ def test_a_bad_conductance_scale_is_one_line(tmp_path, capsys, value):
     assert not (tmp_path / "e.h5").exists()
 
 
-def test_auto_scale_of_a_short_recording_is_one_line(tmp_path, capsys):
+def test_auto_scale_of_a_short_recording_or_another_chain_is_one(tmp_path, capsys):
+    """auto where the recording cannot measure the pairing's bias (2
+    recorded periods), or for a chain the scale is not measured for: scale
+    1, and why, in run's summary."""
     rigid(tmp_path / "rec.h5", recorded=2, P=2)
     assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "e.h5"),
-                 "--conductance-scale", "auto"]) == 2
-    assert "needs 4 recorded periods or more" in capsys.readouterr().err
-    assert not (tmp_path / "e.h5").exists()
+                 "--conductance-scale", "auto", "--quiet"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["conductance_scale"] == 1.0
+    assert out["conductance_scale_why"].startswith("the recording cannot measure")
+    rigid(tmp_path / "r8.h5", recorded=8, P=2)
+    assert main(["run", str(tmp_path / "r8.h5"), "-o", str(tmp_path / "e8.h5"), "--chain",
+                 "random", "--quiet"]) == 0
+    assert json.loads(capsys.readouterr().out)["conductance_scale_why"].startswith(
+        "not the default chain")

@@ -430,7 +430,8 @@ def _interval(recording, extrapolation, out, rec):
             v["interval"] = sigma * (v["value"] - start)
             v["mean_in_interval"] = bool(abs(v["value"] - v["ensemble_mean"]) <= 2 * np.hypot(
                 v["interval"], v["ensemble_sd"] / np.sqrt(n)))
-    return {"sampling": a["sampling"] or None, "why": a["why"], "start": start}
+    return {"sampling": a["sampling"] or None, "why": a["why"], "start": start,
+            "bias": a["bias"]}
 
 
 def interval_key(name, fraction):
@@ -507,11 +508,19 @@ def _fall_time_lines(r):
     if iv:
         lines.append("interval of the extrapolated times after t1: " + ", ".join(
                      f"{k} +-{e:.1%}" for k, e in (iv["sampling"] or {}).items() if e is not None)
-                     + " (one standard error of a jackknife over the recorded periods, "
-                     "widened: twice it is the 95 % interval; extrapolate check says whether to "
-                     "trust it)" if iv["sampling"] else
+                     + " (one standard error: a jackknife over the recorded periods, "
+                     "widened, and " + _bias_words(iv.get("bias")) + "; twice it is the 95 % "
+                     "interval; extrapolate check says whether to trust it)" if iv["sampling"] else
                      f"no interval of the extrapolated times: {iv['why']}")
     return lines
+
+
+def _bias_words(b):
+    """What the interval holds of the pairing's bias (trust.pairing_bias)."""
+    if b is None:
+        return "no pairing bias (the recording cannot measure it)"
+    return (f"the pairing's bias: {b['chain']:+.2%} +- {b['chain_error']:.2%} a period as "
+            f"recorded, {b['remaining']:+.2%} left at the conductance scale {b['scale']:.4g}")
 
 
 def _envelope_lines(r):

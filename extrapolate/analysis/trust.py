@@ -30,6 +30,7 @@ import copy
 import dataclasses
 import json
 import math
+import os
 import warnings
 
 import numpy as np
@@ -262,15 +263,11 @@ def debiased(rec, tables):
 
 
 def debias(recording, scheme_name="exact"):
-    """:func:`debiased` of the recording at `recording` (a path): refused as
-    the check refuses, and below MIN_RECORDED recorded periods with the
-    DEM's temperatures (ValueError, one line)."""
-    rec = read_recording(recording)
-    _checkable(rec, recording)
-    if rec.recorded_periods < MIN_RECORDED or rec.inner_T is None:
-        raise ValueError(f"{recording}: --conductance-scale auto needs {MIN_RECORDED} recorded "
-                         f"periods or more with the DEM's temperatures at their boundaries "
-                         f"(it has {rec.recorded_periods}): give a number")
+    """:func:`debiased` of `recording` (a path, or a Recording read with its
+    rows); None where it cannot be measured (:func:`bias_measurable`)."""
+    rec = read_recording(recording) if isinstance(recording, (str, os.PathLike)) else recording
+    if not bias_measurable(rec):
+        return None
     with scratch() as file:
         return debiased(rec, PeriodTables(rec, file, scheme_name))
 
@@ -471,10 +468,12 @@ class Recorded:
         return max(known.items(), key=lambda kv: kv[1]) if known else None
 
 
-def recorded_check(rec, tables):
-    """The Recorded check of the Recording `rec` with `tables` (PeriodTables)."""
+def recorded_check(rec, tables, bias=None):
+    """The Recorded check of the Recording `rec` with `tables` (PeriodTables);
+    bias: its cross-validation's Bias, if known."""
     late = jackknife(rec, tables, block=JACKKNIFE_BLOCK, names=("std",))["std"]
-    return Recorded(cross_check(rec, tables).bias, *late, time_jackknife(rec, tables))
+    return Recorded(cross_check(rec, tables).bias if bias is None else bias, *late,
+                    time_jackknife(rec, tables))
 
 
 def _checkable(rec, recording):
@@ -502,17 +501,73 @@ def interval(recording, scheme_name="exact", max_periods=MAX_PERIODS, scale=1.0)
     """:func:`time_jackknife` of the recording's recorded periods (their
     conductances times `scale`): {"NAME F%": (periods after t1, relative
     standard error)}, the errors the default extrapolation's heating times
-    carry.  None where the
-    recording has no DEM temperatures at fewer than 2 x JACKKNIFE_BLOCK
-    recorded boundaries, or a bed at one temperature."""
+    carry from the sample of recorded periods.  None where the recording
+    has no DEM temperatures at fewer than 2 x JACKKNIFE_BLOCK recorded
+    boundaries, or a bed at one temperature."""
+    return measured(recording, scheme_name, max_periods, scale, bias=False)[0]
+
+
+def measured(recording, scheme_name="exact", max_periods=MAX_PERIODS, scale=1.0, bias=True,
+             debiased_=None):
+    """(:func:`interval`, :func:`pairing_bias` or None) of the recording at
+    `recording`, from one set of tables (bias False: the interval alone);
+    debiased_: its :class:`Debiased` if known."""
     rec = read_recording(recording)
     if (not rec.complete or rec.T1 is None or rec.inner_T is None
             or rec.recorded_periods < 2 * JACKKNIFE_BLOCK
             or (rec.wall_temperature is None and not np.ptp(rec.T1) > 1e-12 * rec.T1.max())):
+        return None, None
+    with scratch() as file:
+        tables = PeriodTables(rec, file, scheme_name, scale)
+        times = time_jackknife(rec, tables, max_periods=max_periods)
+        return times, (pairing_bias(rec, tables.scaled(1.0), scale, debiased_) if bias
+                       else None)
+
+
+def measured_bias(recording, scheme_name="exact", scale=1.0):
+    """:func:`pairing_bias` of the recording at `recording` (None where it
+    cannot be measured)."""
+    rec = read_recording(recording)
+    if not bias_measurable(rec):
         return None
     with scratch() as file:
-        return time_jackknife(rec, PeriodTables(rec, file, scheme_name, scale),
-                              max_periods=max_periods)
+        return pairing_bias(rec, PeriodTables(rec, file, scheme_name), scale)
+
+
+def bias_measurable(rec):
+    """Whether the Recording `rec` gives the pairing's bias: complete,
+    MIN_RECORDED recorded periods or more with the DEM's temperatures at
+    their boundaries, no wall, a spread at every recorded boundary."""
+    if (not rec.complete or rec.T1 is None or rec.inner_T is None or not rec.thermal
+            or rec.wall_temperature is not None or rec.recorded_periods < MIN_RECORDED):
+        return False
+    return all(np.ptp(T) > 1e-12 * T.max() for T in
+               (rec.boundary_temperature(r) for r in range(rec.recorded_periods + 1)))
+
+
+def pairing_bias(rec, tables, scale=1.0, d=None):
+    """The default cycle's bias a period as the recording measures it
+    (:func:`debiased`; d: it, if known), and what of it an extrapolation at
+    conductance `scale` keeps: {"per_pairing", "per_pairing_error",
+    "tables", "chain", "chain_error" (relative decays a period; the chain's
+    error is a pairing's over the R periods of a round), "scale",
+    "remaining": (1 + chain) x scale - 1 (a decay about proportional to the
+    conductances)}; None where it cannot be measured.  `tables`: rec's
+    PeriodTables at scale 1."""
+    if not bias_measurable(rec):
+        return None
+    d = debiased(rec, tables) if d is None else d
+    R = rec.recorded_periods
+    return {"per_pairing": d.pairing, "per_pairing_error": d.pairing_error, "tables": d.tables,
+            "chain": d.chain, "chain_error": d.pairing_error / R, "scale": float(scale),
+            "remaining": (1 + d.chain) * float(scale) - 1}
+
+
+def bias_sigma(b):
+    """The relative error a pairing bias (:func:`pairing_bias`) adds to the
+    late heating times, one standard deviation: what the scale left of the
+    chain's bias and the error of its measure, in quadrature (0 for None)."""
+    return 0.0 if b is None else float(np.hypot(b["remaining"], b["chain_error"]))
 
 
 def interval_applies(attrs, rec_periods, tables):
@@ -531,19 +586,21 @@ def answer_periods(attrs, recorded_periods):
     return int(1.5 * int(attrs["periods"])) + recorded_periods
 
 
-def interval_attributes(recording, attrs, tables, scheme_name="exact"):
+def interval_attributes(recording, attrs, tables, scheme_name="exact", debiased_=None):
     """Root attributes that keep, in the extrapolation being written (its
     attributes `attrs`, `tables` collision tables), the interval
     :func:`answer` would measure for it: {"interval": JSON of {"scheme",
-    "max_periods", "times": :func:`interval` or None}}, or {} where the
-    interval is not measured (another chain, grouping or thermal case)."""
+    "max_periods", "recording_id", "times": :func:`interval` or None,
+    "bias": :func:`pairing_bias` or None}}, or {} where the interval is not
+    measured (another chain, grouping or thermal case).  debiased_: the
+    recording's :class:`Debiased`, if known."""
     R = int(attrs["recorded_periods"])
     if not interval_applies(attrs, R, tables):
         return {}
     periods, scale = answer_periods(attrs, R), float(attrs.get("conductance_scale", 1.0))
+    times, bias = measured(recording, scheme_name, periods, scale, debiased_=debiased_)
     kept = {"scheme": scheme_name, "max_periods": periods,
-            "recording_id": str(attrs["recording_id"]),
-            "times": interval(recording, scheme_name, periods, scale)}
+            "recording_id": str(attrs["recording_id"]), "times": times, "bias": bias}
     return {"interval": json.dumps(kept if scale == 1 else {**kept, "conductance_scale": scale})}
 
 
@@ -556,17 +613,23 @@ def _stored_interval(attrs, scheme_name, periods, rec):
     """The interval kept in an extrapolation's root attributes, if it was
     measured for the Recording `rec` (its recording_id) with this scheme
     over these periods and holds what :func:`interval` gives (rec's names,
-    times >= 0 or NaN, errors finite and >= 0 or None); else False (also
-    for an attribute that is not the JSON `run` writes): a cache, measured
-    afresh where it does not fit."""
+    times >= 0 or NaN, errors finite and >= 0 or None; its pairing bias's
+    numbers finite, or None): (times or None, bias or None); else False
+    (also for an attribute that is not the JSON `run` writes, or one kept
+    before the bias was): a cache, measured afresh where it does not fit."""
     try:
         kept = json.loads(str(attrs.get("interval", "{}")))
         if (kept.get("scheme") != scheme_name or kept.get("max_periods") != periods
                 or kept.get("recording_id") != rec.identity
                 or kept.get("conductance_scale", 1.0) != attrs.get("conductance_scale", 1.0)):
             return False
+        bias = kept["bias"]
+        if bias is not None:
+            bias = {k: float(bias[k]) for k in BIAS_KEYS}
+            if not all(np.isfinite(v) for v in bias.values()) or bias["chain_error"] < 0:
+                return False
         if kept["times"] is None:
-            return None
+            return None, bias
         times = {k: (float(w), None if e is None else float(e))
                  for k, (w, e) in kept["times"].items()}
     except (ValueError, TypeError, AttributeError, KeyError):
@@ -575,7 +638,12 @@ def _stored_interval(attrs, scheme_name, periods, rec):
             (np.isnan(w) or w >= 0) and (e is None or (np.isfinite(e) and e >= 0))
             for w, e in times.values()):
         return False
-    return times
+    return times, bias
+
+
+#: the numbers of a kept pairing bias (:func:`pairing_bias`)
+BIAS_KEYS = ("per_pairing", "per_pairing_error", "tables", "chain", "chain_error", "scale",
+             "remaining")
 
 
 def no_interval(rec, attrs, tables):
@@ -599,29 +667,37 @@ def answer(recording, extrapolation, scheme_name="exact", rec=None):
     their interval: {"sampling": {"NAME F%": relative, one standard
     deviation} (empty: no interval, see "why"), "times": {"gap 50%":
     [s after t1, +- s], "std 50%": ..., ...} (NaN: not reached in the
-    extrapolated periods), "why": text or None}.  The interval is the
-    jackknife's (:func:`interval`) for the default chain only.  rec: the
-    recording already read (rows or not), or None."""
+    extrapolated periods), "why": text or None, "bias": the pairing's
+    bias (:func:`pairing_bias`; None: not measured)}.  The interval is the
+    jackknife's (:func:`interval`) and what the scale left of the
+    pairing's bias with its error (:func:`bias_sigma`), in quadrature, for
+    the default chain only.  rec: the recording already read (rows or
+    not), or None."""
     rec = read_recording(recording, rows=False) if rec is None else rec
     if not rec.thermal:
-        return {"sampling": {}, "times": {}, "why": "a recording of the motion only (no heat "
-                "engine) has no temperatures: no heating times, no interval"}
+        return {"sampling": {}, "times": {}, "bias": None, "why": "a recording of the motion "
+                "only (no heat engine) has no temperatures: no heating times, no interval"}
     e = read_extrapolation(extrapolation, made_from=rec, own_case=False, temperatures=True)
     tables = len(read_spans(extrapolation))
-    iv, why = None, no_interval(rec, e.attrs, tables)
+    iv, bias, why = None, None, no_interval(rec, e.attrs, tables)
     if why is None:
         periods = answer_periods(e.attrs, rec.recorded_periods)
-        iv = _stored_interval(e.attrs, scheme_name, periods, rec)
-        if iv is False:                       # not kept by `run`: measured now
-            iv = interval(recording, scheme_name, periods,
-                          float(e.attrs.get("conductance_scale", 1.0)))
+        scale = float(e.attrs.get("conductance_scale", 1.0))
+        kept = _stored_interval(e.attrs, scheme_name, periods, rec)
+        if kept is False:                     # not kept by `run`: measured now
+            iv = interval(recording, scheme_name, periods, scale)
+            bias = measured_bias(recording, scheme_name, scale)
+        else:
+            iv, bias = kept
         if iv is None:
             why = f"{rec.path}: the bed is at one temperature at t1: nothing to time"
         elif all(v[1] is None for v in iv.values()):
             why = (f"no heating time is reached within the {periods} periods the interval "
                    "is measured over (1.5 times the extrapolated periods, after the recorded "
                    "ones): extrapolate more periods")
-    sigma = {} if why else {k: v[1] for k, v in iv.items()}
+    extra = bias_sigma(bias)
+    sigma = {} if why else {k: None if v[1] is None else float(np.hypot(v[1], extra))
+                            for k, v in iv.items()}
     t = e.time - e.time[0]
     hot = hot_labels(rec.T0)
     observed = {"std": e.temperature.std(1)}
@@ -635,7 +711,7 @@ def answer(recording, extrapolation, scheme_name="exact", rec=None):
         for f, v in fall_times(t, series, FRACTIONS).items():
             key = f"{name} {f:.0%}"
             times[key] = [v, None if sigma.get(key) is None else sigma[key] * v]
-    return {"sampling": sigma, "times": times, "why": why}
+    return {"sampling": sigma, "times": times, "why": why, "bias": None if why else bias}
 
 
 @dataclasses.dataclass
@@ -646,7 +722,9 @@ class Check:
     error from the reference periods (relative, one standard deviation;
     None with fewer than 2 x BATCH); `cost`, :func:`cost` for the horizon
     (None: not asked); the recording's `recorded_periods` and the
-    `tolerance` asked.  Its text: :func:`check_text` (also `verdict`);
+    `tolerance` asked; `pairing`, the cross-validation's bias split into
+    the tables' and the pairing's (:func:`debiased`; None below
+    MIN_RECORDED).  Its text: :func:`check_text` (also `verdict`);
     ``result["recorded"]`` reads a field, as the dict it was."""
     recorded: Recorded | None
     reference: Bias | None
@@ -654,6 +732,7 @@ class Check:
     cost: dict | None
     recorded_periods: int
     tolerance: float
+    pairing: Debiased | None = None
 
     def __getitem__(self, name):
         return getattr(self, name)
@@ -667,7 +746,7 @@ class Check:
         return {k: dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v
                 for k, v in (("recorded", self.recorded), ("reference", self.reference),
                              ("sampling", self.sampling), ("cost", self.cost),
-                             ("verdict", self.verdict))}
+                             ("pairing", self.pairing), ("verdict", self.verdict))}
 
 
 def check(recording, scheme_name="exact", max_reference=None, horizon=None, tolerance=TOLERANCE):
@@ -689,7 +768,8 @@ def check(recording, scheme_name="exact", max_reference=None, horizon=None, tole
     with scratch() as file:
         tables = PeriodTables(rec, file, scheme_name)
         if recorded_ok:
-            out.recorded = recorded_check(rec, tables)
+            out.pairing = debiased(rec, tables)
+            out.recorded = recorded_check(rec, tables, out.pairing.before)
         if n_ref >= MIN_FIELDS + 1:
             ref_x, ref_T, C = ref.position[:n_ref], ref.temperature[:n_ref], rec.heat_capacity
             if not np.ptp(ref_T[0]) > 1e-12 * ref_T[0].max():
@@ -714,6 +794,8 @@ def check_text(c):
     if c.recorded is not None:
         lines += [verdict(c.recorded.bias, "recorded"),
                   interval_verdict(c.recorded, c.recorded_periods, c.tolerance)]
+    if c.pairing is not None:
+        lines.append(pairing_verdict(c.pairing))
     if c.reference is not None:
         lines += [verdict(c.reference), sampling_verdict(c.sampling, c.recorded_periods)]
     if c.cost is not None:
@@ -773,6 +855,21 @@ def interval_verdict(r, recorded_periods, target=TOLERANCE):
             f"periods, widened for its {recorded_periods // JACKKNIFE_BLOCK - 1} degrees of "
             f"freedom: twice it is the 95 % interval): {told}; the widest to 50 or 25 %, {key}, "
             f"+-{worst:.1%}: {more}")
+
+
+def pairing_verdict(d):
+    """One line: the cross-validation's bias split into the tables' and the
+    pairing's, what each chain carries of it, and what `run` does."""
+    R = d.before.count
+    removed = (f"run's default conductance scale, {d.scale:.4g}, removes it" if d.applied else
+               f"below {DEBIAS:.0%} (or not significant) at a pairing: run keeps the recorded "
+               "conductances, and the interval holds it")
+    return (f"of that bias, a pairing adds {d.pairing:+.1%} +- {d.pairing_error:.1%} of a "
+            f"period's decay and the tables alone {d.tables:+.2%} (each field through its own "
+            f"table): the default cycle, which pairs once a round of {R} periods, "
+            f"{d.chain:+.2%} +- {d.pairing_error / R:.2%} a period ({removed}); chains that "
+            f"pair every period (none, random, blocks) up to {d.tables + d.pairing:+.1%} "
+            "(docs/trust.md section 17)")
 
 
 def sampling_verdict(error, recorded_periods, target=TOLERANCE):

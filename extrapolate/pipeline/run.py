@@ -44,16 +44,15 @@ def _timed(seconds, name):
     seconds[name] = time.perf_counter() - t
 
 
-def run(recording_path, out_path, settings: Settings = Settings(), progress=True, extra=None):
+def run(recording_path, out_path, settings: Settings = Settings(), progress=True, extra=None,
+        rec=None):
     """Extrapolate a recording; writes out_path and returns its root attributes.
     extra: a function of (the root attributes, the number of collision
     tables) returning more root attributes, added before the file is
-    complete (the CLI's: the interval of the heating times)."""
+    complete (the CLI's: the interval of the heating times).  rec: the
+    recording at recording_path already read by :func:`preflight`, or None."""
     s = settings
-    s.check()
-    refuse_overwrite([recording_path], [out_path])
-    rec = read_recording(recording_path)
-    s.check_for(rec)
+    rec = preflight(recording_path, out_path, s, rec)
     # another thermal case, or a DEM that conducted nothing (contacts
     # without temperatures after t0): T(t1) is replayed from T(t0)
     replayed_t1 = s.case.given or (rec.thermal and rec.T1 is None)
@@ -102,6 +101,17 @@ def run(recording_path, out_path, settings: Settings = Settings(), progress=True
         f.attrs["complete"] = True
         attrs = dict(f.attrs)
     return attrs
+
+
+def preflight(recording_path, out_path, s, rec=None):
+    """What :func:`run` refuses before any work (settings out of range, an
+    output over an input, a recording they cannot extrapolate); returns the
+    recording, read and checked (rec: already read, or None)."""
+    s.check()
+    refuse_overwrite([recording_path], [out_path])
+    rec = read_recording(recording_path) if rec is None else rec
+    s.check_for(rec)
+    return rec
 
 
 def _settings(recording_path, rec, s, mode):
