@@ -187,15 +187,17 @@ def _run_parser(sub, D):
                         "(default %(default)s)")
     _chain_options(r, D)
     _case_options(r)
-    r.add_argument("--conductance-scale", type=_scale, default="auto",
+    r.add_argument("--conductance-scale", type=_scale, default=D.conductance_scale,
                    metavar="C|auto",
                    help="every replayed conductance times C; auto: where the recording's "
                         "cross-validation (extrapolate check) finds a bias of "
                         f"{trust.DEBIAS * 100:.0f} %% or more, the C that removes the default "
                         "cycle's bias a period as it measures it (the tables' own, and what a "
-                        "pairing adds over the R periods of a round; docs/trust.md section "
-                        f"17; needs {trust.MIN_RECORDED} recorded periods with the DEM's "
-                        "temperatures), else 1 (default %(default)s)")
+                        "pairing adds over the R periods of a round; needs "
+                        f"{trust.MIN_RECORDED} recorded periods with the DEM's temperatures), "
+                        "else 1. Measured against twins it helped on some drums and not on "
+                        "others (docs/trust.md section 17): not the default (default "
+                        "%(default)s)")
     r.add_argument("--save-every", type=positive_int, default=D.save_every, metavar="S",
                    help="store temperatures and positions every S-th period boundary "
                         "(and the last one) (default %(default)s)")

@@ -416,15 +416,15 @@ def test_the_debiased_scale_is_the_conductance_the_dem_had(tmp_path, dem_factor)
 
 
 def test_no_bias_keeps_scale_one(tmp_path, capsys):
-    """Where the cross-validation finds no bias, auto (the default) keeps
-    the recorded conductances, and says why in run's summary: the
-    extrapolation is the one of scale 1, bit for bit."""
+    """Where the cross-validation finds no bias, auto keeps the recorded
+    conductances, and says why in run's summary: the extrapolation is the
+    default's (scale 1), bit for bit."""
     import h5py
     rigid(tmp_path / "rec.h5", recorded=8, P=2)
     d = trust.debias(tmp_path / "rec.h5")
     assert not d.applied and d.scale == 1.0
     said = []
-    for name, extra in (("a.h5", []), ("d.h5", ["--conductance-scale", "1"])):
+    for name, extra in (("a.h5", ["--conductance-scale", "auto"]), ("d.h5", [])):
         assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / name),
                      "--periods", "5", "--quiet", *extra]) == 0
         said.append(json.loads(capsys.readouterr().out))
@@ -457,6 +457,6 @@ def test_auto_scale_of_a_short_recording_or_another_chain_is_one(tmp_path, capsy
     assert out["conductance_scale_why"].startswith("the recording cannot measure")
     rigid(tmp_path / "r8.h5", recorded=8, P=2)
     assert main(["run", str(tmp_path / "r8.h5"), "-o", str(tmp_path / "e8.h5"), "--chain",
-                 "random", "--quiet"]) == 0
+                 "random", "--quiet", "--conductance-scale", "auto"]) == 0
     assert json.loads(capsys.readouterr().out)["conductance_scale_why"].startswith(
         "not the default chain")

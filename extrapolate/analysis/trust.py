@@ -861,15 +861,16 @@ def pairing_verdict(d):
     """One line: the cross-validation's bias split into the tables' and the
     pairing's, what each chain carries of it, and what `run` does."""
     R = d.before.count
-    removed = (f"run's default conductance scale, {d.scale:.4g}, removes it" if d.applied else
-               f"below {DEBIAS:.0%} (or not significant) at a pairing: run keeps the recorded "
-               "conductances, and the interval holds it")
+    removed = (f"run --conductance-scale auto would scale the conductances by {d.scale:.4g}"
+               if d.applied else f"below {DEBIAS:.0%} (or not significant) at a pairing: "
+               "--conductance-scale auto keeps the recorded conductances")
     return (f"of that bias, a pairing adds {d.pairing:+.1%} +- {d.pairing_error:.1%} of a "
             f"period's decay and the tables alone {d.tables:+.2%} (each field through its own "
             f"table): the default cycle, which pairs once a round of {R} periods, "
-            f"{d.chain:+.2%} +- {d.pairing_error / R:.2%} a period ({removed}); chains that "
-            f"pair every period (none, random, blocks) up to {d.tables + d.pairing:+.1%} "
-            "(docs/trust.md section 17)")
+            f"{d.chain:+.2%} +- {d.pairing_error / R:.2%} a period, which the interval of "
+            f"run's heating times holds ({removed}); chains that pair every period (none, "
+            f"random, blocks) up to {d.tables + d.pairing:+.1%}; what else makes a cycle "
+            "heat early or late (its mixing) this does not see (docs/trust.md section 17)")
 
 
 def sampling_verdict(error, recorded_periods, target=TOLERANCE):
