@@ -125,3 +125,38 @@ def test_a_bad_input_is_one_line_under_mpiexec(tmp_path):
     assert p.returncode != 0 and ours == [
         "[drum] error: scene key time.recorded_periods = 0 is out of range: it must be >= 1"]
     assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("how", ["SIGTERM to mpiexec", "Ctrl-C to the job"])
+def test_a_stopped_job_says_so_on_every_rank(mpi_recording, tmp_path, wait_for, how):
+    """SIGTERM to mpiexec, or Ctrl-C to the whole job (SIGINT to its process
+    group), while the DEM steps: every rank says in one line of the
+    project's that it stopped and what is left on disk (it printed
+    nothing: YADE's step loop kept Python's handlers from running before
+    mpiexec killed the ranks); no recording is made."""
+    import re
+    import signal
+    _, bed, _ = mpi_recording
+    out = tmp_path / "rec.h5"
+    log = tmp_path / "log.txt"
+    with open(log, "w") as f:
+        p = subprocess.Popen(["mpiexec", "--allow-run-as-root", "--oversubscribe", "-n", "3",
+                              "yade", "-n", "-x", DRUM_MPI, TINY, str(out), f"bed={bed}",
+                              MECHANICS, "time.reference_periods=0", "time.tau=0.5",
+                              "time.recorded_periods=4"],
+                             stdout=f, stderr=subprocess.STDOUT, start_new_session=True)
+        try:
+            wait_for(lambda: "the split into 2 slabs" in log.read_text(), p, "the split")
+            if how.startswith("SIGTERM"):
+                p.send_signal(signal.SIGTERM)
+            else:
+                os.killpg(p.pid, signal.SIGINT)
+            p.wait(timeout=120)
+        finally:
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGKILL)
+    said = log.read_text()
+    for rank in range(3):          # mpiexec passes a Ctrl-C on to its ranks as SIGTERM
+        assert re.search(rf"\[drum-mpi\] (stopped by SIGTERM|interrupted \(Ctrl-C\)) on rank "
+                         rf"{rank}: the complete parts stay on disk", said), said[-2000:]
+    assert p.returncode != 0 and not out.exists()

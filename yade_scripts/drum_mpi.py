@@ -22,7 +22,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
 import drum  # noqa: E402  (drum.py beside this script: the scene, its bed, t0)
 from drum import fail  # noqa: E402
-from extrapolate.dem.subdomains import SubdomainRecorder  # noqa: E402
+from extrapolate.dem.subdomains import SubdomainRecorder, stop_lines  # noqa: E402
 from extrapolate.files.outputs import quiet_disk_full  # noqa: E402
 
 LOG = "[drum-mpi]"
@@ -33,6 +33,7 @@ def main():
         "usage: mpiexec -n K yade -n -x yade_scripts/drum_mpi.py SCENE.toml OUT.h5 "
         "bed=BED.xml.bz2 'scene.effects=[...]' time.reference_periods=0 [section.key=value ...] "
         "(see the script's first lines)")
+    stop_lines(LOG, out)             # Ctrl-C or SIGTERM from now on: one line on each rank
     sc = drum.load_scene(path, out, overrides, files)
     tm, p = sc["time"], sc["particles"]
     effects = set(sc["scene"]["effects"])

@@ -25,13 +25,13 @@ import json
 import os
 import signal
 import sys
+import threading
 import time
 import uuid
 
 import numpy as np
 from yade import O, Quaternion
 
-from ..files.outputs import Interrupted
 from ..files.parts import PartWriter, merge, write_head
 from ..method.conductance import LAWS
 from .bodies import check_ids, particles, positions, sphere_data
@@ -39,6 +39,40 @@ from .contacts import ContactFinder, stacked
 from .decomposition import owned, slabs
 from .engines import engine_settings, insert_after, live_heat_engine, runner
 from .recorder import FLUSH_SECONDS, checked_attrs, finite, per_sphere, whole
+
+def stop_lines(prefix, path):
+    """From now until the process ends, a SIGINT, SIGTERM or SIGHUP ends
+    this MPI rank at once with one line of the project's on stderr (the
+    signal, the rank, what is left on disk), status 130 or 128 + the
+    signal.  YADE steps the DEM in C++ while the main thread waits, so a
+    Python handler would run only when the step loop returns, after mpiexec
+    has killed the ranks: the signal is read from the interpreter's wakeup
+    fd by a thread of its own instead.  Once per process (the first
+    prefix and path are said)."""
+    global _watched
+    if _watched:
+        return
+    _watched = True
+    r, w = os.pipe()
+    os.set_blocking(w, False)
+    signal.set_wakeup_fd(w)
+    for s in STOPS:
+        signal.signal(s, lambda signum, frame: None)      # the wakeup fd tells the thread
+
+    def watch():
+        signum = os.read(r, 1)[0]
+        rank = os.environ.get("OMPI_COMM_WORLD_RANK", "?")
+        what = ("interrupted (Ctrl-C)" if signum == signal.SIGINT else
+                f"stopped by {signal.Signals(signum).name}")
+        print(f"{prefix} {what} on rank {rank}: the complete parts stay on disk, {path} is as "
+              "it was", file=sys.stderr, flush=True)
+        os._exit(130 if signum == signal.SIGINT else 128 + signum)
+    threading.Thread(target=watch, name="stop-lines", daemon=True).start()
+
+
+#: the signals that stop a rank (:func:`stop_lines`)
+STOPS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+_watched = False
 
 #: DEM steps run on MPI before t0: the split's loss of contact histories
 #: (a one-step shear spike, then a kick) falls before the recording
@@ -99,6 +133,7 @@ class SubdomainRecorder:
         self.lead_steps = int(lead_steps)
         self.engines = engine_settings()                # before mpy adds its own
         self.made = time.monotonic()
+        stop_lines(self.prefix, self.path)          # a signal: one line, at once, on every rank
 
     def run(self, T0):
         """Record [t0, t1]: t0 is `lead_steps` from now.  T0: a function of
@@ -110,8 +145,6 @@ class SubdomainRecorder:
         mpy.VERBOSE_OUTPUT, mpy.ERASE_REMOTE = False, False
         mpy.configure()
         self.rank, self.size = mpy.rank, mpy.numThreads
-        for s in (signal.SIGTERM, signal.SIGHUP):   # a stop is raised, as Ctrl-C is
-            signal.signal(s, _raise_interrupted)
         try:
             if self.size < 2:
                 raise ValueError("one MPI rank: run under mpiexec -n K with K >= 2 (rank 0 "
@@ -125,14 +158,11 @@ class SubdomainRecorder:
                       f"{time.monotonic() - wall:.1f} s (complete)", flush=True)
             mpy.comm.Barrier()
         except BaseException as e:                 # noqa: B902 - every rank must stop
-            status = (130 if isinstance(e, KeyboardInterrupt) else
-                      128 + e.signum if isinstance(e, Interrupted) else 1)
-            why = ("interrupted (Ctrl-C)" if isinstance(e, KeyboardInterrupt) else str(e)
-                   if isinstance(e, Interrupted) else f"error: {type(e).__name__}: {e}")
-            print(f"{self.prefix} {why} on rank {self.rank}: the complete parts stay on disk, "
-                  f"{self.path} is as it was", file=sys.stderr, flush=True)
+            print(f"{self.prefix} error: {type(e).__name__}: {e} on rank {self.rank}: the "
+                  f"complete parts stay on disk, {self.path} is as it was", file=sys.stderr,
+                  flush=True)
             sys.stdout.flush()
-            mpy.comm.Abort(status)
+            mpy.comm.Abort(1)
         sys.stdout.flush()
         mpy.MPI.Finalize()
         os._exit(0)              # YADE's exit would call MPI after its finalisation
@@ -249,5 +279,3 @@ class SubdomainRecorder:
         self.last_flush = time.monotonic()
 
 
-def _raise_interrupted(signum, frame):
-    raise Interrupted(signum)
