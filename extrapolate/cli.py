@@ -224,13 +224,6 @@ def _run(args):
             raise ValueError(f"--sample-factor {factor} and --sample-every {args.sample_every} "
                              "disagree (they are the same option)")
         factor = args.sample_every
-    scale, found = args.conductance_scale, None
-    other = ("another thermal case (the pairing's bias is measured on the DEM's own)"
-             if any(v is not None for v in (args.conductivity, args.specific_heat, args.law,
-                                            args.initial)) else
-             "not the default chain (the scale is measured for the cycle of every recorded "
-             "period, one a period)" if args.chain not in ("auto", "cycle") or args.group != 1
-             or args.tables is not None else None)
     settings = Settings(periods=args.periods,
                         sample_factor=Settings.sample_factor if factor is None else factor,
                         max_duration=args.max_duration, scheme=args.scheme,
@@ -239,9 +232,14 @@ def _run(args):
                         group=args.group, tables=args.tables,
                         case=ThermalCase(args.conductivity, args.specific_heat, args.law,
                                          args.initial))
-    chosen, rec = {}, None
+    scale, found, chosen, rec = args.conductance_scale, None, {}, None
     if scale == "auto":                # measured once the run's own checks have passed
         rec = preflight(args.recording, args.output, settings)
+        other = ("another thermal case (the pairing's bias is measured on the DEM's own)"
+                 if settings.case.given else
+                 "not the default chain (the scale is measured for the cycle of every "
+                 "recorded period, one a period)" if args.chain not in ("auto", "cycle")
+                 or args.group != 1 or args.tables is not None else None)
         scale, found, why = _debiased_scale(rec, args.scheme, other)
         chosen = {"conductance_scale": scale, "conductance_scale_why": why}
     settings = dataclasses.replace(settings, conductance_scale=scale)

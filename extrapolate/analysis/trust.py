@@ -504,14 +504,14 @@ def interval(recording, scheme_name="exact", max_periods=MAX_PERIODS, scale=1.0)
     carry from the sample of recorded periods.  None where the recording
     has no DEM temperatures at fewer than 2 x JACKKNIFE_BLOCK recorded
     boundaries, or a bed at one temperature."""
-    return measured(recording, scheme_name, max_periods, scale, bias=False)[0]
+    return interval_and_bias(recording, scheme_name, max_periods, scale, bias=False)[0]
 
 
-def measured(recording, scheme_name="exact", max_periods=MAX_PERIODS, scale=1.0, bias=True,
-             debiased_=None):
+def interval_and_bias(recording, scheme_name="exact", max_periods=MAX_PERIODS, scale=1.0,
+                      bias=True, found=None):
     """(:func:`interval`, :func:`pairing_bias` or None) of the recording at
     `recording`, from one set of tables (bias False: the interval alone);
-    debiased_: its :class:`Debiased` if known."""
+    found: its :class:`Debiased` if known."""
     rec = read_recording(recording)
     if (not rec.complete or rec.T1 is None or rec.inner_T is None
             or rec.recorded_periods < 2 * JACKKNIFE_BLOCK
@@ -520,8 +520,10 @@ def measured(recording, scheme_name="exact", max_periods=MAX_PERIODS, scale=1.0,
     with scratch() as file:
         tables = PeriodTables(rec, file, scheme_name, scale)
         times = time_jackknife(rec, tables, max_periods=max_periods)
-        return times, (pairing_bias(rec, tables.scaled(1.0), scale, debiased_) if bias
-                       else None)
+        if not bias:
+            return times, None
+        return times, pairing_bias(rec, tables if scale == 1 else tables.scaled(1.0), scale,
+                                   found)
 
 
 def measured_bias(recording, scheme_name="exact", scale=1.0):
@@ -586,19 +588,19 @@ def answer_periods(attrs, recorded_periods):
     return int(1.5 * int(attrs["periods"])) + recorded_periods
 
 
-def interval_attributes(recording, attrs, tables, scheme_name="exact", debiased_=None):
+def interval_attributes(recording, attrs, tables, scheme_name="exact", found=None):
     """Root attributes that keep, in the extrapolation being written (its
     attributes `attrs`, `tables` collision tables), the interval
     :func:`answer` would measure for it: {"interval": JSON of {"scheme",
     "max_periods", "recording_id", "times": :func:`interval` or None,
     "bias": :func:`pairing_bias` or None}}, or {} where the interval is not
-    measured (another chain, grouping or thermal case).  debiased_: the
+    measured (another chain, grouping or thermal case).  found: the
     recording's :class:`Debiased`, if known."""
     R = int(attrs["recorded_periods"])
     if not interval_applies(attrs, R, tables):
         return {}
     periods, scale = answer_periods(attrs, R), float(attrs.get("conductance_scale", 1.0))
-    times, bias = measured(recording, scheme_name, periods, scale, debiased_=debiased_)
+    times, bias = interval_and_bias(recording, scheme_name, periods, scale, found=found)
     kept = {"scheme": scheme_name, "max_periods": periods,
             "recording_id": str(attrs["recording_id"]), "times": times, "bias": bias}
     return {"interval": json.dumps(kept if scale == 1 else {**kept, "conductance_scale": scale})}
