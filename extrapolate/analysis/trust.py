@@ -76,6 +76,12 @@ class Bias:
         return "undecided"
 
 
+def has_spread(T):
+    """Whether the temperatures T (K) are not all one (to 1e-12 of the
+    largest): a spread to decay."""
+    return bool(np.ptp(T) > 1e-12 * np.max(T))
+
+
 def log_decay(T0, T1, C):
     """log of the heat-capacity weighted variance of T1 over that of T0 (K)."""
     def var(T):
@@ -486,12 +492,12 @@ def _checkable(rec, recording):
     if rec.wall_temperature is not None:
         raise ValueError(f"{recording}: a wall held at a temperature: the check measures the "
                          "decay of the bed's spread, which the wall feeds (not done yet)")
-    if not np.ptp(rec.T1) > 1e-12 * rec.T1.max():
+    if not has_spread(rec.T1):
         raise ValueError(f"{recording}: the bed is at one temperature at t1 "
                          f"({rec.T1.max():g} K): its spread has nothing to decay, nothing to check")
     for r in range(1, rec.recorded_periods if rec.inner_T is not None else 1):
         T = rec.boundary_temperature(r)
-        if not np.ptp(T) > 1e-12 * T.max():   # conduction evens a bed out, never in finite time
+        if not has_spread(T):             # conduction evens a bed out, never in finite time
             raise ValueError(f"{recording}: /record/boundaries/temperature[{r - 1}]: the bed at "
                              f"one temperature ({T.max():g} K) at recorded boundary {r}, "
                              "between boundaries where it has a spread: a damaged recording")
@@ -515,7 +521,7 @@ def interval_and_bias(recording, scheme_name="exact", max_periods=MAX_PERIODS, s
     rec = read_recording(recording)
     if (not rec.complete or rec.T1 is None or rec.inner_T is None
             or rec.recorded_periods < 2 * JACKKNIFE_BLOCK
-            or (rec.wall_temperature is None and not np.ptp(rec.T1) > 1e-12 * rec.T1.max())):
+            or (rec.wall_temperature is None and not has_spread(rec.T1))):
         return None, None
     with scratch() as file:
         tables = PeriodTables(rec, file, scheme_name, scale)
@@ -543,8 +549,7 @@ def bias_measurable(rec):
     if (not rec.complete or rec.T1 is None or rec.inner_T is None or not rec.thermal
             or rec.wall_temperature is not None or rec.recorded_periods < MIN_RECORDED):
         return False
-    return all(np.ptp(T) > 1e-12 * T.max() for T in
-               (rec.boundary_temperature(r) for r in range(rec.recorded_periods + 1)))
+    return all(has_spread(rec.boundary_temperature(r)) for r in range(rec.recorded_periods + 1))
 
 
 def pairing_bias(rec, tables, scale=1.0, d=None):
@@ -774,7 +779,7 @@ def check(recording, scheme_name="exact", max_reference=None, horizon=None, tole
             out.recorded = recorded_check(rec, tables, out.pairing.before)
         if n_ref >= MIN_FIELDS + 1:
             ref_x, ref_T, C = ref.position[:n_ref], ref.temperature[:n_ref], rec.heat_capacity
-            if not np.ptp(ref_T[0]) > 1e-12 * ref_T[0].max():
+            if not has_spread(ref_T[0]):
                 raise ValueError(f"{recording}: the bed is at one temperature at t1 in "
                                  f"/reference ({ref_T[0].max():g} K): its spread has nothing "
                                  "to decay, nothing to check")
