@@ -8,7 +8,7 @@ For each number of samples S: a head and --workers parts as
 `extrapolate.dem.subdomains` writes them, each worker with --rows contact
 rows a sample (random pairs of its particles and the next worker's, i < j,
 sorted) and the positions of its particles every 10 samples; then
-`python3 -m extrapolate merge` in its own process.  Printed: the parts'
+`extrapolate merge` in its own process.  Printed: the parts'
 size on disk, the merged recording's, the merge's wall clock and its peak
 resident memory.  The same peak for few and many samples shows that memory
 does not grow with the file.

@@ -3,8 +3,8 @@
 #
 #   yade -n -x examples/hexagonal_drum.py [out=out/hexagonal.h5] [spheres=100]
 #        [turns_per_period=0.5] [recorded=4] [reference=8] [twin=0] [sample_every=10]
-#   python3 -m extrapolate run out/hexagonal.h5 --periods 40 -o out/hexagonal-ext.h5
-#   python3 -m extrapolate heating out/hexagonal.h5 out/hexagonal-ext.h5
+#   extrapolate run out/hexagonal.h5 --periods 40 -o out/hexagonal-ext.h5
+#   extrapolate heating out/hexagonal.h5 out/hexagonal-ext.h5
 #
 # What the TOML scenes of yade_scripts/drum.py cannot build: a drum of
 # hexagonal cross-section (a facet mesh, as a yade.ymport mesh would give),

@@ -8,5 +8,6 @@ period loop, on arrays) -> :mod:`extrapolate.pipeline` (the tables built
 from a recording, and `run`, which writes the extrapolation file)
 -> :mod:`extrapolate.analysis` (comparison with the DEM and its
 twins, heating, studies, the trust check) -> :mod:`extrapolate.cli`
-(``python3 -m extrapolate``).  docs/architecture.md draws it.
+(the console script ``extrapolate``, or ``python3 -m extrapolate``).
+docs/architecture.md draws it.
 """

@@ -1,4 +1,5 @@
-"""Command line: ``python3 -m extrapolate run|compare|heating|study|sweep|check|vtk ...``."""
+"""Command line: ``extrapolate run|compare|heating|check|study|sweep|merge|compact|vtk ...``
+(also ``python3 -m extrapolate``)."""
 from __future__ import annotations
 
 import argparse
@@ -520,9 +521,11 @@ COMMANDS = {
 
 def parser():
     D = Settings()                     # the defaults, stated once
-    p = argparse.ArgumentParser(prog="python3 -m extrapolate",
+    p = argparse.ArgumentParser(prog="extrapolate",
                                 description="Long-time extrapolation of thermal DEM from one "
-                                            "recorded period (Haydar, Martin & Bonnefoy 2023).")
+                                            "recorded period (Haydar, Martin & Bonnefoy 2023). "
+                                            "The same command as /usr/bin/python3 -m "
+                                            "extrapolate.")
     sub = p.add_subparsers(dest="command", required=True)
     for add, _ in COMMANDS.values():
         add(sub, D)

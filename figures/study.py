@@ -1,4 +1,4 @@
-"""Figures of an accuracy/cost study (`python3 -m extrapolate study`), from
+"""Figures of an accuracy/cost study (`extrapolate study`), from
 its CSV alone:
 
     /usr/bin/python3 figures/study.py STUDY.csv [--to figures] [--name study]

@@ -1,5 +1,6 @@
 """The whole extrapolation on synthetic recordings, through the command line."""
 import re
+import subprocess
 
 import h5py
 import numpy as np
@@ -182,6 +183,22 @@ def test_help_explains_units():
     out = p.stdout
     for word in ("DEM steps", "seconds", "--periods", "--scheme", "--sample-factor"):
         assert word in out
+
+
+def test_the_console_script_is_the_module(tmp_path):
+    """`extrapolate` on PATH (installed by `make install`) is this
+    checkout's command: the same --help as ``python3 -m extrapolate``, and
+    a bad input one line, exit 2."""
+    import shutil
+    exe = shutil.which("extrapolate")
+    assert exe, "no `extrapolate` on PATH: run `make install` (the README's commands do)"
+    for args in (["--help"], ["run", "--help"]):
+        mine = subprocess.run([exe, *args], capture_output=True, text=True, cwd=tmp_path)
+        assert mine.returncode == 0 and mine.stdout == cli(*args).stdout
+    (tmp_path / "bad.h5").write_text("not HDF5")
+    p = subprocess.run([exe, "run", str(tmp_path / "bad.h5"), "-o", str(tmp_path / "e.h5")],
+                       capture_output=True, text=True, cwd=tmp_path)
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, p.stderr
 
 
 def test_positions_inside_a_period_join_the_boundaries(recording, tmp_path):

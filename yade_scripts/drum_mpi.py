@@ -11,8 +11,8 @@
 # exist (as drum.py bed=BED makes it, on one process) and loaded by every
 # rank.  Each worker writes OUT.part-k.h5, rank 0 the head OUT.part-0.h5,
 # and at t1 rank 0 merges them into OUT.h5 (docs/data-contract.md), a
-# recording with T(t0) and no T(t1): `python3 -m extrapolate run` conducts
-# from its overlaps.  `python3 -m extrapolate merge OUT.h5` merges complete
+# recording with T(t0) and no T(t1): `extrapolate run` conducts
+# from its overlaps.  `extrapolate merge OUT.h5` merges complete
 # parts again.  Refused: the effects conduction and wall_conduction (the
 # heat engine and the heated shell run on one process: drum.py), reference
 # periods (a yardstick needs the heat engine).
