@@ -1,4 +1,4 @@
-"""Command line: ``extrapolate run|compare|heating|check|study|sweep|merge|compact|vtk ...``
+"""Command line: ``extrapolate run|compare|heating|check|plot|study|sweep|merge|compact|vtk``
 (also ``python3 -m extrapolate``)."""
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import warnings
 
 import numpy as np
 
-from .analysis import compare, heating, study, sweep, trust
+from .analysis import compare, heating, plot, study, sweep, trust
 from .errors import RecordingError, SettingError
 from .files import compact, outputs, parts, vtk
 from .method import chain as chains
@@ -505,6 +505,33 @@ def _vtk(args):
     return 0
 
 
+def _plot_parser(sub, D):
+    pl = sub.add_parser("plot", help="the figure of an answer: heating curves with the interval",
+                        description="Draw EXTRAPOLATION's heating curves against the time "
+                                    "after t1 (s): the hot and cold particles' means, or the "
+                                    "bed's mean and the wall's temperature (K); std(T) and the "
+                                    "hot-cold gap, or the distance to the wall, over their "
+                                    "value at t1, with the band where the heating times lie "
+                                    "within twice their interval (about 95 %%); the full DEM "
+                                    "(the recording's reference periods) and each --twin "
+                                    "where given. Any recording of the data contract.")
+    pl.add_argument("extrapolation", help="extrapolation HDF5 file (written by extrapolate run)")
+    pl.add_argument("recording", nargs="?", default=None,
+                    help="the recording it was made from (default: the path the "
+                         "extrapolation names)")
+    _twin_option(pl)
+    pl.add_argument("-o", "--output", required=True, metavar="FIG",
+                    help=f"figure to write: {', '.join('.' + f for f in plot.FORMATS)}")
+
+
+def _plot(args):
+    p = plot.plot(args.extrapolation, args.recording, args.twin, args.output)
+    print(f"wrote {args.output}: {len(p.curves)} run(s), "
+          + ("the interval as a band" if any(len(b[0]) > 1 for b in p.band.values())
+             else f"no interval ({p.why or 'no heating time reached'})"))
+    return 0
+
+
 #: each command: (the function that adds its parser, the one that runs it)
 COMMANDS = {
     "run": (_run_parser, _run),
@@ -516,6 +543,7 @@ COMMANDS = {
     "merge": (_merge_parser, _merge),
     "compact": (_compact_parser, _compact),
     "vtk": (_vtk_parser, _vtk),
+    "plot": (_plot_parser, _plot),
 }
 
 
