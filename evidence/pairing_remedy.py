@@ -44,13 +44,12 @@ def main():
                         "--report", report)
             with open(report) as f:
                 r = json.load(f)
-            t1 = r["boundaries"][0]["time"]
             print(f"{d} {name}: scale {said.get('conductance_scale', 1.0):.4g}, "
                   f"{len(twins)} twins")
             for key, v in r["envelope"]["fall_times"].items():
                 if v["inside"] is None or "interval" not in v:
                     continue
-                err = (v["value"] - v["ensemble_mean"]) / (v["ensemble_mean"] - t1)
+                err = (v["value"] - v["ensemble_mean"]) / v["ensemble_mean"]     # s after t1
                 sd = (v["value"] - v["ensemble_mean"]) / v["ensemble_sd"]
                 rows.append((d, name, key, err, sd, v["mean_in_interval"]))
                 print(f"  {key:>12}: error {err:+.1%}, {sd:+.1f} sd, interval "

@@ -13,9 +13,9 @@ from extrapolate.files.recording import read_recording
 from extrapolate.files.series import load_series
 from extrapolate.method.extrapolation import Settings
 from extrapolate.pipeline.run import run
-from test_trust import rigid
+from test_trust import CHANGING, rigid
 
-CHANGING = np.array([1.0, 1.3, 0.8, 1.1, 0.9, 1.2, 1.0, 0.7])
+
 
 
 @pytest.fixture(scope="module")

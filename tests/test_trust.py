@@ -9,10 +9,13 @@ import pytest
 from extrapolate.analysis import trust
 from extrapolate.cli import main
 from extrapolate.method.collisions import build_table, max_slots_for
+from extrapolate.files.recording import read_recording
 from extrapolate.files.recording_writer import RecordingWriter
 from extrapolate.method.replay import replay
 
 N, S, DT = 64, 30, 1e-3
+#: conductances that change from one recorded period to the next (an interval to measure)
+CHANGING = np.array([1.0, 1.3, 0.8, 1.1, 0.9, 1.2, 1.0, 0.7])
 
 
 def rigid(path, reference_factor=1.0, recorded=1, P=8, spreads=None, factors=None,
@@ -237,6 +240,29 @@ def test_the_check_and_its_cost_from_the_recording_alone(tmp_path, capsys):
     assert "at least 4 recorded periods" in capsys.readouterr().err
 
 
+def test_the_checks_times_are_runs_after_t1_in_seconds(tmp_path, capsys):
+    """check --json gives its heating times in periods after t1 (times)
+    and in s after t1 (times_s), and says so; those in s are run's."""
+    rigid(tmp_path / "rec.h5", recorded=8, P=0, factors=CHANGING)
+    assert main(["check", str(tmp_path / "rec.h5"), "--json"]) == 0
+    recorded = json.loads(capsys.readouterr().out)["recorded"]
+    assert "periods after t1" in recorded["times_unit"] and "s after t1" in recorded["times_unit"]
+    assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "e.h5"), "--periods",
+                 "300", "--quiet"]) == 0
+    capsys.readouterr()
+    answer = trust.answer(tmp_path / "rec.h5", tmp_path / "e.h5")["times"]
+    tau = read_recording(tmp_path / "rec.h5", rows=False).tau
+    reached = 0
+    for key, (periods, error) in recorded["times"].items():
+        seconds, half = recorded["times_s"][key]
+        assert seconds == pytest.approx(periods * tau, rel=1e-12)
+        assert half == pytest.approx(error * seconds, rel=1e-12)
+        if np.isfinite(answer[key][0]):
+            assert seconds == pytest.approx(answer[key][0], rel=1e-9)
+            reached += 1
+    assert reached >= 4
+
+
 def test_the_cost_of_a_recording_without_timings_is_said_unknown(tmp_path, capsys):
     """A recording without drum.py's timings (a user's own writer): the
     recorded periods needed are printed, the DEM seconds said unknown (was
@@ -273,8 +299,8 @@ def test_run_prints_its_heating_times_with_their_interval(tmp_path, capsys):
 
 def test_compare_puts_the_interval_on_the_times_after_t1(tmp_path):
     """compare of the default extrapolation against the DEM and a twin:
-    each heating time carries the jackknife's interval of its observable,
-    on the time after t1, and says whether the DEM and twins' mean is
+    each heating time is run's, after t1, and carries the same interval
+    of its observable, and says whether the DEM and twins' mean is
     inside 2 sigma widened by the standard error of that mean."""
     from extrapolate.analysis import compare
     from extrapolate.method.extrapolation import Settings
@@ -287,19 +313,24 @@ def test_compare_puts_the_interval_on_the_times_after_t1(tmp_path):
     iv = trust.interval(tmp_path / "rec.h5")
     extra = trust.bias_sigma(trust.measured_bias(tmp_path / "rec.h5"))
     iv = {k: (w, np.hypot(e, extra)) for k, (w, e) in iv.items()}     # and the pairing's bias
-    t1 = out["boundaries"][0]["time"]
+    answer = trust.answer(tmp_path / "rec.h5", tmp_path / "e.h5")     # run's times, after t1
+    assert out["time_axis"].startswith("fall times in s after t1")
     assert out["interval"]["sampling"] == {k: v[1] for k, v in iv.items()}
     checked = 0
     for key, v in out["envelope"]["fall_times"].items():
         sigma = iv.get(compare.interval_key(*key.split()), (None, None))[1]
         if v["inside"] is None or sigma is None:
             continue
-        assert v["interval"] == pytest.approx(sigma * (v["value"] - t1), rel=1e-12)
+        key = compare.interval_key(*key.split())
+        assert v["value"] == pytest.approx(answer["times"][key][0], rel=1e-12)
+        assert v["interval"] == pytest.approx(answer["times"][key][1], rel=1e-12)
         half = 2 * np.hypot(v["interval"], v["ensemble_sd"] / np.sqrt(2))
         assert v["mean_in_interval"] == (abs(v["value"] - v["ensemble_mean"]) <= half)
         checked += 1
     assert checked >= 2
-    assert "+-" in compare.summary(out)
+    assert "+-" in compare.summary(out) and "no yardstick" not in compare.summary(out)
+    alone = compare.report(tmp_path / "rec.h5", tmp_path / "e.h5", [], cells=8)
+    assert "no twin: these errors have no yardstick" in compare.summary(alone)
 
 
 def test_run_keeps_the_interval_and_compare_reads_it(tmp_path, capsys, monkeypatch):

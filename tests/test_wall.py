@@ -237,3 +237,14 @@ def test_curves_are_the_heat_capacity_weighted_mean_and_spread():
     np.testing.assert_allclose(mean, [np.average(row, weights=C) for row in T], rtol=1e-13)
     np.testing.assert_allclose(spread, [np.sqrt(np.cov(row, aweights=C, bias=True))
                                         for row in T], rtol=1e-12)
+
+
+def test_the_check_of_a_heated_bed_points_to_heating(tmp_path, capsys):
+    """check refuses a heated wall in one line that names the command that
+    judges a heated bed."""
+    from extrapolate.cli import main
+    synthetic.recording(tmp_path / "w.h5", n=40, samples=40, dt=DT, rng=3,
+                        wall_temperature=T_WALL, periods=4)
+    assert main(["check", str(tmp_path / "w.h5")]) == 2
+    err = capsys.readouterr().err
+    assert "extrapolate heating REC EXT" in err and len(err.strip().splitlines()) == 1

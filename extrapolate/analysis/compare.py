@@ -80,7 +80,10 @@ def hot_particles(rec):
     the middle of T(t0)'s range (K); CompareError if T(t0) is uniform."""
     hot = hot_labels(rec.T0)
     if hot.all() or not hot.any():
-        raise CompareError(f"{rec.path}: T(t0) is uniform: no hot and cold particles")
+        raise CompareError(f"{rec.path}: T(t0) is uniform: no hot and cold particles"
+                           + ("; a bed heated through its wall is compared by `extrapolate "
+                              "heating REC EXT --twin TWIN`" if rec.wall_temperature is not None
+                              else ""))
     return hot
 
 
@@ -101,8 +104,8 @@ class Comparison(dict):
 
     def fall_time(self, label, name, fraction):
         """When `name` ("gap" or "spread") of series `label` falls to
-        `fraction` of its first value, s (None: not within the boundaries
-        compared)."""
+        `fraction` of its first value, s after t1 (None: not within the
+        boundaries compared)."""
         return self["fall_times"][label][name][str(fraction)]
 
 
@@ -235,7 +238,9 @@ def compare_series(rec, ref, others, cells=200, seed=0):
             "particles_per_cell": {"mean": float(counts.mean()), "min": int(counts.min()),
                                    "max": int(counts.max())},
             "gap_t0": float(gap0), "gap_last_over_t0": rows[-1]["gap"] / gap0,
-            "fall_times": _fall_times(common, labels),
+            "time_axis": "fall times in s after t1; boundaries' time in s of the DEM",
+            "t1": float(rec.t1),
+            "fall_times": _fall_times(common, labels, rec.t1),
             "decay_per_period": {label: _json(decay ** (rec.tau / step) if step else decay)
                                  for label, decay in ((label, decay_per_period(
                                      [r[label]["spread"] for r in common])) for label in labels)},
@@ -252,12 +257,12 @@ def _json(v):
     return None if np.isnan(v) else v
 
 
-def _fall_times(rows, labels):
+def _fall_times(rows, labels, t1):
     """{label: {"gap": {fraction: s}, "spread": {...}}}: when the hot/cold
     gap and std(T) of each series fall to 75, 50, 25 and 10 % of their value
-    at the first boundary, over the boundaries `rows` (s; NaN: not within
-    them: None).  JSON keys are the fractions as text."""
-    t = [r["time"] for r in rows]
+    at the first boundary, over the boundaries `rows` (s after `t1`, s; NaN:
+    not within them: None).  JSON keys are the fractions as text."""
+    t = [r["time"] - t1 for r in rows]
     return {label: {name: {str(f): _json(v) for f, v in
                            fall_times(t, [_observable(r, label, name) for r in rows]).items()}
                     for name in ("gap", "spread")}
@@ -420,18 +425,16 @@ def _interval(recording, extrapolation, out, rec):
     the standard error of their mean (added to the envelope's fall times)."""
     from .trust import answer
     a = answer(recording, extrapolation, rec=rec)
-    start = out["boundaries"][0]["time"]      # t1: the interval is on the time after it
     if a["sampling"] and out.get("envelope"):
         for key, v in out["envelope"]["fall_times"].items():
             sigma = a["sampling"].get(interval_key(*key.split()))
             if v["inside"] is None or sigma is None:
                 continue
             n = len(out["envelope"]["twins"]) + 1
-            v["interval"] = sigma * (v["value"] - start)
+            v["interval"] = sigma * v["value"]          # s: fall times are after t1
             v["mean_in_interval"] = bool(abs(v["value"] - v["ensemble_mean"]) <= 2 * np.hypot(
                 v["interval"], v["ensemble_sd"] / np.sqrt(n)))
-    return {"sampling": a["sampling"] or None, "why": a["why"], "start": start,
-            "bias": a["bias"]}
+    return {"sampling": a["sampling"] or None, "why": a["why"], "bias": a["bias"]}
 
 
 def interval_key(name, fraction):
@@ -455,6 +458,10 @@ def summary(r):
     lines += _boundary_lines(r, labels) + _fall_time_lines(r)
     if r.get("envelope"):
         lines += _envelope_lines(r)
+    else:
+        lines.append("no twin: these errors have no yardstick; a twin DEM (--twin TWIN.h5: the "
+                     "same scene from the state at t1, every particle moved by 1e-7 m) gives "
+                     "the DEM's own spread to judge them by (README: twins)")
     if r.get("timing"):
         lines += _timing_lines(r["timing"])
     return "\n".join(lines)
@@ -500,9 +507,10 @@ def _fall_time_lines(r):
             sigma = (sigmas or {}).get(interval_key(name, f))
             if v is None:
                 return "-"
-            return (f"{v:.3g} +- {sigma * (v - iv['start']):.2g}"
+            return (f"{v:.3g} +- {sigma * v:.2g}"
                     if sigma is not None and lab == "extrapolated" else f"{v:.3g}")
-        lines.append(f"time (s) for the {what} to fall to 50 % / 25 % of its start: " + ", ".join(
+        lines.append(f"time (s after t1) for the {what} to fall to 50 % / 25 % of its value "
+                     "at t1: " + ", ".join(
             f"{lab} {show(ft[lab][name]['0.5'], lab, 0.5)} / "
             f"{show(ft[lab][name]['0.25'], lab, 0.25)}" for lab in ft))
     if iv:
@@ -545,7 +553,7 @@ def _envelope_lines(r):
             within = ("" if "mean_in_interval" not in v else
                       "; their mean " + ("inside" if v["mean_in_interval"] else "OUTSIDE")
                       + " its 2-sigma interval")
-            lines.append(f"  time for the {key} fraction: {value}, DEM and twins "
+            lines.append(f"  time after t1 for the {key} fraction: {value}, DEM and twins "
                          f"{v['lo']:.3g}-{v['hi']:.3g} s: "
                          + ("inside" if v["inside"] else "OUTSIDE") + within
                          + ("" if v["bias_in_sd"] is None else

@@ -58,7 +58,8 @@ GRID = {"sample_factor": (1, 2, 5, 10, 20), "max_duration": (1, 5, 10, 20, 50, 1
 SMALL_GRID = dict(GRID, sample_factor=(1, 5), max_duration=(1, 10, None))
 #: the paper's reference settings
 PAPER = {"sample_factor": 10, "max_duration": 10}
-#: times to these fractions of the start, of the gap and of std(T)
+#: times (s after t1; their errors relative to that) to these fractions of the
+#: value at t1, of the gap and of std(T)
 FALLS = (("gap", 0.5), ("gap", 0.25), ("spread", 0.5), ("spread", 0.25))
 FIELDS = ("recording", "pairing_period_s", "tau_rotations", "group", "chain", "tables",
           "sample_factor", "max_duration", "scheme", "max_slots",

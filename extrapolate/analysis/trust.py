@@ -491,7 +491,9 @@ def _checkable(rec, recording):
                          "without heat engine): the check compares with the DEM's")
     if rec.wall_temperature is not None:
         raise ValueError(f"{recording}: a wall held at a temperature: the check measures the "
-                         "decay of the bed's spread, which the wall feeds (not done yet)")
+                         "decay of the bed's spread, which the wall feeds (not done yet); "
+                         "`extrapolate heating REC EXT --twin TWIN` judges a heated bed "
+                         "against its twins")
     if not has_spread(rec.T1):
         raise ValueError(f"{recording}: the bed is at one temperature at t1 "
                          f"({rec.T1.max():g} K): its spread has nothing to decay, nothing to check")
@@ -740,6 +742,7 @@ class Check:
     recorded_periods: int
     tolerance: float
     pairing: Debiased | None = None
+    tau: float | None = None          # s, the recorded period
 
     def __getitem__(self, name):
         return getattr(self, name)
@@ -749,11 +752,20 @@ class Check:
         return check_text(self)
 
     def as_json(self):
-        """The check as --json prints it (its text under "verdict")."""
-        return {k: dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v
-                for k, v in (("recorded", self.recorded), ("reference", self.reference),
-                             ("sampling", self.sampling), ("cost", self.cost),
-                             ("pairing", self.pairing), ("verdict", self.verdict))}
+        """The check as --json prints it (its text under "verdict"); the
+        recorded check's heating times in periods after t1 (`times`, as
+        they are kept) and in s after t1 (`times_s`), units said."""
+        out = {k: dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v
+               for k, v in (("recorded", self.recorded), ("reference", self.reference),
+                            ("sampling", self.sampling), ("cost", self.cost),
+                            ("pairing", self.pairing), ("verdict", self.verdict))}
+        if self.recorded is not None:
+            out["recorded"]["times_unit"] = ("times: [periods after t1, relative standard "
+                                             "error]; times_s: [s after t1, s]")
+            out["recorded"]["times_s"] = {
+                k: [t * self.tau, None if e is None else e * t * self.tau]
+                for k, (t, e) in self.recorded.times.items()}
+        return out
 
 
 def check(recording, scheme_name="exact", max_reference=None, horizon=None, tolerance=TOLERANCE):
@@ -771,7 +783,7 @@ def check(recording, scheme_name="exact", max_reference=None, horizon=None, tole
                          f"{max(n_ref - 1, 0)} reference periods: the check needs at least "
                          f"{MIN_RECORDED} recorded periods (time.recorded_periods; 8 or more "
                          f"resolve a few per cent) or {MIN_FIELDS} reference periods")
-    out = Check(None, None, None, None, rec.recorded_periods, tolerance)
+    out = Check(None, None, None, None, rec.recorded_periods, tolerance, tau=rec.tau)
     with scratch() as file:
         tables = PeriodTables(rec, file, scheme_name)
         if recorded_ok:
