@@ -5,6 +5,7 @@ scene or a setting out of its range (named as the library names it; the
 command line names its option instead), files without their timings, and
 the DEM's run stopped by what the recorder found.  Each is also the
 built-in class callers caught before (ValueError, RuntimeError)."""
+import functools
 
 
 class Error(Exception):
@@ -54,6 +55,32 @@ class SettingError(Error, ValueError):
     def naming(self, name):
         """The message with the setting called `name`."""
         return self.text.replace("{setting}", name)
+
+
+class Refused(Error, ValueError, SystemExit):
+    """A mistake refused when the library's object is made (a Recorder, a
+    HeatedWall, the heat engines), before any DEM step.  A ValueError to a
+    script that catches it; uncaught, it ends the script as SystemExit
+    does, which YADE's ``yade -x`` passes on: its one line on stderr
+    ("refused: WHY", status 1), not a traceback."""
+
+    def __init__(self, message):
+        super().__init__(message)
+        self.code = f"refused: {message}"
+
+
+def refusing(make):
+    """`make` (a constructor or function of the library), whose ValueError
+    or TypeError for its inputs is raised as :class:`Refused`."""
+    @functools.wraps(make)
+    def made(*args, **kwargs):
+        try:
+            return make(*args, **kwargs)
+        except Refused:
+            raise
+        except (ValueError, TypeError) as e:
+            raise Refused(str(e)) from e
+    return made
 
 
 class RecorderMismatch(Error, RuntimeError):

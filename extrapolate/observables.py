@@ -20,6 +20,12 @@ def hot_labels(T0):
     return T0 > 0.5 * (T0.max() + T0.min())
 
 
+def has_spread(T):
+    """Whether the temperatures T (K) are not all one (to 1e-12 of the
+    largest): a spread to decay."""
+    return bool(np.ptp(T) > 1e-12 * np.max(T))
+
+
 def spread(T):
     """std(T) (K): the bed's temperature spread (particles counted alike)."""
     return float(np.std(T))

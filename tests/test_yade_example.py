@@ -108,11 +108,12 @@ NEVER_ERASE = os.path.join(ROOT, "tests", "yade_never_erase.py")
 def test_a_law_that_keeps_parted_contacts_is_recorded_from_interactions(tmp_path):
     """Cundall-Strack told never to erase a contact: parted spheres stay
     real interactions (negative overlap) and YADE's engine conducts through
-    them.  Contacts from positions miss them: the recorder stops, saying to
-    record from interactions; from interactions the rows have them, and the
+    them.  Contacts from positions would miss them: the Recorder is refused
+    when made, saying to record from interactions; from interactions the rows have them, and the
     recorded period replayed with the dem scheme is YADE's T(t1) to 1e-9 K."""
     p = yade(NEVER_ERASE, "positions", tmp_path / "p.h5", check=False)
     assert p.returncode == 1 and "contacts='interactions'" in p.stderr
+    assert "settle" not in p.stdout           # refused when the Recorder is made
     assert not (tmp_path / "p.h5").exists()
     rec = tmp_path / "i.h5"
     yade(NEVER_ERASE, "interactions", rec)

@@ -28,26 +28,42 @@ def misuse(case, out, *flags):
     ("stepper", (), 3, "GlobalStiffnessTimeStepper"),
     ("facet", (), 3, "is a Facet"),
     ("short_period", (), 3, "longer than the period of 5 steps"),
-    ("threads", ("-j2",), 3, "run without -j"),
+    ("threads", ("-j2",), 1, "run without -j"),
+    ("never_erase", (), 3, "record with contacts='interactions'"),
+    ("uncaught", (), 1, "refused: sample_every = 10 DEM steps is longer than the period"),
     ("background", (), 3, "O.run() was running in the background (it is paused now)"),
     ("no_start_heat", (), 2, "call start_heat"),
     ("negative_T0", (), 2, "T0 must be"),
     ("save_t1_is_output", (), 2, "save_t1"),
-    ("thermal_state_without_engine", (), 2, "ThermalState.k is 0"),
+    ("thermal_state_without_engine", (), 3, "O.engines has no heat engine: give conductivity="),
+    ("no_engine_no_T0", (), 2, "no T0 was given: give run(T0=...)"),
+    ("uniform_T0", (), 2, "T(t0) is one temperature (300 K) and no HeatedWall"),
 ])
 def test_mistakes_refused_before_the_dem_records(tmp_path, case, flags, status, words):
     """A heat engine before the InteractionLoop, a variable time step, a
-    facet among the spheres, a period shorter than the sample spacing, a heat engine on two threads, the DEM running
-    in the background: refused when the Recorder is made.  No start_heat, a
-    negative T0, save_t1 named as the recording, spheres whose ThermalState
-    no heat engine set (Cp = 0) without conductivity and specific_heat:
-    refused by run() before its first recorded step.  Nothing is written."""
+    facet among the spheres, a period shorter than the sample spacing, the
+    DEM running in the background, a law that keeps parted contacts with
+    contacts from positions, no heat engine and no conductivity and
+    specific heat: refused when the Recorder is made; a heat engine on two
+    threads when the heat engines are made; a refusal the script does not
+    catch ends it in its one line (status 1).  No start_heat, a negative
+    T0, save_t1 named as the recording, no heat engine and no T0, one
+    temperature at t0 with no wall: refused by run() before its first
+    recorded step.  Nothing is written."""
     out = tmp_path / "rec.h5"
     p = misuse(case, out, *flags)
     assert p.returncode == status, p.stderr[-2000:]
     assert words in p.stderr and "Traceback" not in p.stderr
     assert "record [t0, t1]" not in p.stdout
     assert not out.exists() and not (tmp_path / "rec.partial.h5").exists()
+
+
+def test_a_heated_walls_pace_is_its_recorders(tmp_path):
+    """A HeatedWall made without `every` exchanges at the pace of the
+    Recorder it is given to, and every step when attached by itself."""
+    p = misuse("wall_pace", tmp_path / "rec.h5")
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert "wall paces 5 1" in p.stdout
 
 
 def test_the_running_script_is_not_an_output(tmp_path):
@@ -193,11 +209,13 @@ def library_probes(tmp_path_factory):
 @pytest.mark.parametrize("probe", sorted(REFUSALS))
 def test_the_library_refuses_a_bad_input_in_its_own_words(library_probes, probe):
     """Each public name given a bad input: refused when called, as a
-    ValueError or TypeError (OSError for a file) that names the input, and
+    ValueError or TypeError (OSError for a file; Refused, a ValueError, from
+    the Recorder, HeatedWall and heat_engines) that names the input, and
     nothing written."""
     got, folder = library_probes
     d = got[probe]
-    assert d["error"] in ("ValueError", "TypeError", "OutputError", "IsADirectoryError"), d
+    assert d["error"] in ("ValueError", "TypeError", "OutputError", "IsADirectoryError",
+                          "Refused"), d
     assert REFUSALS[probe] in d["message"], d
     assert "\n" not in d["message"] and os.listdir(folder) == []
 

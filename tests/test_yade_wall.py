@@ -2,6 +2,7 @@
 the shell against the analytic exponential, the tiny drum's energy balance
 and its recorded period replayed with the wall's rows."""
 import json
+import os
 import shutil
 
 import h5py
@@ -68,9 +69,20 @@ def test_one_sphere_on_the_heated_shell_follows_the_exponential(tmp_path, every)
 @pytest.fixture(scope="module")
 def heated(tmp_path_factory):
     out = tmp_path_factory.mktemp("heated") / "heated.h5"
-    yade(DRUM, TINY, out, 'scene.effects=["gravity", "rotation", "rolling_resistance", '
-         '"conduction", "wall_conduction"]', "time.reference_periods=1", *HEATED)
+    p = yade(DRUM, TINY, out, 'scene.effects=["gravity", "rotation", "rolling_resistance", '
+             '"conduction", "wall_conduction"]', "time.reference_periods=1", *HEATED)
+    (out.parent / "stdout.txt").write_text(p.stdout)
     return out
+
+
+def test_the_size_said_counts_the_walls_rows(heated):
+    """Before its first step the recorder says what the file will take,
+    the wall's rows counted: within 30 % of the file written."""
+    line = next(x for x in (heated.parent / "stdout.txt").read_text().splitlines()
+                if "the recording will take about" in x)
+    assert "spheres on the wall" in line
+    said = float(line.split("about ")[1].split(" MiB")[0]) * 2**20
+    assert abs(said / os.path.getsize(heated) - 1) < 0.3
 
 
 def test_the_heated_drum_balances_its_energy_and_its_recording_replays(heated, tmp_path):

@@ -29,6 +29,8 @@ def recorder(path=out, ids=sids):
     return Recorder(path, ids, STEPS, prefix="[misuse]", **heat)
 
 
+if case == "uncaught":                           # a refusal the script does not catch
+    Recorder(out, sids, 5, prefix="[misuse]")
 try:
     if case == "script_output":
         recorder(sys.argv[0])
@@ -46,6 +48,23 @@ try:
         recorder()
     elif case == "short_period":                 # the default sample_every, 10, is longer
         Recorder(out, sids, 5, prefix="[misuse]")
+    elif case == "never_erase":                  # a law that keeps parted contacts
+        loop = next(e for e in O.engines if type(e).__name__ == "InteractionLoop")
+        loop.lawDispatcher.functors[0].neverErase = True
+        recorder()
+    elif case == "no_engine_no_T0":              # mechanics only, the advice followed halfway
+        O.engines = [e for e in O.engines if type(e).__name__ not in ("FlowEngine",
+                                                                       "ThermalEngine")]
+        Recorder(out, sids, STEPS, conductivity=10.0, specific_heat=840.0,
+                 prefix="[misuse]").run()
+    elif case == "wall_pace":                    # a HeatedWall's default pace
+        from extrapolate.dem import HeatedWall, shell_facets
+        given = HeatedWall(sids, shell_facets(), 350.0, 20.0)
+        Recorder(out, sids, STEPS, sample_every=5, wall=given, prefix="[misuse]")
+        alone = HeatedWall(sids, shell_facets(), 350.0, 20.0)
+        start_heat(sids, 300.0, "[misuse]")
+        alone.attach()
+        print(f"wall paces {given.every} {alone.every}", flush=True)
     elif case == "facet":
         recorder(ids=[fids[-1]] + list(sids))
     elif case == "threads":                      # run with yade -j2
@@ -68,6 +87,9 @@ try:
             rec.run()
         elif case == "negative_T0":
             rec.run(T0=np.full(len(sids), -5.0))
+        elif case == "uniform_T0":                # one temperature, no wall
+            start_heat(sids, 300.0, "[misuse]")
+            rec.run()
         elif case == "no_start_heat":
             rec.run()
         elif case == "record_raises":            # the script decides: record() raises

@@ -41,7 +41,7 @@ from ..files.series import load_series
 from ..files.table_store import scratch
 from ..method.extrapolation import Settings
 from ..method.pairing import groups_of, pair
-from ..observables import fall_times, hot_labels
+from ..observables import fall_times, has_spread, hot_labels
 from ..pipeline.tables import Tables
 from . import timing
 
@@ -74,12 +74,6 @@ class Bias:
         if SIGNIFICANCE * self.error < TOLERANCE:
             return "consistent"
         return "undecided"
-
-
-def has_spread(T):
-    """Whether the temperatures T (K) are not all one (to 1e-12 of the
-    largest): a spread to decay."""
-    return bool(np.ptp(T) > 1e-12 * np.max(T))
 
 
 def log_decay(T0, T1, C):

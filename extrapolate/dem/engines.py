@@ -13,6 +13,7 @@ import threading
 import numpy as np
 from yade import O, FlowEngine, PyRunner, ThermalEngine, ThermalState
 
+from ..errors import refusing
 from ..files.outputs import disk_full
 from ..progress import Progress
 from .bodies import one_number, positions, set_temperatures
@@ -30,6 +31,7 @@ CALLS = {}
 _PAUSED = []
 
 
+@refusing
 def heat_engines(T0, conductivity, specific_heat, law="yade"):
     """[FlowEngine, ThermalEngine] to put after the InteractionLoop: YADE's
     heat engine with conduction between spheres only (its defaults switch on
@@ -38,7 +40,11 @@ def heat_engines(T0, conductivity, specific_heat, law="yade"):
     "kern" (the lens radius).  Both dead until :func:`start_heat`.
 
     T0 (K), conductivity (W/(m K)), specific_heat (J/(kg K)): what the engine
-    gives every sphere on its first step."""
+    gives every sphere on its first step.  Refused (:class:`Refused`, one
+    line) on several threads, which the engine cannot conserve energy on."""
+    why = threads_refused(True)
+    if why:
+        raise ValueError(why)
     if law not in ("yade", "kern"):
         raise ValueError(f"unknown conductance law {law!r}: 'yade' or 'kern'")
     for name, v, unit in (("T0", T0, "K"), ("conductivity", conductivity, "W/(m K)"),
@@ -286,6 +292,29 @@ def engines_refused():
         return (f"O.engines has a {stepper} (a variable time step): a "
                 "recording's samples are steps of one O.dt; set O.dt and remove it (or make it "
                 "dead) before recording")
+    return None
+
+
+#: words of YADE's contact laws that keep a contact beyond zero overlap
+#: (cohesion, capillary bridges, lubrication, ...): not seen from positions
+KEEPS_APART = ("Coh", "Cpm", "JCFpm", "Capillar", "WirePM", "Bubble", "Lubrication",
+               "ViscElCap", "Mortar", "Inelast")
+
+
+def laws_refused(contacts):
+    """Why contacts found from positions ("positions") cannot be YADE's
+    with the InteractionLoop's contact laws, or None: a law with
+    neverErase, or one of KEEPS_APART, holds contacts at zero overlap or
+    beyond, which positions do not see."""
+    if contacts != "positions":
+        return None
+    loops = [e for e in O.engines if type(e).__name__ == "InteractionLoop"]
+    laws = [f for e in loops for f in e.lawDispatcher.functors]
+    keeps = [type(f).__name__ for f in laws if getattr(f, "neverErase", False)
+             or any(w in type(f).__name__ for w in KEEPS_APART)]
+    if keeps:
+        return (f"the contact law {keeps[0]} keeps contacts at zero overlap or beyond (or "
+                "neverErase), which positions do not see: record with contacts='interactions'")
     return None
 
 

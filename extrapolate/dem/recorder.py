@@ -32,17 +32,18 @@ import traceback
 import numpy as np
 from yade import O
 
-from ..errors import RecorderMismatch, Stopped, Unstable
+from ..errors import RecorderMismatch, Stopped, Unstable, refusing
 from ..files.outputs import disk_full, partial_name, refuse_overwrite, size_text
 from ..files.recording import read_recording
 from ..files.recording_writer import RecordingWriter
 from ..method.conductance import LAWS, conductance
+from ..observables import has_spread
 from .bed import load_scene, save_scene
 from .bodies import check_ids, particles, positions, sphere_data, temperatures
 from .contacts import ContactFinder, stacked
 from .engines import (after_load, dead_heat_engine, engine_settings, engines_refused,
-                      insert_after, live_heat_engine, remove, run_steps, running_refused, runner,
-                      threads_refused)
+                      insert_after, laws_refused, live_heat_engine, remove, run_steps,
+                      running_refused, runner, threads_refused)
 from .walls import CONTACTS, HeatedWall
 
 CONTACT = operator.attrgetter("id1", "id2", "geom.penetrationDepth")
@@ -51,6 +52,10 @@ FLUSH_SECONDS = 2.0      # wall-clock seconds between two writes of buffered sam
 # drum at n = 1, 2.7 on the demo drum at n = 10, everything in
 # (benchmarks/recording_size.py); 28 in the full format
 ROW_BYTES = 2.5
+# a wall row (its sample and overlap; the sphere's index and conductance are
+# stored too but compress to almost nothing): 5.8 bytes on the tiny drum's
+# heated shell at n = 1
+WALL_ROW_BYTES = 6.0
 # the contact search's margin, in largest radii, per DEM step between two
 # samples, up to SKIN_MAX: the Verlet list is then rebuilt every few samples
 # whatever the pace (at the old fixed 0.2 and n = 10, every other sample on
@@ -145,12 +150,22 @@ class Recorder:
         seconds_until_t0 is by default the wall clock from this object's
         making to t0 (make it before the DEM runs).
     prefix : what the progress lines start with.
+    uniform_t0 : record a bed at one temperature at t0 with no heated wall
+        (nothing conducts: for ``extrapolate run --initial`` only); by
+        default refused at t0, before the first recorded step.
+
+    A mistake in these is refused when the Recorder is made (a
+    :class:`~extrapolate.errors.Refused`: one line, "refused: WHY", where a
+    script does not catch it), before any DEM step: the engines' order, the
+    threads, a variable time step, a contact law that positions cannot
+    read.
     """
 
+    @refusing
     def __init__(self, path, sids, period_steps, recorded_periods=1, reference_periods=0,
                  sample_every=10, position_every=200, law="yade", contacts="positions", wall=None,
                  conductivity=None, specific_heat=None, check=finite, attrs=None,
-                 prefix="[record]"):
+                 prefix="[record]", uniform_t0=False):
         for name, v, low in (("period_steps", period_steps, 1),
                              ("recorded_periods", recorded_periods, 1),
                              ("reference_periods", reference_periods, 0),
@@ -169,8 +184,10 @@ class Recorder:
             raise TypeError(f"wall must be a HeatedWall or None, got {type(wall).__name__}")
         if not callable(check):
             raise TypeError(f"check must be a function of the positions, got {check!r}")
-        if wall is not None and wall.every not in (1, sample_every):
-            raise ValueError(f"the wall exchanges heat every {wall.every} steps and the recorder "
+        # a wall's default pace (None) is the recorder's
+        every = None if wall is None else sample_every if wall.every is None else wall.every
+        if wall is not None and every not in (1, sample_every):
+            raise ValueError(f"the wall exchanges heat every {every} steps and the recorder "
                              f"samples every {sample_every}: the wall's rows are those it "
                              "applied only at every step or at the recorder's pace")
         if not isinstance(path, (str, os.PathLike)) or not str(path):
@@ -182,14 +199,22 @@ class Recorder:
             if v is not None:
                 per_sphere(name, v, len(self.sids))
         attrs = checked_attrs(attrs)
-        why = engines_refused() or running_refused()
+        if not any(type(e).__name__ == "ThermalEngine" for e in O.engines) and (
+                conductivity is None or specific_heat is None):
+            raise ValueError("O.engines has no heat engine: give conductivity= (W/(m K)) and "
+                             "specific_heat= (J/(kg K)) here and T0= (K) to run() for a "
+                             "recording that conducts by the law, or put heat_engines(...) "
+                             "after the InteractionLoop")
+        why = engines_refused() or laws_refused(contacts) or running_refused()
         if why:
             raise ValueError(why)
         self.period_steps, self.R, self.P = int(period_steps), int(recorded_periods), \
             int(reference_periods)
         self.sample_every, self.position_every = int(sample_every), int(position_every)
         self.law, self.mode, self.wall, self.check = law, contacts, wall, check
-        self.attrs, self.prefix = attrs, str(prefix)
+        if wall is not None:
+            wall.every = int(every)
+        self.attrs, self.prefix, self.uniform_t0 = attrs, str(prefix), bool(uniform_t0)
         self.given = {"k": conductivity, "Cp": specific_heat}
         self.made = time.monotonic()             # seconds_until_t0 counts from here
         self.buf, self.wall_buf, self.times, self.count = [], [], [], 0
@@ -331,14 +356,27 @@ class Recorder:
             except ValueError as e:
                 self._exit(f"save_t1: {e}", 2)
         heat = self._start()
+        if not heat and T0 is None:
+            self._exit("no heat engine runs and no T0 was given: give run(T0=...) (one "
+                       "temperature per sphere at t0, K) for a recording that conducts by the "
+                       "law's conductances, or heat_engines(...) in O.engines and "
+                       "start_heat(sids, T) before run()", 2)
         if not heat and T0 is not None:
             T0 = np.asarray(T0, float)
             if T0.shape != (len(self.sids),) or not (np.isfinite(T0) & (T0 > 0)).all():
                 self._exit(f"T0 must be {len(self.sids)} finite absolute temperatures > 0 K "
                            f"(one per sphere), got shape {T0.shape} from {T0.min():g} to "
                            f"{T0.max():g} K" if T0.size else "T0 is empty", 2)
+        T_t0 = temperatures(self.sids) if heat else T0
+        if T_t0 is not None and self.wall is None and not self.uniform_t0 \
+                and not has_spread(T_t0):
+            self._exit(f"T(t0) is one temperature ({float(np.max(T_t0)):g} K) and no HeatedWall "
+                       "heats the bed: the DEM conducts nothing to extrapolate; give start_heat "
+                       "a function of the positions (e.g. hot and cold halves), or a wall, or "
+                       "Recorder(uniform_t0=True) to record it for `extrapolate run --initial`",
+                       2)
         try:
-            self.writer = self._open(temperatures(self.sids) if heat else T0, heat)
+            self.writer = self._open(T_t0, heat)
         except Unstable as e:
             self._exit(e, 1)
         print(f"{self.prefix} {self.size_text()}", flush=True)
@@ -502,17 +540,27 @@ class Recorder:
 
     def size_text(self):
         """What the recording will take on disk, estimated at t0 from the
-        contacts now (ROW_BYTES a contact row), as one line."""
+        contacts now (ROW_BYTES a contact row, WALL_ROW_BYTES a sphere
+        touching the wall), the positions and the boundaries, as one line."""
         found = (self.interactions() if self.mode == "interactions" else
                  self.find(positions(self.sids)))
         samples = self.R * self.period_steps // self.sample_every
         n = len(self.sids)
         rows = len(found[0]) * samples * ROW_BYTES
-        other = (self.R * self.period_steps // self.position_every + self.R + self.P) * n * 32
-        return (f"the recording will take about {size_text(rows + other)} "
-                f"({len(found[0])} "
-                f"contacts now x {samples} samples of every {self.sample_every} step(s) x "
-                f"{ROW_BYTES} bytes, and the positions): a larger sample_every makes it smaller")
+        touching = 0
+        if self.wall is not None:
+            self.wall.x = positions(self.sids)
+            touching = len(np.unique(self.wall._contacts()[0]))
+        walls = touching * samples * WALL_ROW_BYTES
+        # positions in [t0, t1], then every boundary's positions and temperatures
+        other = (self.R * self.period_steps // self.position_every * 24
+                 + (self.R + self.P + 1) * 32) * n + samples * 8
+        wall_text = (f", {touching} spheres on the wall x {samples} samples x "
+                     f"{WALL_ROW_BYTES:g} bytes" if self.wall is not None else "")
+        return (f"the recording will take about {size_text(rows + walls + other)} "
+                f"({len(found[0])} contacts now x {samples} samples of every "
+                f"{self.sample_every} step(s) x {ROW_BYTES} bytes{wall_text}, and the "
+                "positions): a larger sample_every makes it smaller")
 
     def _open(self, T0, heat):
         """The recording's writer, with everything known at t0."""

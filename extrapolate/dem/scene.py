@@ -140,6 +140,10 @@ def _check_effects(scene):
             raise SceneError(f"thermal.conductance_law = "
                              f"{scene['thermal']['conductance_law']!r} has no limit against a "
                              "wall (a body of infinite radius): wall_conduction needs 'yade'")
+    if key_value(scene, "thermal.initial") == "uniform" and "wall_conduction" not in effects:
+        raise SceneError("thermal.initial = 'uniform' with no wall_conduction in scene.effects: "
+                         "nothing would conduct; use 'halves' (hot and cold), or add "
+                         "wall_conduction (a heated shell)")
     if key_value(scene, "particles.contact_law") == "linear" and "rolling_resistance" in effects:
         raise SceneError("the effect rolling_resistance is the Hertz-Mindlin law's rolling "
                          "moment: particles.contact_law = 'linear' has none")

@@ -18,7 +18,7 @@ import math
 import numpy as np
 from yade import O
 
-from ..errors import RecorderMismatch
+from ..errors import RecorderMismatch, refusing
 from ..method.conductance import wall_conductance
 from .bodies import check_ids, one_number, positions
 from .engines import insert_after, runner
@@ -37,20 +37,27 @@ class HeatedWall:
     shell: checked against YADE's interactions by the recorder) or
     "interactions" (YADE's own sphere-facet interactions: any facets, any
     motion).  every: DEM steps between exchanges, each of
-    every x dt (a recorder's sample_every: the same pace).  :meth:`attach`
+    every x dt; by default (None) the pace of the Recorder it is given to
+    (its sample_every: each exchange is a Python call, which every step
+    makes a small drum's DEM several times slower), or every step where it
+    is attached without one.  :meth:`attach`
     it at t0, after :func:`~extrapolate.dem.start_heat` (the Recorder
     attaches its wall).  ``heat``: J through the wall since it was attached.
     """
 
+    @refusing
     def __init__(self, sids, facet_ids, temperature, conductivity, contacts="positions",
-                 every=1):
+                 every=None):
         if contacts not in CONTACTS:
             raise ValueError(f"contacts must be one of {', '.join(CONTACTS)}, got {contacts!r}")
         temperature = one_number("the wall temperature (absolute)", temperature, "K")
         conductivity = one_number("the wall conductivity", conductivity, "W/(m K)", strict=False)
-        if int(every) != every or every < 1:
-            raise ValueError(f"every must be a whole number of DEM steps >= 1, got {every!r}")
-        self.every = int(every)
+        if every is not None and (isinstance(every, bool) or not isinstance(
+                every, (int, float, np.integer, np.floating)) or not np.isfinite(every)
+                or int(every) != every or every < 1):
+            raise ValueError(f"every must be a whole number of DEM steps >= 1 (or None: the "
+                             f"recorder's sample_every), got {every!r}")
+        self.every = None if every is None else int(every)
         self.sids = check_ids(sids)
         self.Tw, self.kw, self.mode = float(temperature), float(conductivity), contacts
         self.facet_ids = [int(f) for f in facet_ids]
@@ -69,6 +76,8 @@ class HeatedWall:
         InteractionLoop, its addition after the heat engine (once)."""
         if self.attached:
             return self
+        if self.every is None:                   # attached by itself: every step
+            self.every = 1
         bodies = [O.bodies[i] for i in self.sids]
         self.r = np.array([b.shape.radius for b in bodies])
         self.k = np.array([b.state.k for b in bodies])
