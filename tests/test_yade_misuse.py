@@ -223,3 +223,15 @@ def test_the_library_refuses_a_bad_input_in_its_own_words(library_probes, probe)
 def test_a_refused_perturbation_moves_no_sphere(library_probes):
     """perturb(ids, NaN) moved every sphere to NaN, silently."""
     assert library_probes[0]["positions moved"]["message"] == "0.0"
+
+
+def test_the_library_reads_outside_the_yade_launcher(tmp_path):
+    """help(Recorder) from Debian's python3, not `yade`: the library finds
+    YADE where Debian installs it and its documentation reads."""
+    p = subprocess.run(["/usr/bin/python3", "-c", "import pydoc; from extrapolate.dem import "
+                        "Recorder, HeatedWall; print(pydoc.render_doc(Recorder, "
+                        "renderer=pydoc.plaintext)); print(HeatedWall.__doc__)"],
+                       capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert "class Recorder" in p.stdout and "uniform_t0" in p.stdout
+    assert "held at `temperature` (K)" in p.stdout

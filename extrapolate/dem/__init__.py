@@ -44,8 +44,32 @@ def __dir__():
     return sorted(set(globals()) | set(__all__))
 
 
+def _find_yade():
+    """Put the YADE Debian installs (``/usr/lib/<arch>/yade*/py``, where the
+    `yade` launcher finds it; under $YADE_PREFIX if set) on sys.path, so that
+    ``/usr/bin/python3`` outside `yade` reads the library (``help(Recorder)``);
+    ImportError in words if there is none."""
+    import glob
+    import os
+    import sys
+    prefix = os.environ.get("YADE_PREFIX", "/usr")
+    found = sorted(glob.glob(os.path.join(prefix, "lib", "*", "yade*", "py", "yade",
+                                          "__init__.py")))
+    if not found:
+        raise ImportError("extrapolate.dem needs YADE (apt install yade), run by `yade -n -x "
+                          "script.py` or /usr/bin/python3") from None
+    sys.path.append(os.path.dirname(os.path.dirname(found[0])))
+
+
 def __getattr__(name):
     if name not in _WHERE:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     import importlib
-    return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+    try:
+        module = importlib.import_module(f".{_WHERE[name]}", __name__)
+    except ModuleNotFoundError as e:
+        if e.name != "yade":
+            raise
+        _find_yade()                              # outside the `yade` launcher
+        module = importlib.import_module(f".{_WHERE[name]}", __name__)
+    return getattr(module, name)
