@@ -27,7 +27,11 @@ def cross_section(out, rec, twin, ext, report, to):
     ks = sorted({1, len(rec.time) // 2, len(rec.time) - 1})
     last = len(ext.time) - 1
     cols = ks + ([last] if last > ks[-1] else [])
-    radius = json.loads(root_attributes(os.path.join(out, "recording.h5"))["scene"])["drum"]["radius"]
+    scene = root_attributes(os.path.join(out, "recording.h5")).get("scene")
+    # a drum of this project's scenes, or of a user's script: its bed's reach
+    radius = (json.loads(scene)["drum"]["radius"] if scene else
+              float(np.hypot(*rec.position[0][:, :2].T).max()
+                    + (0.0 if rec.radius is None else rec.radius.max())))
     rows = [("full DEM", rec)] + ([("twin DEM", twin)] if twin is not None else []) \
         + [("extrapolated", ext)]
     lo, hi = rec.temperature.min(), rec.temperature.max()
