@@ -177,10 +177,13 @@ def draw(p, path):
                                  label=f"twice the interval: {NAMES[name]}")
     top.set_ylabel("temperature (K)")
     bottom.set_yscale("log")
+    lowest = min((y[y > 0].min() for c in p.curves for y in c.observables.values()
+                  if (y > 0).any()), default=1.0)
+    bottom.set_ylim(max(lowest, 0.5 * min(trust.FRACTIONS)), 1.15)   # the heating times' range
     bottom.set_ylabel("over its value at t1")
     bottom.set_xlabel("time after t1 (s)")
     top.legend(fontsize=7, loc="best")
-    bottom.legend(fontsize=7, loc="lower left")
+    bottom.legend(fontsize=7, loc="upper right")
     top.set_title(p.title, fontsize=9)
     if p.why:
         bottom.text(0.99, 0.98, f"no interval: {p.why}", transform=bottom.transAxes,
