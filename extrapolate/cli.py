@@ -15,6 +15,7 @@ import numpy as np
 from .analysis import compare, heating, plot, study, sweep, trust
 from .errors import RecordingError, SettingError
 from .files import compact, outputs, parts, vtk
+from .files.extrapolation_file import ATTRIBUTE_UNITS
 from .method import chain as chains
 from .method.conductance import LAWS
 from .method.extrapolation import Settings
@@ -257,6 +258,7 @@ def _run(args):
                               "pairing_", "spread_decay", "period_map", "chain",
                               "tables_in_memory", "wall_"))}
     shown.update(chosen)
+    shown["units"] = {k: ATTRIBUTE_UNITS[k] for k in shown if k in ATTRIBUTE_UNITS}
     if answered and attrs.get("wall_temperature") is None:
         shown.update(_answer(args.recording, args.output, args.scheme))
     print(json.dumps(shown, indent=1))

@@ -1,4 +1,5 @@
 """The whole extrapolation on synthetic recordings, through the command line."""
+import json
 import re
 import subprocess
 
@@ -175,6 +176,19 @@ def test_cli_errors_are_clear(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["run", "r.h5", "-o", "x.h5", "--cache", "-1"])
     assert "size in GiB >= 0" in capsys.readouterr().err
+
+
+def test_runs_summary_gives_every_numbers_unit(tmp_path):
+    """Every number run prints (a bed with a heated wall: its attributes too)
+    has its unit in the summary's units, and heating times say s."""
+    rec = tmp_path / "w.h5"
+    synthetic.recording(rec, n=60, samples=40, dt=1e-3, rng=3, wall_temperature=400.0)
+    out = json.loads(cli("run", rec, "--periods", 3, "-o", tmp_path / "e.h5", "--quiet").stdout)
+    numbers = [k for k, v in out.items() if isinstance(v, (int, float)) and not
+               isinstance(v, bool)]
+    assert "wall_heat" in numbers and "pairing_period" in numbers
+    assert set(numbers) <= set(out["units"]), set(numbers) - set(out["units"])
+    assert out["units"]["wall_heat"] == "J" and out["units"]["recorded_period_max_error"] == "K"
 
 
 def test_help_explains_units():

@@ -17,6 +17,19 @@ from .recording import open_hdf5
 from .table_store import storage_bytes
 
 
+#: the unit of each root attribute `run` prints (docs/data-contract.md); "1": a
+#: pure number, a count or a ratio
+ATTRIBUTE_UNITS = {
+    "pairing_period": "s", "recorded_period_max_error": "K", "energy_relative_drift": "1",
+    "seconds_pairing": "s", "seconds_table": "s", "seconds_recorded_period": "s",
+    "seconds_replay": "s", "seconds_per_period": "s", "table_rows": "rows",
+    "pairing_cycles": "1", "pairing_longest_cycle": "particles", "recorded_periods": "1",
+    "spread_decay_per_period": "1 (std(T) of a period over the one before)",
+    "period_map_second_eigenvalue": "1", "wall_temperature": "K", "wall_heat": "J",
+    "conductance_scale": "1", "unhonoured": "rows or slots not taken as given",
+}
+
+
 @dataclasses.dataclass
 class Extrapolation:
     """What ``run`` wrote but the period boundaries (those are a
