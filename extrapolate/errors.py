@@ -87,6 +87,11 @@ class RecorderMismatch(Error, RuntimeError):
     """The contacts found from positions are not YADE's real interactions."""
 
 
+class PaceTooCoarse(Error, RuntimeError):
+    """The contacts sampled at the recorder's pace do not conduct what YADE's
+    heat engine did over the first recorded period."""
+
+
 class Unstable(Error, RuntimeError):
     """The DEM went unstable (particles left the scene, or NaN)."""
 

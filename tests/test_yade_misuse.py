@@ -172,6 +172,23 @@ def test_the_recording_says_its_size_before_it_runs(tmp_path):
     assert p.stdout.index(line) < p.stdout.index("record [t0, t1]")
     said = float(line.split("about ")[1].split(" MiB")[0]) * 2**20
     assert abs(said / os.path.getsize(out) - 1) < 0.3
+    # sampled every step, the first period's contacts conduct as YADE's engine did
+    pace = next(x for x in p.stdout.splitlines() if "the first period's contacts" in x)
+    assert float(pace.split("within ")[1].split(" K")[0]) < 1e-9
+
+
+def test_a_pace_too_coarse_for_the_collisions_stops_after_the_first_period(tmp_path):
+    """Contacts sampled every 1,000 steps of a 2,000-step period: their
+    replay of the first period parts from YADE's temperatures by 9 % of the
+    bed's range; the recorder stops there in one line naming the remedy,
+    keeping the partial file."""
+    out = tmp_path / "rec.h5"
+    p = yade(DRUM, TINY, out, "time.reference_periods=0", "time.recorded_periods=2",
+             "time.sample_every=1000", check=False)
+    assert p.returncode == 1 and "record period 2/2" not in p.stdout
+    assert "collisions are shorter than the pace; record with a smaller sample_every" in p.stdout \
+        + p.stderr
+    assert not out.exists() and (tmp_path / "rec.partial.h5").exists()
 
 
 LIBRARY = os.path.join(ROOT, "tests", "yade_library_inputs.py")

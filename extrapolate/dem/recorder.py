@@ -32,7 +32,7 @@ import traceback
 import numpy as np
 from yade import O
 
-from ..errors import RecorderMismatch, Stopped, Unstable, refusing
+from ..errors import PaceTooCoarse, RecorderMismatch, Stopped, Unstable, refusing
 from ..files.outputs import disk_full, partial_name, refuse_overwrite, size_text
 from ..files.recording import read_recording
 from ..files.recording_writer import RecordingWriter
@@ -56,6 +56,11 @@ ROW_BYTES = 2.5
 # stored too but compress to almost nothing): 5.8 bytes on the tiny drum's
 # heated shell at n = 1
 WALL_ROW_BYTES = 6.0
+# the first recorded period's contacts, conducting at the recorder's pace, may
+# part from YADE's temperatures by this fraction of the bed's range at t0 at
+# most (its shipped scenes: 0.05 % at n = 10, 0.2 % at n = 20; a pace of 5,000
+# steps on a soft drum of 200 spheres, 11 %)
+PACE_TOLERANCE = 0.01
 # the contact search's margin, in largest radii, per DEM step between two
 # samples, up to SKIN_MAX: the Verlet list is then rebuilt every few samples
 # whatever the pace (at the old fixed 0.2 and n = 10, every other sample on
@@ -219,7 +224,7 @@ class Recorder:
         self.made = time.monotonic()             # seconds_until_t0 counts from here
         self.buf, self.wall_buf, self.times, self.count = [], [], [], 0
         self.position_times, self.position_buf = [], []      # written with the samples
-        self.failure, self.writer = None, None
+        self.failure, self.writer, self.shadow = None, None, None
         self.last_flush = time.monotonic()
 
     def _spheres(self):
@@ -265,6 +270,8 @@ class Recorder:
         if self.mode == "positions" and self.count + len(self.times) == 0:
             self.check_positions(*found)        # the first sample, whatever the pace
         self.buf.append(found)
+        if self.shadow is not None:
+            self._shadow_step(found)
         if self.wall is not None:               # this step's, found by the wall's runner
             self.wall_buf.append(self.wall.found)
         self.times.append(O.time)
@@ -591,9 +598,14 @@ class Recorder:
         O.engines = O.engines + [runner(self._add_position, "positions_runner", writes=True,
                                         iterPeriod=self.position_every, initRun=True)]
         wall = time.monotonic()
+        # the first period conducted again from the samples alone (the dem scheme)
+        self.shadow = temperatures(self.sids).copy() if conduction else None
+        T0 = self.shadow
         for r in range(1, self.R + 1):
             run_steps("record [t0, t1]" if self.R == 1 else f"record period {r}/{self.R}",
                       self.period_steps, self.prefix)
+            if r == 1 and T0 is not None:
+                self._check_pace(T0)
             if r < self.R:
                 self.writer.add_boundary(O.time, *self.snapshot(conduction))
         timing["seconds_record"] = time.monotonic() - wall
@@ -604,6 +616,39 @@ class Recorder:
         x1, T1 = self.snapshot(conduction)
         self.writer.set_t1(x1, T1)
         return x1, T1
+
+    def _shadow_step(self, found):
+        """The first period's replay from its samples: every sample's
+        contacts conduct for sample_every x dt (the replay's dem scheme),
+        the wall's rows too."""
+        i, j, overlap = found
+        T, n = self.shadow, len(self.sids)
+        q = conductance(self.r[i], self.r[j], self.k[i], self.k[j], overlap, self.law) \
+            * (T[j] - T[i])
+        flux = np.bincount(i, q, n) - np.bincount(j, q, n)
+        if self.wall is not None:
+            rows, H, _ = self.wall.found
+            flux[rows] += H * (self.wall.Tw - T[rows])
+        T += self.sample_every * O.dt * flux / (self.mass * self.cp)
+
+    def _check_pace(self, T0):
+        """At the first recorded boundary: PaceTooCoarse where the samples'
+        replay of the period parts from YADE's temperatures by more than
+        PACE_TOLERANCE of the bed's range at t0 (what the extrapolation's
+        recorded_period_max_error would show)."""
+        error = float(np.abs(self.shadow - temperatures(self.sids)).max())
+        span = float(np.ptp(T0) if self.wall is None else np.abs(self.wall.Tw - T0).max())
+        self.shadow = None
+        if error > PACE_TOLERANCE * span:
+            self.failure = (f"the contacts sampled every {self.sample_every} DEM steps conduct "
+                            f"the first recorded period {error:.3g} K away from YADE's "
+                            f"temperatures ({error / span:.1%} of the bed's {span:.3g} K): "
+                            "collisions are shorter than the pace; record with a smaller "
+                            "sample_every")
+            raise PaceTooCoarse(self.failure)
+        print(f"{self.prefix} the first period's contacts, sampled every {self.sample_every} "
+              f"step(s), conduct within {error:.3g} K of YADE's temperatures "
+              f"({error / span:.2%} of the bed's {span:.3g} K)", flush=True)
 
     def _add_position(self):
         self.position_times.append(O.time)
