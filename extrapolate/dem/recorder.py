@@ -625,7 +625,8 @@ class Recorder:
         T, n = self.shadow, len(self.sids)
         q = conductance(self.r[i], self.r[j], self.k[i], self.k[j], overlap, self.law) \
             * (T[j] - T[i])
-        flux = np.bincount(i, q, n) - np.bincount(j, q, n)
+        # (bincount of no contacts gives integers: a bed of one sphere)
+        flux = (np.bincount(i, q, n) - np.bincount(j, q, n)).astype(float)
         if self.wall is not None:
             rows, H, _ = self.wall.found
             flux[rows] += H * (self.wall.Tw - T[rows])
