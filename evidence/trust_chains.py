@@ -28,7 +28,7 @@ import os
 
 import numpy as np
 
-from extrapolate.observables import fall_times, hot_labels
+from extrapolate.observables import fall_times, gap, hot_labels, spread
 from extrapolate.cli import positive_int, seed_number
 from extrapolate.files.recording import read_recording
 from extrapolate.files.series import load_series
@@ -41,10 +41,10 @@ FRACTIONS = (0.5, 0.25, 0.1)
 MODES = ("cycle", "random", "blocks", "none")
 
 
-def heating_times(t, T, hot):
-    """The fall times (s) of the gap and of std(T), 50/25/10 %."""
-    gap = np.abs(T[:, hot].mean(1) - T[:, ~hot].mean(1))
-    g, d = fall_times(t, gap, FRACTIONS), fall_times(t, T.std(1), FRACTIONS)
+def heating_times(t, T, hot, C):
+    """The fall times (s) of the gap and of std(T) (observables.gap, spread;
+    heat capacities C), 50/25/10 %."""
+    g, d = fall_times(t, gap(T, hot), FRACTIONS), fall_times(t, spread(T, C), FRACTIONS)
     return np.array([g[f] for f in FRACTIONS] + [d[f] for f in FRACTIONS])
 
 
@@ -89,10 +89,11 @@ def main():
                                 if not f.endswith(".partial.h5"))
         series = [load_series(f) for f in files]
         hot, t1 = hot_labels(series[0].temperature[0]), series[0].time[0]
-        dem = np.array([heating_times(s.time - t1, s.temperature, hot) for s in series])
-        decay = np.array([late_decay(s.temperature.std(1)) for s in series])
-        mu, sd = dem.mean(0), dem.std(0, ddof=1)
         rec = read_recording(path)
+        C = rec.heat_capacity
+        dem = np.array([heating_times(s.time - t1, s.temperature, hot, C) for s in series])
+        decay = np.array([late_decay(spread(s.temperature, C)) for s in series])
+        mu, sd = dem.mean(0), dem.std(0, ddof=1)
         if any(L > rec.recorded_periods for L in a.windows):
             p.error(f"--windows: {path} holds {rec.recorded_periods} recorded periods")
         K = len(series[0].time) - 1
@@ -106,7 +107,7 @@ def main():
         with scratch() as file:
             rp = Replays(rec, file)
             for mode in MODES:
-                runs = np.array([heating_times(t, extrapolate(rp, q), hot)
+                runs = np.array([heating_times(t, extrapolate(rp, q), hot, C)
                                  for q in sequences(mode, rec.recorded_periods, K, seeds)])
                 z_each = np.nanmax(np.abs((runs - mu) / sd), axis=1)
                 x = runs.mean(0)
@@ -124,8 +125,9 @@ def main():
                       "in per cent: heating times as above, then the late decay")
             for L in a.windows:
                 T = [extrapolate(rp, q) for q in windows(rec.recorded_periods, L, K)]
-                runs = np.array([heating_times(t, x, hot) for x in T])
-                pct = np.column_stack([runs / mu - 1, [late_decay(x.std(1)) / decay.mean() - 1 for x in T]])
+                runs = np.array([heating_times(t, x, hot, C) for x in T])
+                pct = np.column_stack([runs / mu - 1, [late_decay(spread(x, C)) / decay.mean() - 1
+                                                       for x in T]])
                 inside = np.all((np.abs((runs - mu) / sd) <= 2) | ~np.isfinite(mu), axis=1)
                 print(f"{'windows of %d' % L:>16}" + "".join(f"{v:+8.1%}" for v in pct.mean(0))
                       + f"   mean of {len(T)}; heating times within 2 sd: {int(inside.sum())}")

@@ -18,19 +18,21 @@ import os
 import numpy as np
 
 from extrapolate.analysis import trust
+from extrapolate.files.recording import read_recording
 from extrapolate.files.series import load_series
-from extrapolate.observables import fall_times, hot_labels
+from extrapolate.observables import fall_times, gap, hot_labels, spread
 
 FRACTIONS = (0.5, 0.25, 0.1)
 NAMES = [f"gap{int(100 * f)}" for f in FRACTIONS] + [f"std{int(100 * f)}" for f in FRACTIONS]
 
 
-def observables(path, hot, t1):
-    """(fall times of the gap and std(T), s after t1; log std(T) per period)."""
+def observables(path, hot, t1, C):
+    """(fall times of the gap and std(T) (observables.gap, spread; heat
+    capacities C), s after t1; log std(T) per period)."""
     s = load_series(path)
-    gap = np.abs(s.temperature[:, hot].mean(1) - s.temperature[:, ~hot].mean(1))
-    sd = s.temperature.std(1)
-    g, d = fall_times(s.time - t1, gap, FRACTIONS), fall_times(s.time - t1, sd, FRACTIONS)
+    sd = spread(s.temperature, C)
+    g = fall_times(s.time - t1, gap(s.temperature, hot), FRACTIONS)
+    d = fall_times(s.time - t1, sd, FRACTIONS)
     rate = np.polyfit(np.arange(len(sd)), np.log(sd), 1)[0]
     return np.array([g[f] for f in FRACTIONS] + [d[f] for f in FRACTIONS]), rate
 
@@ -46,7 +48,8 @@ def main():
                                if not f.endswith(".partial.h5"))
     ref = load_series(rec)
     hot, t1 = hot_labels(ref.temperature[0]), ref.time[0]
-    dem = [observables(f, hot, t1) for f in dem_files]
+    C = read_recording(rec, rows=False).heat_capacity
+    dem = [observables(f, hot, t1, C) for f in dem_files]
     times = np.array([d[0] for d in dem])
     mu, sd = times.mean(0), times.std(0, ddof=1)
     rates = np.array([d[1] for d in dem])
@@ -57,7 +60,7 @@ def main():
     for spec in a.extrapolations:
         name, pattern = spec.split("=", 1)
         files = sorted(glob.glob(os.path.join(a.folder, pattern)))
-        got = [observables(f, hot, t1) for f in files]
+        got = [observables(f, hot, t1, C) for f in files]
         x = np.array([g[0] for g in got]).mean(0)
         r = np.array([g[1] for g in got])
         print(f"{'%s (%d)' % (name, len(files)):>24}" + "".join(f"{v:8.2f}" for v in x)

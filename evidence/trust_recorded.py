@@ -26,23 +26,19 @@ import numpy as np
 
 from extrapolate.analysis import timing, trust
 from extrapolate.files.outputs import write_text
-from extrapolate.observables import fall_times
+from extrapolate.observables import fall_times, gap, spread
 from extrapolate.files.recording import read_recording
 from extrapolate.files.series import load_series
 from extrapolate.files.table_store import scratch
-from trust_sampling import Replays, late_decay, weighted_std
+from trust_sampling import Replays, late_decay
 
 FRACTIONS = (0.5, 0.25)
-
-
-def gap(T, hot):
-    return T[..., hot].mean(-1) - T[..., ~hot].mean(-1)
 
 
 def heating_times(t, T, C, hot):
     """{name: s} times after t[0] for the gap and std(T) to fall to FRACTIONS."""
     out = {}
-    for name, series in (("gap", gap(T, hot)), ("std", weighted_std(T, C))):
+    for name, series in (("gap", gap(T, hot)), ("std", spread(T, C))):
         ft = fall_times(t - t[0], series, FRACTIONS)
         out.update({f"{name} {f:.0%}": ft[f] for f in FRACTIONS})
     return out
@@ -57,7 +53,7 @@ def folder_report(folder, windows):
                    if not f.endswith(".partial.h5"))
     dem = [load_series(f) for f in [path] + twins]
     K = min(len(s.time) for s in dem) - 1
-    sd_dem = [weighted_std(s.temperature[:K + 1], C) for s in dem]
+    sd_dem = [spread(s.temperature[:K + 1], C) for s in dem]
     rates = np.array([late_decay(sd) for sd in sd_dem])
     ref = trust.check(path)
     out = {"folder": folder, "R": R, "K": K, "twins": len(twins)}
@@ -77,7 +73,7 @@ def folder_report(folder, windows):
             for a in range(0, R - L + 1, L):
                 jk = [trust.jackknife(rec, tables, range(a, a + L), b, K, ("std",))["std"][1]
                       for b in (1, 2)]
-                late = late_decay(weighted_std(rp.cycle(a, L, K), C))
+                late = late_decay(spread(rp.cycle(a, L, K), C))
                 rows.append((late / rates.mean() - 1, *[np.nan if j is None else j for j in jk]))
             rows = np.array(rows, float)
             out["windows"][L] = {"count": len(rows), "errors": rows[:, 0],
@@ -131,7 +127,7 @@ def folder_report(folder, windows):
     mine = heating_times(t, ext, C, hot)
     out["heating"] = {k: (v, np.mean([h[k] for h in theirs]),
                           np.std([h[k] for h in theirs], ddof=1)) for k, v in mine.items()}
-    out["late"] = (late_decay(weighted_std(ext, C)) / rates.mean() - 1,
+    out["late"] = (late_decay(spread(ext, C)) / rates.mean() - 1,
                    rates.std(ddof=1) / abs(rates.mean()))
     until, record, plain, _ = timing.dem_seconds(path)
     out["seconds"] = {"until_t0": until, "recorded_period": record / R, "plain_period": plain}

@@ -26,7 +26,7 @@ import warnings
 import numpy as np
 
 from extrapolate.analysis import trust
-from extrapolate.observables import fall_times
+from extrapolate.observables import fall_times, spread
 from extrapolate.files.recording import read_recording
 from extrapolate.files.series import load_series
 from extrapolate.files.table_store import scratch
@@ -38,19 +38,13 @@ from extrapolate.method.pairing import groups_of, pair
 SKIP = 8          # periods left out of the late decay's fit
 
 
-def weighted_std(T, C):
-    """(..., N) K -> heat-capacity weighted std(T) (K)."""
-    m = (T @ C / C.sum())[..., None]
-    return np.sqrt(((T - m) ** 2) @ C / C.sum())
-
-
 def contrast(T, rows, C):
     """sum H (Ti - Tj)^2 / sum H over the sphere contacts `rows`, over
     2 var(T): 1 for neighbours as unlike as any two particles."""
     _, i, j, h = rows
     ok = j < len(T)
     return float((h[ok] * (T[i[ok]] - T[j[ok]]) ** 2).sum() / h[ok].sum()
-                 / (2 * weighted_std(T, C) ** 2))
+                 / (2 * spread(T, C) ** 2))
 
 
 def contact_contrast(rec, shares=(0.01, 0.05, 0.25)):
@@ -116,7 +110,7 @@ def main(folders):
                        if not f.endswith(".partial.h5"))
         dem = [load_series(f) for f in [path] + twins]
         K, t1 = len(dem[0].time) - 1, dem[0].time[0]
-        sd_dem = [weighted_std(s.temperature, C) for s in dem]
+        sd_dem = [spread(s.temperature, C) for s in dem]
         rates = np.array([late_decay(sd) for sd in sd_dem])
         print(f"  DEM and {len(twins)} twins, late decay {rates.mean():+.4f} +- "
               f"{rates.std(ddof=1) / np.sqrt(len(rates)):.4f} log std(T) per period")
@@ -124,13 +118,13 @@ def main(folders):
             rp = Replays(rec, file)
             L = 1
             while L <= R:
-                r = np.array([late_decay(weighted_std(rp.cycle(a, L, K), C))
+                r = np.array([late_decay(spread(rp.cycle(a, L, K), C))
                               for a in range(R - L + 1)])
                 spread = f", spread {r.std(ddof=1) / abs(r.mean()):.1%}" if len(r) > 1 else ""
                 print(f"  cycles of {L:>2} periods ({len(r):>2} windows): late decay mean "
                       f"{r.mean():+.4f} ({r.mean() / rates.mean() - 1:+.0%}){spread}")
                 L *= 2
-            ext = weighted_std(rp.cycle(0, R, K), C)
+            ext = spread(rp.cycle(0, R, K), C)
         own = [trust.log_decay(a, b, C) for a, b in zip(dem[0].temperature[:-1],
                                                        dem[0].temperature[1:])]
         err = trust.sampling_error(own, R)

@@ -378,8 +378,8 @@ def _sweep_parser(sub, D):
                                     "combination of the values given), each into OUTDIR/"
                                     "NAME.h5, on a process pool or a Dask cluster; "
                                     "OUTDIR/sweep.csv lists each "
-                                    "case's times for the gap and std(T) to fall to 50 and "
-                                    "25 %% and its seconds.")
+                                    "case's times (s after t1) for the gap and std(T) to fall "
+                                    "to 50 and 25 %% and its seconds.")
     sw.add_argument("recording", help="recording HDF5 file (with contact overlaps)")
     sw.add_argument("-o", "--outdir", required=True, help="folder for the files and sweep.csv")
     sw.add_argument("--conductivity", type=float, nargs="+", default=(), metavar="K",

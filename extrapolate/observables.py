@@ -26,9 +26,39 @@ def has_spread(T):
     return bool(np.ptp(T) > 1e-12 * np.max(T))
 
 
-def spread(T):
-    """std(T) (K): the bed's temperature spread (particles counted alike)."""
-    return float(np.std(T))
+def bed_mean(T, C):
+    """The bed's mean temperature (K): T (..., N) K weighted by the heat
+    capacities C (N,) J/K, the temperature its heat would have spread
+    evenly; (...,)."""
+    C = np.asarray(C, float)
+    return np.asarray(T, float) @ C / C.sum()
+
+
+def spread(T, C):
+    """The bed's temperature spread (K), the one definition every answer
+    times: std(T) weighted by the heat capacities C (N,) J/K (each particle
+    counts as the heat it holds; a bed of one size and material: np.std(T),
+    to round-off).  T (..., N) K; a float for one bed, else (...,)."""
+    C = np.asarray(C, float)
+    T = np.asarray(T, float)
+    m = np.asarray(bed_mean(T, C))[..., None]
+    out = np.sqrt(((T - m) ** 2) @ C / C.sum())
+    return float(out) if out.ndim == 0 else out
+
+
+def group_means(T, hot):
+    """(hot, cold): the mean temperatures (K) of the initially hot and cold
+    particles (`hot`, (N,) bool), particles counted alike (the paper's group
+    means); T (..., N) K, floats for one bed."""
+    T = np.asarray(T, float)
+    h, c = T[..., hot].mean(-1), T[..., ~hot].mean(-1)
+    return (float(h), float(c)) if T.ndim == 1 else (h, c)
+
+
+def gap(T, hot):
+    """The hot-cold gap (K): |hot mean - cold mean| of :func:`group_means`."""
+    h, c = group_means(T, hot)
+    return np.abs(np.subtract(h, c)) if np.ndim(h) else abs(h - c)
 
 
 def lacey(x, hot, seeds):

@@ -97,3 +97,26 @@ def test_segregation_of_size_classes():
         == pytest.approx(1.0, rel=0.01)
     T = np.where(inner == 0, 300.0, 280.0)
     assert class_means(T, inner) == [300.0, 280.0]
+
+
+def test_the_spread_counts_each_particle_as_its_heat_capacity():
+    """spread(T, C): a particle of three times the heat capacity counts as
+    three (T = 0, 10 K with C = 1, 3 J/K: mean 7.5 K, variance 18.75 K^2);
+    a bed of one size is np.std(T) to round-off; boundaries at once."""
+    assert ob.spread(np.array([0.0, 10.0]), np.array([1.0, 3.0])) == pytest.approx(
+        np.sqrt(18.75), rel=1e-15)
+    assert ob.spread(np.array([0.0, 0.0, 0.0, 10.0]), np.ones(4)) == pytest.approx(
+        ob.spread(np.array([0.0, 10.0]), np.array([3.0, 1.0])), rel=1e-15)
+    rng = np.random.default_rng(5)
+    T = rng.uniform(280, 360, (7, 50))
+    np.testing.assert_allclose(ob.spread(T, np.full(50, 0.4)), T.std(1), rtol=1e-14)
+    C = rng.uniform(0.1, 2.0, 50)
+    np.testing.assert_allclose(ob.spread(T, C), [ob.spread(t, C) for t in T], rtol=1e-15)
+    assert ob.bed_mean(np.array([0.0, 10.0]), np.array([1.0, 3.0])) == pytest.approx(7.5)
+
+
+def test_the_gap_is_of_the_group_means_counted_alike():
+    T = np.array([[10.0, 20.0, 30.0, 40.0], [12.0, 18.0, 35.0, 35.0]])
+    hot = np.array([False, False, True, True])
+    np.testing.assert_array_equal(ob.gap(T, hot), [20.0, 20.0])
+    assert ob.group_means(T[1], hot) == (35.0, 15.0) and ob.gap(T[1], hot) == 20.0

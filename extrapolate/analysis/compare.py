@@ -21,8 +21,8 @@ from ..errors import FileError as CompareError, RecordingError, SettingError
 from ..files.extrapolation_file import read_extrapolation
 from ..files.recording import read_recording
 from ..files.series import load_series, refuse_repeated_twins
-from ..observables import (bounds, class_means, decay_per_period, fall_times, hot_labels, inside,
-                          lacey, segregation, size_labels, spread)
+from ..observables import (bounds, class_means, decay_per_period, fall_times, group_means,
+                           hot_labels, inside, lacey, segregation, size_labels, spread)
 from . import timing
 
 
@@ -34,11 +34,6 @@ def matched(a, b, tol):
         if ib >= 0 and abs(b[ib] - t) <= tol:
             out.append((ia, ib))
     return out
-
-
-def group_means(T, hot):
-    """Mean temperature (K) of the initially hot and cold particles."""
-    return float(T[hot].mean()), float(T[~hot].mean())
 
 
 def seeds(x, cells, rng):
@@ -176,7 +171,7 @@ def _boundary_rows(rec, ref, others, pairs, hot, cells, seed):
         tree = cKDTree(seeds(ref.position[a], cells, np.random.default_rng([seed, a])))
         row = {"k": a, "time": float(t), "gap": abs(h - c),
                "full_dem": {"hot": h, "cold": c, "energy_drift": drift,
-                            "spread": spread(ref.temperature[a]),
+                            "spread": spread(ref.temperature[a], C),
                             "lacey": lacey(ref.position[a], hot, tree)}}
         if by_size:
             row["full_dem"].update(classes(ref.temperature[a], ref.position[a]))
@@ -193,7 +188,7 @@ def _boundary_rows(rec, ref, others, pairs, hot, cells, seed):
                    "group_error": max(abs(hh - h), abs(cc - c)) / row["gap"],
                    "cells_used": used,
                    "energy_drift": abs(float(C @ T) - energy0) / abs(energy0),
-                   "spread": spread(T), "lacey": lacey(x, hot, tree)}
+                   "spread": spread(T, C), "lacey": lacey(x, hot, tree)}
             if by_size:
                 out.update(classes(T, x))
             if label in last:           # Eq. 10 since this series' previous boundary

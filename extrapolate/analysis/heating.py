@@ -19,7 +19,7 @@ from ..errors import FileError
 from ..files.extrapolation_file import read_spans
 from ..files.recording import read_recording, root_attributes
 from ..files.series import load_series, refuse_repeated_twins
-from ..observables import inside
+from ..observables import bed_mean, inside, spread
 from . import timing
 
 FRACTIONS = (0.5, 0.9)
@@ -44,11 +44,10 @@ def reach_times(t, mean, start, wall, fractions=FRACTIONS):
 
 
 def curves(T, heat_capacity):
-    """(mean, spread): the bed's heat-capacity-weighted mean temperature and
-    its standard deviation at each boundary; T (B, N) K."""
-    C = np.asarray(heat_capacity, float)
-    mean = T @ C / C.sum()
-    return mean, np.sqrt(((T - mean[:, None]) ** 2) @ C / C.sum())
+    """(mean, spread): the bed's mean temperature and spread at each
+    boundary (observables.bed_mean and spread, heat-capacity weighted);
+    T (B, N) K."""
+    return bed_mean(T, heat_capacity), spread(T, heat_capacity)
 
 
 def _prefix(rec):

@@ -23,7 +23,7 @@ from ..errors import FileError
 from ..files.outputs import refuse_overwrite, replacing
 from ..files.recording import read_recording, root_attributes
 from ..files.series import load_series, refuse_repeated_twins
-from ..observables import fall_times, hot_labels
+from ..observables import fall_times, has_spread, hot_labels
 from . import trust
 
 #: what each observable is called on the figure
@@ -73,6 +73,8 @@ def _curve(series, rec, label, kind):
     observed = {}
     for name in trust.observables_of(rec):
         if name == "gap" and (hot.all() or not hot.any()):    # no groups to part
+            continue
+        if name == "std" and not has_spread(T[0]):            # one temperature: round-off
             continue
         y = trust.observable(T, rec, name)
         if y[0] > 0:                              # nothing that falls otherwise

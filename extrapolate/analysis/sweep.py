@@ -27,10 +27,13 @@ from ..files.outputs import quiet_disk_full, refuse_overwrite, write_csv
 from ..files.recording import read_recording
 from ..files.table_store import memory_budget
 from ..method.thermal_case import ThermalCase, apply
+from .. import observables
 from ..observables import fall_times, hot_labels
 from ..parallel import mapper
 from ..pipeline.run import check_room, run
 
+#: sweep.csv's columns: the case, the gap at t1 (K), the times (s after t1) for
+#: the gap and the spread (observables.spread) to fall to 50 and 25 %, the seconds
 FIELDS = ("file", "conductivity", "specific_heat", "law", "initial", "gap_t1_K",
           "gap_t50_s", "gap_t25_s", "spread_t50_s", "spread_t25_s", "seconds")
 
@@ -79,9 +82,11 @@ def summary(recording, path, case):
     t, T = e.time, e.temperature
     seconds = sum(float(v) for k, v in e.attrs.items()
                   if k.startswith("seconds_") and k != "seconds_per_period")
-    gap = (np.abs(T[:, hot].mean(axis=1) - T[:, ~hot].mean(axis=1)) if 0 < hot.sum() < len(hot)
+    gap = (observables.gap(T, hot) if 0 < hot.sum() < len(hot)
            else np.full(len(t), np.nan))           # a uniform T(t0) has no hot/cold gap
-    g, s = fall_times(t, gap, (0.5, 0.25)), fall_times(t, T.std(axis=1), (0.5, 0.25))
+    t = t - t[0]                                   # s after t1, as every answer
+    g = fall_times(t, gap, (0.5, 0.25))
+    s = fall_times(t, observables.spread(T, rec.heat_capacity), (0.5, 0.25))
     return {"file": os.path.basename(path), **dataclasses.asdict(case), "gap_t1_K": gap[0],
             "gap_t50_s": g[0.5], "gap_t25_s": g[0.25], "spread_t50_s": s[0.5],
             "spread_t25_s": s[0.25], "seconds": seconds}

@@ -41,7 +41,7 @@ from ..files.series import load_series
 from ..files.table_store import scratch
 from ..method.extrapolation import Settings
 from ..method.pairing import groups_of, pair
-from ..observables import fall_times, has_spread, hot_labels
+from ..observables import bed_mean, fall_times, gap, has_spread, hot_labels, spread
 from ..pipeline.tables import Tables
 from . import timing
 
@@ -77,11 +77,9 @@ class Bias:
 
 
 def log_decay(T0, T1, C):
-    """log of the heat-capacity weighted variance of T1 over that of T0 (K)."""
-    def var(T):
-        m = C @ T / C.sum()
-        return C @ (T - m) ** 2
-    return float(np.log(var(T1) / var(T0)))
+    """log of the bed's variance (observables.spread squared) at T1 over that
+    at T0 (K), heat capacities C (N,) J/K."""
+    return float(2 * np.log(spread(T1, C) / spread(T0, C)))
 
 
 def bias(replayed, own):
@@ -279,17 +277,15 @@ JACKKNIFE_PERIODS, JACKKNIFE_SKIP = 30, 8
 
 def observable(T, rec, name):
     """(K + 1,) the observable `name` of temperatures T (K + 1, N) K of the
-    recording's particles: "std", std(T) heat-capacity weighted; "gap", the
-    initially hot particles' mean minus the cold ones' (absolute); "wall",
-    the bed's mean distance to the wall temperature (K)."""
-    C = rec.heat_capacity
+    recording's particles: "std", the bed's spread (observables.spread:
+    heat-capacity weighted); "gap", the initially hot particles' mean minus
+    the cold ones' (observables.gap: counted alike); "wall", the bed's
+    mean's distance to the wall temperature (K)."""
     if name == "gap":
-        hot = hot_labels(rec.T0)
-        return np.abs(T[:, hot].mean(1) - T[:, ~hot].mean(1))
-    m = T @ C / C.sum()
+        return gap(T, hot_labels(rec.T0))
     if name == "wall":
-        return np.abs(rec.wall_temperature - m)
-    return np.sqrt(((T - m[:, None]) ** 2) @ C / C.sum())
+        return np.abs(rec.wall_temperature - bed_mean(T, rec.heat_capacity))
+    return spread(T, rec.heat_capacity)
 
 
 def late_decay(y, skip=JACKKNIFE_SKIP, cycle=None):
@@ -703,9 +699,12 @@ def answer(recording, extrapolation, scheme_name="exact", rec=None):
                             for k, v in iv.items()}
     t = e.time - e.time[0]
     hot = hot_labels(rec.T0)
-    observed = {"std": e.temperature.std(1)}
+    # a bed at one temperature at t1 has nothing to spread (the weighted std of
+    # equal temperatures is round-off, not zero)
+    observed = {"std": observable(e.temperature, rec, "std")} if has_spread(e.temperature[0]) \
+        else {}
     if hot.any() and not hot.all():           # a T(t0) of one temperature labels none hot
-        observed["gap"] = np.abs(e.temperature[:, hot].mean(1) - e.temperature[:, ~hot].mean(1))
+        observed["gap"] = observable(e.temperature, rec, "gap")
     times = {}
     for name in ("gap", "std"):
         series = observed.get(name)

@@ -27,7 +27,7 @@ from ..method import chain as chains, motion, thermal_case
 from ..method.collisions import COLUMNS
 from ..method.extrapolation import Settings, periods, replay_recorded, slot_seconds
 from ..method.replay import scheme
-from ..observables import cycles, decay_per_period, second_eigenvalue
+from ..observables import cycles, decay_per_period, second_eigenvalue, spread
 from ..progress import Progress
 from .tables import Tables
 
@@ -159,7 +159,7 @@ def _write_periods(f, rec, chain, stores, sch, s, seconds, progress):
             for k, b, p, T in periods(rec.T1, chain, stores, sch):
                 bar.update(k)
                 if T is not None:
-                    spreads.append(np.std(T))
+                    spreads.append(spread(T, rec.heat_capacity))
                 if k == saved[row]:
                     pos[row] = motion.place(ends[b], p)
                     if temp is not None:
