@@ -160,6 +160,19 @@ def test_sweep_is_one_run_per_case(rec, tmp_path):
     run(rec, tmp_path / "one.h5", Settings(periods=30, case=case), progress=False)
     np.testing.assert_array_equal(_temps(out / sweep.file_name(case))[0],
                                   _temps(tmp_path / "one.h5")[0])
+    # the CSV's times are that run's, after t1, of the one gap and spread
+    from extrapolate import observables
+    from extrapolate.files.recording import read_recording
+    from extrapolate.method.thermal_case import apply
+    one = read_extrapolation(tmp_path / "one.h5", own_case=False, temperatures=True)
+    r = next(r for r in rows if r["file"] == sweep.file_name(case))
+    mine = apply(read_recording(rec, rows=False), case)
+    hot, C = observables.hot_labels(mine.T0), mine.heat_capacity
+    t = one.time - one.time[0]
+    assert float(r["gap_t50_s"]) == pytest.approx(observables.fall_times(
+        t, observables.gap(one.temperature, hot), (0.5,))[0.5], rel=1e-12)
+    spread_t50 = observables.fall_times(t, observables.spread(one.temperature, C), (0.5,))[0.5]
+    assert float(r["spread_t50_s"]) == pytest.approx(spread_t50, rel=1e-12, nan_ok=True)
 
 
 def test_sweep_on_a_dask_cluster_is_the_sweep_on_processes(rec, tmp_path):
