@@ -114,3 +114,37 @@ def test_writer_close_marks_complete(tmp_path):
     w.close(complete=True)
     rec = read_recording(tmp_path / "r.h5")
     assert rec.complete and not rec.thermal
+
+
+def test_a_complete_recording_is_repacked_without_its_unused_space(tmp_path):
+    """A recording written in many small appends in SWMR mode (each flush
+    writes the last compressed chunk again, elsewhere) is rewritten without
+    the space they left: smaller, and the same datasets and attributes."""
+    import h5py
+    from extrapolate.files.recording_writer import repack
+    path = tmp_path / "rec.h5"
+    synthetic.recording(path, n=200, samples=400, rng=1)
+    with h5py.File(path, "a", libver="latest") as f:     # appended as the recorder does
+        d = f.create_dataset("extra", (0,), maxshape=(None,), chunks=(1 << 14,),
+                             compression="gzip", dtype=float)
+        f.swmr_mode = True
+        rng = np.random.default_rng(2)
+        for _ in range(200):
+            d.resize(len(d) + 100, axis=0)
+            d[-100:] = rng.random(100)
+            f.flush()
+    def content(p):
+        out = {}
+        with h5py.File(p) as f:
+            out["/"] = {k: (f.attrs.get_id(k).dtype, np.asarray(f.attrs[k]).tobytes())
+                        for k in f.attrs}
+            f.visititems(lambda name, o: out.__setitem__(name, (
+                o[()].tobytes(), o.chunks, o.compression,
+                {k: np.asarray(o.attrs[k]).tobytes() for k in o.attrs}))
+                if isinstance(o, h5py.Dataset) else None)
+        return out
+    before = content(path)
+    size, after = repack(path)
+    assert after < 0.9 * size and after == os.path.getsize(path)
+    assert content(path) == before
+    assert not [p for p in os.listdir(tmp_path) if p != "rec.h5"]      # no temporary left

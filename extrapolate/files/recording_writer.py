@@ -218,10 +218,35 @@ class RecordingWriter:
         self._append("/reference/time", [t])
 
     def close(self, complete=True, **attrs):
-        """Close the file; mark it complete (and set attrs) only on success."""
+        """Close the file; mark it complete (and set attrs) only on success,
+        and then rewrite it without the space its appends left (repack)."""
         path = self.f.filename
         self.f.close()
         with h5py.File(path, "r+") as f:
             for k, v in attrs.items():
                 f.attrs[k] = v
             f.attrs["complete"] = bool(complete)
+        if complete:
+            repack(path)
+
+
+def repack(path):
+    """Rewrite the HDF5 file `path` in place without the space its appends
+    left unused (in SWMR mode each flush writes the last compressed chunk
+    again, elsewhere: 28 % of a 200-sphere recording of 8 periods): the same
+    groups, datasets (chunks, filters, attributes) and root attributes
+    (their types), whole or not at all.  A disk too full for the copy
+    leaves the file as it was.  Returns (bytes before, after)."""
+    from .outputs import disk_full, replacing
+    before = os.path.getsize(path)
+    try:
+        with replacing(path) as tmp:
+            with h5py.File(path, "r") as src, h5py.File(tmp, "w", libver="latest") as dst:
+                for k in src.attrs:
+                    dst.attrs.create(k, src.attrs[k], dtype=src.attrs.get_id(k).dtype)
+                for k in src:
+                    src.copy(src[k], dst, k)
+    except OSError as e:               # the copy did not fit: the file is whole as it is
+        if not disk_full(e):
+            raise
+    return before, os.path.getsize(path)
