@@ -12,6 +12,7 @@ sample.  ``complete`` turns true only in :meth:`RecordingWriter.close`.
 from __future__ import annotations
 
 import os
+import shutil
 import uuid
 
 import h5py
@@ -235,18 +236,16 @@ def repack(path):
     left unused (in SWMR mode each flush writes the last compressed chunk
     again, elsewhere: 28 % of a 200-sphere recording of 8 periods): the same
     groups, datasets (chunks, filters, attributes) and root attributes
-    (their types), whole or not at all.  A disk too full for the copy
-    leaves the file as it was.  Returns (bytes before, after)."""
-    from .outputs import disk_full, replacing
+    (their types), whole or not at all.  Where the disk has less room than
+    the file takes, it is left as it is.  Returns (bytes before, after)."""
+    from .outputs import replacing
     before = os.path.getsize(path)
-    try:
-        with replacing(path) as tmp:
-            with h5py.File(path, "r") as src, h5py.File(tmp, "w", libver="latest") as dst:
-                for k in src.attrs:
-                    dst.attrs.create(k, src.attrs[k], dtype=src.attrs.get_id(k).dtype)
-                for k in src:
-                    src.copy(src[k], dst, k)
-    except OSError as e:               # the copy did not fit: the file is whole as it is
-        if not disk_full(e):
-            raise
+    if shutil.disk_usage(os.path.dirname(os.path.abspath(path))).free < before:
+        return before, before
+    with replacing(path) as tmp:
+        with h5py.File(path, "r") as src, h5py.File(tmp, "w", libver="latest") as dst:
+            for k in src.attrs:
+                dst.attrs.create(k, src.attrs[k], dtype=src.attrs.get_id(k).dtype)
+            for k in src:
+                src.copy(src[k], dst, k)
     return before, os.path.getsize(path)
