@@ -66,10 +66,15 @@ def stop_lines(prefix, path):
                 f"stopped by {signal.Signals(signum).name}")
         print(f"{prefix} {what} on rank {rank}: the complete parts stay on disk, {path} is as "
               "it was", file=sys.stderr, flush=True)
+        # the first rank to end makes mpiexec kill the others: give them the
+        # time to say theirs (on a busy machine one rank's line was lost)
+        time.sleep(SAY_SECONDS)
         os._exit(130 if signum == signal.SIGINT else 128 + signum)
     threading.Thread(target=watch, name="stop-lines", daemon=True).start()
 
 
+#: seconds a stopped rank waits, its line said, before it ends (:func:`stop_lines`)
+SAY_SECONDS = 2.0
 #: the signals that stop a rank (:func:`stop_lines`)
 STOPS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 _watched = False
