@@ -23,7 +23,7 @@ from ..errors import FileError
 from ..files.outputs import refuse_overwrite, replacing
 from ..files.recording import read_recording, root_attributes
 from ..files.series import load_series, refuse_repeated_twins
-from ..observables import fall_times, has_spread, hot_labels
+from ..observables import bed_mean, fall_times, group_means, has_spread, hot_labels
 from . import trust
 
 #: what each observable is called on the figure
@@ -55,16 +55,16 @@ class HeatingPlot:
 
 
 def _temperatures(T, rec):
-    """{name: (K,) K}: the hot and cold means (the gap's groups), or the
-    bed's mean and the wall's temperature."""
+    """{name: (K,) K}: the hot and cold means (observables.group_means), or
+    the bed's mean (observables.bed_mean) and the wall's temperature."""
     if rec.wall_temperature is not None:
-        C = rec.heat_capacity
-        return {"bed mean": T @ C / C.sum(),
+        return {"bed mean": bed_mean(T, rec.heat_capacity),
                 "wall": np.full(len(T), float(rec.wall_temperature))}
     hot = hot_labels(rec.T0)
     if hot.all() or not hot.any():
-        return {"bed mean": T.mean(1)}
-    return {"hot mean": T[:, hot].mean(1), "cold mean": T[:, ~hot].mean(1)}
+        return {"bed mean": bed_mean(T, rec.heat_capacity)}
+    h, c = group_means(T, hot)
+    return {"hot mean": h, "cold mean": c}
 
 
 def _curve(series, rec, label, kind):
