@@ -309,7 +309,7 @@ def _heating_parser(sub, D):
                                     "reference periods): the bed's mean temperature and spread "
                                     "against time, from t0, for the DEM, each twin and each "
                                     "extrapolation; the times the mean takes to cover 50 and 90 "
-                                    "%% of the way to the wall temperature, and whether each "
+                                    "% of the way to the wall temperature, and whether each "
                                     "extrapolation's lies within the DEM's and the twins'; "
                                     "the cost table.")
     ht.add_argument("recording", help="recording with reference periods (the full DEM)")
@@ -379,7 +379,7 @@ def _sweep_parser(sub, D):
                                     "NAME.h5, on a process pool or a Dask cluster; "
                                     "OUTDIR/sweep.csv lists each "
                                     "case's times (s after t1) for the gap and std(T) to fall "
-                                    "to 50 and 25 %% and its seconds.")
+                                    "to 50 and 25 % and its seconds.")
     sw.add_argument("recording", help="recording HDF5 file (with contact overlaps)")
     sw.add_argument("-o", "--outdir", required=True, help="folder for the files and sweep.csv")
     sw.add_argument("--conductivity", type=float, nargs="+", default=(), metavar="K",
@@ -514,7 +514,7 @@ def _plot_parser(sub, D):
                                     "bed's mean and the wall's temperature (K); std(T) and the "
                                     "hot-cold gap, or the distance to the wall, over their "
                                     "value at t1, with the band where the heating times lie "
-                                    "within twice their interval (about 95 %%); the full DEM "
+                                    "within twice their interval (about 95 %); the full DEM "
                                     "(the recording's reference periods) and each --twin "
                                     "where given. Any recording of the data contract.")
     pl.add_argument("extrapolation", help="extrapolation HDF5 file (written by extrapolate run)")

@@ -191,6 +191,15 @@ def test_runs_summary_gives_every_numbers_unit(tmp_path):
     assert out["units"]["wall_heat"] == "J" and out["units"]["recorded_period_max_error"] == "K"
 
 
+def test_no_help_shows_a_doubled_percent_sign():
+    """argparse formats arguments' help with %, not descriptions: a
+    description's "%%" was printed as it is."""
+    from extrapolate.cli import COMMANDS
+    for command in COMMANDS:
+        out = cli(command, "--help").stdout
+        assert "%%" not in out and out.startswith(f"usage: extrapolate {command}"), command
+
+
 def test_help_explains_units():
     p = cli("run", "--help")
     assert p.returncode == 0, p.stderr

@@ -116,6 +116,7 @@ def test_the_heating_report_follows_the_dem(heated, tmp_path):
     rep = json.load(open(out))
     dem, e = rep["series"]["full_dem"], rep["series"]["extrapolated (none)"]
     assert rep["wall_temperature"] == T_W and rep["start_temperature"] == pytest.approx(10.0)
+    assert rep["time_axis"].startswith("s of the DEM's clock") and dem["time"][0] == rep["t0"]
     np.testing.assert_allclose(dem["time"][:3], e["time"][:3], rtol=1e-12)
     np.testing.assert_allclose(dem["mean"][:2], e["mean"][:2], rtol=1e-13)   # the DEM's, to t1
     assert np.all(np.diff(e["mean"]) > 0) and np.all(np.diff(dem["mean"]) > 0)

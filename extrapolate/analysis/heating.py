@@ -70,7 +70,9 @@ def report(recording, extrapolations, twins=(), periods=100):
     start = float(rec.T0 @ rec.heat_capacity / rec.heat_capacity.sum())
     t_pre, T_pre = _prefix(rec)
     out = {"recording": str(recording), "wall_temperature": rec.wall_temperature,
-           "start_temperature": start, "fractions": list(FRACTIONS), "series": {}}
+           "start_temperature": start, "fractions": list(FRACTIONS), "series": {},
+           "time_axis": "s of the DEM's clock: the wall heats the bed from t0", "t0": rec.t0,
+           "t1": rec.t1}
     dem_labels = ["full_dem"] + [f"twin{k + 1}" for k in range(len(twins))]
     ext_labels = []
     for p in extrapolations:
@@ -143,7 +145,8 @@ def summary(out):
     largest error, the cost."""
     f = out["fractions"]
     lines = [f"bed from {out['start_temperature']:.4g} K towards the wall at "
-             f"{out['wall_temperature']:.4g} K",
+             f"{out['wall_temperature']:.4g} K; times in s of the DEM's clock (the wall heats "
+             f"from t0 = {out['t0']:.4g} s; the extrapolation starts at t1 = {out['t1']:.4g} s)",
              f"{'series':<26}" + "".join(f"{f'to {int(100 * x)} % (s)':>13}" for x in f)
              + f"{'max |mean - DEM| K':>20}{'peak std K':>12}{'inside':>9}"]
     for label, d in out["series"].items():
