@@ -20,11 +20,11 @@ import os
 import tempfile
 import time
 
-import h5py
 import numpy as np
 
 from extrapolate.analysis import trust
 from extrapolate.files.compact import compact
+from extrapolate.files.extrapolation_file import read_extrapolation
 from extrapolate.files.recording import read_recording
 from extrapolate.method.extrapolation import Settings
 from extrapolate.pipeline.run import run
@@ -49,8 +49,7 @@ def measure(path, periods, folder):
     for name, src in (("full", path), ("compact", small)):
         out = os.path.join(folder, f"ext-{name}.h5")
         attrs = run(src, out, Settings(periods=periods), progress=False)
-        with h5py.File(out) as f:
-            T.append(f["/periods/temperature"][()])
+        T.append(read_extrapolation(out, temperatures=True).temperature)
         answers.append(trust.answer(src, out, Settings.scheme)["times"])
         print(f"  {name:8s} table built in {attrs['seconds_table']:.2f} s, recorded period "
               f"against the DEM's T(t1): {attrs.get('recorded_period_max_error', np.nan):.3g} K")
@@ -69,8 +68,7 @@ def measure(path, periods, folder):
 def temperatures(src, out, periods, law=None):
     """(periods + 1, N) K: the extrapolation of `src` into `out`."""
     run(src, out, Settings(periods=periods, case=ThermalCase(law=law)), progress=False)
-    with h5py.File(out) as f:
-        return f["/periods/temperature"][()]
+    return read_extrapolation(out, own_case=False, temperatures=True).temperature
 
 
 def quanta(path, periods, fractions, folder):
