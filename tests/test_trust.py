@@ -353,7 +353,8 @@ def test_run_keeps_the_interval_and_compare_reads_it(tmp_path, capsys, monkeypat
     assert extra > 0 and kept["bias"] == trust.measured_bias(tmp_path / "rec.h5")
     combined = {k: np.hypot(v[1], extra) for k, v in fresh.items()}
     measured = []
-    monkeypatch.setattr(trust, "interval", lambda *a, **k: measured.append(a) or fresh)
+    monkeypatch.setattr(trust, "interval_and_bias",      # what a fresh measure runs
+                        lambda *a, **k: measured.append(a) or (fresh, kept["bias"]))
     out = compare.report(tmp_path / "rec.h5", tmp_path / "e.h5", [], cells=8)
     assert measured == [] and out["interval"]["sampling"] == combined
     trust.answer(tmp_path / "rec.h5", tmp_path / "e.h5", "dem")
@@ -398,9 +399,11 @@ def test_a_kept_interval_that_does_not_fit_is_measured_afresh(tmp_path, edit, mo
             edit(kept["times"])
         f.attrs["interval"] = json.dumps(kept)
     fresh = trust.interval(tmp_path / "rec.h5", "exact", 458)
-    extra = trust.bias_sigma(trust.measured_bias(tmp_path / "rec.h5"))
+    bias = trust.measured_bias(tmp_path / "rec.h5")
+    extra = trust.bias_sigma(bias)
     measured = []
-    monkeypatch.setattr(trust, "interval", lambda *a, **k: measured.append(a) or fresh)
+    monkeypatch.setattr(trust, "interval_and_bias",      # what a fresh measure runs
+                        lambda *a, **k: measured.append(a) or (fresh, bias))
     assert trust.answer(tmp_path / "rec.h5", e)["sampling"] == {
         k: np.hypot(v[1], extra) for k, v in fresh.items()}
     assert len(measured) == 1

@@ -683,11 +683,9 @@ def answer(recording, extrapolation, scheme_name="exact", rec=None):
         periods = answer_periods(e.attrs, rec.recorded_periods)
         scale = float(e.attrs.get("conductance_scale", 1.0))
         kept = _stored_interval(e.attrs, scheme_name, periods, rec)
-        if kept is False:                     # not kept by `run`: measured now
-            iv = interval(recording, scheme_name, periods, scale)
-            bias = measured_bias(recording, scheme_name, scale)
-        else:
-            iv, bias = kept
+        # not kept by `run`: measured now, from one set of tables
+        iv, bias = interval_and_bias(recording, scheme_name, periods, scale) \
+            if kept is False else kept
         if iv is None:
             why = f"{rec.path}: the bed is at one temperature at t1: nothing to time"
         elif all(v[1] is None for v in iv.values()):
