@@ -554,10 +554,7 @@ class Recorder:
         samples = self.R * self.period_steps // self.sample_every
         n = len(self.sids)
         rows = len(found[0]) * samples * ROW_BYTES
-        touching = 0
-        if self.wall is not None:
-            self.wall.x = positions(self.sids)
-            touching = len(np.unique(self.wall._contacts()[0]))
+        touching = 0 if self.wall is None else len(self.wall.touching())
         walls = touching * samples * WALL_ROW_BYTES
         # positions in [t0, t1], then every boundary's positions and temperatures
         other = (self.R * self.period_steps // self.position_every * 24

@@ -120,6 +120,12 @@ class HeatedWall:
         order = np.lexsort((f, i))
         return i[order], f[order], o[order]
 
+    def touching(self):
+        """The indices of the spheres touching the wall now (their positions
+        read now)."""
+        self.x = positions(self.sids)
+        return np.unique(self._contacts()[0])
+
     def flux(self):
         """After the InteractionLoop, before the heat engine: this step's
         wall contacts and the heat each sphere gets over every x dt, J."""
