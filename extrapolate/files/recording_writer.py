@@ -20,6 +20,7 @@ import numpy as np
 
 from ..method.conductance import LAWS
 from . import overlap_code
+from .outputs import replacing
 from .recording import T1_TEMPERATURE, UNITS, open_hdf5
 
 #: readable by any HDF5 library (deflate level 4: on the demo recording 9 %
@@ -238,7 +239,6 @@ def repack(path):
     groups, datasets (chunks, filters, attributes) and root attributes
     (their types), whole or not at all.  Where the disk has less room than
     the file takes, it is left as it is.  Returns (bytes before, after)."""
-    from .outputs import replacing
     before = os.path.getsize(path)
     if shutil.disk_usage(os.path.dirname(os.path.abspath(path))).free < before:
         return before, before
