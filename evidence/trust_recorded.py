@@ -27,7 +27,7 @@ import numpy as np
 from extrapolate.analysis import timing, trust
 from extrapolate.files.outputs import write_text
 from extrapolate.observables import fall_times, gap, spread
-from extrapolate.files.recording import read_recording
+from extrapolate.files.recording import read_recording, root_attributes
 from extrapolate.files.series import load_series
 from extrapolate.files.table_store import scratch
 from trust_sampling import Replays, late_decay
@@ -99,7 +99,7 @@ def folder_report(folder, windows):
         # against the DEM from e (the twins' spread at t1 its scatter), each with
         # its own cross-validated check
         theirs = [heating_times(s.time[:K + 1], s.temperature[:K + 1], C, hot) for s in dem]
-        spread = {k: np.std([h[k] for h in theirs], ddof=1) / np.mean([h[k] for h in theirs])
+        scatter = {k: np.std([h[k] for h in theirs], ddof=1) / np.mean([h[k] for h in theirs])
                   for k in theirs[0] if all(h[k] is not None for h in theirs)}
         out["cover"] = []
         for L in windows:
@@ -112,16 +112,16 @@ def folder_report(folder, windows):
                 mine = heating_times(t, rp.cycle(e - L, L, len(t) - 1), C, hot)
                 truth = heating_times(t, T, C, hot)
                 for k, v in mine.items():
-                    if v is None or truth[k] is None or k not in spread or not (
+                    if v is None or truth[k] is None or k not in scatter or not (
                             np.isfinite(v) and np.isfinite(truth[k])):
                         continue
                     jk = jks[k][1]
                     if e == R:        # from t1: against the DEM and twins' mean, its error
                         m = np.mean([h[k] for h in theirs])
-                        out["cover"].append((L, e, k, v, m, spread[k] * m / np.sqrt(len(dem)),
+                        out["cover"].append((L, e, k, v, m, scatter[k] * m / np.sqrt(len(dem)),
                                              jk, w.bias.bias, w.bias.error, R))
                     else:             # from inside the recording: the DEM alone, its scatter
-                        out["cover"].append((L, e, k, v, truth[k], spread[k] * truth[k],
+                        out["cover"].append((L, e, k, v, truth[k], scatter[k] * truth[k],
                                              jk, w.bias.bias, w.bias.error, R))
     t = dem[0].time[:K + 1]
     mine = heating_times(t, ext, C, hot)
@@ -129,7 +129,7 @@ def folder_report(folder, windows):
                           np.std([h[k] for h in theirs], ddof=1)) for k, v in mine.items()}
     out["late"] = (late_decay(spread(ext, C)) / rates.mean() - 1,
                    rates.std(ddof=1) / abs(rates.mean()))
-    until, record, plain, _ = timing.dem_seconds(path)
+    until, record, plain, _ = timing.dem_seconds(root_attributes(path))
     out["seconds"] = {"until_t0": until, "recorded_period": record / R, "plain_period": plain}
     return out
 

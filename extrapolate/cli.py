@@ -16,6 +16,7 @@ from .analysis import compare, heating, plot, study, sweep, trust
 from .errors import RecordingError, SettingError
 from .files import compact, outputs, parts, vtk
 from .files.extrapolation_file import ATTRIBUTE_UNITS
+from .files.inputs import open_inputs
 from .method import chain as chains
 from .method.conductance import LAWS
 from .method.extrapolation import Settings
@@ -291,8 +292,8 @@ def _compare_parser(sub, D):
 
 def _compare(args):
     outputs.refuse_overwrite([args.recording, args.extrapolation, *args.twin], [args.report])
-    out = compare.report(args.recording, args.extrapolation, args.twin, args.cells,
-                         args.seed, args.cell_counts, args.timing_periods)
+    out = compare.report(open_inputs(args.recording, [args.extrapolation], args.twin),
+                         args.cells, args.seed, args.cell_counts, args.timing_periods)
     if args.report:
         outputs.write_text(args.report, json.dumps(out, indent=1))
     print(json.dumps(out, indent=1) if args.json else compare.summary(out))
@@ -321,7 +322,7 @@ def _heating_parser(sub, D):
 def _heating(args):
     outputs.refuse_overwrite([args.recording, *args.extrapolations, *args.twin],
                              [args.report])
-    out = heating.report(args.recording, args.extrapolations, args.twin,
+    out = heating.report(open_inputs(args.recording, args.extrapolations, args.twin),
                          args.timing_periods)
     if args.report:
         outputs.write_text(args.report, json.dumps(out, indent=1))
@@ -624,7 +625,8 @@ def _debiased_scale(rec, scheme, other):
 
 def _answer(recording, extrapolation, scheme):
     """run's heating times after t1 with their interval, as JSON-ready text."""
-    a = trust.answer(recording, extrapolation, scheme)
+    inputs = open_inputs(recording, [extrapolation], reference=False, own_case=False)
+    a = trust.answer(inputs.recording, inputs.extrapolation, scheme)
     times = {k: ("not reached" if not np.isfinite(t) else f"{t:.4g} s" if d is None else
                  f"{t:.4g} +- {d:.2g} s") for k, (t, d) in a["times"].items()}
     out = {"heating_times_after_t1": times,

@@ -16,18 +16,17 @@ from style import COLD, DEM, EXT, HOT, TWIN, save_figure  # first: matplotlib's 
 import matplotlib.pyplot as plt
 import numpy as np
 
-from extrapolate.analysis.compare import compare_series, load_recording
-from extrapolate.files.recording import read_recording, root_attributes
-from extrapolate.files.series import load_series
+from extrapolate.analysis.compare import compare_series
+from extrapolate.files.inputs import open_inputs
 
 
-def cross_section(out, rec, twin, ext, report, to):
+def cross_section(inputs, rec, twin, ext, report, to):
     """Drum cross-section coloured by temperature: full DEM, twin DEM and
     extrapolated, at a few period boundaries (and the extrapolation's last)."""
     ks = sorted({1, len(rec.time) // 2, len(rec.time) - 1})
     last = len(ext.time) - 1
     cols = ks + ([last] if last > ks[-1] else [])
-    scene = root_attributes(os.path.join(out, "recording.h5")).get("scene")
+    scene = inputs.attrs.get("scene")
     # a drum of this project's scenes, or of a user's script: its bed's reach
     radius = (json.loads(scene)["drum"]["radius"] if scene else
               float(np.hypot(*rec.position[0][:, :2].T).max()
@@ -64,11 +63,10 @@ def cross_section(out, rec, twin, ext, report, to):
     plt.close(fig)
 
 
-def group_means(rec, ext, twin, report, to):
+def group_means(dem, rec, ext, twin, report, to):
     """Mean temperature of the initially hot and cold particles against time."""
     hot = np.array([b["full_dem"]["hot"] for b in report["boundaries"]])
     cold = np.array([b["full_dem"]["cold"] for b in report["boundaries"]])
-    dem = read_recording(report["recording"], rows=False)
     T0, t0 = dem.T0, dem.t0
     is_hot = T0 > 0.5 * (T0.max() + T0.min())
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
@@ -192,16 +190,16 @@ def main():
     a = p.parse_args()
     with open(os.path.join(a.out, "report.json")) as f:
         report = json.load(f)
-    rec = load_series(os.path.join(a.out, "recording.h5"))
-    ext = load_series(os.path.join(a.out, "extrapolation.h5"))
     # the first twin of the report: twin.h5 (one twin, labelled twin) or twin1.h5
     tw = next((lab for lab in report["others"] if lab.startswith("twin")), "twin")
     twin_path = os.path.join(a.out, f"{tw}.h5")
-    twin = load_series(twin_path) if os.path.exists(twin_path) else None
-    cross_section(a.out, rec, twin, ext, report, a.to)
-    group_means(rec, ext, twin, report, a.to)
-    sweep = errors(report, load_recording(os.path.join(a.out, "recording.h5")), rec,
-                   {"extrapolated": ext, tw: twin}, a.to, tw)
+    inputs = open_inputs(os.path.join(a.out, "recording.h5"),
+                         [os.path.join(a.out, "extrapolation.h5")],
+                         {tw: twin_path} if os.path.exists(twin_path) else {})
+    rec, ext, twin = inputs.reference, inputs.extrapolation.boundaries, inputs.twins.get(tw)
+    cross_section(inputs, rec, twin, ext, report, a.to)
+    group_means(inputs.recording, rec, ext, twin, report, a.to)
+    sweep = errors(report, inputs.recording, rec, {"extrapolated": ext, tw: twin}, a.to, tw)
     print("mean eps_rel (%) over the reference periods by cell count "
           f"(extrapolated, {tw}):")
     for c, v in sweep.items():

@@ -7,6 +7,15 @@ import time
 
 import pytest
 
+def answer_of(recording, extrapolation, scheme="exact"):
+    """trust.answer of the extrapolation at this path, made from the
+    recording at that one, as `run` gives it (files opened once)."""
+    from extrapolate.analysis import trust
+    from extrapolate.files.inputs import open_inputs
+    inputs = open_inputs(recording, [extrapolation], reference=False, own_case=False)
+    return trust.answer(inputs.recording, inputs.extrapolation, scheme)
+
+
 #: the project's folder
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 #: seconds after which a wait is taken for a hang rather than a slow machine

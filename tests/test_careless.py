@@ -18,6 +18,8 @@ import h5py
 import numpy as np
 import pytest
 
+from extrapolate.files.inputs import open_inputs
+from extrapolate.files.series import load_series
 from extrapolate.analysis import compare, sweep
 from extrapolate.files import series, synthetic
 from extrapolate.dem import scene
@@ -285,8 +287,8 @@ def test_a_twin_that_shares_no_boundary_is_named(tmp_path):
     with h5py.File(tmp_path / "twin.h5", "r+") as f:
         f["/reference/time"][...] = f["/reference/time"][()] + 0.123
     with pytest.raises(compare.CompareError, match="none of its 5 boundaries"):
-        compare.compare(tmp_path / "rec.h5", {"extrapolated": tmp_path / "ext.h5",
-                                              "twin": tmp_path / "twin.h5"}, cells=10)
+        compare.compare(open_inputs(tmp_path / "rec.h5", [tmp_path / "ext.h5"],
+                                    [tmp_path / "twin.h5"]), cells=10)
 
 
 #: `python3 -m extrapolate ARGS`, once the interpreter has started and found
@@ -388,7 +390,7 @@ def test_a_partial_recording_is_readable_by_every_command(tmp_path):
     assert len([f for f in os.listdir(tmp_path / "vtk") if f.endswith(".vtp")]) == 3
     r = cli("run", part, "-o", tmp_path / "e.h5", "--quiet")
     assert r.returncode == 2 and "stopped after t1, during its reference periods" in r.stderr
-    assert len(compare.load_series(part).time) == 3          # what compare --twin reads
+    assert len(load_series(part).time) == 3          # what compare --twin reads
 
 
 def test_messages_name_what_to_change(files, capsys):
@@ -524,11 +526,12 @@ def test_the_same_twin_twice_is_refused(tmp_path, capsys):
     _reference(tmp_path / "twin.h5", rng=1)
     _other(tmp_path / "ext.h5", x, T)
     shutil.copy(tmp_path / "twin.h5", tmp_path / "copy.h5")
-    others = {"extrapolated": tmp_path / "ext.h5", "twin1": tmp_path / "twin.h5"}
     for again in ("twin.h5", "copy.h5"):
         with pytest.raises(compare.CompareError, match="the same DEM run as the twin"):
-            compare.compare(tmp_path / "rec.h5", {**others, "twin2": tmp_path / again}, cells=10)
-    assert len(compare.compare(tmp_path / "rec.h5", others, cells=10)["others"]) == 2
+            open_inputs(tmp_path / "rec.h5", [tmp_path / "ext.h5"],
+                        [tmp_path / "twin.h5", tmp_path / again])
+    one = open_inputs(tmp_path / "rec.h5", [tmp_path / "ext.h5"], [tmp_path / "twin.h5"])
+    assert len(compare.compare(one, cells=10)["others"]) == 2
 
 
 def test_run_of_a_motion_only_recording_says_it_has_no_interval(tmp_path, capsys):

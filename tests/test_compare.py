@@ -7,6 +7,8 @@ import h5py
 import numpy as np
 import pytest
 
+from extrapolate.files.inputs import open_inputs
+from extrapolate.files.recording import root_attributes
 from extrapolate.errors import SettingError
 
 from extrapolate.analysis import compare, timing
@@ -66,7 +68,7 @@ def ref(tmp_path):
 def test_identical_fields_have_no_error(ref, tmp_path):
     path, (x, T, hot, C) = ref
     _other(tmp_path / "same.h5", x, T)
-    r = compare.compare(path, {"e": tmp_path / "same.h5"}, cells=20)
+    r = compare.compare(open_inputs(path, {"e": tmp_path / "same.h5"}), cells=20)
     for row in r["boundaries"]:
         assert row["e"]["eps_abs"] == 0.0
         assert row["e"]["energy_drift"] == row["full_dem"]["energy_drift"]
@@ -81,7 +83,7 @@ def test_chaos_free_observables(ref, tmp_path):
     with its temperature) keep spread but not the mixing of the labels."""
     path, (x, T, hot, C) = ref
     _other(tmp_path / "same.h5", x, T)
-    r = compare.compare(path, {"e": tmp_path / "same.h5"}, cells=20)
+    r = compare.compare(open_inputs(path, {"e": tmp_path / "same.h5"}), cells=20)
     assert r["fall_times"]["e"] == r["fall_times"]["full_dem"]
     assert r["fall_times"]["full_dem"]["spread"]["0.75"] is not None
     # the results object reads what its JSON holds, and writes as the dict it is
@@ -92,14 +94,14 @@ def test_chaos_free_observables(ref, tmp_path):
         assert row["e"]["spread"] == row["full_dem"]["spread"] == pytest.approx(T[row["k"]].std())
         assert row["e"]["lacey"] == row["full_dem"]["lacey"]
     _other(tmp_path / "off.h5", x, T + 5.0)
-    for row in compare.compare(path, {"e": tmp_path / "off.h5"}, cells=20)["boundaries"]:
+    for row in compare.compare(open_inputs(path, {"e": tmp_path / "off.h5"}), cells=20)["boundaries"]:
         assert row["e"]["spread"] == pytest.approx(row["full_dem"]["spread"], rel=1e-12)
     # hot particles moved to the left half, cold ones to the right: segregated
     order = np.argsort(x[:, :, 0], axis=1)
     ranks = np.argsort(np.argsort(~hot, kind="stable"), kind="stable")
     seg = np.take_along_axis(x, order[:, ranks, None], axis=1)
     _other(tmp_path / "seg.h5", seg, T)
-    for row in compare.compare(path, {"e": tmp_path / "seg.h5"}, cells=20)["boundaries"][1:]:
+    for row in compare.compare(open_inputs(path, {"e": tmp_path / "seg.h5"}), cells=20)["boundaries"][1:]:
         assert row["full_dem"]["lacey"] > 0.7                 # the DEM's beds are mixed
         assert row["e"]["lacey"] < 0.4
         assert row["e"]["spread"] == pytest.approx(row["full_dem"]["spread"], rel=1e-12)
@@ -109,7 +111,7 @@ def test_uniform_offset_gives_its_size_and_exchange(ref, tmp_path):
     path, (x, T, hot, C) = ref
     c = 0.25 * np.arange(P + 1)[:, None]       # K, grows by 0.25 K per period
     _other(tmp_path / "off.h5", x, T + c)
-    r = compare.compare(path, {"e": tmp_path / "off.h5"}, cells=20)
+    r = compare.compare(open_inputs(path, {"e": tmp_path / "off.h5"}), cells=20)
     for row in r["boundaries"]:
         k, e = row["k"], row["e"]
         assert e["eps_abs"] == pytest.approx(0.25 * k, abs=1e-12)
@@ -128,7 +130,7 @@ def test_relabelled_particles_leave_cell_means_alone(ref, tmp_path):
     path, (x, T, hot, C) = ref
     perm = np.random.default_rng(5).permutation(N)
     _other(tmp_path / "perm.h5", x[:, perm], T[:, perm])
-    r = compare.compare(path, {"e": tmp_path / "perm.h5"}, cells=20)
+    r = compare.compare(open_inputs(path, {"e": tmp_path / "perm.h5"}), cells=20)
     for row in r["boundaries"][1:]:
         assert row["e"]["eps_abs"] < 1e-12
         assert abs(row["e"]["hot"] - row["full_dem"]["hot"]) > 0.1
@@ -138,21 +140,21 @@ def test_seeded_cells_repeat_and_bad_cells_refused(ref, tmp_path):
     path, (x, T, hot, C) = ref
     noisy = T + np.random.default_rng(1).normal(0, 0.3, T.shape)
     _other(tmp_path / "n.h5", x, noisy)
-    a = compare.compare(path, {"e": tmp_path / "n.h5"}, cells=20, seed=3)
-    b = compare.compare(path, {"e": tmp_path / "n.h5"}, cells=20, seed=3)
-    c = compare.compare(path, {"e": tmp_path / "n.h5"}, cells=20, seed=4)
+    a = compare.compare(open_inputs(path, {"e": tmp_path / "n.h5"}), cells=20, seed=3)
+    b = compare.compare(open_inputs(path, {"e": tmp_path / "n.h5"}), cells=20, seed=3)
+    c = compare.compare(open_inputs(path, {"e": tmp_path / "n.h5"}), cells=20, seed=4)
     ea = [r["e"]["eps_abs"] for r in a["boundaries"]]
     assert ea == [r["e"]["eps_abs"] for r in b["boundaries"]]
     assert ea != [r["e"]["eps_abs"] for r in c["boundaries"]]
     with pytest.raises(SettingError, match="cells must be between 1 and the number"):
-        compare.compare(path, {"e": tmp_path / "n.h5"}, cells=N + 1)
+        compare.compare(open_inputs(path, {"e": tmp_path / "n.h5"}), cells=N + 1)
 
 
 def test_only_common_boundaries_compared(ref, tmp_path):
     path, (x, T, hot, C) = ref
     Tf = T[::2] * 1.01
     _other(tmp_path / "few.h5", x[::2], Tf, times=1.0 + TAU * (np.arange(0, P + 1, 2) + 1))
-    r = compare.compare(path, {"e": tmp_path / "few.h5"}, cells=10)
+    r = compare.compare(open_inputs(path, {"e": tmp_path / "few.h5"}), cells=10)
     have = [row["k"] for row in r["boundaries"] if "e" in row]
     assert have == list(range(0, P + 1, 2))
     # Eq. 10 over each of its own intervals (two periods), against the DEM's
@@ -169,7 +171,7 @@ def test_only_common_boundaries_compared(ref, tmp_path):
 def test_timing_table_adds_up(ref, tmp_path):
     path, (x, T, hot, C) = ref
     _other(tmp_path / "e.h5", x, T)
-    t = timing.table(path, tmp_path / "e.h5", periods=100)
+    t = timing.table(root_attributes(path), root_attributes(tmp_path / "e.h5"), periods=100)
     assert t["full_dem"]["one_period"] == 22.0                     # median of 20, 24, 22
     assert t["full_dem"]["total"] == pytest.approx(100 + 22 + 100 * 22)
     assert t["extrapolated"]["total"] == pytest.approx(100 + 30 + 2 + 3 + 100 * 0.01)
@@ -208,7 +210,7 @@ def test_a_missing_timing_is_one_warning_line(ref, tmp_path, capsys):
     assert json.loads((tmp_path / "r.json").read_text())["timing"] is None
     # the library warns (a caller may filter it), it does not print
     with pytest.warns(UserWarning, match="no timing table"):
-        assert compare.report(path, tmp_path / "e.h5", cells=20)["timing"] is None
+        assert compare.report(open_inputs(path, [tmp_path / "e.h5"]), cells=20)["timing"] is None
     assert capsys.readouterr().err == ""
 
 
@@ -270,9 +272,9 @@ def test_eps_rel_by_cell_count_is_each_counts_own_report(ref, tmp_path):
     path, (x, T, hot, C) = ref
     noisy = T + np.random.default_rng(2).normal(0, 0.3, T.shape)
     _other(tmp_path / "n.h5", x, noisy)
-    r = compare.compare(path, {"e": tmp_path / "n.h5"}, cells=20, cell_counts=(5, 20))
+    r = compare.compare(open_inputs(path, {"e": tmp_path / "n.h5"}), cells=20, cell_counts=(5, 20))
     for c in (5, 20):
-        alone = compare.compare(path, {"e": tmp_path / "n.h5"}, cells=c)
+        alone = compare.compare(open_inputs(path, {"e": tmp_path / "n.h5"}), cells=c)
         mean = np.mean([b["e"]["eps_rel"] for b in alone["boundaries"] if b["k"] > 0])
         assert r["eps_rel_by_cells"][str(c)] == {"e": pytest.approx(mean, rel=1e-12)}
     fake = _fake_report({"full_dem": 1.0, "twin1": 1.0, "twin2": 1.0, "extrapolated": 1.0},
@@ -300,11 +302,11 @@ def test_a_twin_must_be_another_dem_run(ref, tmp_path, capsys):
     for twin, said in ((path, "itself"), (copy, "itself"), (tmp_path / "ext.h5",
                                                            "an extrapolation, not a twin")):
         with pytest.raises(compare.CompareError, match=said):
-            compare.compare(path, {"extrapolated": tmp_path / "ext.h5", "twin": twin}, cells=20)
+            open_inputs(path, [tmp_path / "ext.h5"], [twin])
         assert main(["study", str(path), "--twin", str(twin), "--csv",
                      str(tmp_path / "s.csv")]) == 2
         assert said in capsys.readouterr().err
-    r = compare.compare(path, {"extrapolated": tmp_path / "ext.h5", "twin": other}, cells=20)
+    r = compare.compare(open_inputs(path, [tmp_path / "ext.h5"], [other]), cells=20)
     assert "twin" in r["boundaries"][1]
     assert not (tmp_path / "s.csv").exists()
 
@@ -325,13 +327,13 @@ def test_a_twin_of_another_scene_is_refused(ref, tmp_path):
     for p, s in ((path, scene), (other, twin)):
         with h5py.File(p, "r+") as f:
             f.attrs["scene"] = json.dumps(s)
-    others = {"extrapolated": tmp_path / "ext.h5", "twin": other}
-    assert "twin" in compare.compare(path, others, cells=20)["boundaries"][1]
+    assert "twin" in compare.compare(open_inputs(path, [tmp_path / "ext.h5"], [other]),
+                                     cells=20)["boundaries"][1]
     with h5py.File(other, "r+") as f:
         f.attrs["scene"] = json.dumps(dict(twin, particles={"conductivity": 3.0}))
     with pytest.raises(compare.CompareError,
                        match=r"another scene .*particles.conductivity = 3.0, not 2.0"):
-        compare.compare(path, others, cells=20)
+        open_inputs(path, [tmp_path / "ext.h5"], [other])
 
 
 def test_size_classes_are_compared_by_class(tmp_path):
@@ -349,7 +351,7 @@ def test_size_classes_are_compared_by_class(tmp_path):
     core[:, small, :2] = centre + 0.2 * (x[:, small, :2] - centre)    # small ones in the core
     hotter = T + np.where(small, 3.0, 0.0)                              # and 3 K hotter
     _other(tmp_path / "core.h5", core, hotter)
-    r = compare.compare(path, {"e": tmp_path / "same.h5", "c": tmp_path / "core.h5"}, cells=20)
+    r = compare.compare(open_inputs(path, {"e": tmp_path / "same.h5", "c": tmp_path / "core.h5"}), cells=20)
     for row in r["boundaries"][1:]:
         k = row["k"]
         dem = row["full_dem"]
@@ -360,13 +362,13 @@ def test_size_classes_are_compared_by_class(tmp_path):
         assert row["c"]["class_gap"] == pytest.approx(abs(row["c"]["class_means"][0]
                                                           - row["c"]["class_means"][1]))
         assert row["c"]["segregation"][0] < 0.5 < 0.9 < dem["segregation"][0]
-    one = compare.compare(tmp_path / "rec.h5", {"e": tmp_path / "same.h5"}, cells=20)
+    one = compare.compare(open_inputs(tmp_path / "rec.h5", {"e": tmp_path / "same.h5"}), cells=20)
     assert "class_means" in one["boundaries"][1]["full_dem"]
     plain = tmp_path / "plain"
     plain.mkdir()
     _reference(plain / "rec.h5")
     _other(plain / "same.h5", x, T)
-    assert "class_means" not in compare.compare(plain / "rec.h5", {"e": plain / "same.h5"},
+    assert "class_means" not in compare.compare(open_inputs(plain / "rec.h5", {"e": plain / "same.h5"}),
                                                 cells=20)["boundaries"][1]["full_dem"]
     # twins: the envelope judges the class gap and the small class's segregation too
     ft = r["fall_times"]

@@ -17,7 +17,9 @@ from extrapolate.analysis import compare
 from extrapolate.files import synthetic
 from extrapolate.dem import scene
 from extrapolate.cli import main
+from extrapolate.files.inputs import open_inputs
 from extrapolate.files.recording import RecordingError, read_recording
+from extrapolate.files.series import load_series
 
 from conftest import ROOT, digest
 
@@ -326,7 +328,7 @@ def test_incomplete_extrapolation_refused(rec, tmp_path, capsys):
     assert main(["vtk", str(ext), str(tmp_path / "vtk")]) == 2
     assert "incomplete" in capsys.readouterr().err
     with pytest.raises(compare.CompareError, match="incomplete"):
-        compare.load_series(ext)
+        load_series(ext)
     assert digest(ext) == before
     assert not (tmp_path / "vtk").exists() or not os.listdir(tmp_path / "vtk")
 
@@ -346,11 +348,11 @@ def test_extrapolation_of_another_recording_refused(tmp_path, with_id):
     assert main(["run", str(a), "-o", str(ext), "--periods", "1", "--quiet"]) == 0
     ra, rb = read_recording(a), read_recording(b)
     assert ra.identity.startswith("sha256:") != with_id
-    assert compare.load_series(ext, made_from=ra).temperature.shape == (2, 60)
+    assert load_series(ext, made_from=ra).temperature.shape == (2, 60)
     with pytest.raises(compare.CompareError, match="made from another recording"):
-        compare.load_series(ext, made_from=rb)
+        load_series(ext, made_from=rb)
     with pytest.raises(compare.CompareError, match="made from another recording"):
-        compare.recorded_period(b, ext)
+        open_inputs(b, [ext], reference=False)
 
 
 def test_study_needs_reference_periods(rec, tmp_path, capsys):

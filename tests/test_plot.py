@@ -6,6 +6,8 @@ import os
 import numpy as np
 import pytest
 
+from conftest import answer_of
+from extrapolate.files.inputs import open_inputs
 from extrapolate.analysis import plot, trust
 from extrapolate.cli import main
 from extrapolate.files import synthetic
@@ -35,7 +37,7 @@ def test_the_figure_draws_the_answers_observables_and_interval(answered):
     heating time minus and plus twice its interval; the DEM and the twin
     drawn beside it."""
     d = answered
-    p = plot.heating_plot(d / "e.h5", d / "rec.h5", [d / "twin.h5"])
+    p = plot.heating_plot(open_inputs(d / "rec.h5", [d / "e.h5"], [d / "twin.h5"], reference="optional"))
     assert [c.kind for c in p.curves] == ["extrapolation", "dem", "twin"]
     rec = read_recording(d / "rec.h5", rows=False)
     e = load_series(d / "e.h5")
@@ -44,7 +46,7 @@ def test_the_figure_draws_the_answers_observables_and_interval(answered):
     for name in ("std", "gap"):
         y = trust.observable(e.temperature, rec, name)
         np.testing.assert_allclose(ext.observables[name], y / y[0], rtol=1e-12)
-    a = trust.answer(d / "rec.h5", d / "e.h5")
+    a = answer_of(d / "rec.h5", d / "e.h5")
     t50, half = a["times"]["std 50%"]
     levels, lo, hi = p.band["std"]
     assert levels[0] == pytest.approx(0.5, rel=1e-12) and levels.min() >= 0.1 * (1 - 1e-12)
@@ -87,7 +89,7 @@ def test_a_heated_wall_is_drawn_as_the_bed_towards_the_wall(tmp_path):
     synthetic.recording(tmp_path / "rec.h5", n=60, samples=40, dt=1e-3, rng=3,
                         wall_temperature=400.0)
     run(tmp_path / "rec.h5", tmp_path / "e.h5", Settings(periods=20), progress=False)
-    p = plot.heating_plot(tmp_path / "e.h5", tmp_path / "rec.h5")
+    p = plot.heating_plot(open_inputs(tmp_path / "rec.h5", [tmp_path / "e.h5"], reference="optional"))
     ext = p.curves[0]
     assert set(ext.temperatures) == {"bed mean", "wall"} and set(ext.observables) == {"wall"}
     assert np.all(ext.temperatures["wall"] == 400.0)

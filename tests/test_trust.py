@@ -6,6 +6,8 @@ import h5py
 import numpy as np
 import pytest
 
+from conftest import answer_of
+from extrapolate.files.inputs import open_inputs
 from extrapolate.analysis import trust
 from extrapolate.cli import main
 from extrapolate.method.collisions import build_table, max_slots_for
@@ -250,7 +252,7 @@ def test_the_checks_times_are_runs_after_t1_in_seconds(tmp_path, capsys):
     assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "e.h5"), "--periods",
                  "300", "--quiet"]) == 0
     capsys.readouterr()
-    answer = trust.answer(tmp_path / "rec.h5", tmp_path / "e.h5")["times"]
+    answer = answer_of(tmp_path / "rec.h5", tmp_path / "e.h5")["times"]
     tau = read_recording(tmp_path / "rec.h5", rows=False).tau
     reached = 0
     for key, (periods, error) in recorded["times"].items():
@@ -309,11 +311,11 @@ def test_compare_puts_the_interval_on_the_times_after_t1(tmp_path):
     rigid(tmp_path / "rec.h5", recorded=8, P=300, factors=c)
     rigid(tmp_path / "twin.h5", recorded=8, P=300, factors=c)      # another run, same bed
     run(tmp_path / "rec.h5", tmp_path / "e.h5", Settings(periods=300), progress=False)
-    out = compare.report(tmp_path / "rec.h5", tmp_path / "e.h5", [tmp_path / "twin.h5"], cells=8)
+    out = compare.report(open_inputs(tmp_path / "rec.h5", [tmp_path / "e.h5"], [tmp_path / "twin.h5"]), cells=8)
     iv = trust.interval(tmp_path / "rec.h5")
     extra = trust.bias_sigma(trust.measured_bias(tmp_path / "rec.h5"))
     iv = {k: (w, np.hypot(e, extra)) for k, (w, e) in iv.items()}     # and the pairing's bias
-    answer = trust.answer(tmp_path / "rec.h5", tmp_path / "e.h5")     # run's times, after t1
+    answer = answer_of(tmp_path / "rec.h5", tmp_path / "e.h5")     # run's times, after t1
     assert out["time_axis"].startswith("fall times in s after t1")
     assert out["interval"]["sampling"] == {k: v[1] for k, v in iv.items()}
     checked = 0
@@ -329,7 +331,7 @@ def test_compare_puts_the_interval_on_the_times_after_t1(tmp_path):
         checked += 1
     assert checked >= 2
     assert "+-" in compare.summary(out) and "no yardstick" not in compare.summary(out)
-    alone = compare.report(tmp_path / "rec.h5", tmp_path / "e.h5", [], cells=8)
+    alone = compare.report(open_inputs(tmp_path / "rec.h5", [tmp_path / "e.h5"], []), cells=8)
     assert "no twin: these errors have no yardstick" in compare.summary(alone)
 
 
@@ -355,13 +357,13 @@ def test_run_keeps_the_interval_and_compare_reads_it(tmp_path, capsys, monkeypat
     measured = []
     monkeypatch.setattr(trust, "interval_and_bias",      # what a fresh measure runs
                         lambda *a, **k: measured.append(a) or (fresh, kept["bias"]))
-    out = compare.report(tmp_path / "rec.h5", tmp_path / "e.h5", [], cells=8)
+    out = compare.report(open_inputs(tmp_path / "rec.h5", [tmp_path / "e.h5"], []), cells=8)
     assert measured == [] and out["interval"]["sampling"] == combined
-    trust.answer(tmp_path / "rec.h5", tmp_path / "e.h5", "dem")
+    answer_of(tmp_path / "rec.h5", tmp_path / "e.h5", "dem")
     assert len(measured) == 1
     with h5py.File(tmp_path / "e.h5", "a") as f:       # not run's JSON: measured afresh
         f.attrs["interval"] = "{not json"
-    assert trust.answer(tmp_path / "rec.h5", tmp_path / "e.h5")["sampling"] == combined
+    assert answer_of(tmp_path / "rec.h5", tmp_path / "e.h5")["sampling"] == combined
     assert len(measured) == 2
 
 
@@ -404,7 +406,7 @@ def test_a_kept_interval_that_does_not_fit_is_measured_afresh(tmp_path, edit, mo
     measured = []
     monkeypatch.setattr(trust, "interval_and_bias",      # what a fresh measure runs
                         lambda *a, **k: measured.append(a) or (fresh, bias))
-    assert trust.answer(tmp_path / "rec.h5", e)["sampling"] == {
+    assert answer_of(tmp_path / "rec.h5", e)["sampling"] == {
         k: np.hypot(v[1], extra) for k, v in fresh.items()}
     assert len(measured) == 1
 

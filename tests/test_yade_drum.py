@@ -542,16 +542,19 @@ def test_study_on_the_tiny_drum(tiny, tmp_path):
     assert (tmp_path / "s.csv").read_text().count("\n") == len(rows) + 1
     # the study's in-process extrapolation is what `extrapolate run` writes
     from extrapolate.analysis.compare import compare, recorded_period
+    from extrapolate.files.inputs import open_inputs
     with h5py.File(tiny) as f:
         count = len(f["reference/time"]) - 1
     for n, d, s in ((1, 10, "exact"), (5, "none", "paper"), (5, "none", "dem")):
         out = tmp_path / f"{n}-{d}-{s}.h5"
         run(tiny, out, Settings(periods=count, sample_factor=n, scheme=s,
                                 max_duration=None if d == "none" else d), progress=False)
-        later = [b["e"]["eps_rel"] for b in compare(tiny, {"e": out}, cells=10)["boundaries"]
+        inputs = open_inputs(tiny, {"e": out})
+        later = [b["e"]["eps_rel"] for b in compare(inputs, cells=10)["boundaries"]
                  if b["k"] > 0]
         assert by[(n, d, s)]["eps_rel_mean"] == np.mean(later)
-        assert by[(n, d, s)]["recorded_max_error_K"] == recorded_period(tiny, out, 10)["max_error"]
+        assert by[(n, d, s)]["recorded_max_error_K"] == recorded_period(
+            inputs.recording, inputs.extrapolation, 10)["max_error"]
 
 
 def test_contacts_from_positions_are_yades_interactions(tmp_path):
@@ -604,6 +607,7 @@ def test_study_with_twins_and_chains(tiny, tiny_r2, tmp_path):
     the user's DEM seconds from the recording's own timings."""
     from extrapolate.analysis import study
     from extrapolate.analysis.compare import compare
+    from extrapolate.files.inputs import open_inputs
     rec, twins = tiny_r2
     grid = {"sample_factor": (1,), "max_duration": (10,), "scheme": ("exact",),
             "group": (1, 2), "chain": ("none", "random")}
@@ -616,7 +620,7 @@ def test_study_with_twins_and_chains(tiny, tiny_r2, tmp_path):
     for (g, c), r in by.items():
         out = tmp_path / f"{g}-{c}.h5"
         run(rec, out, Settings(periods=4 // g, group=g, chain=c), progress=False)
-        rep = compare(rec, {"e": out, "twin1": twins[0], "twin2": twins[1]}, cells=10)
+        rep = compare(open_inputs(rec, {"e": out}, twins), cells=10)
         later = [b["e"]["eps_rel"] for b in rep["boundaries"] if "e" in b and b["k"] > 0]
         assert np.isclose(r["eps_rel_mean"], np.mean(later), rtol=1e-12)
         first = 2 - g if c == "none" else 0

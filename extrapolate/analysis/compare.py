@@ -17,13 +17,11 @@ import warnings
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..errors import FileError as CompareError, RecordingError, SettingError
-from ..files.extrapolation_file import read_extrapolation
-from ..files.recording import read_recording
-from ..files.series import load_series, refuse_repeated_twins
+from ..errors import FileError as CompareError, SettingError
 from ..observables import (bounds, class_means, decay_per_period, fall_times, group_means,
                            hot_labels, inside, lacey, segregation, size_labels, spread)
 from . import timing
+from .trust import answer
 
 
 def matched(a, b, tol):
@@ -104,25 +102,20 @@ class Comparison(dict):
         return self["fall_times"][label][name][str(fraction)]
 
 
-def compare(recording, others, cells=None, seed=0, cell_counts=(), rec=None):
-    """:func:`compare_series` from files: the recording (with reference
-    periods) and {label: path} of extrapolations (complete, made from that
-    recording) or twin recordings.  cell_counts: also the mean eps_rel of
-    every series over the boundaries after t1 for each of these Voronoi cell
-    counts (``eps_rel_by_cells``).  cells: None for :func:`default_cells`.
-    rec: the recording already read (:func:`load_recording`), or None."""
-    rec = load_recording(recording) if rec is None else rec
-    refuse_repeated_twins([p for label, p in others.items() if label.startswith("twin")])
+def compare(inputs, cells=None, seed=0, cell_counts=()):
+    """:func:`compare_series` of loaded files (:func:`~extrapolate.files.inputs.open_inputs`:
+    the recording with its reference periods, extrapolations made from it,
+    twins of it), each of inputs.series against the reference.
+    cell_counts: also the mean eps_rel of every series over the boundaries
+    after t1 for each of these Voronoi cell counts (``eps_rel_by_cells``).
+    cells: None for :func:`default_cells`."""
+    rec, ref, series = _thermal(inputs.recording), inputs.reference, inputs.series
     cells = default_cells(rec.n) if cells is None else cells
-    ref = load_series(recording)
-    series = {label: load_series(p, made_from=None if label.startswith("twin") else rec,
-                                 twin_of=rec if label.startswith("twin") else None)
-              for label, p in others.items()}
-    out = Comparison(recording=str(recording), others={k: str(v) for k, v in others.items()},
+    out = Comparison(recording=rec.path, others={k: s.path for k, s in series.items()},
                      **compare_series(rec, ref, series, cells, seed))
     if cell_counts:
         out["eps_rel_by_cells"] = {str(c): mean_eps_rel(compare_series(rec, ref, series, c, seed),
-                                                        others)
+                                                        series)
                                    for c in cell_counts}
     return out
 
@@ -264,23 +257,17 @@ def _fall_times(rows, labels, t1):
             for label in labels}
 
 
-def load_recording(path):
-    """The recording, checked (not its contact rows, which compare does not read)."""
-    try:
-        rec = read_recording(path, rows=False)
-    except RecordingError as e:
-        raise CompareError(str(e)) from None
+def _thermal(rec):
+    """The Recording `rec`, refused without temperatures."""
     if not rec.thermal:
-        raise CompareError(f"{path}: no temperatures (a scene without conduction)")
+        raise CompareError(f"{rec.path}: no temperatures (a scene without conduction)")
     return rec
 
 
-def recorded_period(recording, extrapolation, cells=200, seed=0, rec=None):
-    """:func:`recorded_period_error` from files, or None if the
-    extrapolation lacks the replayed recorded period (rec: the recording
-    already read, or None)."""
-    rec = load_recording(recording) if rec is None else rec
-    T = read_extrapolation(extrapolation, made_from=rec).recorded_period
+def recorded_period(rec, extrapolated, cells=200, seed=0):
+    """:func:`recorded_period_error` of an Extrapolated of the Recording
+    `rec`, or None if it lacks the replayed recorded period."""
+    T = extrapolated.recorded_period
     return None if T is None else recorded_period_error(rec, T, cells, seed)
 
 
@@ -294,11 +281,6 @@ def recorded_period_error(rec, T, cells=200, seed=0):
     e_abs = cell_error(cell_means(rec.x1, rec.T1, tree, cells)[0], rec.x1, T, tree)[0]
     gap = abs(np.subtract(*group_means(rec.T1, hot)))
     return {"eps_abs": e_abs, "eps_rel": e_abs / gap, "max_error": float(np.abs(T - rec.T1).max())}
-
-
-def twin_labels(count):
-    """Report labels of `count` twin DEMs: "twin" for one, else twin1, twin2, ..."""
-    return ["twin"] if count == 1 else [f"twin{k + 1}" for k in range(count)]
 
 
 def _observable(b, label, name):
@@ -390,36 +372,32 @@ def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02
             "eps_rel_by_cells": by_cells}
 
 
-def report(recording, extrapolation, twins=(), cells=None, seed=0, cell_counts=(),
-           timing_periods=100):
-    """The report of ``extrapolate compare``: :func:`compare` of the
-    extrapolation and the twins (paths), the envelope of the twins, the
-    recorded period's own error and the timing table for `timing_periods`
-    periods (None, with a warning, where the files lack timings).  The
-    recording is read once for all of them (and once more with its rows
-    where the interval is measured)."""
-    others = {"extrapolated": extrapolation, **dict(zip(twin_labels(len(twins)), twins))}
-    rec = load_recording(recording)
-    out = compare(recording, others, cells=cells, seed=seed, cell_counts=cell_counts, rec=rec)
+def report(inputs, cells=None, seed=0, cell_counts=(), timing_periods=100):
+    """The report of ``extrapolate compare``, from loaded files (its one
+    extrapolation and its twins): :func:`compare`, the envelope of the
+    twins, the recorded period's own error, the timing table for
+    `timing_periods` periods (None, with a warning, where the files lack
+    timings) and the interval of the heating times (:func:`trust.answer`)."""
+    out = compare(inputs, cells=cells, seed=seed, cell_counts=cell_counts)
+    e = inputs.extrapolation
     out["envelope"] = envelope(out)
-    out["recorded_period"] = recorded_period(recording, extrapolation, cells=out["cells"],
-                                             seed=seed, rec=rec)
+    out["recorded_period"] = recorded_period(inputs.recording, e, cells=out["cells"], seed=seed)
     try:
-        out["timing"] = timing.table(recording, extrapolation, timing_periods)
-    except timing.NoTiming as e:
+        out["timing"] = timing.table(inputs.attrs, e.attrs, timing_periods,
+                                     (inputs.recording.path, e.path))
+    except timing.NoTiming as err:
         out["timing"] = None
-        warnings.warn(f"no timing table: {e}", stacklevel=2)
-    out["interval"] = _interval(recording, extrapolation, out, rec)
+        warnings.warn(f"no timing table: {err}", stacklevel=2)
+    out["interval"] = _interval(answer(inputs.recording, e), out)
     return out
 
 
-def _interval(recording, extrapolation, out, rec):
+def _interval(a, out):
     """The interval of the extrapolation's heating times (trust.answer's
-    sampling error; None where it is not measured, with why), and, against
-    the DEM and twins, whether their mean is inside +-2 sigma widened by
-    the standard error of their mean (added to the envelope's fall times)."""
-    from .trust import answer
-    a = answer(recording, extrapolation, rec=rec)
+    sampling error `a`; None where it is not measured, with why), and,
+    against the DEM and twins, whether their mean is inside +-2 sigma
+    widened by the standard error of their mean (added to the envelope's
+    fall times)."""
     if a["sampling"] and out.get("envelope"):
         for key, v in out["envelope"]["fall_times"].items():
             sigma = a["sampling"].get(interval_key(*key.split()))

@@ -16,11 +16,9 @@ import warnings
 import numpy as np
 
 from ..errors import FileError
-from ..files.extrapolation_file import read_spans
-from ..files.recording import read_recording, root_attributes
-from ..files.series import load_series, refuse_repeated_twins
 from ..observables import bed_mean, inside, spread
 from . import timing
+from .trust import interval, no_interval
 
 FRACTIONS = (0.5, 0.9)
 
@@ -57,33 +55,35 @@ def _prefix(rec):
             np.array([rec.boundary_temperature(r) for r in range(R)]))
 
 
-def report(recording, extrapolations, twins=(), periods=100):
-    """The heating of the DEM (`recording`, with its reference periods), its
-    twins and each extrapolation of it: curves, times to FRACTIONS of the
-    wall temperature, whether each extrapolation's time lies within the
-    range of the DEM and its twins, and the cost table of each."""
-    rec = read_recording(recording, rows=False)
+def report(inputs, periods=100):
+    """The heating of the DEM (inputs.recording, with its reference
+    periods), its twins and each extrapolation of it (loaded files,
+    :func:`~extrapolate.files.inputs.open_inputs`): curves, times to
+    FRACTIONS of the wall temperature, whether each extrapolation's time
+    lies within the range of the DEM and its twins, and the cost table of
+    each."""
+    rec = inputs.recording
     if rec.wall_temperature is None:
-        raise FileError(f"{recording}: no wall temperature (a scene without "
+        raise FileError(f"{rec.path}: no wall temperature (a scene without "
                         "wall_conduction): nothing heats the bed")
-    refuse_repeated_twins(twins)
     start = float(rec.T0 @ rec.heat_capacity / rec.heat_capacity.sum())
     t_pre, T_pre = _prefix(rec)
-    out = {"recording": str(recording), "wall_temperature": rec.wall_temperature,
+    out = {"recording": rec.path, "wall_temperature": rec.wall_temperature,
            "start_temperature": start, "fractions": list(FRACTIONS), "series": {},
            "time_axis": "s of the DEM's clock: the wall heats the bed from t0", "t0": rec.t0,
            "t1": rec.t1}
+    twins = list(inputs.twins.values())
+    extrapolated = list(inputs.extrapolations.values())
     dem_labels = ["full_dem"] + [f"twin{k + 1}" for k in range(len(twins))]
     ext_labels = []
-    for p in extrapolations:
-        label = _label(p)
+    for e in extrapolated:
+        label = f"extrapolated ({e.attrs.get('chain', 'none')})"
         ext_labels.append(label if label not in ext_labels else f"{label} {len(ext_labels) + 1}")
-    for label, path in zip(dem_labels + ext_labels, [recording, *twins, *extrapolations]):
-        s = load_series(path, made_from=rec if label in ext_labels else None,
-                        twin_of=rec if label.startswith("twin") else None)
+    series = [inputs.reference, *twins, *(e.boundaries for e in extrapolated)]
+    for label, s in zip(dem_labels + ext_labels, series):
         t = np.concatenate([t_pre, s.time])
         mean, spread = curves(np.vstack([T_pre, s.temperature]), rec.heat_capacity)
-        out["series"][label] = {"file": str(path), "time": t.tolist(), "mean": mean.tolist(),
+        out["series"][label] = {"file": s.path, "time": t.tolist(), "mean": mean.tolist(),
                                 "spread": spread.tolist(),
                                 "reach": reach_times(t, mean, start, rec.wall_temperature),
                                 "peak_spread_K": float(spread.max()),
@@ -95,30 +95,28 @@ def report(recording, extrapolations, twins=(), periods=100):
         # the mean's largest distance from the DEM's over the common boundaries
         d["max_mean_error_K"] = float(np.max(np.abs(np.subtract(d["mean"][:n], ref["mean"][:n]))))
     later = (lambda v: np.inf if np.isnan(v) else v)    # not reached: after the series' end
-    from .trust import interval
-    the_interval = functools.cache(lambda: interval(recording))   # the recording's: one for all
-    for label, path in zip(ext_labels, extrapolations):
+    the_interval = functools.cache(lambda: interval(rec.path))   # the recording's: one for all
+    for label, x in zip(ext_labels, extrapolated):
         e = out["series"][label]
         got = {f: [later(out["series"][k]["reach"][f]) for k in dem_labels] for f in FRACTIONS}
         e["inside"] = {f: bool(inside(later(e["reach"][f]), got[f])) for f in FRACTIONS}
-        e["interval"] = _interval(the_interval, path, rec, e["reach"], got)
+        e["interval"] = _interval(the_interval, x, rec, e["reach"], got)
         try:
-            e["cost"] = timing.table(recording, path, periods)
+            e["cost"] = timing.table(inputs.attrs, x.attrs, periods, (rec.path, x.path))
         except timing.NoTiming as err:           # optional in the data contract
             e["cost"] = None
             warnings.warn(f"no cost table for {label}: {err}", stacklevel=2)
     return out
 
 
-def _interval(recording_interval, extrapolation, rec, reach, dem):
+def _interval(recording_interval, extrapolated, rec, reach, dem):
     """{"sampling": relative (None: not measured, see "why"), "half": {f:
     s, one widened standard error of the reach time after t1}, "mean_inside":
     {f: whether the DEM and twins' mean reach time is inside +-2 sigma
     widened by its standard error}}.  reach: the extrapolation's reach
     times (s from t0); dem: {f: the DEM's and twins' (inf: not reached)};
     recording_interval(): trust.interval of the recording."""
-    from .trust import no_interval
-    why = no_interval(rec, root_attributes(extrapolation), len(read_spans(extrapolation)))
+    why = no_interval(rec, extrapolated.attrs, extrapolated.tables)
     iv = recording_interval() if why is None else None
     # the mean covers the fraction f of the way when its distance to the wall falls to 1 - f
     sigma = {f: (iv or {}).get(f"wall {1 - f:.0%}", (None, None))[1] for f in FRACTIONS}
@@ -134,10 +132,6 @@ def _interval(recording_interval, extrapolation, rec, reach, dem):
             se = times.std(ddof=1) / np.sqrt(len(times))
             inside_[f] = bool(abs(reach[f] - times.mean()) <= 2 * np.hypot(h, se))
     return {"sampling": sigma, "why": None, "half": half, "mean_inside": inside_}
-
-
-def _label(path):
-    return f"extrapolated ({root_attributes(path).get('chain', 'none')})"
 
 
 def summary(out):

@@ -21,8 +21,8 @@ import numpy as np
 
 from ..errors import FileError
 from ..files.outputs import refuse_overwrite, replacing
-from ..files.recording import read_recording, root_attributes
-from ..files.series import load_series, refuse_repeated_twins
+from ..files.inputs import open_inputs
+from ..files.recording import root_attributes
 from ..observables import bed_mean, fall_times, group_means, has_spread, hot_labels
 from . import trust
 
@@ -103,25 +103,24 @@ def band(time, relative, sampling, name, half=BAND):
     return levels, t * (1 - half * sigma), t * (1 + half * sigma)
 
 
-def heating_plot(extrapolation, recording, twins=()):
-    """The :class:`HeatingPlot` of `extrapolation` (a path) made from
-    `recording`, with the recording's full DEM (its reference periods,
-    where it has some) and each twin."""
-    refuse_repeated_twins(twins)
-    rec = read_recording(recording, rows=False)
+def heating_plot(inputs):
+    """The :class:`HeatingPlot` of the one extrapolation of the loaded
+    files `inputs` (:func:`~extrapolate.files.inputs.open_inputs`, the
+    reference optional), with the recording's full DEM (its reference
+    periods, where it has some) and each twin."""
+    rec, e = inputs.recording, inputs.extrapolation
     if not rec.thermal:
-        raise FileError(f"{recording}: a recording of the motion only (no heat engine): no "
+        raise FileError(f"{rec.path}: a recording of the motion only (no heat engine): no "
                         "temperatures to plot")
-    curves = [_curve(load_series(extrapolation, made_from=rec), rec, "extrapolated",
-                     "extrapolation")]
-    if rec.reference_time is not None and len(rec.reference_time) > 1:
-        curves.append(_curve(load_series(recording), rec, "full DEM", "dem"))
-    for k, path in enumerate(twins):
-        curves.append(_curve(load_series(path, twin_of=rec), rec, f"twin {k + 1}", "twin"))
-    a = trust.answer(recording, extrapolation, rec=rec)
-    e = curves[0]
-    bands = {name: band(e.time, y, a["sampling"], name) for name, y in e.observables.items()}
-    title = (f"{os.path.basename(str(extrapolation))}: {e.time[-1]:.4g} s after t1 "
+    curves = [_curve(e.boundaries, rec, "extrapolated", "extrapolation")]
+    if inputs.reference is not None and len(inputs.reference.time) > 1:
+        curves.append(_curve(inputs.reference, rec, "full DEM", "dem"))
+    for k, s in enumerate(inputs.twins.values()):
+        curves.append(_curve(s, rec, f"twin {k + 1}", "twin"))
+    a = trust.answer(rec, e)
+    ext = curves[0]
+    bands = {name: band(ext.time, y, a["sampling"], name) for name, y in ext.observables.items()}
+    title = (f"{os.path.basename(e.path)}: {ext.time[-1]:.4g} s after t1 "
              f"(t1 = {rec.t1:.4g} s of the DEM)")
     return HeatingPlot(curves, bands, a["sampling"], a["why"], title)
 
@@ -211,6 +210,6 @@ def plot(extrapolation, recording=None, twins=(), output="heating.png"):
                             "here: give the recording after the extrapolation")
     refuse_overwrite([extrapolation, recording, *twins], [output])
     figure_format(output)
-    p = heating_plot(extrapolation, recording, twins)
+    p = heating_plot(open_inputs(recording, [extrapolation], twins, reference="optional"))
     draw(p, output)
     return p

@@ -35,9 +35,9 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import RecordingError
+from ..files.inputs import open_inputs
 from ..files.outputs import refuse_overwrite, write_csv
-from ..files.recording import read_recording, root_attributes
-from ..files.series import Series, check_twin, load_series, refuse_repeated_twins
+from ..files.series import Series
 from ..files.table_store import scratch, storage_bytes
 from ..method import chain as chains, motion
 from ..method.extrapolation import Settings, periods, replay_recorded
@@ -46,7 +46,7 @@ from ..observables import inside
 from ..parallel import mapper
 from ..pipeline.tables import Tables, traced
 from . import timing
-from .compare import compare_series, recorded_period_error, twin_labels
+from .compare import compare_series, recorded_period_error
 
 #: the default grid: sampling factors, maximum durations (DEM steps; None:
 #: collisions kept whole), schemes, groups of recorded periods per pairing
@@ -212,10 +212,12 @@ class Studied(NamedTuple):
 
 
 def load_studied(path, twins=()):
-    """The recording at `path` and its twins, read and checked once: the
-    recording complete, thermal, with reference periods to compare with;
-    each twin another run with the recording's reference boundaries."""
-    rec = read_recording(path)
+    """The recording at `path` and its twins, read and checked once
+    (:func:`~extrapolate.files.inputs.open_inputs`): the recording
+    complete, thermal, with reference periods to compare with; each twin
+    another run with the recording's reference boundaries."""
+    inputs = open_inputs(path, twins=twins, reference="optional", rows=True)
+    rec = inputs.recording
     stopped = ("after t1, during its reference periods" if np.all(np.isfinite(rec.x1))
                else "before t1")
     why = (f"it is incomplete (the run stopped {stopped})" if not rec.complete else
@@ -226,18 +228,14 @@ def load_studied(path, twins=()):
     if why:
         raise RecordingError(f"{path}: cannot be studied: {why}")
     t = rec.reference_time
-    refuse_repeated_twins(twins)
-    for p in twins:
-        tt = check_twin(p, rec)
-        if len(tt) != len(t) or not np.allclose(tt, t, rtol=0, atol=1e-9):
-            raise RecordingError(f"{p}: its reference boundaries are not those of {path} "
+    for s in inputs.twins.values():
+        if len(s.time) != len(t) or not np.allclose(s.time, t, rtol=0, atol=1e-9):
+            raise RecordingError(f"{s.path}: its reference boundaries are not those of {path} "
                                  "(a twin for the study is the same scene perturbed at t1, "
                                  "time.perturb_at = \"t1\", with as many reference periods)")
-    others = {lab: load_series(p, twin_of=rec)
-              for lab, p in zip(twin_labels(len(twins)) if twins else [], twins)}
-    return Studied(str(path), rec, load_series(path), others,
-                   float(root_attributes(path).get("tau_rotations", np.nan)),   # drum.py's
-                   timing.dem_seconds(path))
+    return Studied(str(path), rec, inputs.reference, inputs.twins,
+                   float(inputs.attrs.get("tau_rotations", np.nan)),   # drum.py's
+                   timing.dem_seconds(inputs.attrs))
 
 
 def build_chains(rec, group, modes, seed=0):

@@ -3,18 +3,19 @@
 Every figure is a wall-clock time measured in the run that wrote the files:
 the YADE recording (time until t0, the recorded period with its recorder,
 each reference period of plain DEM) and the extrapolation (pairing, table,
-replay seconds per period).  Units: s.
+replay seconds per period), read from their root attributes (dicts, as
+:class:`~extrapolate.files.inputs.Inputs` holds them).  Units: s.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ..errors import NoTiming
-from ..files.recording import root_attributes
 
 
-def _attrs(path, names):
-    a = root_attributes(path)
+def _attrs(a, names, path):
+    """{name: a[name]} of the root attributes `a` of the file at `path`;
+    NoTiming naming the file where one is missing."""
     missing = [n for n in names if n not in a]
     if missing:
         raise NoTiming(f"{path}: no timing attribute {', '.join(missing)} "
@@ -32,11 +33,11 @@ def until_t0(attrs):
     return seconds
 
 
-def dem_seconds(path):
+def dem_seconds(a):
     """(until t0, the R recorded periods with their recorder, one plain
     period: the median of the reference periods), s, of the DEM that made
-    a recording (drum.py's attributes), and R; NaN where not recorded."""
-    a = root_attributes(path)
+    a recording (its root attributes `a`, drum.py's), and R; NaN where not
+    recorded."""
     until = until_t0(a) if "seconds_until_t0" in a else float("nan")
     record = float(a["seconds_record"]) if "seconds_record" in a else float("nan")
     plain = (float(np.median(a["seconds_reference_periods"]))
@@ -44,17 +45,21 @@ def dem_seconds(path):
     return until, record, plain, int(a.get("recorded_periods", 1))
 
 
-def table(recording, extrapolation, periods=100):
+def table(recording, extrapolation, periods=100, paths=("the recording", "the extrapolation")):
     """Seconds of each stage, both ways, and the totals for `periods` periods.
 
     Full DEM: until t1 = until t0 (:func:`until_t0`) + R plain periods (the median of the
     reference periods; R recorded periods, 1 unless the recording says),
     then `periods` plain periods.  Extrapolation: until t1 = until t0 + the
     recorded periods (with the recorder's overhead), then pairing, the
-    collision tables and `periods` replayed periods.
+    collision tables and `periods` replayed periods.  recording,
+    extrapolation: their root attributes ({name: value}); paths: their
+    names, for the errors.
     """
-    r = _attrs(recording, ["seconds_until_t0", "seconds_record", "seconds_reference_periods"])
-    e = _attrs(extrapolation, ["seconds_pairing", "seconds_table", "seconds_per_period"])
+    r = _attrs(recording, ["seconds_until_t0", "seconds_record", "seconds_reference_periods"],
+               paths[0])
+    e = _attrs(extrapolation, ["seconds_pairing", "seconds_table", "seconds_per_period"],
+               paths[1])
     until, record, dem_period, R = dem_seconds(recording)
     dem = {"until_t1": until + R * dem_period, "pairing": 0.0, "table": 0.0,
            "one_period": dem_period}

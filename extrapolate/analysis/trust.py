@@ -35,9 +35,8 @@ import warnings
 
 import numpy as np
 
-from ..files.extrapolation_file import read_extrapolation, read_spans
+from ..files.inputs import open_inputs
 from ..files.recording import read_recording
-from ..files.series import load_series
 from ..files.table_store import scratch
 from ..method.extrapolation import Settings
 from ..method.pairing import groups_of, pair
@@ -245,7 +244,7 @@ def debiased(rec, tables):
     """The :class:`Debiased` of the Recording `rec` (its DEM temperatures at
     the recorded boundaries), `tables` its PeriodTables."""
     cc = cross_check(rec, tables)
-    C, R = rec.heat_capacity, rec.recorded_periods
+    R = rec.recorded_periods
     fields = [(rec.boundary_position(b), rec.boundary_temperature(b)) for b in range(R)]
     through_own = np.array([tables.through(x, T, b) for b, (x, T) in enumerate(fields)])
     extra = np.nanmean(cc.decays, axis=1) - through_own        # a pairing's, per field
@@ -661,30 +660,30 @@ def no_interval(rec, attrs, tables):
     return None
 
 
-def answer(recording, extrapolation, scheme_name="exact", rec=None):
-    """The heating times of an extrapolation (a path, of `recording`) with
-    their interval: {"sampling": {"NAME F%": relative, one standard
+def answer(rec, extrapolated, scheme_name="exact"):
+    """The heating times of an extrapolation (an
+    :class:`~extrapolate.files.inputs.Extrapolated` of the Recording `rec`)
+    with their interval: {"sampling": {"NAME F%": relative, one standard
     deviation} (empty: no interval, see "why"), "times": {"gap 50%":
     [s after t1, +- s], "std 50%": ..., ...} (NaN: not reached in the
     extrapolated periods), "why": text or None, "bias": the pairing's
     bias (:func:`pairing_bias`; None: not measured)}.  The interval is the
     jackknife's (:func:`interval`) and what the scale left of the
     pairing's bias with its error (:func:`bias_sigma`), in quadrature, for
-    the default chain only.  rec: the recording already read (rows or
-    not), or None."""
-    rec = read_recording(recording, rows=False) if rec is None else rec
+    the default chain only.  The interval is the one the extrapolation
+    keeps, or measured now (the recording's rows read) where it keeps none
+    that fits."""
     if not rec.thermal:
         return {"sampling": {}, "times": {}, "bias": None, "why": "a recording of the motion "
                 "only (no heat engine) has no temperatures: no heating times, no interval"}
-    e = read_extrapolation(extrapolation, made_from=rec, own_case=False, temperatures=True)
-    tables = len(read_spans(extrapolation))
-    iv, bias, why = None, None, no_interval(rec, e.attrs, tables)
+    attrs = extrapolated.attrs
+    iv, bias, why = None, None, no_interval(rec, attrs, extrapolated.tables)
     if why is None:
-        periods = answer_periods(e.attrs, rec.recorded_periods)
-        scale = float(e.attrs.get("conductance_scale", 1.0))
-        kept = _stored_interval(e.attrs, scheme_name, periods, rec)
+        periods = answer_periods(attrs, rec.recorded_periods)
+        scale = float(attrs.get("conductance_scale", 1.0))
+        kept = _stored_interval(attrs, scheme_name, periods, rec)
         # not kept by `run`: measured now, from one set of tables
-        iv, bias = interval_and_bias(recording, scheme_name, periods, scale) \
+        iv, bias = interval_and_bias(rec.path, scheme_name, periods, scale) \
             if kept is False else kept
         if iv is None:
             why = f"{rec.path}: the bed is at one temperature at t1: nothing to time"
@@ -695,14 +694,15 @@ def answer(recording, extrapolation, scheme_name="exact", rec=None):
     extra = bias_sigma(bias)
     sigma = {} if why else {k: None if v[1] is None else float(np.hypot(v[1], extra))
                             for k, v in iv.items()}
-    t = e.time - e.time[0]
+    b = extrapolated.boundaries
+    t = b.time - b.time[0]
     hot = hot_labels(rec.T0)
     # a bed at one temperature at t1 has nothing to spread (the weighted std of
     # equal temperatures is round-off, not zero)
-    observed = {"std": observable(e.temperature, rec, "std")} if has_spread(e.temperature[0]) \
+    observed = {"std": observable(b.temperature, rec, "std")} if has_spread(b.temperature[0]) \
         else {}
     if hot.any() and not hot.all():           # a T(t0) of one temperature labels none hot
-        observed["gap"] = observable(e.temperature, rec, "gap")
+        observed["gap"] = observable(b.temperature, rec, "gap")
     times = {}
     for name in ("gap", "std"):
         series = observed.get(name)
@@ -764,9 +764,9 @@ def check(recording, scheme_name="exact", max_reference=None, horizon=None, tole
     `tolerance`.  Needs the DEM's temperatures, and MIN_RECORDED recorded
     periods or MIN_FIELDS + 1 reference boundaries (max_reference: use at
     most that many)."""
-    rec = read_recording(recording)
+    inputs = open_inputs(recording, reference="optional", rows=True)
+    rec, ref = inputs.recording, inputs.reference
     _checkable(rec, recording)
-    ref = load_series(recording) if rec.reference_time is not None else None
     n_ref = 0 if ref is None else min(len(ref.time), max_reference or len(ref.time))
     recorded_ok = rec.recorded_periods >= MIN_RECORDED and rec.inner_T is not None
     if n_ref < MIN_FIELDS + 1 and not recorded_ok:
@@ -793,7 +793,7 @@ def check(recording, scheme_name="exact", max_reference=None, horizon=None, tole
             out.sampling = sampling_error(own, rec.recorded_periods)
     widest = out.recorded and out.recorded.widest
     if horizon is not None and widest and widest[1]:
-        out.cost = cost(recording, rec.recorded_periods, widest[1], horizon, tolerance)
+        out.cost = cost(inputs.attrs, rec.recorded_periods, widest[1], horizon, tolerance)
     return out
 
 
@@ -813,17 +813,18 @@ def check_text(c):
     return "\n".join(lines)
 
 
-def cost(recording, recorded_periods, sampling, horizon, tolerance=TOLERANCE):
+def cost(attrs, recorded_periods, sampling, horizon, tolerance=TOLERANCE):
     """What an answer within `tolerance` (relative: the interval, one
-    widened standard error, of the least known heating time) costs on this
-    drum over `horizon` periods: {"needed": recorded periods
+    widened standard error, of the least known heating time) costs over
+    `horizon` periods on the drum whose recording has the root attributes
+    `attrs`: {"needed": recorded periods
     (:func:`periods_for`, at least R),
     "seconds_recorded": s of DEM (until t0, and the recorded periods at this
     recording's pace a period), "seconds_full": s of the full DEM over the
     horizon (until t0, R + horizon plain periods: the reference periods'
     median, or the recorded pace where there are none), "gain", "plain":
     whether the plain period was measured}; seconds NaN without timings."""
-    until, record, plain, R = timing.dem_seconds(recording)
+    until, record, plain, R = timing.dem_seconds(attrs)
     per_recorded = record / R
     measured = bool(np.isfinite(plain))
     plain = plain if measured else per_recorded

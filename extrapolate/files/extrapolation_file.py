@@ -49,19 +49,29 @@ def read_extrapolation(path, made_from=None, own_case=True, temperatures=False):
     `made_from`, if given: checked by its identity; of the recording's own
     thermal case unless own_case is False)."""
     with open_hdf5(path) as f:
-        check_extrapolation(f, path, made_from, own_case)
-        T = f["recorded_period/temperature"][:] if "recorded_period/temperature" in f else None
-        out = Extrapolation(str(path), dict(f.attrs), T)
-        if temperatures:
-            out.time, out.temperature = f["/periods/time"][()], f["/periods/temperature"][()]
-        return out
+        return extrapolation_in(f, path, made_from, own_case, temperatures)
+
+
+def extrapolation_in(f, path, made_from=None, own_case=True, temperatures=False):
+    """:func:`read_extrapolation` of the file `path` already open (h5py.File f)."""
+    check_extrapolation(f, path, made_from, own_case)
+    T = f["recorded_period/temperature"][:] if "recorded_period/temperature" in f else None
+    out = Extrapolation(str(path), dict(f.attrs), T)
+    if temperatures:
+        out.time, out.temperature = f["/periods/time"][()], f["/periods/temperature"][()]
+    return out
 
 
 def read_spans(path):
     """(L, 2) int: the recorded periods [s, e) of each table an
     extrapolation chained (/chain/spans; one table where it has none)."""
     with open_hdf5(path) as f:
-        return f["chain/spans"][()] if "chain/spans" in f else np.array([[0, 1]])
+        return spans_in(f)
+
+
+def spans_in(f):
+    """:func:`read_spans` of an open extrapolation file f."""
+    return f["chain/spans"][()] if "chain/spans" in f else np.array([[0, 1]])
 
 
 def check_extrapolation(f, path, made_from=None, own_case=True):

@@ -443,27 +443,32 @@ def read_recording(path: str, rows: bool = True, chunk_rows: int = CHECK_ROWS) -
     complete samples count.
     """
     with open_hdf5(path) as f:
-        c = _Checker(f, path)
-        thermal, needed = _check_names(f, path)
-        fields = _times(c, f)
-        fields.update(_particles(c, f, thermal, fields["complete"]), path=str(path),
-                      heat_capacity=None, conductivity=None, T0=None, T1=None,
-                      sample_time=None, n_contact_rows=0, scene=str(f.attrs.get("scene", "")))
-        n, complete = len(fields["radius"]), fields["complete"]
-        for name in ("/reference/position", "/reference/temperature"):
-            if name in f and f[name].shape[1:] != ((n, 3) if name.endswith("position") else (n,)):
-                raise c.error(name, f"has shape {f[name].shape}, expected (P+1, {n}"
-                                    f"{', 3' if name.endswith('position') else ''})")
-        if thermal:
-            fields.update(_thermal(c, f, fields, needed, rows, int(chunk_rows)))
-        if "/reference/time" in f:
-            fields["reference_time"] = f["/reference/time"][()]
-        rid = f.attrs.get("recording_id")
-        fields["identity"] = (str(rid) if rid is not None else
-                              fingerprint(fields["x0"], fields["x1"], fields["T0"], fields["T1"]))
-        fields.update(_check_boundaries(c, n, fields["t0"], fields["t1"], complete,
-                                        fields["T1"] is not None))
-        return Recording(**fields)
+        return recording_in(f, path, rows, chunk_rows)
+
+
+def recording_in(f, path, rows=True, chunk_rows=CHECK_ROWS):
+    """:func:`read_recording` of the file `path` already open (h5py.File f)."""
+    c = _Checker(f, path)
+    thermal, needed = _check_names(f, path)
+    fields = _times(c, f)
+    fields.update(_particles(c, f, thermal, fields["complete"]), path=str(path),
+                  heat_capacity=None, conductivity=None, T0=None, T1=None,
+                  sample_time=None, n_contact_rows=0, scene=str(f.attrs.get("scene", "")))
+    n, complete = len(fields["radius"]), fields["complete"]
+    for name in ("/reference/position", "/reference/temperature"):
+        if name in f and f[name].shape[1:] != ((n, 3) if name.endswith("position") else (n,)):
+            raise c.error(name, f"has shape {f[name].shape}, expected (P+1, {n}"
+                                f"{', 3' if name.endswith('position') else ''})")
+    if thermal:
+        fields.update(_thermal(c, f, fields, needed, rows, int(chunk_rows)))
+    if "/reference/time" in f:
+        fields["reference_time"] = f["/reference/time"][()]
+    rid = f.attrs.get("recording_id")
+    fields["identity"] = (str(rid) if rid is not None else
+                          fingerprint(fields["x0"], fields["x1"], fields["T0"], fields["T1"]))
+    fields.update(_check_boundaries(c, n, fields["t0"], fields["t1"], complete,
+                                    fields["T1"] is not None))
+    return Recording(**fields)
 
 
 def _check_names(f, path):

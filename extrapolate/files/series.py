@@ -33,34 +33,39 @@ def load_series(path, made_from=None, twin_of=None):
     an extrapolation must have been made from (checked by its identity);
     twin_of: one the file must be a twin of (a recording, another run)."""
     with open_hdf5(path) as f:
-        group = "periods" if "periods" in f else "reference" if "reference" in f else None
-        if group is None:
-            raise FileError(f"{path}: neither /periods (an extrapolation) nor /reference "
-                            "(a recording with reference periods)")
-        if twin_of is not None:
-            _check_twin(f, path, twin_of)
-        if made_from is not None and group != "periods":
-            raise FileError(f"{path}: a recording of a DEM, not an extrapolation (no "
-                            "/periods): give the file `extrapolate run` wrote")
-        if group == "periods":
-            check_extrapolation(f, path, made_from)
-        if "temperature" not in f[group]:
-            raise FileError(f"{path}: /{group} has no temperatures (a scene without "
-                            "conduction): nothing to compare")
-        for name in ("time", "position"):
-            if name not in f[group]:
-                raise FileError(f"{path}: /{group} has temperatures but no {name} "
-                                "(docs/data-contract.md)")
-        time = f[group]["time"][:]
-        # a recording's boundary counts once its time is written (the last)
-        T = f[group]["temperature"][:len(time)]
-        if not np.all(T > 0):           # NaN fails too
-            k = np.unravel_index(int(np.flatnonzero(~(T > 0))[0]), T.shape)
-            raise FileError(f"{path}: /{group}/temperature: temperatures are absolute, "
-                            f"finite and > 0 K; got {T[k]} at boundary {k[0]}, "
-                            f"particle {k[1]}")
-        radius = f["particles/radius"][:] if "particles/radius" in f else None
-        return Series(str(path), time, T, f[group]["position"][:len(time)], radius)
+        return series_in(f, path, made_from, twin_of)
+
+
+def series_in(f, path, made_from=None, twin_of=None):
+    """:func:`load_series` of the file `path` already open (h5py.File f)."""
+    group = "periods" if "periods" in f else "reference" if "reference" in f else None
+    if group is None:
+        raise FileError(f"{path}: neither /periods (an extrapolation) nor /reference "
+                        "(a recording with reference periods)")
+    if twin_of is not None:
+        _check_twin(f, path, twin_of)
+    if made_from is not None and group != "periods":
+        raise FileError(f"{path}: a recording of a DEM, not an extrapolation (no "
+                        "/periods): give the file `extrapolate run` wrote")
+    if group == "periods":
+        check_extrapolation(f, path, made_from)
+    if "temperature" not in f[group]:
+        raise FileError(f"{path}: /{group} has no temperatures (a scene without "
+                        "conduction): nothing to compare")
+    for name in ("time", "position"):
+        if name not in f[group]:
+            raise FileError(f"{path}: /{group} has temperatures but no {name} "
+                            "(docs/data-contract.md)")
+    time = f[group]["time"][:]
+    # a recording's boundary counts once its time is written (the last)
+    T = f[group]["temperature"][:len(time)]
+    if not np.all(T > 0):           # NaN fails too
+        k = np.unravel_index(int(np.flatnonzero(~(T > 0))[0]), T.shape)
+        raise FileError(f"{path}: /{group}/temperature: temperatures are absolute, "
+                        f"finite and > 0 K; got {T[k]} at boundary {k[0]}, "
+                        f"particle {k[1]}")
+    radius = f["particles/radius"][:] if "particles/radius" in f else None
+    return Series(str(path), time, T, f[group]["position"][:len(time)], radius)
 
 
 #: scene keys a twin may differ by: how it is perturbed, and how long it runs
@@ -79,10 +84,23 @@ def refuse_repeated_twins(paths):
     """Refuse twins of which two are one DEM run (the same recording_id:
     one file given twice, or a copy of it): each twin counts as one DEM of
     the ensemble."""
-    seen = {}
+    ids = []
     for p in paths:
         with open_hdf5(p) as f:
-            key = str(f.attrs.get("recording_id", os.path.realpath(p)))
+            ids.append(run_id(f, p))
+    refuse_repeated(paths, ids)
+
+
+def run_id(f, path):
+    """What tells one DEM run from another: the recording_id of the open
+    file f (at `path`), else its real path."""
+    return str(f.attrs.get("recording_id", os.path.realpath(path)))
+
+
+def refuse_repeated(paths, ids):
+    """:func:`refuse_repeated_twins` of twins whose :func:`run_id` are `ids`."""
+    seen = {}
+    for p, key in zip(paths, ids):
         if key in seen:
             raise FileError(f"{p}: the same DEM run as the twin {seen[key]} (the same "
                             "recording_id): give each twin once")
