@@ -12,7 +12,6 @@ along x, to show whether a numbering that keeps neighbours close in memory
 would help.  Prints the best of three passes in ns per row.
 """
 import argparse
-import os
 import time
 
 import numpy as np

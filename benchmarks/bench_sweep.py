@@ -15,7 +15,6 @@ pool and on a Dask LocalCluster of as many worker processes, in turn
 costs on one machine.
 """
 import argparse
-import os
 import tempfile
 import time
 

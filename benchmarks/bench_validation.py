@@ -20,7 +20,6 @@ The cost of validation is (samples - header - offsets) + (rows - rows
 unchecked), against the build.
 """
 import argparse
-import os
 import statistics
 import time
 

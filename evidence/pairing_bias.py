@@ -21,7 +21,7 @@ import argparse
 
 import numpy as np
 
-from extrapolate.analysis import trust
+from extrapolate.analysis import cross_validation, estimators
 from extrapolate.files.recording import read_recording
 from extrapolate.files.table_store import scratch
 from extrapolate.method.pairing import pair
@@ -53,11 +53,11 @@ def main():
     radii = np.unique(rec.radius)
     rows = []
     with scratch() as file:
-        tables = trust.PeriodTables(rec, file)
+        tables = cross_validation.PeriodTables(rec, file)
         scaled = {c: tables_scaled(tables, rec, c) for c in a.scales}
         for b in range(R):
             x, T = rec.boundary_position(b), rec.boundary_temperature(b)
-            own = trust.log_decay(T, rec.boundary_temperature(b + 1), C)
+            own = estimators.log_decay(T, rec.boundary_temperature(b + 1), C)
             own_rough = roughness(T, rec, b, a.window)
             own_class = [roughness(T, rec, b, a.window, rec.radius == s) for s in radii]
             for q in range(R):
@@ -76,7 +76,7 @@ def main():
                        **{f"moved_{s * 1e3:g}mm": moved[rec.radius == s].mean() for s in radii}}
                 for c, (sch, stores) in scaled.items():
                     end = sch.replay(start, stores[q])
-                    row[f"bias_x{c:g}"] = trust.log_decay(start, end, C) / own - 1
+                    row[f"bias_x{c:g}"] = estimators.log_decay(start, end, C) / own - 1
                 rows.append(row)
     print(f"{a.recording}: {R} recorded periods, {len(rows)} (field, table) pairs, roughness "
           f"over the first {a.window} contact samples ({a.window * rec.sample_every * rec.dt:.3g} s)")

@@ -18,7 +18,7 @@ import sys
 import numpy as np
 
 from extrapolate.method import chain as chains, motion
-from extrapolate.analysis import trust
+from extrapolate.analysis import cross_validation, estimators
 from extrapolate.files.series import load_series
 from extrapolate.files.recording import read_recording
 from extrapolate.files.table_store import scratch
@@ -65,15 +65,15 @@ def main(path, others):
         e = scalar_loss(chain_positions(rec, mode))
         print(f"    {mode:>6}: {e[0]:+.4f} +- {e[1]:.4f} (ratio {e[0] / dem[0]:.3f})")
     with scratch() as file:
-        tables = trust.PeriodTables(rec, file)
+        tables = cross_validation.PeriodTables(rec, file)
         C = rec.heat_capacity
         own, moved = [], []
         for r in range(R):
             T = rec.boundary_temperature(r)
-            own.append(trust.log_decay(T, rec.boundary_temperature(r + 1), C))
+            own.append(estimators.log_decay(T, rec.boundary_temperature(r + 1), C))
             moved.append([tables.through(rec.boundary_position(r), T, q) for q in range(R)
                           if q != r])
-        b = trust.bias(moved, own)
+        b = estimators.bias(moved, own)
         print(f"(2) a window field moved onto another period: decay {b.bias:+.1%} +- "
               f"{b.error:.1%} against its own next period ({R * (R - 1)} pairs)")
     dt = rec.sample_every * rec.dt

@@ -24,7 +24,7 @@ import os
 
 import numpy as np
 
-from extrapolate.analysis import timing, trust
+from extrapolate.analysis import cross_validation, estimators, jackknife, timing, trust
 from extrapolate.files.outputs import write_text
 from extrapolate.observables import fall_times, gap, spread
 from extrapolate.files.recording import read_recording, root_attributes
@@ -58,20 +58,20 @@ def folder_report(folder, windows):
     ref = trust.check(path)
     out = {"folder": folder, "R": R, "K": K, "twins": len(twins)}
     with scratch() as file:
-        tables = trust.PeriodTables(rec, file)
-        cc = trust.cross_check(rec, tables)
+        tables = cross_validation.PeriodTables(rec, file)
+        cc = cross_validation.cross_check(rec, tables)
         out.update(ref_bias=ref.reference.bias, ref_bias_err=ref.reference.error,
                    ref_verdict=ref.reference.verdict(), ref_sampling=ref.sampling,
                    cc_bias=cc.bias.bias, cc_bias_err=cc.bias.error, cc_verdict=cc.bias.verdict(),
                    cc_sampling=cc.sampling)
-        own_ref = [trust.log_decay(a, b, C) for a, b in zip(dem[0].temperature[:-1],
+        own_ref = [estimators.log_decay(a, b, C) for a, b in zip(dem[0].temperature[:-1],
                                                            dem[0].temperature[1:])]
         rp = Replays(rec, file.create_group("cycles"))
         out["windows"] = {}
         for L in windows:
             rows = []
             for a in range(0, R - L + 1, L):
-                jk = [trust.jackknife(rec, tables, range(a, a + L), b, K, ("std",))["std"][1]
+                jk = [jackknife.jackknife(rec, tables, range(a, a + L), b, K, ("std",))["std"][1]
                       for b in (1, 2)]
                 late = late_decay(spread(rp.cycle(a, L, K), C))
                 rows.append((late / rates.mean() - 1, *[np.nan if j is None else j for j in jk]))
@@ -81,7 +81,7 @@ def folder_report(folder, windows):
                                  "cc": float(np.sqrt(np.nanmean(rows[:, 1] ** 2))),
                                  "jk2": float(np.sqrt(np.nanmean(rows[:, 2] ** 2))),
                                  "jk2_each": rows[:, 2],
-                                 "ref": trust.sampling_error(own_ref, L)}
+                                 "ref": estimators.sampling_error(own_ref, L)}
         ext = rp.cycle(0, R, K)
         # held out: the DEM's decay over [e, e + M) predicted by the cycle of the M
         # recorded periods before e, from the DEM's field at e
@@ -90,8 +90,8 @@ def folder_report(folder, windows):
             errs = []
             for e in range(M, R - M + 1):
                 pred = rp.cycle(e - M, M, M)
-                d_pred = trust.log_decay(pred[0], pred[-1], C)
-                d_dem = trust.log_decay(rec.boundary_temperature(e),
+                d_pred = estimators.log_decay(pred[0], pred[-1], C)
+                d_dem = estimators.log_decay(rec.boundary_temperature(e),
                                         rec.boundary_temperature(e + M), C)
                 errs.append(d_pred / d_dem - 1)
             out["held_out"][M] = np.array(errs)
@@ -104,8 +104,8 @@ def folder_report(folder, windows):
         out["cover"] = []
         for L in windows:
             for e in range(R, L - 1, -L):
-                w = trust.cross_check(rec, tables, range(e - L, e))
-                jks = trust.time_jackknife(rec, tables, range(e - L, e))
+                w = cross_validation.cross_check(rec, tables, range(e - L, e))
+                jks = jackknife.time_jackknife(rec, tables, range(e - L, e))
                 t = np.concatenate([rec.t0 + rec.tau * np.arange(e, R), dem[0].time])
                 T = np.concatenate([np.reshape([rec.boundary_temperature(b) for b in range(e, R)],
                                                (R - e, rec.n)), dem[0].temperature])

@@ -25,7 +25,7 @@ import warnings
 
 import numpy as np
 
-from extrapolate.analysis import trust
+from extrapolate.analysis import estimators
 from extrapolate.observables import fall_times, spread
 from extrapolate.files.recording import read_recording
 from extrapolate.files.series import load_series
@@ -125,9 +125,9 @@ def main(folders):
                       f"{r.mean():+.4f} ({r.mean() / rates.mean() - 1:+.0%}){spread}")
                 L *= 2
             ext = spread(rp.cycle(0, R, K), C)
-        own = [trust.log_decay(a, b, C) for a, b in zip(dem[0].temperature[:-1],
+        own = [estimators.log_decay(a, b, C) for a, b in zip(dem[0].temperature[:-1],
                                                        dem[0].temperature[1:])]
-        err = trust.sampling_error(own, R)
+        err = estimators.sampling_error(own, R)
         t = t1 + rec.tau * np.arange(K + 1)
         fr = (0.25, 0.1)
         mine = fall_times(t - t1, ext, fr)

@@ -7,7 +7,6 @@ end), none, random chains.
     /usr/bin/python3 evidence/trust_windows.py out/agitated/recording.h5
 """
 import dataclasses
-import os
 import sys
 import warnings
 

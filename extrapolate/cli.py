@@ -12,7 +12,8 @@ import warnings
 
 import numpy as np
 
-from .analysis import compare, heating, plot, study, sweep, trust
+from .analysis import (compare, cross_validation, estimators, heating, plot, study, sweep, trust,
+                       verdicts)
 from .errors import RecordingError, SettingError
 from .files import compact, outputs, parts, vtk
 from .files.extrapolation_file import ATTRIBUTE_UNITS
@@ -194,10 +195,11 @@ def _run_parser(sub, D):
                    metavar="C|auto",
                    help="every replayed conductance times C; auto: where the recording's "
                         "cross-validation (extrapolate check) finds a bias of "
-                        f"{trust.DEBIAS * 100:.0f} %% or more, the C that removes the default "
-                        "cycle's bias a period as it measures it (the tables' own, and what a "
-                        "pairing adds over the R periods of a round; needs "
-                        f"{trust.MIN_RECORDED} recorded periods with the DEM's temperatures), "
+                        f"{cross_validation.DEBIAS * 100:.0f} %% or more, the C that removes the "
+                        "default cycle's bias a period as it measures it (the tables' own, and "
+                        "what a pairing adds over the R periods of a round; needs "
+                        f"{cross_validation.MIN_RECORDED} recorded periods with the DEM's "
+                        "temperatures), "
                         "else 1. Measured against twins it helped on some drums and not on "
                         "others (docs/trust.md section 17): not the default (default "
                         "%(default)s)")
@@ -429,7 +431,7 @@ def _check_parser(sub, D):
     ck.add_argument("--horizon", type=positive_int, default=None, metavar="K",
                     help="periods the answer is wanted over: prints the recorded periods a "
                          "tolerance needs, their DEM seconds and the gain over the full DEM")
-    ck.add_argument("--tolerance", type=_fraction, default=trust.TOLERANCE, metavar="F",
+    ck.add_argument("--tolerance", type=_fraction, default=estimators.TOLERANCE, metavar="F",
                     help="relative error of the late heating times asked for (one standard "
                          "deviation; default %(default)s)")
     ck.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -438,7 +440,7 @@ def _check_parser(sub, D):
 def _check(args):
     out = trust.check(args.recording, args.scheme, horizon=args.horizon,
                       tolerance=args.tolerance)
-    print(json.dumps(out.as_json(), indent=1) if args.json else trust.check_text(out))
+    print(json.dumps(out.as_json(), indent=1) if args.json else verdicts.check_text(out))
     return 0
 
 
@@ -605,18 +607,18 @@ def main(argv=None):
 
 
 def _debiased_scale(rec, scheme, other):
-    """run --conductance-scale auto: (the scale trust.debiased chooses for
+    """run --conductance-scale auto: (the scale cross_validation.debiased chooses for
     the Recording `rec`, the Debiased or None, why in words); other: why
     no scale is measured for this run (another case or chain), or None."""
-    d = None if other else trust.debias(rec, scheme)
+    d = None if other else cross_validation.debias(rec, scheme)
     if d is None:
         return 1.0, None, other or (
-            f"the recording cannot measure the pairing's bias (it needs {trust.MIN_RECORDED} "
-            "recorded periods or more with the DEM's temperatures, no heated wall)")
+            "the recording cannot measure the pairing's bias (it needs "
+            f"{cross_validation.MIN_RECORDED} recorded periods or more with the DEM's temperatures, no heated wall)")
     said = (f"the recording's cross-validation finds the replay's decay after a pairing "
             f"{d.before.bias:+.1%} +- {d.before.error:.1%} against the DEM's own")
     if not d.applied:
-        return 1.0, d, f"{said}: below {trust.DEBIAS:.0%}, or not significant"
+        return 1.0, d, f"{said}: below {cross_validation.DEBIAS:.0%}, or not significant"
     return d.scale, d, (f"{said}; a pairing adds {d.pairing:+.1%} +- {d.pairing_error:.1%} of a "
                         f"period's decay, the tables alone {d.tables:+.2%}; the default cycle "
                         f"pairs once every {d.before.count} periods: {d.chain:+.2%} a period, "

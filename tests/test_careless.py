@@ -20,7 +20,7 @@ import pytest
 
 from extrapolate.files.inputs import open_inputs
 from extrapolate.files.series import load_series
-from extrapolate.analysis import compare, sweep
+from extrapolate.analysis import compare, estimators, sweep, verdicts
 from extrapolate.files import series, synthetic
 from extrapolate.dem import scene
 from extrapolate.cli import main
@@ -595,10 +595,9 @@ def test_an_undecided_recorded_check_asks_for_recorded_periods():
     """The cross-validation over recorded periods that cannot decide asks
     for more recorded periods, not for reference periods the recording
     may not have."""
-    from extrapolate.analysis import trust
-    b = trust.Bias(-0.1, -0.1, 0.01, 0.5, 8)
-    assert "more recorded periods would tell" in trust.verdict(b, "recorded")
-    assert "more reference periods would tell" in trust.verdict(b)
+    b = estimators.Bias(-0.1, -0.1, 0.01, 0.5, 8)
+    assert "more recorded periods would tell" in verdicts.verdict(b, "recorded")
+    assert "more reference periods would tell" in verdicts.verdict(b)
 
 
 @pytest.mark.parametrize("options, words", [

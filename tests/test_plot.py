@@ -8,7 +8,7 @@ import pytest
 
 from conftest import answer_of
 from extrapolate.files.inputs import open_inputs
-from extrapolate.analysis import plot, trust
+from extrapolate.analysis import jackknife, plot
 from extrapolate.cli import main
 from extrapolate.files import synthetic
 from extrapolate.files.recording import read_recording
@@ -32,7 +32,7 @@ def answered(tmp_path_factory):
 
 
 def test_the_figure_draws_the_answers_observables_and_interval(answered):
-    """The extrapolation's curves are trust.observable over its value at
+    """The extrapolation's curves are jackknife.observable over its value at
     t1 on the time after t1; the band at the 50 % level is the answer's
     heating time minus and plus twice its interval; the DEM and the twin
     drawn beside it."""
@@ -44,7 +44,7 @@ def test_the_figure_draws_the_answers_observables_and_interval(answered):
     ext = p.curves[0]
     assert ext.time[0] == 0 and ext.time[-1] == pytest.approx(e.time[-1] - rec.t1, rel=1e-12)
     for name in ("std", "gap"):
-        y = trust.observable(e.temperature, rec, name)
+        y = jackknife.observable(e.temperature, rec, name)
         np.testing.assert_allclose(ext.observables[name], y / y[0], rtol=1e-12)
     a = answer_of(d / "rec.h5", d / "e.h5")
     t50, half = a["times"]["std 50%"]

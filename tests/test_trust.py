@@ -8,7 +8,7 @@ import pytest
 
 from conftest import answer_of
 from extrapolate.files.inputs import open_inputs
-from extrapolate.analysis import trust
+from extrapolate.analysis import cross_validation, estimators, jackknife, trust, verdicts
 from extrapolate.cli import main
 from extrapolate.method.collisions import build_table, max_slots_for
 from extrapolate.files.recording import read_recording
@@ -107,7 +107,7 @@ def test_sampling_error_of_independent_periods():
     batch."""
     own = np.random.default_rng(1).normal(-0.2, 0.02, 200_000)
     for batch in (1, 5):
-        assert trust.sampling_error(own, 8, batch) == pytest.approx(0.1 / np.sqrt(8), rel=0.02)
+        assert estimators.sampling_error(own, 8, batch) == pytest.approx(0.1 / np.sqrt(8), rel=0.02)
 
 
 def test_sampling_error_counts_the_correlation_between_periods():
@@ -123,10 +123,10 @@ def test_sampling_error_counts_the_correlation_between_periods():
         d[k] = phi * d[k - 1] + e[k]
     own = -0.2 + d
     long_run = sigma / (1 - phi) / 0.2 / np.sqrt(8)
-    assert trust.sampling_error(own, 8, batch=400) == pytest.approx(long_run, rel=0.05)
-    assert trust.sampling_error(own, 8, batch=1) == pytest.approx(
+    assert estimators.sampling_error(own, 8, batch=400) == pytest.approx(long_run, rel=0.05)
+    assert estimators.sampling_error(own, 8, batch=1) == pytest.approx(
         long_run * np.sqrt((1 - phi) / (1 + phi)), rel=0.03)
-    assert trust.sampling_error(own[:9], 8) is None      # fewer than two batches of 5
+    assert estimators.sampling_error(own[:9], 8) is None      # fewer than two batches of 5
 
 
 def test_the_check_finds_the_sampling_error_of_the_reference(tmp_path):
@@ -143,7 +143,7 @@ def test_the_check_finds_the_sampling_error_of_the_reference(tmp_path):
     expected = np.std([0.1, 0.3, 0.1, 0.3], ddof=1) * np.sqrt(5) / 0.2 / np.sqrt(1)
     assert out.sampling == pytest.approx(expected, rel=1e-9)
     assert f"+-{expected:.1%}" in out.verdict
-    assert "about 32 recorded periods would bring it to 3%" in trust.sampling_verdict(0.06, 8)
+    assert "about 32 recorded periods would bring it to 3%" in verdicts.sampling_verdict(0.06, 8)
     rigid(tmp_path / "short.h5", P=8)
     assert trust.check(tmp_path / "short.h5").sampling is None
     assert "needs at least 10 reference periods" in trust.check(tmp_path / "short.h5").verdict
@@ -211,7 +211,7 @@ def test_the_jackknife_is_the_standard_error_of_the_tables_mean(tmp_path):
     from extrapolate.files.table_store import scratch
     rec = read_recording(tmp_path / "rec.h5")
     with scratch() as f:
-        cc = trust.cross_check(rec, trust.PeriodTables(rec, f))
+        cc = cross_validation.cross_check(rec, cross_validation.PeriodTables(rec, f))
     expected_effects = [np.mean([c[q] / np.mean(np.delete(c, b)) - 1 for b in range(8) if b != q])
                         for q in range(8)]
     np.testing.assert_allclose(cc.effects, expected_effects, rtol=1e-9)
@@ -229,10 +229,10 @@ def test_the_check_and_its_cost_from_the_recording_alone(tmp_path, capsys):
                  "0.01", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     sigma = max(e for _, e in out["recorded"]["times"].values())    # the least known time
-    needed = trust.periods_for(sigma, 8, 0.01)
+    needed = estimators.periods_for(sigma, 8, 0.01)
     # the standard error falls as 1 / sqrt(R), the widening with the blocks' number
-    raw = sigma / trust.widening(4)
-    assert raw * np.sqrt(8 / needed) * trust.widening(needed // 2) <= 0.01
+    raw = sigma / estimators.widening(4)
+    assert raw * np.sqrt(8 / needed) * estimators.widening(needed // 2) <= 0.01
     assert needed > 8 * (raw / 0.01) ** 2
     assert out["cost"]["needed"] == needed and not out["cost"]["plain"]
     assert out["cost"]["seconds_recorded"] == pytest.approx(10.0 + 2.0 * needed)
@@ -287,8 +287,8 @@ def test_run_prints_its_heating_times_with_their_interval(tmp_path, capsys):
     assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "e.h5"), "--periods",
                  "300", "--quiet"]) == 0
     out = json.loads(capsys.readouterr().out)
-    sigma = np.hypot(sigma, trust.bias_sigma(out["pairing_bias"]))     # the jackknife's and the bias's
-    assert trust.bias_sigma(out["pairing_bias"]) > 0
+    sigma = np.hypot(sigma, cross_validation.bias_sigma(out["pairing_bias"]))     # the jackknife's and the bias's
+    assert cross_validation.bias_sigma(out["pairing_bias"]) > 0
     assert out["interval_relative"]["std 50%"] == pytest.approx(sigma, rel=1e-12)
     t, _, d, unit = out["heating_times_after_t1"]["std 50%"].split()
     assert unit == "s" and float(d) == pytest.approx(sigma * float(t), rel=0.05)
@@ -312,8 +312,8 @@ def test_compare_puts_the_interval_on_the_times_after_t1(tmp_path):
     rigid(tmp_path / "twin.h5", recorded=8, P=300, factors=c)      # another run, same bed
     run(tmp_path / "rec.h5", tmp_path / "e.h5", Settings(periods=300), progress=False)
     out = compare.report(open_inputs(tmp_path / "rec.h5", [tmp_path / "e.h5"], [tmp_path / "twin.h5"]), cells=8)
-    iv = trust.interval(tmp_path / "rec.h5")
-    extra = trust.bias_sigma(trust.measured_bias(tmp_path / "rec.h5"))
+    iv = jackknife.interval(tmp_path / "rec.h5")
+    extra = cross_validation.bias_sigma(cross_validation.measured_bias(tmp_path / "rec.h5"))
     iv = {k: (w, np.hypot(e, extra)) for k, (w, e) in iv.items()}     # and the pairing's bias
     answer = answer_of(tmp_path / "rec.h5", tmp_path / "e.h5")     # run's times, after t1
     assert out["time_axis"].startswith("fall times in s after t1")
@@ -349,10 +349,10 @@ def test_run_keeps_the_interval_and_compare_reads_it(tmp_path, capsys, monkeypat
     with h5py.File(tmp_path / "e.h5") as f:
         kept = json.loads(f.attrs["interval"])
     assert kept["scheme"] == "exact" and kept["max_periods"] == 450 + 8
-    fresh = trust.interval(tmp_path / "rec.h5", "exact", 458)
+    fresh = jackknife.interval(tmp_path / "rec.h5", "exact", 458)
     assert {k: tuple(v) for k, v in kept["times"].items()} == fresh
-    extra = trust.bias_sigma(kept["bias"])
-    assert extra > 0 and kept["bias"] == trust.measured_bias(tmp_path / "rec.h5")
+    extra = cross_validation.bias_sigma(kept["bias"])
+    assert extra > 0 and kept["bias"] == cross_validation.measured_bias(tmp_path / "rec.h5")
     combined = {k: np.hypot(v[1], extra) for k, v in fresh.items()}
     measured = []
     monkeypatch.setattr(trust, "interval_and_bias",      # what a fresh measure runs
@@ -400,9 +400,9 @@ def test_a_kept_interval_that_does_not_fit_is_measured_afresh(tmp_path, edit, mo
         else:
             edit(kept["times"])
         f.attrs["interval"] = json.dumps(kept)
-    fresh = trust.interval(tmp_path / "rec.h5", "exact", 458)
-    bias = trust.measured_bias(tmp_path / "rec.h5")
-    extra = trust.bias_sigma(bias)
+    fresh = jackknife.interval(tmp_path / "rec.h5", "exact", 458)
+    bias = cross_validation.measured_bias(tmp_path / "rec.h5")
+    extra = cross_validation.bias_sigma(bias)
     measured = []
     monkeypatch.setattr(trust, "interval_and_bias",      # what a fresh measure runs
                         lambda *a, **k: measured.append(a) or (fresh, bias))
@@ -414,8 +414,8 @@ def test_a_kept_interval_that_does_not_fit_is_measured_afresh(tmp_path, edit, mo
 def test_the_interval_is_widened_for_its_degrees_of_freedom():
     """Twice the widened error is Student's t 95 % quantile of blocks - 1
     degrees of freedom: 12.71 / 2 for two blocks, 2.365 / 2 for eight."""
-    assert trust.widening(2) == pytest.approx(12.706 / 2, rel=1e-4)
-    assert trust.widening(8) == pytest.approx(2.3646 / 2, rel=1e-4)
+    assert estimators.widening(2) == pytest.approx(12.706 / 2, rel=1e-4)
+    assert estimators.widening(8) == pytest.approx(2.3646 / 2, rel=1e-4)
 
 
 def test_a_scaled_replay_is_the_replay_of_scaled_conductances(tmp_path):
@@ -431,7 +431,7 @@ def test_a_scaled_replay_is_the_replay_of_scaled_conductances(tmp_path):
     a, b = read_recording(tmp_path / "a.h5"), read_recording(tmp_path / "b.h5")
     T = a.boundary_temperature(1)
     with scratch() as fa, scratch() as fb:
-        ta, tb = trust.PeriodTables(a, fa).scaled(2.5), trust.PeriodTables(b, fb)
+        ta, tb = cross_validation.PeriodTables(a, fa).scaled(2.5), cross_validation.PeriodTables(b, fb)
         for q in (0, 2, 3):
             got = ta.scheme.replay(T, ta.stores[q])
             want = tb.scheme.replay(T, tb.stores[q])
@@ -446,7 +446,7 @@ def test_the_debiased_scale_is_the_conductance_the_dem_had(tmp_path, dem_factor)
     the scale that removes it is dem_factor (a decay about proportional to
     the conductances: to 2 %); applied where the bias is 10 % or more."""
     rigid(tmp_path / "rec.h5", recorded=8, P=2, dem_factor=dem_factor)
-    d = trust.debias(tmp_path / "rec.h5")
+    d = cross_validation.debias(tmp_path / "rec.h5")
     assert d.applied and abs(d.before.bias) > 0.1
     assert d.scale == pytest.approx(dem_factor, rel=0.02) and abs(d.pairing) < 1e-12
 
@@ -457,7 +457,7 @@ def test_no_bias_keeps_scale_one(tmp_path, capsys):
     default's (scale 1), bit for bit."""
     import h5py
     rigid(tmp_path / "rec.h5", recorded=8, P=2)
-    d = trust.debias(tmp_path / "rec.h5")
+    d = cross_validation.debias(tmp_path / "rec.h5")
     assert not d.applied and d.scale == 1.0
     said = []
     for name, extra in (("a.h5", ["--conductance-scale", "auto"]), ("d.h5", [])):

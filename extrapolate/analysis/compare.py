@@ -497,7 +497,7 @@ def _fall_time_lines(r):
 
 
 def _bias_words(b):
-    """What the interval holds of the pairing's bias (trust.pairing_bias)."""
+    """What the interval holds of the pairing's bias (cross_validation.pairing_bias)."""
     if b is None:
         return "no pairing bias (the recording cannot measure it)"
     return (f"the pairing's bias: {b['chain']:+.2%} +- {b['chain_error']:.2%} a period as "

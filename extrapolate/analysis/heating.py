@@ -18,7 +18,8 @@ import numpy as np
 from ..errors import FileError
 from ..observables import bed_mean, inside, spread
 from . import timing
-from .trust import interval, no_interval
+from .jackknife import interval
+from .trust import no_interval
 
 FRACTIONS = (0.5, 0.9)
 
@@ -115,7 +116,7 @@ def _interval(recording_interval, extrapolated, rec, reach, dem):
     {f: whether the DEM and twins' mean reach time is inside +-2 sigma
     widened by its standard error}}.  reach: the extrapolation's reach
     times (s from t0); dem: {f: the DEM's and twins' (inf: not reached)};
-    recording_interval(): trust.interval of the recording."""
+    recording_interval(): jackknife.interval of the recording."""
     why = no_interval(rec, extrapolated.attrs, extrapolated.tables)
     iv = recording_interval() if why is None else None
     # the mean covers the fraction f of the way when its distance to the wall falls to 1 - f

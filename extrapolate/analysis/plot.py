@@ -6,7 +6,7 @@ contract and any extrapolation of it: nothing of a shipped scene is read.
 Two panels.  Temperatures (K): the initially hot and cold particles' means
 (or, with a heated wall, the bed's heat-capacity-weighted mean and the
 wall's temperature).  The observables whose heating times every answer
-prints (:func:`extrapolate.analysis.trust.observable`: std(T) and the
+prints (:func:`extrapolate.analysis.jackknife.observable`: std(T) and the
 hot-cold gap, or the bed's distance to the wall), each over its value at
 t1, on a log axis; around the extrapolation's curve, the band where its
 heating times lie within twice their interval (about 95 %), between the
@@ -24,7 +24,7 @@ from ..files.outputs import refuse_overwrite, replacing
 from ..files.inputs import open_inputs
 from ..files.recording import root_attributes
 from ..observables import bed_mean, fall_times, group_means, has_spread, hot_labels
-from . import trust
+from . import jackknife, trust
 
 #: what each observable is called on the figure
 NAMES = {"std": "std(T)", "gap": "hot - cold gap", "wall": "distance to the wall"}
@@ -71,12 +71,12 @@ def _curve(series, rec, label, kind):
     T = series.temperature
     hot = hot_labels(rec.T0)
     observed = {}
-    for name in trust.observables_of(rec):
+    for name in jackknife.observables_of(rec):
         if name == "gap" and (hot.all() or not hot.any()):    # no groups to part
             continue
         if name == "std" and not has_spread(T[0]):            # one temperature: round-off
             continue
-        y = trust.observable(T, rec, name)
+        y = jackknife.observable(T, rec, name)
         if y[0] > 0:                              # nothing that falls otherwise
             observed[name] = y / y[0]
     return Curve(label, kind, series.time - rec.t1, _temperatures(T, rec), observed)
@@ -180,7 +180,7 @@ def draw(p, path):
     bottom.set_yscale("log")
     lowest = min((y[y > 0].min() for c in p.curves for y in c.observables.values()
                   if (y > 0).any()), default=1.0)
-    bottom.set_ylim(max(lowest, 0.5 * min(trust.FRACTIONS)), 1.15)   # the heating times' range
+    bottom.set_ylim(max(lowest, 0.5 * min(jackknife.FRACTIONS)), 1.15)   # the heating times' range
     bottom.set_ylabel("over its value at t1")
     bottom.set_xlabel("time after t1 (s)")
     top.legend(fontsize=7, loc="best")

@@ -35,7 +35,7 @@ class Settings:
     #                               extrapolation's attribute seed)
     case: thermal_case.ThermalCase = dataclasses.field(default_factory=thermal_case.ThermalCase)
     conductance_scale: float = 1.0    # every replayed conductance times it (1: as recorded;
-    #                                   analysis.trust.debiased chooses one from the recording)
+    #                                   analysis.cross_validation.debiased chooses one from the recording)
 
     def check(self):
         """Refuse settings out of their range: SettingError naming the field
