@@ -25,6 +25,7 @@ import numpy as np
 from extrapolate.analysis import trust
 from extrapolate.files.compact import compact
 from extrapolate.files.extrapolation_file import read_extrapolation
+from extrapolate.files.inputs import open_inputs
 from extrapolate.files.recording import read_recording
 from extrapolate.method.extrapolation import Settings
 from extrapolate.pipeline.run import run
@@ -50,7 +51,8 @@ def measure(path, periods, folder):
         out = os.path.join(folder, f"ext-{name}.h5")
         attrs = run(src, out, Settings(periods=periods), progress=False)
         T.append(read_extrapolation(out, temperatures=True).temperature)
-        answers.append(trust.answer(src, out, Settings.scheme)["times"])
+        inputs = open_inputs(src, [out], reference=False)
+        answers.append(trust.answer(inputs.recording, inputs.extrapolation, Settings.scheme).times)
         print(f"  {name:8s} table built in {attrs['seconds_table']:.2f} s, recorded period "
               f"against the DEM's T(t1): {attrs.get('recorded_period_max_error', np.nan):.3g} K")
     print(f"  largest |T_full - T_compact| over {periods} periods: "

@@ -297,10 +297,10 @@ def _compare(args):
     out = compare.report(open_inputs(args.recording, [args.extrapolation], args.twin),
                          args.cells, args.seed, args.cell_counts, args.timing_periods)
     if args.report:
-        outputs.write_text(args.report, json.dumps(out, indent=1))
-    print(json.dumps(out, indent=1) if args.json else compare.summary(out))
-    if out["particles_per_cell"]["mean"] < MIN_PER_CELL:
-        print(f"warning: {out['particles_per_cell']['mean']:.1f} particles per cell on "
+        outputs.write_text(args.report, json.dumps(out.as_json(), indent=1))
+    print(json.dumps(out.as_json(), indent=1) if args.json else compare.summary(out))
+    if out.particles_per_cell["mean"] < MIN_PER_CELL:
+        print(f"warning: {out.particles_per_cell['mean']:.1f} particles per cell on "
               f"average: cell means are noise; use fewer --cells", file=sys.stderr)
     return 0
 
@@ -327,7 +327,7 @@ def _heating(args):
     out = heating.report(open_inputs(args.recording, args.extrapolations, args.twin),
                          args.timing_periods)
     if args.report:
-        outputs.write_text(args.report, json.dumps(out, indent=1))
+        outputs.write_text(args.report, json.dumps(out.as_json(), indent=1))
     print(heating.summary(out))
     return 0
 
@@ -630,9 +630,9 @@ def _answer(recording, extrapolation, scheme):
     inputs = open_inputs(recording, [extrapolation], reference=False, own_case=False)
     a = trust.answer(inputs.recording, inputs.extrapolation, scheme)
     times = {k: ("not reached" if not np.isfinite(t) else f"{t:.4g} s" if d is None else
-                 f"{t:.4g} +- {d:.2g} s") for k, (t, d) in a["times"].items()}
+                 f"{t:.4g} +- {d:.2g} s") for k, (t, d) in a.times.items()}
     out = {"heating_times_after_t1": times,
-           "interval_relative": a["sampling"] if a["why"] is None else a["why"]}
-    if a["bias"] is not None:
-        out["pairing_bias"] = a["bias"]
+           "interval_relative": a.sampling if a.why is None else a.why}
+    if a.bias is not None:
+        out["pairing_bias"] = a.bias
     return out

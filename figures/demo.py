@@ -16,7 +16,7 @@ from style import COLD, DEM, EXT, HOT, TWIN, save_figure  # first: matplotlib's 
 import matplotlib.pyplot as plt
 import numpy as np
 
-from extrapolate.analysis.compare import compare_series
+from extrapolate.analysis.compare import Comparison, compare_series
 from extrapolate.files.inputs import open_inputs
 
 
@@ -58,15 +58,15 @@ def cross_section(inputs, rec, twin, ext, report, to):
                 ax.set_ylabel("y (cm)")
     fig.colorbar(sc, ax=axes, shrink=0.8, label="temperature (K)")
     fig.suptitle("Drum cross-section (all particles projected on the end cap); "
-                 f"k = periods of {report['tau']:.2f} s after t1", fontsize=10)
+                 f"k = periods of {report.tau:.2f} s after t1", fontsize=10)
     save_figure(fig, os.path.join(to, "demo_cross_section.png"), dpi=100)
     plt.close(fig)
 
 
 def group_means(dem, rec, ext, twin, report, to):
     """Mean temperature of the initially hot and cold particles against time."""
-    hot = np.array([b["full_dem"]["hot"] for b in report["boundaries"]])
-    cold = np.array([b["full_dem"]["cold"] for b in report["boundaries"]])
+    hot = np.array([b["full_dem"]["hot"] for b in report.boundaries])
+    cold = np.array([b["full_dem"]["cold"] for b in report.boundaries])
     T0, t0 = dem.T0, dem.t0
     is_hot = T0 > 0.5 * (T0.max() + T0.min())
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
@@ -102,7 +102,7 @@ def errors(report, recording, ref, series, to, tw="twin"):
     """epsilon_rel of the paper's Eq. 9 against period, extrapolated and the
     twin labelled `tw`; and its mean over the reference periods against
     particles per cell."""
-    rows = [b for b in report["boundaries"] if b["k"] > 0]
+    rows = [b for b in report.boundaries if b["k"] > 0]
     k = [b["k"] for b in rows]
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.4))
     names = {"extrapolated": "extrapolation vs DEM", tw: "twin DEM vs DEM (chaos)"}
@@ -120,22 +120,22 @@ def errors(report, recording, ref, series, to, tw="twin"):
     for level in (1, 3):
         ax.axhline(level, color="0.7", ls="--", lw=0.8)
         ax.text(k[-1], level, f" {level} %", va="center", color="0.5", fontsize=8)
-    ax.set_xlabel(f"period boundary k (t1 + k x {report['tau']:.2f} s)")
+    ax.set_xlabel(f"period boundary k (t1 + k x {report.tau:.2f} s)")
     ax.set_ylabel(r"$\varepsilon_{rel}$ (%), Eq. 9")
-    ax.set_title(f"{report['cells']} Voronoi cells, "
-                 f"{report['particles_per_cell']['mean']:.0f} particles per cell", fontsize=9)
+    ax.set_title(f"{report.cells} Voronoi cells, "
+                 f"{report.particles_per_cell['mean']:.0f} particles per cell", fontsize=9)
     ax.set_ylim(bottom=0)
     ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     ax.grid(alpha=0.3)
     # the same error for other cell counts: how much of it is cell size
     others = {lab: series[lab] for lab in ("extrapolated", tw) if series.get(lab)}
-    n = report["particles"]
+    n = report.particles
     counts = [c for c in (5, 10, 20, 40, 100, 200) if c <= n // 2]
     sweep = {lab: [] for lab in others}
     for c in counts:
-        r = compare_series(recording, ref, others, cells=c, seed=report["seed"])
+        r = compare_series(recording, ref, others, cells=c, seed=report.seed)
         for lab in others:
-            sweep[lab].append(100 * np.mean([b[lab]["eps_rel"] for b in r["boundaries"]
+            sweep[lab].append(100 * np.mean([b[lab]["eps_rel"] for b in r.boundaries
                                              if b["k"] > 0 and lab in b]))
     per_cell = n / np.array(counts)
     for lab, color, marker in (("extrapolated", EXT, "o"), (tw, TWIN, "x")):
@@ -143,7 +143,7 @@ def errors(report, recording, ref, series, to, tw="twin"):
             bx.plot(per_cell, sweep[lab], marker=marker, color=color)
             bx.annotate(names[lab], (per_cell[0], sweep[lab][0]), xytext=(-4, 6),
                         textcoords="offset points", ha="right", color=color)
-    bx.axvline(n / report["cells"], color="0.7", ls=":", lw=0.8)
+    bx.axvline(n / report.cells, color="0.7", ls=":", lw=0.8)
     bx.set_xscale("log")
     bx.set_xlabel("particles per Voronoi cell (mean)")
     bx.set_ylabel(r"mean $\varepsilon_{rel}$ over the reference periods (%)")
@@ -158,25 +158,25 @@ def errors(report, recording, ref, series, to, tw="twin"):
 
 def timing(report, to):
     """The paper's Table 6 as bars, both ways, log scale."""
-    t = report["timing"]
+    t = report.timing                       # a Timing
     names = [("until_t1", "until t1"), ("pairing", "pairing"), ("table", "collision table"),
-             ("one_period", "one period"), ("total", f"total, {t['periods']} periods")]
+             ("one_period", "one period"), ("total", f"total, {t.periods} periods")]
     y = np.arange(len(names))
     fig, ax = plt.subplots(figsize=(7, 3.8))
     for off, (key, color, label) in zip((-0.2, 0.2), (("full_dem", DEM, "full DEM"),
                                                       ("extrapolated", EXT, "extrapolated"))):
-        v = [max(t[key][n], 1e-4) for n, _ in names]
+        v = [max(getattr(t, key)[n], 1e-4) for n, _ in names]
         ax.barh(y + off, v, height=0.38, color=color)
         for yi, (n, _), vi in zip(y, names, v):
-            if t[key][n] > 0:
-                ax.text(vi, yi + off, f" {t[key][n]:.3g} s ({label})", va="center", fontsize=8)
+            if getattr(t, key)[n] > 0:
+                ax.text(vi, yi + off, f" {getattr(t, key)[n]:.3g} s ({label})", va="center", fontsize=8)
     ax.set_yticks(y, [n for _, n in names])
     ax.invert_yaxis()
     ax.set_xscale("log")
-    ax.set_xlim(1e-3, 1e3 * max(t["full_dem"]["total"], t["extrapolated"]["total"]))
+    ax.set_xlim(1e-3, 1e3 * max(t.full_dem["total"], t.extrapolated["total"]))
     ax.set_xlabel("wall-clock seconds (one core each)")
-    ax.set_title(f"gain {t['gain_per_period']:.0f}x per period, "
-                 f"{t['gain_total']:.1f}x over {t['periods']} periods", fontsize=9)
+    ax.set_title(f"gain {t.gain_per_period:.0f}x per period, "
+                 f"{t.gain_total:.1f}x over {t.periods} periods", fontsize=9)
     fig.tight_layout()
     save_figure(fig, os.path.join(to, "demo_timing.png"), dpi=110)
     plt.close(fig)
@@ -189,9 +189,9 @@ def main():
                    help="folder for the figures (default: this one)")
     a = p.parse_args()
     with open(os.path.join(a.out, "report.json")) as f:
-        report = json.load(f)
+        report = Comparison.from_json(json.load(f))
     # the first twin of the report: twin.h5 (one twin, labelled twin) or twin1.h5
-    tw = next((lab for lab in report["others"] if lab.startswith("twin")), "twin")
+    tw = next((lab for lab in report.others if lab.startswith("twin")), "twin")
     twin_path = os.path.join(a.out, f"{tw}.h5")
     inputs = open_inputs(os.path.join(a.out, "recording.h5"),
                          [os.path.join(a.out, "extrapolation.h5")],
@@ -203,7 +203,7 @@ def main():
     print("mean eps_rel (%) over the reference periods by cell count "
           f"(extrapolated, {tw}):")
     for c, v in sweep.items():
-        print(f"  {c:>4} cells, {report['particles'] / c:6.1f} per cell: " + "  ".join(f"{x:5.1f}" for x in v))
+        print(f"  {c:>4} cells, {report.particles / c:6.1f} per cell: " + "  ".join(f"{x:5.1f}" for x in v))
     if report.get("timing"):
         timing(report, a.to)
     print(f"figures written to {a.to}")

@@ -14,6 +14,8 @@ import os
 from style import CHAINS, DEM, TWIN, WALL, save_figure  # first: matplotlib's file backend
 import matplotlib.pyplot as plt
 
+from extrapolate.analysis.heating import Heating
+
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
@@ -23,11 +25,11 @@ def main():
     p.add_argument("--name", default="kiln", help="file name prefix (default kiln)")
     a = p.parse_args()
     with open(a.report) as f:
-        rep = json.load(f)
-    Tw, T0 = rep["wall_temperature"], rep["start_temperature"]
+        rep = Heating.from_json(json.load(f))
+    Tw, T0 = rep.wall_temperature, rep.start_temperature
     fig, (ax_m, ax_s) = plt.subplots(1, 2, figsize=(11, 4.2))
     styles = iter(CHAINS.values())
-    for label, d in rep["series"].items():
+    for label, d in rep.series.items():
         if label.startswith("twin"):
             kw = dict(color=TWIN, lw=0.8, label="twins" if label == "twin1" else None)
         elif label == "full_dem":
@@ -37,7 +39,7 @@ def main():
             kw = dict(color=colour, ls=ls, lw=1.4, label=label)
         ax_m.plot(d["time"], d["mean"], **kw)
         ax_s.plot(d["time"], d["spread"], **kw)
-    for frac in rep["fractions"]:
+    for frac in rep.fractions:
         ax_m.axhline(T0 + frac * (Tw - T0), color="k", lw=0.5, ls=":")
         ax_m.text(ax_m.get_xlim()[0], T0 + frac * (Tw - T0), f" {int(100 * frac)} %",
                   va="bottom", fontsize=8)

@@ -18,16 +18,17 @@ from style import DEM, EXT, TWIN, save_figure  # first: matplotlib's file backen
 import matplotlib.pyplot as plt
 import numpy as np
 
+from extrapolate.analysis.compare import Comparison
 from extrapolate.observables import segregation, size_labels
 from extrapolate.files.recording import read_recording
 
 
 def classes(report, to, name):
-    rows = [b for b in report["boundaries"] if "class_means" in b["full_dem"]]
+    rows = [b for b in report.boundaries if "class_means" in b["full_dem"]]
     if not rows:
-        raise SystemExit(f"{report['recording']}: one size only: no classes to draw")
-    labels = ["full_dem"] + [k for k in report["others"] if k.startswith("twin")] + \
-        [k for k in report["others"] if not k.startswith("twin")]
+        raise SystemExit(f"{report.recording}: one size only: no classes to draw")
+    labels = ["full_dem"] + [k for k in report.others if k.startswith("twin")] + \
+        [k for k in report.others if not k.startswith("twin")]
     t = {lab: np.array([b["time"] for b in rows if lab in b]) for lab in labels}
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     for lab in labels:
@@ -55,7 +56,7 @@ def classes(report, to, name):
 
 
 def cross_section(report, to, name):
-    rec = read_recording(report["recording"], rows=False)
+    rec = read_recording(report.recording, rows=False)
     labels = size_labels(rec.radius)
     drum = json.loads(rec.scene)["drum"]["radius"] if rec.scene else None    # m
     fig, axes = plt.subplots(1, 2, figsize=(9, 4.4))
@@ -86,7 +87,7 @@ def main():
     p.add_argument("--name", default="mixture", help="file name prefix (default mixture)")
     a = p.parse_args()
     with open(a.report) as f:
-        report = json.load(f)
+        report = Comparison.from_json(json.load(f))
     classes(report, a.to, a.name)
     cross_section(report, a.to, a.name)
 

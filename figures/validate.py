@@ -17,6 +17,8 @@ from style import CHAINS, DEM, TWIN, save_figure  # first: matplotlib's file bac
 import matplotlib.pyplot as plt
 import numpy as np
 
+from extrapolate.analysis.compare import Comparison
+
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
@@ -29,9 +31,9 @@ def main():
     reports = {}
     for c in a.chains:
         with open(os.path.join(a.out, f"report-{c}.json")) as f:
-            reports[c] = json.load(f)
+            reports[c] = Comparison.from_json(json.load(f))
     first = next(iter(reports.values()))
-    env = first["envelope"]
+    env = first.envelope
     rows = env["boundaries"]
     t = np.array([r["time"] for r in rows])
     fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
@@ -43,7 +45,7 @@ def main():
         ax.plot(t, [r[name]["full_dem"] for r in rows], color=DEM, lw=1.2, label="full DEM")
         inside = []
         for c, rep in reports.items():
-            er = rep["envelope"]["boundaries"]
+            er = rep.envelope["boundaries"]
             ax.plot(t, [r[name]["value"] for r in er], color=CHAINS.get(c, ("k", "-"))[0],
                     ls=CHAINS.get(c, ("k", "-"))[1], lw=1.2, label=f"extrapolated, chain {c}")
             inside.append(f"{c} {sum(r[name]['inside'] for r in er)}")
@@ -55,17 +57,17 @@ def main():
             ax.set_yscale("log")
     axes[0, 0].legend(fontsize=8)
     ax = axes[1, 1]
-    k = [b for b in first["boundaries"] if b["k"] > 0]
+    k = [b for b in first.boundaries if b["k"] > 0]
     tk = [b["time"] for b in k]
     for lab in env["twins"]:
         ax.plot(tk, [100 * b[lab]["eps_rel"] for b in k], color=TWIN, lw=0.8)
     for c, rep in reports.items():
-        kb = [b for b in rep["boundaries"] if b["k"] > 0 and "extrapolated" in b]
+        kb = [b for b in rep.boundaries if b["k"] > 0 and "extrapolated" in b]
         ax.plot([b["time"] for b in kb], [100 * b["extrapolated"]["eps_rel"] for b in kb], lw=1.2,
                 color=CHAINS.get(c, ("k", "-"))[0], ls=CHAINS.get(c, ("k", "-"))[1],
                 label=f"chain {c}")
     ax.plot([], [], color=TWIN, lw=0.8, label="twins")
-    ax.set_title(f"Eq. 9, {first['cells']} Voronoi cells", fontsize=9)
+    ax.set_title(f"Eq. 9, {first.cells} Voronoi cells", fontsize=9)
     ax.set_ylabel(r"$\varepsilon_{rel}$ (%)")
     ax.set_xlabel("time (s)")
     ax.legend(fontsize=8)

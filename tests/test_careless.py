@@ -531,7 +531,7 @@ def test_the_same_twin_twice_is_refused(tmp_path, capsys):
             open_inputs(tmp_path / "rec.h5", [tmp_path / "ext.h5"],
                         [tmp_path / "twin.h5", tmp_path / again])
     one = open_inputs(tmp_path / "rec.h5", [tmp_path / "ext.h5"], [tmp_path / "twin.h5"])
-    assert len(compare.compare(one, cells=10)["others"]) == 2
+    assert len(compare.compare(one, cells=10).others) == 2
 
 
 def test_run_of_a_motion_only_recording_says_it_has_no_interval(tmp_path, capsys):

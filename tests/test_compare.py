@@ -1,5 +1,6 @@
 """Comparison with the full DEM: Eq. 9 cell errors, Eq. 10, group means,
 timing table, ParaView files."""
+import dataclasses
 import json
 import xml.etree.ElementTree as ET
 
@@ -69,12 +70,12 @@ def test_identical_fields_have_no_error(ref, tmp_path):
     path, (x, T, hot, C) = ref
     _other(tmp_path / "same.h5", x, T)
     r = compare.compare(open_inputs(path, {"e": tmp_path / "same.h5"}), cells=20)
-    for row in r["boundaries"]:
+    for row in r.boundaries:
         assert row["e"]["eps_abs"] == 0.0
         assert row["e"]["energy_drift"] == row["full_dem"]["energy_drift"]
         assert row["e"].get("exchange_error", 0.0) == 0.0
         assert row["gap"] == pytest.approx(abs(T[row["k"], hot].mean() - T[row["k"], ~hot].mean()))
-    assert r["particles_per_cell"]["mean"] == pytest.approx(N / 20)
+    assert r.particles_per_cell["mean"] == pytest.approx(N / 20)
 
 
 def test_chaos_free_observables(ref, tmp_path):
@@ -84,24 +85,24 @@ def test_chaos_free_observables(ref, tmp_path):
     path, (x, T, hot, C) = ref
     _other(tmp_path / "same.h5", x, T)
     r = compare.compare(open_inputs(path, {"e": tmp_path / "same.h5"}), cells=20)
-    assert r["fall_times"]["e"] == r["fall_times"]["full_dem"]
-    assert r["fall_times"]["full_dem"]["spread"]["0.75"] is not None
-    # the results object reads what its JSON holds, and writes as the dict it is
+    assert r.fall_times["e"] == r.fall_times["full_dem"]
+    assert r.fall_times["full_dem"]["spread"]["0.75"] is not None
+    # the results object reads what its JSON holds, and is read back from it whole
     t = r.fall_time("full_dem", "spread", 0.75)
-    assert t == r["fall_times"]["full_dem"]["spread"]["0.75"] and t > 0
-    assert json.dumps(r) == json.dumps(dict(r))
-    for row in r["boundaries"]:
+    assert t == r.fall_times["full_dem"]["spread"]["0.75"] and t > 0
+    assert compare.Comparison.from_json(json.loads(json.dumps(r.as_json()))) == r
+    for row in r.boundaries:
         assert row["e"]["spread"] == row["full_dem"]["spread"] == pytest.approx(T[row["k"]].std())
         assert row["e"]["lacey"] == row["full_dem"]["lacey"]
     _other(tmp_path / "off.h5", x, T + 5.0)
-    for row in compare.compare(open_inputs(path, {"e": tmp_path / "off.h5"}), cells=20)["boundaries"]:
+    for row in compare.compare(open_inputs(path, {"e": tmp_path / "off.h5"}), cells=20).boundaries:
         assert row["e"]["spread"] == pytest.approx(row["full_dem"]["spread"], rel=1e-12)
     # hot particles moved to the left half, cold ones to the right: segregated
     order = np.argsort(x[:, :, 0], axis=1)
     ranks = np.argsort(np.argsort(~hot, kind="stable"), kind="stable")
     seg = np.take_along_axis(x, order[:, ranks, None], axis=1)
     _other(tmp_path / "seg.h5", seg, T)
-    for row in compare.compare(open_inputs(path, {"e": tmp_path / "seg.h5"}), cells=20)["boundaries"][1:]:
+    for row in compare.compare(open_inputs(path, {"e": tmp_path / "seg.h5"}), cells=20).boundaries[1:]:
         assert row["full_dem"]["lacey"] > 0.7                 # the DEM's beds are mixed
         assert row["e"]["lacey"] < 0.4
         assert row["e"]["spread"] == pytest.approx(row["full_dem"]["spread"], rel=1e-12)
@@ -112,7 +113,7 @@ def test_uniform_offset_gives_its_size_and_exchange(ref, tmp_path):
     c = 0.25 * np.arange(P + 1)[:, None]       # K, grows by 0.25 K per period
     _other(tmp_path / "off.h5", x, T + c)
     r = compare.compare(open_inputs(path, {"e": tmp_path / "off.h5"}), cells=20)
-    for row in r["boundaries"]:
+    for row in r.boundaries:
         k, e = row["k"], row["e"]
         assert e["eps_abs"] == pytest.approx(0.25 * k, abs=1e-12)
         assert e["eps_rel"] == pytest.approx(0.25 * k / row["gap"], rel=1e-12)
@@ -131,7 +132,7 @@ def test_relabelled_particles_leave_cell_means_alone(ref, tmp_path):
     perm = np.random.default_rng(5).permutation(N)
     _other(tmp_path / "perm.h5", x[:, perm], T[:, perm])
     r = compare.compare(open_inputs(path, {"e": tmp_path / "perm.h5"}), cells=20)
-    for row in r["boundaries"][1:]:
+    for row in r.boundaries[1:]:
         assert row["e"]["eps_abs"] < 1e-12
         assert abs(row["e"]["hot"] - row["full_dem"]["hot"]) > 0.1
 
@@ -143,9 +144,9 @@ def test_seeded_cells_repeat_and_bad_cells_refused(ref, tmp_path):
     a = compare.compare(open_inputs(path, {"e": tmp_path / "n.h5"}), cells=20, seed=3)
     b = compare.compare(open_inputs(path, {"e": tmp_path / "n.h5"}), cells=20, seed=3)
     c = compare.compare(open_inputs(path, {"e": tmp_path / "n.h5"}), cells=20, seed=4)
-    ea = [r["e"]["eps_abs"] for r in a["boundaries"]]
-    assert ea == [r["e"]["eps_abs"] for r in b["boundaries"]]
-    assert ea != [r["e"]["eps_abs"] for r in c["boundaries"]]
+    ea = [r["e"]["eps_abs"] for r in a.boundaries]
+    assert ea == [r["e"]["eps_abs"] for r in b.boundaries]
+    assert ea != [r["e"]["eps_abs"] for r in c.boundaries]
     with pytest.raises(SettingError, match="cells must be between 1 and the number"):
         compare.compare(open_inputs(path, {"e": tmp_path / "n.h5"}), cells=N + 1)
 
@@ -155,11 +156,11 @@ def test_only_common_boundaries_compared(ref, tmp_path):
     Tf = T[::2] * 1.01
     _other(tmp_path / "few.h5", x[::2], Tf, times=1.0 + TAU * (np.arange(0, P + 1, 2) + 1))
     r = compare.compare(open_inputs(path, {"e": tmp_path / "few.h5"}), cells=10)
-    have = [row["k"] for row in r["boundaries"] if "e" in row]
+    have = [row["k"] for row in r.boundaries if "e" in row]
     assert have == list(range(0, P + 1, 2))
     # Eq. 10 over each of its own intervals (two periods), against the DEM's
     # exchange over the same interval
-    rows = [row for row in r["boundaries"] if "e" in row]
+    rows = [row for row in r.boundaries if "e" in row]
     assert "exchange_error" not in rows[0]["e"]
     for m, row in enumerate(rows[1:], 1):
         k = row["k"]
@@ -172,10 +173,10 @@ def test_timing_table_adds_up(ref, tmp_path):
     path, (x, T, hot, C) = ref
     _other(tmp_path / "e.h5", x, T)
     t = timing.table(root_attributes(path), root_attributes(tmp_path / "e.h5"), periods=100)
-    assert t["full_dem"]["one_period"] == 22.0                     # median of 20, 24, 22
-    assert t["full_dem"]["total"] == pytest.approx(100 + 22 + 100 * 22)
-    assert t["extrapolated"]["total"] == pytest.approx(100 + 30 + 2 + 3 + 100 * 0.01)
-    assert t["gain_per_period"] == pytest.approx(2200)
+    assert t.full_dem["one_period"] == 22.0                     # median of 20, 24, 22
+    assert t.full_dem["total"] == pytest.approx(100 + 22 + 100 * 22)
+    assert t.extrapolated["total"] == pytest.approx(100 + 30 + 2 + 3 + 100 * 0.01)
+    assert t.gain_per_period == pytest.approx(2200)
 
 
 def test_cli_report_and_errors(ref, tmp_path, capsys):
@@ -210,7 +211,7 @@ def test_a_missing_timing_is_one_warning_line(ref, tmp_path, capsys):
     assert json.loads((tmp_path / "r.json").read_text())["timing"] is None
     # the library warns (a caller may filter it), it does not print
     with pytest.warns(UserWarning, match="no timing table"):
-        assert compare.report(open_inputs(path, [tmp_path / "e.h5"]), cells=20)["timing"] is None
+        assert compare.report(open_inputs(path, [tmp_path / "e.h5"]), cells=20).timing is None
     assert capsys.readouterr().err == ""
 
 
@@ -238,8 +239,8 @@ def _fake_report(values, times):
                     "eps_rel": v}
     ft = {label: {name: {"0.5": t, "0.25": 2 * t} for name in ("gap", "spread")}
           for label, t in times.items()}
-    return {"others": {k: "" for k in values if k != "full_dem"}, "boundaries": [b],
-            "fall_times": ft}
+    return compare.Comparison("", {k: "" for k in values if k != "full_dem"}, 1, 1, 0, 1.0, {},
+                              1.0, 1.0, 0.0, ft, {}, [b])
 
 
 def test_envelope_of_the_twins():
@@ -275,11 +276,11 @@ def test_eps_rel_by_cell_count_is_each_counts_own_report(ref, tmp_path):
     r = compare.compare(open_inputs(path, {"e": tmp_path / "n.h5"}), cells=20, cell_counts=(5, 20))
     for c in (5, 20):
         alone = compare.compare(open_inputs(path, {"e": tmp_path / "n.h5"}), cells=c)
-        mean = np.mean([b["e"]["eps_rel"] for b in alone["boundaries"] if b["k"] > 0])
-        assert r["eps_rel_by_cells"][str(c)] == {"e": pytest.approx(mean, rel=1e-12)}
+        mean = np.mean([b["e"]["eps_rel"] for b in alone.boundaries if b["k"] > 0])
+        assert r.eps_rel_by_cells[str(c)] == {"e": pytest.approx(mean, rel=1e-12)}
     fake = _fake_report({"full_dem": 1.0, "twin1": 1.0, "twin2": 1.0, "extrapolated": 1.0},
                         {"full_dem": 1.0, "twin1": 1.0, "twin2": 1.0, "extrapolated": 1.0})
-    fake["eps_rel_by_cells"] = {"5": {"extrapolated": 0.2, "twin1": 0.1, "twin2": 0.3},
+    fake.eps_rel_by_cells = {"5": {"extrapolated": 0.2, "twin1": 0.1, "twin2": 0.3},
                                 "10": {"extrapolated": 0.4, "twin1": 0.1, "twin2": 0.3}}
     by = compare.envelope(fake)["eps_rel_by_cells"]
     assert by["5"]["at_or_below"] and by["5"]["twins_median"] == pytest.approx(0.2)
@@ -307,7 +308,7 @@ def test_a_twin_must_be_another_dem_run(ref, tmp_path, capsys):
                      str(tmp_path / "s.csv")]) == 2
         assert said in capsys.readouterr().err
     r = compare.compare(open_inputs(path, [tmp_path / "ext.h5"], [other]), cells=20)
-    assert "twin" in r["boundaries"][1]
+    assert "twin" in r.boundaries[1]
     assert not (tmp_path / "s.csv").exists()
 
 
@@ -328,7 +329,7 @@ def test_a_twin_of_another_scene_is_refused(ref, tmp_path):
         with h5py.File(p, "r+") as f:
             f.attrs["scene"] = json.dumps(s)
     assert "twin" in compare.compare(open_inputs(path, [tmp_path / "ext.h5"], [other]),
-                                     cells=20)["boundaries"][1]
+                                     cells=20).boundaries[1]
     with h5py.File(other, "r+") as f:
         f.attrs["scene"] = json.dumps(dict(twin, particles={"conductivity": 3.0}))
     with pytest.raises(compare.CompareError,
@@ -352,7 +353,7 @@ def test_size_classes_are_compared_by_class(tmp_path):
     hotter = T + np.where(small, 3.0, 0.0)                              # and 3 K hotter
     _other(tmp_path / "core.h5", core, hotter)
     r = compare.compare(open_inputs(path, {"e": tmp_path / "same.h5", "c": tmp_path / "core.h5"}), cells=20)
-    for row in r["boundaries"][1:]:
+    for row in r.boundaries[1:]:
         k = row["k"]
         dem = row["full_dem"]
         assert row["e"]["class_means"] == dem["class_means"] == pytest.approx(
@@ -363,17 +364,17 @@ def test_size_classes_are_compared_by_class(tmp_path):
                                                           - row["c"]["class_means"][1]))
         assert row["c"]["segregation"][0] < 0.5 < 0.9 < dem["segregation"][0]
     one = compare.compare(open_inputs(tmp_path / "rec.h5", {"e": tmp_path / "same.h5"}), cells=20)
-    assert "class_means" in one["boundaries"][1]["full_dem"]
+    assert "class_means" in one.boundaries[1]["full_dem"]
     plain = tmp_path / "plain"
     plain.mkdir()
     _reference(plain / "rec.h5")
     _other(plain / "same.h5", x, T)
     assert "class_means" not in compare.compare(open_inputs(plain / "rec.h5", {"e": plain / "same.h5"}),
-                                                cells=20)["boundaries"][1]["full_dem"]
+                                                cells=20).boundaries[1]["full_dem"]
     # twins: the envelope judges the class gap and the small class's segregation too
-    ft = r["fall_times"]
-    env = compare.envelope(dict(r, others=["twin1", "extrapolated"], boundaries=[
-        {**b, "twin1": b["e"], "extrapolated": b["c"]} for b in r["boundaries"]],
+    ft = r.fall_times
+    env = compare.envelope(dataclasses.replace(r, others=["twin1", "extrapolated"], boundaries=[
+        {**b, "twin1": b["e"], "extrapolated": b["c"]} for b in r.boundaries],
         fall_times={"full_dem": ft["full_dem"], "twin1": ft["e"], "extrapolated": ft["c"]}))
     assert {"class_gap", "segregation"} <= set(env["boundaries"][1])
     assert not env["boundaries"][1]["segregation"]["inside"]

@@ -47,7 +47,7 @@ def test_the_figure_draws_the_answers_observables_and_interval(answered):
         y = jackknife.observable(e.temperature, rec, name)
         np.testing.assert_allclose(ext.observables[name], y / y[0], rtol=1e-12)
     a = answer_of(d / "rec.h5", d / "e.h5")
-    t50, half = a["times"]["std 50%"]
+    t50, half = a.times["std 50%"]
     levels, lo, hi = p.band["std"]
     assert levels[0] == pytest.approx(0.5, rel=1e-12) and levels.min() >= 0.1 * (1 - 1e-12)
     assert levels.min() <= ext.observables["std"].min() * 1.05     # as far as it falls

@@ -99,7 +99,7 @@ def _report(dem, ext, twins):
         for t, v in twins.items():
             b[t] = {"spread": v[k]}
         rows.append(b)
-    return {"boundaries": rows}
+    return rows
 
 
 def test_spread_in_twin_spreads_against_a_direct_count():

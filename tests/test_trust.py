@@ -157,9 +157,9 @@ def test_the_cross_validation_of_a_repeating_bed_has_no_bias(tmp_path):
     tables' effects and the jackknife's error are zero."""
     rigid(tmp_path / "rec.h5", recorded=8, P=0)
     out = trust.check(tmp_path / "rec.h5")
-    r = out["recorded"]
+    r = out.recorded
     assert abs(r.bias.bias) < 1e-9 and r.bias.verdict() == "consistent" and r.bias.count == 8
-    assert r.sampling < 1e-9 and out["reference"] is None and out.sampling is None
+    assert r.sampling < 1e-9 and out.reference is None and out.sampling is None
     assert "std 50% +-0.0%" in out.verdict
     assert all(e == pytest.approx(0, abs=1e-9) for _, e in r.times.values())
 
@@ -252,7 +252,7 @@ def test_the_checks_times_are_runs_after_t1_in_seconds(tmp_path, capsys):
     assert main(["run", str(tmp_path / "rec.h5"), "-o", str(tmp_path / "e.h5"), "--periods",
                  "300", "--quiet"]) == 0
     capsys.readouterr()
-    answer = answer_of(tmp_path / "rec.h5", tmp_path / "e.h5")["times"]
+    answer = answer_of(tmp_path / "rec.h5", tmp_path / "e.h5").times
     tau = read_recording(tmp_path / "rec.h5", rows=False).tau
     reached = 0
     for key, (periods, error) in recorded["times"].items():
@@ -316,16 +316,16 @@ def test_compare_puts_the_interval_on_the_times_after_t1(tmp_path):
     extra = cross_validation.bias_sigma(cross_validation.measured_bias(tmp_path / "rec.h5"))
     iv = {k: (w, np.hypot(e, extra)) for k, (w, e) in iv.items()}     # and the pairing's bias
     answer = answer_of(tmp_path / "rec.h5", tmp_path / "e.h5")     # run's times, after t1
-    assert out["time_axis"].startswith("fall times in s after t1")
-    assert out["interval"]["sampling"] == {k: v[1] for k, v in iv.items()}
+    assert out.as_json()["time_axis"].startswith("fall times in s after t1")
+    assert out.interval["sampling"] == {k: v[1] for k, v in iv.items()}
     checked = 0
-    for key, v in out["envelope"]["fall_times"].items():
+    for key, v in out.envelope["fall_times"].items():
         sigma = iv.get(compare.interval_key(*key.split()), (None, None))[1]
         if v["inside"] is None or sigma is None:
             continue
         key = compare.interval_key(*key.split())
-        assert v["value"] == pytest.approx(answer["times"][key][0], rel=1e-12)
-        assert v["interval"] == pytest.approx(answer["times"][key][1], rel=1e-12)
+        assert v["value"] == pytest.approx(answer.times[key][0], rel=1e-12)
+        assert v["interval"] == pytest.approx(answer.times[key][1], rel=1e-12)
         half = 2 * np.hypot(v["interval"], v["ensemble_sd"] / np.sqrt(2))
         assert v["mean_in_interval"] == (abs(v["value"] - v["ensemble_mean"]) <= half)
         checked += 1
@@ -358,12 +358,12 @@ def test_run_keeps_the_interval_and_compare_reads_it(tmp_path, capsys, monkeypat
     monkeypatch.setattr(trust, "interval_and_bias",      # what a fresh measure runs
                         lambda *a, **k: measured.append(a) or (fresh, kept["bias"]))
     out = compare.report(open_inputs(tmp_path / "rec.h5", [tmp_path / "e.h5"], []), cells=8)
-    assert measured == [] and out["interval"]["sampling"] == combined
+    assert measured == [] and out.interval["sampling"] == combined
     answer_of(tmp_path / "rec.h5", tmp_path / "e.h5", "dem")
     assert len(measured) == 1
     with h5py.File(tmp_path / "e.h5", "a") as f:       # not run's JSON: measured afresh
         f.attrs["interval"] = "{not json"
-    assert answer_of(tmp_path / "rec.h5", tmp_path / "e.h5")["sampling"] == combined
+    assert answer_of(tmp_path / "rec.h5", tmp_path / "e.h5").sampling == combined
     assert len(measured) == 2
 
 
@@ -406,7 +406,7 @@ def test_a_kept_interval_that_does_not_fit_is_measured_afresh(tmp_path, edit, mo
     measured = []
     monkeypatch.setattr(trust, "interval_and_bias",      # what a fresh measure runs
                         lambda *a, **k: measured.append(a) or (fresh, bias))
-    assert answer_of(tmp_path / "rec.h5", e)["sampling"] == {
+    assert answer_of(tmp_path / "rec.h5", e).sampling == {
         k: np.hypot(v[1], extra) for k, v in fresh.items()}
     assert len(measured) == 1
 

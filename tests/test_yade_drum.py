@@ -550,7 +550,7 @@ def test_study_on_the_tiny_drum(tiny, tmp_path):
         run(tiny, out, Settings(periods=count, sample_factor=n, scheme=s,
                                 max_duration=None if d == "none" else d), progress=False)
         inputs = open_inputs(tiny, {"e": out})
-        later = [b["e"]["eps_rel"] for b in compare(inputs, cells=10)["boundaries"]
+        later = [b["e"]["eps_rel"] for b in compare(inputs, cells=10).boundaries
                  if b["k"] > 0]
         assert by[(n, d, s)]["eps_rel_mean"] == np.mean(later)
         assert by[(n, d, s)]["recorded_max_error_K"] == recorded_period(
@@ -621,14 +621,14 @@ def test_study_with_twins_and_chains(tiny, tiny_r2, tmp_path):
         out = tmp_path / f"{g}-{c}.h5"
         run(rec, out, Settings(periods=4 // g, group=g, chain=c), progress=False)
         rep = compare(open_inputs(rec, {"e": out}, twins), cells=10)
-        later = [b["e"]["eps_rel"] for b in rep["boundaries"] if "e" in b and b["k"] > 0]
+        later = [b["e"]["eps_rel"] for b in rep.boundaries if "e" in b and b["k"] > 0]
         assert np.isclose(r["eps_rel_mean"], np.mean(later), rtol=1e-12)
         first = 2 - g if c == "none" else 0
         assert np.isclose(r["dem_seconds_recording"], until + first * plain + (2 - first) * record)
         assert np.isclose(r["seconds_full_dem"], until + 2 * plain + 4 * plain)
         assert r["within_spread"] in (True, False)
         if g == 1:
-            dem = rep["fall_times"]["full_dem"]["gap"]["0.5"]
+            dem = rep.fall_times["full_dem"]["gap"]["0.5"]
             assert (np.isnan(r["gap_t50_dem_s"]) if dem is None else
                     np.isclose(r["gap_t50_dem_s"], dem))
     # a twin of another scene (one recorded period, not two), and one of

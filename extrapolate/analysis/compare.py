@@ -12,6 +12,7 @@ should agree drift apart in the same measures.  Units: K, J, s, m.
 """
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -90,16 +91,74 @@ def default_cells(n):
     return max(1, min(CELLS, n // PER_CELL))
 
 
-class Comparison(dict):
+#: what a comparison's fall times and boundaries' times are measured from
+TIME_AXIS = "fall times in s after t1; boundaries' time in s of the DEM"
+
+
+@dataclasses.dataclass
+class Comparison:
     """What :func:`compare_series` (and :func:`compare`, :func:`report`)
-    measured: the JSON-shaped dict ``compare --report`` writes, read
-    through its methods rather than its text keys."""
+    measured, each series under its label (``full_dem``, the reference;
+    the others as given).  `boundaries`: one row per reference boundary
+    (JSON-ready, as :func:`compare_series` says); `fall_times`: {label:
+    {"gap" | "spread": {fraction as text: s after t1, None where not
+    reached}}}; `decay_per_period`: {label: std(T) of a period over the one
+    before, None where not measured}.  :func:`report` adds the envelope of
+    the twins, the recorded period's error, the timing table and the
+    interval.  ``as_json()``: what ``compare --report`` writes."""
+    recording: str
+    others: dict                 # {label: path}
+    particles: int
+    cells: int
+    seed: int
+    tau: float                   # s
+    particles_per_cell: dict     # {"mean", "min", "max"}
+    gap_t0: float                # K
+    gap_last_over_t0: float
+    t1: float                    # s
+    fall_times: dict
+    decay_per_period: dict
+    boundaries: list
+    eps_rel_by_cells: dict | None = None
+    envelope: dict | None = None
+    recorded_period: dict | None = None
+    timing: timing.Timing | None = None
+    interval: dict | None = None
 
     def fall_time(self, label, name, fraction):
         """When `name` ("gap" or "spread") of series `label` falls to
         `fraction` of its first value, s after t1 (None: not within the
         boundaries compared)."""
-        return self["fall_times"][label][name][str(fraction)]
+        return self.fall_times[label][name][str(fraction)]
+
+    @property
+    def twins(self):
+        """The labels of the twin DEMs compared (those starting "twin")."""
+        return [k for k in self.others if k.startswith("twin")]
+
+    def as_json(self):
+        """The report as ``compare --report`` writes it (docs/data-contract.md)."""
+        out = {"recording": self.recording, "others": self.others, "particles": self.particles,
+               "cells": self.cells, "seed": self.seed, "tau": self.tau,
+               "particles_per_cell": self.particles_per_cell, "gap_t0": self.gap_t0,
+               "gap_last_over_t0": self.gap_last_over_t0, "time_axis": TIME_AXIS,
+               "t1": self.t1, "fall_times": self.fall_times,
+               "decay_per_period": self.decay_per_period, "boundaries": self.boundaries}
+        if self.eps_rel_by_cells is not None:
+            out["eps_rel_by_cells"] = self.eps_rel_by_cells
+        out.update(envelope=self.envelope, recorded_period=self.recorded_period,
+                   timing=None if self.timing is None else self.timing.as_json(),
+                   interval=self.interval)
+        return out
+
+    @classmethod
+    def from_json(cls, d):
+        """The Comparison of a report as :meth:`as_json` made it (the file
+        ``compare --report`` wrote, loaded)."""
+        kw = {f.name: d[f.name] for f in dataclasses.fields(cls) if f.name in d}
+        if kw.get("timing") is not None:
+            kw["timing"] = timing.Timing(**kw["timing"])
+        return cls(**kw)
 
 
 def compare(inputs, cells=None, seed=0, cell_counts=()):
@@ -111,18 +170,18 @@ def compare(inputs, cells=None, seed=0, cell_counts=()):
     cells: None for :func:`default_cells`."""
     rec, ref, series = _thermal(inputs.recording), inputs.reference, inputs.series
     cells = default_cells(rec.n) if cells is None else cells
-    out = Comparison(recording=rec.path, others={k: s.path for k, s in series.items()},
-                     **compare_series(rec, ref, series, cells, seed))
+    out = dataclasses.replace(compare_series(rec, ref, series, cells, seed), recording=rec.path,
+                              others={k: s.path for k, s in series.items()})
     if cell_counts:
-        out["eps_rel_by_cells"] = {str(c): mean_eps_rel(compare_series(rec, ref, series, c, seed),
-                                                        series)
-                                   for c in cell_counts}
+        out.eps_rel_by_cells = {str(c): mean_eps_rel(compare_series(rec, ref, series, c, seed),
+                                                     series)
+                                for c in cell_counts}
     return out
 
 
 def mean_eps_rel(report, labels):
     """{label: mean eps_rel over the report's boundaries after t1 (k > 0)}."""
-    rows = [b for b in report["boundaries"] if b["k"] > 0]
+    rows = [b for b in report.boundaries if b["k"] > 0]
     return {label: float(np.mean([b[label]["eps_rel"] for b in rows if label in b]))
             for label in labels}
 
@@ -222,17 +281,12 @@ def compare_series(rec, ref, others, cells=200, seed=0):
     labels = ["full_dem", *others]
     common = [r for r in rows if all(label in r for label in labels)]
     step = float(np.median(np.diff([r["time"] for r in common]))) if len(common) > 1 else 0.0
-    return Comparison({"particles": rec.n, "cells": cells, "seed": seed, "tau": rec.tau,
-            "particles_per_cell": {"mean": float(counts.mean()), "min": int(counts.min()),
-                                   "max": int(counts.max())},
-            "gap_t0": float(gap0), "gap_last_over_t0": rows[-1]["gap"] / gap0,
-            "time_axis": "fall times in s after t1; boundaries' time in s of the DEM",
-            "t1": float(rec.t1),
-            "fall_times": _fall_times(common, labels, rec.t1),
-            "decay_per_period": {label: _json(decay ** (rec.tau / step) if step else decay)
-                                 for label, decay in ((label, decay_per_period(
-                                     [r[label]["spread"] for r in common])) for label in labels)},
-            "boundaries": rows})
+    decay = {label: decay_per_period([r[label]["spread"] for r in common]) for label in labels}
+    return Comparison(
+        rec.path, {k: s.path for k, s in others.items()}, rec.n, cells, seed, rec.tau,
+        {"mean": float(counts.mean()), "min": int(counts.min()), "max": int(counts.max())},
+        float(gap0), rows[-1]["gap"] / gap0, float(rec.t1), _fall_times(common, labels, rec.t1),
+        {label: _json(d ** (rec.tau / step) if step else d) for label, d in decay.items()}, rows)
 
 
 def _span(t):
@@ -294,7 +348,7 @@ def _observable(b, label, name):
 def _observables(report):
     """The names :func:`envelope` judges: those of every bed, and a size
     mixture's class gap and segregation."""
-    mixture = "class_gap" in report["boundaries"][0]["full_dem"]
+    mixture = "class_gap" in report.boundaries[0]["full_dem"]
     return ("gap", "spread", "lacey") + (("class_gap", "segregation") if mixture else ())
 
 
@@ -341,11 +395,11 @@ def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02
     bias from the mean of the DEM and the twins in their standard
     deviation (``bias_in_sd``: a fairer yardstick than the range, which
     one more twin would leave with probability 2 / (twins + 2))."""
-    twins = [k for k in report["others"] if k.startswith("twin")]
+    twins = report.twins
     if not twins:
         return None
     rows = []
-    for b in report["boundaries"]:
+    for b in report.boundaries:
         if label not in b or not all(t in b for t in twins):
             continue
         row = {"k": b["k"], "time": b["time"]}
@@ -364,10 +418,10 @@ def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02
             row["eps_rel"] = {"value": b[label]["eps_rel"], "twins_median": median,
                               "at_or_below": bool(b[label]["eps_rel"] <= median)}
         rows.append(row)
-    times = _time_envelope(report["fall_times"], label, twins, fractions, tolerance)
+    times = _time_envelope(report.fall_times, label, twins, fractions, tolerance)
     by_cells = {c: {"value": v[label], "twins_median": float(np.median([v[t] for t in twins])),
                     "at_or_below": bool(v[label] <= np.median([v[t] for t in twins]))}
-                for c, v in report.get("eps_rel_by_cells", {}).items()}
+                for c, v in (report.eps_rel_by_cells or {}).items()}
     return {"label": label, "twins": twins, "boundaries": rows, "fall_times": times,
             "eps_rel_by_cells": by_cells}
 
@@ -380,34 +434,33 @@ def report(inputs, cells=None, seed=0, cell_counts=(), timing_periods=100):
     timings) and the interval of the heating times (:func:`trust.answer`)."""
     out = compare(inputs, cells=cells, seed=seed, cell_counts=cell_counts)
     e = inputs.extrapolation
-    out["envelope"] = envelope(out)
-    out["recorded_period"] = recorded_period(inputs.recording, e, cells=out["cells"], seed=seed)
+    out.envelope = envelope(out)
+    out.recorded_period = recorded_period(inputs.recording, e, cells=out.cells, seed=seed)
     try:
-        out["timing"] = timing.table(inputs.attrs, e.attrs, timing_periods,
-                                     (inputs.recording.path, e.path))
+        out.timing = timing.table(inputs.attrs, e.attrs, timing_periods,
+                                  (inputs.recording.path, e.path))
     except timing.NoTiming as err:
-        out["timing"] = None
         warnings.warn(f"no timing table: {err}", stacklevel=2)
-    out["interval"] = _interval(answer(inputs.recording, e), out)
+    out.interval = _interval(answer(inputs.recording, e), out.envelope)
     return out
 
 
-def _interval(a, out):
+def _interval(a, env):
     """The interval of the extrapolation's heating times (trust.answer's
-    sampling error `a`; None where it is not measured, with why), and,
+    Answer `a`; sampling None where it is not measured, with why), and,
     against the DEM and twins, whether their mean is inside +-2 sigma
-    widened by the standard error of their mean (added to the envelope's
-    fall times)."""
-    if a["sampling"] and out.get("envelope"):
-        for key, v in out["envelope"]["fall_times"].items():
-            sigma = a["sampling"].get(interval_key(*key.split()))
+    widened by the standard error of their mean (added to the fall times
+    of the envelope `env`, where there is one)."""
+    if a.sampling and env:
+        for key, v in env["fall_times"].items():
+            sigma = a.sampling.get(interval_key(*key.split()))
             if v["inside"] is None or sigma is None:
                 continue
-            n = len(out["envelope"]["twins"]) + 1
+            n = len(env["twins"]) + 1
             v["interval"] = sigma * v["value"]          # s: fall times are after t1
             v["mean_in_interval"] = bool(abs(v["value"] - v["ensemble_mean"]) <= 2 * np.hypot(
                 v["interval"], v["ensemble_sd"] / np.sqrt(n)))
-    return {"sampling": a["sampling"] or None, "why": a["why"], "bias": a["bias"]}
+    return {"sampling": a.sampling or None, "why": a.why, "bias": a.bias}
 
 
 def interval_key(name, fraction):
@@ -418,25 +471,25 @@ def interval_key(name, fraction):
 
 def summary(r):
     """The report in a few lines of text."""
-    lines = [f"{r['particles']} particles, {r['cells']} Voronoi cells "
-             f"({r['particles_per_cell']['mean']:.1f} particles per cell, "
-             f"min {r['particles_per_cell']['min']})",
-             f"hot-cold gap: {r['gap_t0']:.3g} K at t0; last reference boundary "
-             f"{r['gap_last_over_t0']:.1%} of it"]
-    rp = r.get("recorded_period")
+    lines = [f"{r.particles} particles, {r.cells} Voronoi cells "
+             f"({r.particles_per_cell['mean']:.1f} particles per cell, "
+             f"min {r.particles_per_cell['min']})",
+             f"hot-cold gap: {r.gap_t0:.3g} K at t0; last reference boundary "
+             f"{r.gap_last_over_t0:.1%} of it"]
+    rp = r.recorded_period
     if rp:
         lines.append(f"recorded period replayed from t0 (sampling + splitting): eps_rel "
                      f"{rp['eps_rel']:.2%} at t1, max |dT| {rp['max_error']:.3g} K")
-    labels = [k for k in r["others"] if k == "extrapolated" or k.startswith("twin")][:3]
+    labels = [k for k in r.others if k == "extrapolated" or k.startswith("twin")][:3]
     lines += _boundary_lines(r, labels) + _fall_time_lines(r)
-    if r.get("envelope"):
+    if r.envelope:
         lines += _envelope_lines(r)
     else:
         lines.append("no twin: these errors have no yardstick; a twin DEM (--twin TWIN.h5: the "
                      "same scene from the state at t1, every particle moved by 1e-7 m) gives "
                      "the DEM's own spread to judge them by (README: twins)")
-    if r.get("timing"):
-        lines += _timing_lines(r["timing"])
+    if r.timing:
+        lines += _timing_lines(r.timing)
     return "\n".join(lines)
 
 
@@ -447,7 +500,7 @@ def _boundary_lines(r, labels):
         f" {lab + ' eps_rel':>20} {'eps_abs K':>10} {'Eq.10':>8} {'groups':>7}" for lab in labels)
     lines = [head, "  (eps: Voronoi cells, Eq. 9; Eq.10: exchanged energy; groups: hot and "
                    "cold means, larger error over the gap)"]
-    for row in r["boundaries"]:
+    for row in r.boundaries:
         if row["k"] == 0:
             continue
         line = f"{row['k']:>4} {row['time']:>8.2f} {row['gap']:>7.3f}"
@@ -457,7 +510,7 @@ def _boundary_lines(r, labels):
                      f"{e.get('exchange_error', float('nan')):>8.2%} "
                      f"{e['group_error']:>7.2%}") if e else " " * 48
         lines.append(line)
-    last = r["boundaries"][-1]
+    last = r.boundaries[-1]
     if "class_means" in last["full_dem"]:
         lines.append(f"size classes (smallest first) at t = {last['time']:.2f} s: mean K / "
                      "segregation (class's distance from the bed's centroid over the bed's): "
@@ -471,8 +524,8 @@ def _boundary_lines(r, labels):
 def _fall_time_lines(r):
     """The times to 50 and 25 % of each run, the extrapolation's with its
     interval, and the interval's line."""
-    ft = r.get("fall_times", {})
-    iv = r.get("interval")
+    ft = r.fall_times
+    iv = r.interval
     sigmas = (iv or {}).get("sampling")
     lines = []
     for name, what in (("gap", "hot-cold gap"), ("spread", "std(T)")):
@@ -506,7 +559,7 @@ def _bias_words(b):
 
 def _envelope_lines(r):
     """The extrapolation against the DEM and twins' envelope."""
-    env = r["envelope"]
+    env = r.envelope
     rows = env["boundaries"]
     lines = [f"against the DEM and its {len(env['twins'])} twin(s), over {len(rows)} "
              "boundaries: " + "; ".join(
@@ -537,17 +590,17 @@ def _envelope_lines(r):
 
 def _timing_lines(t):
     """The timing table and the gain lines."""
-    d, e = t["full_dem"], t["extrapolated"]
+    d, e = t.full_dem, t.extrapolated
     lines = [f"{'seconds':<24} {'full DEM':>10} {'extrapolated':>13}"]
     for key, name in (("until_t1", "until t1"), ("pairing", "pairing"),
                       ("table", "collision table"), ("one_period", "one period"),
-                      ("total", f"total, {t['periods']} periods")):
+                      ("total", f"total, {t.periods} periods")):
         lines.append(f"{name:<24} {d[key]:>10.4g} {e[key]:>13.4g}")
-    lines.append(f"gain: {t['gain_per_period']:.0f}x per period, "
-                 f"{t['gain_total']:.1f}x over {t['periods']} periods, counting the DEM "
-                 f"until t1 ({t['recorded_periods']} recorded periods: the check and the "
+    lines.append(f"gain: {t.gain_per_period:.0f}x per period, "
+                 f"{t.gain_total:.1f}x over {t.periods} periods, counting the DEM "
+                 f"until t1 ({t.recorded_periods} recorded periods: the check and the "
                  "interval need no more)"
-                 + (f"; {t['gain_with_reference_check']:.1f}x counting also the "
-                    f"{t['dem_periods_measured']} reference periods of plain DEM the check "
-                    "from reference periods uses" if t["dem_periods_measured"] else ""))
+                 + (f"; {t.gain_with_reference_check:.1f}x counting also the "
+                    f"{t.dem_periods_measured} reference periods of plain DEM the check "
+                    "from reference periods uses" if t.dem_periods_measured else ""))
     return lines

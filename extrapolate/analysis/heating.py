@@ -10,6 +10,7 @@ periods or the extrapolated periods).  Units: s, K.
 """
 from __future__ import annotations
 
+import dataclasses
 import functools
 import warnings
 
@@ -22,6 +23,47 @@ from .jackknife import interval
 from .trust import no_interval
 
 FRACTIONS = (0.5, 0.9)
+
+
+#: what the heating report's times are measured from
+TIME_AXIS = "s of the DEM's clock: the wall heats the bed from t0"
+
+
+@dataclasses.dataclass
+class Heating:
+    """What :func:`report` measured: the wall's and the bed's start
+    temperature (K, the bed's heat-capacity-weighted mean at t0), the
+    fractions of the way to the wall whose times are given, t0 and t1 (s),
+    and {label: series} (``full_dem``, ``twin1``..., ``extrapolated
+    (CHAIN)``), each JSON-ready but its ``cost`` (a
+    :class:`~extrapolate.analysis.timing.Timing` or None): its file, time
+    (s), mean and spread (K) at each boundary from t0, its ``reach`` times
+    (s, NaN: not reached), its peak spread; the others' largest distance of
+    the mean from the DEM's; each extrapolation's ``inside`` and
+    ``interval``.  ``as_json()``: what ``heating --report`` writes."""
+    recording: str
+    wall_temperature: float
+    start_temperature: float
+    fractions: list
+    series: dict
+    t0: float
+    t1: float
+
+    def as_json(self):
+        """The report as ``heating --report`` writes it."""
+        series = {k: {**v, "cost": v["cost"].as_json()} if v.get("cost") is not None else v
+                  for k, v in self.series.items()}
+        return {"recording": self.recording, "wall_temperature": self.wall_temperature,
+                "start_temperature": self.start_temperature, "fractions": self.fractions,
+                "series": series, "time_axis": TIME_AXIS, "t0": self.t0, "t1": self.t1}
+
+    @classmethod
+    def from_json(cls, d):
+        """The Heating of a report as :meth:`as_json` made it (loaded)."""
+        series = {k: {**v, "cost": timing.Timing(**v["cost"])} if v.get("cost") is not None
+                  else v for k, v in d["series"].items()}
+        return cls(d["recording"], d["wall_temperature"], d["start_temperature"],
+                   d["fractions"], series, d["t0"], d["t1"])
 
 
 def reach_times(t, mean, start, wall, fractions=FRACTIONS):
@@ -69,10 +111,7 @@ def report(inputs, periods=100):
                         "wall_conduction): nothing heats the bed")
     start = float(rec.T0 @ rec.heat_capacity / rec.heat_capacity.sum())
     t_pre, T_pre = _prefix(rec)
-    out = {"recording": rec.path, "wall_temperature": rec.wall_temperature,
-           "start_temperature": start, "fractions": list(FRACTIONS), "series": {},
-           "time_axis": "s of the DEM's clock: the wall heats the bed from t0", "t0": rec.t0,
-           "t1": rec.t1}
+    out = Heating(rec.path, rec.wall_temperature, start, list(FRACTIONS), {}, rec.t0, rec.t1)
     twins = list(inputs.twins.values())
     extrapolated = list(inputs.extrapolations.values())
     dem_labels = ["full_dem"] + [f"twin{k + 1}" for k in range(len(twins))]
@@ -84,22 +123,22 @@ def report(inputs, periods=100):
     for label, s in zip(dem_labels + ext_labels, series):
         t = np.concatenate([t_pre, s.time])
         mean, spread = curves(np.vstack([T_pre, s.temperature]), rec.heat_capacity)
-        out["series"][label] = {"file": s.path, "time": t.tolist(), "mean": mean.tolist(),
+        out.series[label] = {"file": s.path, "time": t.tolist(), "mean": mean.tolist(),
                                 "spread": spread.tolist(),
                                 "reach": reach_times(t, mean, start, rec.wall_temperature),
                                 "peak_spread_K": float(spread.max()),
                                 "peak_spread_time": float(t[np.argmax(spread)])}
-    ref = out["series"]["full_dem"]
+    ref = out.series["full_dem"]
     for label in dem_labels[1:] + ext_labels:
-        d = out["series"][label]
+        d = out.series[label]
         n = min(len(ref["mean"]), len(d["mean"]))
         # the mean's largest distance from the DEM's over the common boundaries
         d["max_mean_error_K"] = float(np.max(np.abs(np.subtract(d["mean"][:n], ref["mean"][:n]))))
     later = (lambda v: np.inf if np.isnan(v) else v)    # not reached: after the series' end
     the_interval = functools.cache(lambda: interval(rec.path))   # the recording's: one for all
     for label, x in zip(ext_labels, extrapolated):
-        e = out["series"][label]
-        got = {f: [later(out["series"][k]["reach"][f]) for k in dem_labels] for f in FRACTIONS}
+        e = out.series[label]
+        got = {f: [later(out.series[k]["reach"][f]) for k in dem_labels] for f in FRACTIONS}
         e["inside"] = {f: bool(inside(later(e["reach"][f]), got[f])) for f in FRACTIONS}
         e["interval"] = _interval(the_interval, x, rec, e["reach"], got)
         try:
@@ -138,13 +177,13 @@ def _interval(recording_interval, extrapolated, rec, reach, dem):
 def summary(out):
     """The report in words and a table: times to each fraction, the mean's
     largest error, the cost."""
-    f = out["fractions"]
-    lines = [f"bed from {out['start_temperature']:.4g} K towards the wall at "
-             f"{out['wall_temperature']:.4g} K; times in s of the DEM's clock (the wall heats "
-             f"from t0 = {out['t0']:.4g} s; the extrapolation starts at t1 = {out['t1']:.4g} s)",
+    f = out.fractions
+    lines = [f"bed from {out.start_temperature:.4g} K towards the wall at "
+             f"{out.wall_temperature:.4g} K; times in s of the DEM's clock (the wall heats "
+             f"from t0 = {out.t0:.4g} s; the extrapolation starts at t1 = {out.t1:.4g} s)",
              f"{'series':<26}" + "".join(f"{f'to {int(100 * x)} % (s)':>13}" for x in f)
              + f"{'max |mean - DEM| K':>20}{'peak std K':>12}{'inside':>9}"]
-    for label, d in out["series"].items():
+    for label, d in out.series.items():
         inside = d.get("inside")
         lines.append(f"{label:<26}" + "".join(
             f"{'after end':>13}" if np.isnan(d["reach"][x]) else f"{d['reach'][x]:>13.3f}"
@@ -162,10 +201,10 @@ def summary(out):
                              for x in f if x in iv["half"]))
         cost = d.get("cost")
         if cost:
-            lines.append(f"{'':<26}cost for {cost['periods']} periods: full DEM "
-                         f"{cost['full_dem']['total']:.0f} s, extrapolated "
-                         f"{cost['extrapolated']['total']:.1f} s "
-                         f"({cost['gain_total']:.1f}x; {cost['gain_per_period']:.0f}x a period), "
-                         f"counting the DEM until t1 ({cost['recorded_periods']} recorded "
+            lines.append(f"{'':<26}cost for {cost.periods} periods: full DEM "
+                         f"{cost.full_dem['total']:.0f} s, extrapolated "
+                         f"{cost.extrapolated['total']:.1f} s "
+                         f"({cost.gain_total:.1f}x; {cost.gain_per_period:.0f}x a period), "
+                         f"counting the DEM until t1 ({cost.recorded_periods} recorded "
                          "periods: the interval needs no more)")
     return "\n".join(lines)

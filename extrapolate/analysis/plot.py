@@ -119,10 +119,10 @@ def heating_plot(inputs):
         curves.append(_curve(s, rec, f"twin {k + 1}", "twin"))
     a = trust.answer(rec, e)
     ext = curves[0]
-    bands = {name: band(ext.time, y, a["sampling"], name) for name, y in ext.observables.items()}
+    bands = {name: band(ext.time, y, a.sampling, name) for name, y in ext.observables.items()}
     title = (f"{os.path.basename(e.path)}: {ext.time[-1]:.4g} s after t1 "
              f"(t1 = {rec.t1:.4g} s of the DEM)")
-    return HeatingPlot(curves, bands, a["sampling"], a["why"], title)
+    return HeatingPlot(curves, bands, a.sampling, a.why, title)
 
 
 STYLE = {"extrapolation": dict(color="#d95f02", lw=1.8),     # the figures' palette

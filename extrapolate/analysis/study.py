@@ -140,14 +140,14 @@ def _extrapolate(rec, chain, stores, sch, tau):
     return Series("extrapolated", times, np.array(T), np.array(x)), recorded, seconds
 
 
-def spread_in_twin_spreads(report, label, twins):
+def spread_in_twin_spreads(boundaries, label, twins):
     """std(T) of `label` (and of each twin, against the others) at every
-    boundary after t1, as its deviation from the full DEM's in units of
+    boundary after t1 (`boundaries`: a Comparison's rows), as its deviation from the full DEM's in units of
     the twins' root-mean-square deviation from it.  Returns (mean |.| of
     `label`, the largest of the twins' own means (each twin against the
     other twins), the fraction of boundaries where `label` is inside the
     DEM-and-twins envelope)."""
-    rows = [b for b in report["boundaries"] if b["k"] > 0 and label in b
+    rows = [b for b in boundaries if b["k"] > 0 and label in b
             and all(t in b for t in twins)]
     dem = np.array([b["full_dem"]["spread"] for b in rows])
     x = np.array([b[label]["spread"] for b in rows])
@@ -180,8 +180,8 @@ def _observables(report, twins):
             out["twins_worst_time_error"] = np.nanmax(
                 [out["twins_worst_time_error"], *(abs(v - dem) / dem for v in tw)])
     if twins:
-        own, theirs, inside = spread_in_twin_spreads(report, "e", twins)
-        later = [b for b in report["boundaries"] if b["k"] > 0 and "e" in b]
+        own, theirs, inside = spread_in_twin_spreads(report.boundaries, "e", twins)
+        later = [b for b in report.boundaries if b["k"] > 0 and "e" in b]
         out.update(spread_mean_spreads=own, spread_twins_mean_spreads=theirs,
                    spread_inside_fraction=inside,
                    eps_rel_twins_median=float(np.median([np.mean([b[t]["eps_rel"] for b in later])
@@ -265,7 +265,7 @@ def _traced_extrapolation(rec, chain, tables, use, name, tau):
 def _accuracy(r, rp):
     """The row's errors from compare_series' report `r` of the
     extrapolation "e" and the recorded period's error `rp`."""
-    later = [b["e"] for b in r["boundaries"] if b["k"] > 0 and "e" in b]
+    later = [b["e"] for b in r.boundaries if b["k"] > 0 and "e" in b]
     return {"eps_rel_mean": float(np.mean([e["eps_rel"] for e in later])),
             "eps_rel_worst": float(np.max([e["eps_rel"] for e in later])),
             "exchange_error_mean": float(np.mean([abs(e["exchange_error"]) for e in later])),

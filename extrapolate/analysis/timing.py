@@ -8,6 +8,8 @@ replay seconds per period), read from their root attributes (dicts, as
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from ..errors import NoTiming
@@ -45,10 +47,32 @@ def dem_seconds(a):
     return until, record, plain, int(a.get("recorded_periods", 1))
 
 
+@dataclasses.dataclass
+class Timing:
+    """The cost table (:func:`table`): seconds of each stage (``until_t1``,
+    ``pairing``, ``table``, ``one_period``, ``total``) of the full DEM and
+    of the extrapolation over `periods` periods; the reference periods
+    measured, the recorded periods, and the gains (full DEM over
+    extrapolation: one period, the totals, and the totals with the
+    reference check's plain periods counted)."""
+    periods: int
+    full_dem: dict
+    extrapolated: dict
+    dem_periods_measured: int
+    recorded_periods: int
+    gain_per_period: float
+    gain_total: float
+    gain_with_reference_check: float
+
+    def as_json(self):
+        """The table as the reports write it."""
+        return dataclasses.asdict(self)
+
+
 def table(recording, extrapolation, periods=100, paths=("the recording", "the extrapolation")):
     """Seconds of each stage, both ways, and the totals for `periods` periods.
 
-    Full DEM: until t1 = until t0 (:func:`until_t0`) + R plain periods (the median of the
+    A :class:`Timing`.  Full DEM: until t1 = until t0 (:func:`until_t0`) + R plain periods (the median of the
     reference periods; R recorded periods, 1 unless the recording says),
     then `periods` plain periods.  Extrapolation: until t1 = until t0 + the
     recorded periods (with the recorder's overhead), then pairing, the
@@ -68,10 +92,7 @@ def table(recording, extrapolation, periods=100, paths=("the recording", "the ex
     for d in (dem, ext):
         d["total"] = d["until_t1"] + d["pairing"] + d["table"] + periods * d["one_period"]
     measured = len(np.atleast_1d(r["seconds_reference_periods"]))
-    return {"periods": periods, "full_dem": dem, "extrapolated": ext,
-            "dem_periods_measured": measured, "recorded_periods": R,
-            "gain_per_period": dem["one_period"] / ext["one_period"],
-            "gain_total": dem["total"] / ext["total"],
-            # with the reference check, its plain periods are DEM the answer needed too
-            "gain_with_reference_check": dem["total"] / (
-                ext["total"] + float(np.sum(r["seconds_reference_periods"])))}
+    # with the reference check, its plain periods are DEM the answer needed too
+    checked = ext["total"] + float(np.sum(r["seconds_reference_periods"]))
+    return Timing(periods, dem, ext, measured, R, dem["one_period"] / ext["one_period"],
+                  dem["total"] / ext["total"], dem["total"] / checked)

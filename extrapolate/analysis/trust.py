@@ -23,7 +23,7 @@ import numpy as np
 from ..files.inputs import open_inputs
 from ..files.table_store import scratch
 from ..observables import fall_times, has_spread, hot_labels
-from .cost import cost
+from .cost import Cost, cost
 from .cross_validation import (BIAS_KEYS, MIN_RECORDED, Debiased, PeriodTables, bias_sigma,
                                cross_check, debiased)
 from .estimators import JACKKNIFE_BLOCK, TOLERANCE, Bias, bias, log_decay, sampling_error
@@ -180,22 +180,36 @@ def no_interval(rec, attrs, tables):
     return None
 
 
+@dataclasses.dataclass
+class Answer:
+    """The heating times of an extrapolation with their interval
+    (:func:`answer`): `times`, {"gap 50%": [s after t1, +- s or None],
+    "std 50%": ..., ...} (NaN: not reached in the extrapolated periods);
+    `sampling`, {"NAME F%": relative, one standard deviation} (empty: no
+    interval, see `why`); `why`, text or None; `bias`, the pairing's bias
+    the interval holds (cross_validation.pairing_bias; None: not
+    measured)."""
+    sampling: dict
+    times: dict
+    why: str | None
+    bias: dict | None
+
+    def as_json(self):
+        return dataclasses.asdict(self)
+
+
 def answer(rec, extrapolated, scheme_name="exact"):
     """The heating times of an extrapolation (an
     :class:`~extrapolate.files.inputs.Extrapolated` of the Recording `rec`)
-    with their interval: {"sampling": {"NAME F%": relative, one standard
-    deviation} (empty: no interval, see "why"), "times": {"gap 50%":
-    [s after t1, +- s], "std 50%": ..., ...} (NaN: not reached in the
-    extrapolated periods), "why": text or None, "bias": the pairing's
-    bias (:func:`pairing_bias`; None: not measured)}.  The interval is the
+    with their interval: an :class:`Answer`.  The interval is the
     jackknife's (:func:`interval`) and what the scale left of the
     pairing's bias with its error (:func:`bias_sigma`), in quadrature, for
     the default chain only.  The interval is the one the extrapolation
     keeps, or measured now (the recording's rows read) where it keeps none
     that fits."""
     if not rec.thermal:
-        return {"sampling": {}, "times": {}, "bias": None, "why": "a recording of the motion "
-                "only (no heat engine) has no temperatures: no heating times, no interval"}
+        return Answer({}, {}, "a recording of the motion only (no heat engine) has no "
+                      "temperatures: no heating times, no interval", None)
     attrs = extrapolated.attrs
     iv, bias, why = None, None, no_interval(rec, attrs, extrapolated.tables)
     if why is None:
@@ -231,7 +245,7 @@ def answer(rec, extrapolated, scheme_name="exact"):
         for f, v in fall_times(t, series, FRACTIONS).items():
             key = f"{name} {f:.0%}"
             times[key] = [v, None if sigma.get(key) is None else sigma[key] * v]
-    return {"sampling": sigma, "times": times, "why": why, "bias": None if why else bias}
+    return Answer(sigma, times, why, None if why else bias)
 
 
 @dataclasses.dataclass
@@ -244,19 +258,15 @@ class Check:
     (None: not asked); the recording's `recorded_periods` and the
     `tolerance` asked; `pairing`, the cross-validation's bias split into
     the tables' and the pairing's (:func:`debiased`; None below
-    MIN_RECORDED).  Its text: :func:`check_text` (also `verdict`);
-    ``result["recorded"]`` reads a field, as the dict it was."""
+    MIN_RECORDED).  Its text: :func:`check_text` (also `verdict`)."""
     recorded: Recorded | None
     reference: Bias | None
     sampling: float | None
-    cost: dict | None
+    cost: Cost | None
     recorded_periods: int
     tolerance: float
     pairing: Debiased | None = None
     tau: float | None = None          # s, the recorded period
-
-    def __getitem__(self, name):
-        return getattr(self, name)
 
     @property
     def verdict(self):

@@ -29,16 +29,16 @@ def check_text(c):
 
 
 def cost_verdict(c):
-    """One line of :func:`cost`."""
-    if not (np.isfinite(c["seconds_recorded"]) and np.isfinite(c["seconds_full"])):
-        return (f"for {c['horizon']} periods within {c['tolerance']:.0%}: record "
-                f"{c['needed']} periods; what that costs in DEM seconds is not known: the "
+    """One line of a :class:`~extrapolate.analysis.cost.Cost`."""
+    if not (np.isfinite(c.seconds_recorded) and np.isfinite(c.seconds_full)):
+        return (f"for {c.horizon} periods within {c.tolerance:.0%}: record "
+                f"{c.needed} periods; what that costs in DEM seconds is not known: the "
                 "recording has no timings (root attributes seconds_until_t0 and "
                 "seconds_record, docs/data-contract.md)")
-    plain = "" if c["plain"] else " (no plain periods measured: the recorded pace stands for them)"
-    return (f"for {c['horizon']} periods within {c['tolerance']:.0%}: record {c['needed']} "
-            f"periods, {c['seconds_recorded']:.4g} s of DEM with t0, against "
-            f"{c['seconds_full']:.4g} s for the full DEM{plain}: {c['gain']:.3g}x")
+    plain = "" if c.plain else " (no plain periods measured: the recorded pace stands for them)"
+    return (f"for {c.horizon} periods within {c.tolerance:.0%}: record {c.needed} "
+            f"periods, {c.seconds_recorded:.4g} s of DEM with t0, against "
+            f"{c.seconds_full:.4g} s for the full DEM{plain}: {c.gain:.3g}x")
 
 
 def interval_verdict(r, recorded_periods, target=TOLERANCE):
