@@ -96,12 +96,16 @@ class Unstable(Error, RuntimeError):
     """The DEM went unstable (particles left the scene, or NaN)."""
 
 
-class Stopped(Error):
+class Stopped(Error, SystemExit):
     """A recording that did not complete, as one line (`str`), with the
     exit status a script ends with (`status`: 1 a run stopped, 2 refused
     or a full disk) and `hard`: the process must end by os._exit (HDF5
-    still holds a file whose writes failed, and crashes freeing it)."""
+    still holds a file whose writes failed, and crashes freeing it).  The
+    recorder prints the line where the run stops; uncaught, the exception
+    ends the script with its status as SystemExit does (YADE's ``yade -x``
+    passes it on): the library itself ends no process."""
 
     def __init__(self, line, status, hard=False):
         super().__init__(line)
+        self.code = status
         self.status, self.hard = status, hard

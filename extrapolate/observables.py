@@ -81,7 +81,21 @@ def lacey(x, hot, seeds):
     return (s0 - s2) / (s0 - sr)
 
 
-def fall_times(t, values, fractions=(0.75, 0.5, 0.25, 0.1)):
+#: the fractions of its value at t1 whose fall times `compare` reports, of
+#: the hot-cold gap and of std(T)
+FALL_FRACTIONS = (0.75, 0.5, 0.25, 0.1)
+#: the fractions whose times the answers carry with their interval (run,
+#: plot, compare's interval, check)
+TIMED_FRACTIONS = (0.5, 0.25, 0.1)
+#: the fractions accuracy is judged on against the DEM and its twins, and
+#: whose times size a recording (check's cost): the 10 % time of the gap is
+#: noise once the labels have mixed
+JUDGED_FRACTIONS = (0.5, 0.25)
+#: the fractions of the way to the wall whose times a heated bed reports
+REACH_FRACTIONS = (0.5, 0.9)
+
+
+def fall_times(t, values, fractions=FALL_FRACTIONS):
     """{fraction: the first time (s) at which `values` (a decaying
     observable at times t) falls to fraction x values[0]}, interpolated
     linearly between the two boundaries around it; NaN if it never does."""
@@ -100,6 +114,18 @@ def fall_times(t, values, fractions=(0.75, 0.5, 0.25, 0.1)):
         a, b = v[k - 1], v[k]
         out[f] = float(t[k - 1] + (t[k] - t[k - 1]) * (a - level) / (a - b))
     return out
+
+
+def reach_times(t, mean, wall, fractions):
+    """{f: the first time (s) the bed's mean temperature `mean` (K, at times
+    t) has covered the fraction f of the way from its first value to the
+    wall's temperature `wall` (K)}: :func:`fall_times` of its distance to
+    the wall, to 1 - f of the first (the heating times of a heated bed,
+    one definition for the reports and the interval); NaN if not by the
+    series' end."""
+    distance = np.abs(wall - np.asarray(mean, float))
+    down = fall_times(t, distance, [1 - f for f in fractions])
+    return {f: down[1 - f] for f in fractions}
 
 
 def decay_per_period(values, last=0.5):

@@ -18,6 +18,7 @@ import numpy as np
 
 from extrapolate.analysis.compare import Comparison, compare_series
 from extrapolate.files.inputs import open_inputs
+from extrapolate.observables import hot_labels
 
 
 def cross_section(inputs, rec, twin, ext, report, to):
@@ -68,7 +69,7 @@ def group_means(dem, rec, ext, twin, report, to):
     hot = np.array([b["full_dem"]["hot"] for b in report.boundaries])
     cold = np.array([b["full_dem"]["cold"] for b in report.boundaries])
     T0, t0 = dem.T0, dem.t0
-    is_hot = T0 > 0.5 * (T0.max() + T0.min())
+    is_hot = hot_labels(T0)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for ax, upto in zip(axes, (len(rec.time), len(ext.time))):
         e = ext.temperature[:upto]

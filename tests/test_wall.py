@@ -212,7 +212,8 @@ def test_bad_wall_rows_are_refused_with_their_name(walled, tmp_path, fault, mess
 
 # ------------------------------------------------------------ heating observables
 
-from extrapolate.analysis.heating import curves, reach_times  # noqa: E402
+from extrapolate.analysis.heating import curves  # noqa: E402
+from extrapolate.observables import reach_times  # noqa: E402
 
 
 def test_reach_times_of_an_exponential_approach():
@@ -221,12 +222,12 @@ def test_reach_times_of_an_exponential_approach():
     tau, T0 = 3.0, 20.0
     t = np.linspace(0, 20, 4001)
     mean = T_WALL + (T0 - T_WALL) * np.exp(-t / tau)
-    got = reach_times(t, mean, T0, T_WALL, (0.5, 0.9, 0.999))
+    got = reach_times(t, mean, T_WALL, (0.5, 0.9, 0.999))
     assert got[0.5] == pytest.approx(tau * np.log(2), rel=1e-5)
     assert got[0.9] == pytest.approx(tau * np.log(10), rel=1e-5)
     assert np.isnan(got[0.999])
     # a bed cooled by its wall: the same fractions of the way down
-    cooled = reach_times(t, 2 * T0 - mean, T0, 2 * T0 - T_WALL, (0.5,))
+    cooled = reach_times(t, 2 * T0 - mean, 2 * T0 - T_WALL, (0.5,))
     assert cooled[0.5] == pytest.approx(tau * np.log(2), rel=1e-5)
 
 

@@ -89,13 +89,16 @@ def test_a_recorder_records_once(tmp_path):
     assert read_recording(out).complete and not (tmp_path / "rec.partial.h5").exists()
 
 
-def test_record_raises_what_run_ends_the_script_with(tmp_path):
-    """The same refusal (no start_heat) through record(): raised as Stopped
-    with its line and status, for the script to decide (it ends 0 here);
-    run() ends the script with them (test above, status 2)."""
+def test_a_stop_is_raised_for_the_script_to_decide(tmp_path):
+    """The same refusal (no start_heat) caught by the script: run() raised
+    Stopped with its line and status, the line printed once on stderr where
+    the run stopped, and the script decides (it ends 0 here); uncaught, it
+    ends the script with its status (test above, status 2): no library
+    code ends the process."""
     p = misuse("record_raises", tmp_path / "rec.h5")
     assert p.returncode == 0, p.stderr[-2000:]
     assert "raised Stopped, status 2, hard False: [misuse] error: " in p.stdout
+    assert p.stderr.count("[misuse] error: ") == 1
     assert "call start_heat" in p.stdout and "Traceback" not in p.stderr
     assert os.listdir(tmp_path) == []
 

@@ -92,10 +92,10 @@ try:
             rec.run()
         elif case == "no_start_heat":
             rec.run()
-        elif case == "record_raises":            # the script decides: record() raises
+        elif case == "record_raises":            # the script decides: it catches the stop
             from extrapolate.dem import Stopped
             try:
-                rec.record()
+                rec.run()
             except Stopped as e:
                 print(f"raised Stopped, status {e.status}, hard {e.hard}: {e}", flush=True)
         elif case == "save_t1_is_output":

@@ -19,8 +19,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..errors import FileError as CompareError, SettingError
-from ..observables import (bounds, class_means, decay_per_period, fall_times, group_means,
-                           hot_labels, inside, lacey, segregation, size_labels, spread)
+from ..observables import (JUDGED_FRACTIONS, bounds, class_means, decay_per_period, fall_times,
+                           group_means, hot_labels, inside, lacey, segregation, size_labels,
+                           spread)
 from . import timing
 from .trust import answer
 
@@ -376,7 +377,7 @@ def _time_envelope(ft, label, twins, fractions, tolerance):
     return times
 
 
-def envelope(report, label="extrapolated", fractions=(0.5, 0.25), tolerance=0.02):
+def envelope(report, label="extrapolated", fractions=JUDGED_FRACTIONS, tolerance=0.02):
     """Where `label` stands against the DEM's own spread, measured by the
     report's twins (labels starting with "twin"); None without twins.
 

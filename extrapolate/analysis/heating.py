@@ -17,12 +17,10 @@ import warnings
 import numpy as np
 
 from ..errors import FileError
-from ..observables import bed_mean, inside, spread
+from ..observables import REACH_FRACTIONS, bed_mean, inside, reach_times, spread
 from . import timing
 from .jackknife import interval
 from .trust import no_interval
-
-FRACTIONS = (0.5, 0.9)
 
 
 #: what the heating report's times are measured from
@@ -66,24 +64,6 @@ class Heating:
                    d["fractions"], series, d["t0"], d["t1"])
 
 
-def reach_times(t, mean, start, wall, fractions=FRACTIONS):
-    """{f: the first time (s) the mean temperature has covered the fraction
-    f of the way from `start` to `wall` (K), interpolated linearly between
-    boundaries; NaN if it does not by the series' end}.  t, mean: (B,) s, K."""
-    progress = (np.asarray(mean, float) - start) / (wall - start)
-    out = {}
-    for f in fractions:
-        k = np.flatnonzero(progress >= f)
-        if not len(k):
-            out[f] = float("nan")
-        elif k[0] == 0:
-            out[f] = float(t[0])
-        else:
-            a, b = k[0] - 1, k[0]
-            out[f] = float(t[a] + (f - progress[a]) / (progress[b] - progress[a]) * (t[b] - t[a]))
-    return out
-
-
 def curves(T, heat_capacity):
     """(mean, spread): the bed's mean temperature and spread at each
     boundary (observables.bed_mean and spread, heat-capacity weighted);
@@ -102,16 +82,17 @@ def report(inputs, periods=100):
     """The heating of the DEM (inputs.recording, with its reference
     periods), its twins and each extrapolation of it (loaded files,
     :func:`~extrapolate.files.inputs.open_inputs`): curves, times to
-    FRACTIONS of the wall temperature, whether each extrapolation's time
+    REACH_FRACTIONS of the wall temperature, whether each extrapolation's time
     lies within the range of the DEM and its twins, and the cost table of
     each."""
     rec = inputs.recording
     if rec.wall_temperature is None:
         raise FileError(f"{rec.path}: no wall temperature (a scene without "
                         "wall_conduction): nothing heats the bed")
-    start = float(rec.T0 @ rec.heat_capacity / rec.heat_capacity.sum())
+    start = float(bed_mean(rec.T0, rec.heat_capacity))
     t_pre, T_pre = _prefix(rec)
-    out = Heating(rec.path, rec.wall_temperature, start, list(FRACTIONS), {}, rec.t0, rec.t1)
+    out = Heating(rec.path, rec.wall_temperature, start, list(REACH_FRACTIONS), {}, rec.t0,
+                  rec.t1)
     twins = list(inputs.twins.values())
     extrapolated = list(inputs.extrapolations.values())
     dem_labels = ["full_dem"] + [f"twin{k + 1}" for k in range(len(twins))]
@@ -124,10 +105,10 @@ def report(inputs, periods=100):
         t = np.concatenate([t_pre, s.time])
         mean, spread = curves(np.vstack([T_pre, s.temperature]), rec.heat_capacity)
         out.series[label] = {"file": s.path, "time": t.tolist(), "mean": mean.tolist(),
-                                "spread": spread.tolist(),
-                                "reach": reach_times(t, mean, start, rec.wall_temperature),
-                                "peak_spread_K": float(spread.max()),
-                                "peak_spread_time": float(t[np.argmax(spread)])}
+                             "spread": spread.tolist(),
+                             "reach": reach_times(t, mean, rec.wall_temperature, REACH_FRACTIONS),
+                             "peak_spread_K": float(spread.max()),
+                             "peak_spread_time": float(t[np.argmax(spread)])}
     ref = out.series["full_dem"]
     for label in dem_labels[1:] + ext_labels:
         d = out.series[label]
@@ -138,8 +119,8 @@ def report(inputs, periods=100):
     the_interval = functools.cache(lambda: interval(rec.path))   # the recording's: one for all
     for label, x in zip(ext_labels, extrapolated):
         e = out.series[label]
-        got = {f: [later(out.series[k]["reach"][f]) for k in dem_labels] for f in FRACTIONS}
-        e["inside"] = {f: bool(inside(later(e["reach"][f]), got[f])) for f in FRACTIONS}
+        got = {f: [later(out.series[k]["reach"][f]) for k in dem_labels] for f in REACH_FRACTIONS}
+        e["inside"] = {f: bool(inside(later(e["reach"][f]), got[f])) for f in REACH_FRACTIONS}
         e["interval"] = _interval(the_interval, x, rec, e["reach"], got)
         try:
             e["cost"] = timing.table(inputs.attrs, x.attrs, periods, (rec.path, x.path))
@@ -159,11 +140,11 @@ def _interval(recording_interval, extrapolated, rec, reach, dem):
     why = no_interval(rec, extrapolated.attrs, extrapolated.tables)
     iv = recording_interval() if why is None else None
     # the mean covers the fraction f of the way when its distance to the wall falls to 1 - f
-    sigma = {f: (iv or {}).get(f"wall {1 - f:.0%}", (None, None))[1] for f in FRACTIONS}
+    sigma = {f: (iv or {}).get(f"wall {1 - f:.0%}", (None, None))[1] for f in REACH_FRACTIONS}
     if all(v is None for v in sigma.values()):
         return {"sampling": None, "why": why or "the interval's cycles reach no heating time",
                 "half": {}, "mean_inside": {}}
-    half = {f: sigma[f] * (reach[f] - rec.t1) for f in FRACTIONS
+    half = {f: sigma[f] * (reach[f] - rec.t1) for f in REACH_FRACTIONS
             if np.isfinite(reach[f]) and sigma[f] is not None}
     inside_ = {}
     for f, h in half.items():

@@ -21,7 +21,8 @@ import numpy as np
 from ..files.recording import read_recording
 from ..files.table_store import scratch
 from ..method.pairing import pair
-from ..observables import bed_mean, fall_times, gap, has_spread, hot_labels, spread
+from ..observables import (TIMED_FRACTIONS, bed_mean, fall_times, gap, has_spread, hot_labels,
+                           spread)
 from .cross_validation import PeriodTables, pairing_bias
 from .estimators import JACKKNIFE_BLOCK, JACKKNIFE_SKIP, block_jackknife, late_decay, widening
 
@@ -96,13 +97,8 @@ def jackknife(rec, tables, window=None, block=1, count=JACKKNIFE_PERIODS, names=
             for name, w, e in zip(names, whole, se if se is not None else [None] * len(names))}
 
 
-#: the fractions of an observable's value at t1 whose times the interval covers
-FRACTIONS = (0.5, 0.25, 0.1)
 
 
-#: the fractions whose times size the recording (check's cost): the 10 % time of the
-#: gap is noise once the labels have mixed
-SIZED = (0.5, 0.25)
 
 
 #: the longest cycle the interval runs to reach them, periods
@@ -110,7 +106,7 @@ MAX_PERIODS = 5000
 
 
 def time_jackknife(rec, tables, window=None, block=JACKKNIFE_BLOCK, names=None,
-                   fractions=FRACTIONS, max_periods=MAX_PERIODS):
+                   fractions=TIMED_FRACTIONS, max_periods=MAX_PERIODS):
     """{"NAME F%": (periods after t1, relative standard error or None)}:
     when the observables `names` (default :func:`observables_of`) of the
     cycle of the recorded periods `window` (default all) from t1 fall to

@@ -23,7 +23,8 @@ from ..errors import FileError
 from ..files.outputs import refuse_overwrite, replacing
 from ..files.inputs import open_inputs
 from ..files.recording import root_attributes
-from ..observables import bed_mean, fall_times, group_means, has_spread, hot_labels
+from ..observables import (TIMED_FRACTIONS, bed_mean, fall_times, group_means, has_spread,
+                           hot_labels)
 from . import jackknife, trust
 
 #: what each observable is called on the figure
@@ -180,7 +181,7 @@ def draw(p, path):
     bottom.set_yscale("log")
     lowest = min((y[y > 0].min() for c in p.curves for y in c.observables.values()
                   if (y > 0).any()), default=1.0)
-    bottom.set_ylim(max(lowest, 0.5 * min(jackknife.FRACTIONS)), 1.15)   # the heating times' range
+    bottom.set_ylim(max(lowest, 0.5 * min(TIMED_FRACTIONS)), 1.15)   # the heating times' range
     bottom.set_ylabel("over its value at t1")
     bottom.set_xlabel("time after t1 (s)")
     top.legend(fontsize=7, loc="best")

@@ -42,7 +42,7 @@ from ..files.table_store import scratch, storage_bytes
 from ..method import chain as chains, motion
 from ..method.extrapolation import Settings, periods, replay_recorded
 from ..method.replay import SCHEMES
-from ..observables import inside
+from ..observables import JUDGED_FRACTIONS, inside
 from ..parallel import mapper
 from ..pipeline.tables import Tables, traced
 from . import timing
@@ -60,7 +60,7 @@ SMALL_GRID = dict(GRID, sample_factor=(1, 5), max_duration=(1, 10, None))
 PAPER = {"sample_factor": 10, "max_duration": 10}
 #: times (s after t1; their errors relative to that) to these fractions of the
 #: value at t1, of the gap and of std(T)
-FALLS = (("gap", 0.5), ("gap", 0.25), ("spread", 0.5), ("spread", 0.25))
+FALLS = tuple((name, f) for name in ("gap", "spread") for f in JUDGED_FRACTIONS)
 FIELDS = ("recording", "pairing_period_s", "tau_rotations", "group", "chain", "tables",
           "sample_factor", "max_duration", "scheme", "max_slots",
           "eps_rel_mean", "eps_rel_worst", "exchange_error_mean", "recorded_eps_rel",
@@ -142,7 +142,8 @@ def _extrapolate(rec, chain, stores, sch, tau):
 
 def spread_in_twin_spreads(boundaries, label, twins):
     """std(T) of `label` (and of each twin, against the others) at every
-    boundary after t1 (`boundaries`: a Comparison's rows), as its deviation from the full DEM's in units of
+    boundary after t1 (`boundaries`: a Comparison's rows), as its deviation
+    from the full DEM's in units of
     the twins' root-mean-square deviation from it.  Returns (mean |.| of
     `label`, the largest of the twins' own means (each twin against the
     other twins), the fraction of boundaries where `label` is inside the

@@ -72,7 +72,8 @@ class Timing:
 def table(recording, extrapolation, periods=100, paths=("the recording", "the extrapolation")):
     """Seconds of each stage, both ways, and the totals for `periods` periods.
 
-    A :class:`Timing`.  Full DEM: until t1 = until t0 (:func:`until_t0`) + R plain periods (the median of the
+    A :class:`Timing`.  Full DEM: until t1 = until t0 (:func:`until_t0`) +
+    R plain periods (the median of the
     reference periods; R recorded periods, 1 unless the recording says),
     then `periods` plain periods.  Extrapolation: until t1 = until t0 + the
     recorded periods (with the recorder's overhead), then pairing, the

@@ -22,12 +22,12 @@ import numpy as np
 
 from ..files.inputs import open_inputs
 from ..files.table_store import scratch
-from ..observables import fall_times, has_spread, hot_labels
+from ..observables import JUDGED_FRACTIONS, TIMED_FRACTIONS, fall_times, has_spread, hot_labels
 from .cost import Cost, cost
 from .cross_validation import (BIAS_KEYS, MIN_RECORDED, Debiased, PeriodTables, bias_sigma,
                                cross_check, debiased)
 from .estimators import JACKKNIFE_BLOCK, TOLERANCE, Bias, bias, log_decay, sampling_error
-from .jackknife import (FRACTIONS, SIZED, interval_and_bias, jackknife, observable,
+from .jackknife import (interval_and_bias, jackknife, observable,
                         observables_of, time_jackknife)
 from .verdicts import check_text
 
@@ -54,9 +54,9 @@ class Recorded:
 
     @property
     def widest(self):
-        """(key, relative error): of the times to SIZED fractions, the one the
+        """(key, relative error): of the times to JUDGED_FRACTIONS, the one the
         jackknife knows least well (None if it gives none)."""
-        sized = {f"{f:.0%}" for f in SIZED}
+        sized = {f"{f:.0%}" for f in JUDGED_FRACTIONS}
         known = {k: e for k, (_, e) in self.times.items()
                  if e is not None and k.split()[-1] in sized}
         return max(known.items(), key=lambda kv: kv[1]) if known else None
@@ -129,7 +129,7 @@ def interval_attributes(recording, attrs, tables, scheme_name="exact", found=Non
 
 def interval_keys(rec):
     """The names of the heating times the interval of `rec` covers."""
-    return {f"{n} {f:.0%}" for n in observables_of(rec) for f in FRACTIONS}
+    return {f"{n} {f:.0%}" for n in observables_of(rec) for f in TIMED_FRACTIONS}
 
 
 def _stored_interval(attrs, scheme_name, periods, rec):
@@ -242,7 +242,7 @@ def answer(rec, extrapolated, scheme_name="exact"):
         series = observed.get(name)
         if series is None or not series[0] > 0:    # nothing that falls
             continue
-        for f, v in fall_times(t, series, FRACTIONS).items():
+        for f, v in fall_times(t, series, TIMED_FRACTIONS).items():
             key = f"{name} {f:.0%}"
             times[key] = [v, None if sigma.get(key) is None else sigma[key] * v]
     return Answer(sigma, times, why, None if why else bias)

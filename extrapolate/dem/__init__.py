@@ -10,9 +10,9 @@ rest of the package stays importable without it):
 - :class:`Recorder`: attached to a running scene, records R periods of
   contacts (from positions, or from YADE's interactions for any contact
   law) and the reference periods after them into the data contract's file
-  (docs/data-contract.md), crash-safely; ``run()`` ends the process on a
-  stop (one line, its status), ``record()`` raises :class:`Stopped` (its
-  line and status) for a script that decides (:func:`ends` is run's way);
+  (docs/data-contract.md), crash-safely; on a stop ``run()`` prints one
+  line and raises :class:`Stopped` (its status), which, uncaught, ends the
+  script with that status;
 - :class:`SubdomainRecorder`: the same recording, mechanics only, on
   YADE's MPI (a part per rank, merged at t1; ``yade_scripts/drum_mpi.py``);
 - :class:`HeatedWall`: heat exchanged with a set of facets held at T_w;
@@ -29,7 +29,6 @@ limits :mod:`.stability`).  Units: SI.
 
 #: public name -> the submodule that defines it
 _WHERE = {"Recorder": "recorder", "RecorderMismatch": "recorder", "Stopped": "recorder",
-          "ends": "recorder",
           "SubdomainRecorder": "subdomains",
           "HeatedWall": "walls", "shell_facets": "walls",
           "heat_engines": "engines", "start_heat": "engines", "thermal_state": "engines",

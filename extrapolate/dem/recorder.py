@@ -19,6 +19,7 @@ the interactions one by one).
 """
 from __future__ import annotations
 
+import atexit
 import contextlib
 import json
 import operator
@@ -334,11 +335,6 @@ class Recorder:
 
     # ------------------------------------------------------------ running
 
-    def run(self, T0=None, at_t1=None, save_t1=None):
-        """:meth:`record`, and a stop ends the process as :func:`ends` does:
-        one line, status 1 (2 for a refusal or a full disk)."""
-        return ends(self.record, T0, at_t1, save_t1)
-
     def record(self, T0=None, at_t1=None, save_t1=None):
         """Record from now; returns the recording's path when complete.
 
@@ -351,33 +347,36 @@ class Recorder:
         periods (if YADE cannot save it there, one line says so and the
         recording goes on).  A run refused at t0, or that stops (Ctrl-C,
         SIGTERM, an unstable DEM, an error in a PyRunner, a full disk),
-        raises :class:`~extrapolate.errors.Stopped`, its one line and the
-        status a script ends with; after a full disk (`hard`) the process
-        must end by os._exit, its HDF5 library state cannot be freed."""
+        prints its one line on stderr and raises
+        :class:`~extrapolate.errors.Stopped` with the status a script ends
+        with (uncaught, it ends the script so: status 1, 2 for a refusal or
+        a full disk); after a full disk (`hard`) the process ends by
+        os._exit when the interpreter exits, its HDF5 library state cannot
+        be freed."""
         if self.writer is not None:
-            self._exit("this Recorder recorded before (run() or record()): a Recorder records "
+            self._stop("this Recorder recorded before (run() or record()): a Recorder records "
                        "once (make a new one, with another output, to record again)", 2)
         if save_t1 is not None:
             try:
                 refuse_overwrite([self.path, self.partial, *running_script()], [save_t1])
             except ValueError as e:
-                self._exit(f"save_t1: {e}", 2)
+                self._stop(f"save_t1: {e}", 2)
         heat = self._start()
         if not heat and T0 is None:
-            self._exit("no heat engine runs and no T0 was given: give run(T0=...) (one "
+            self._stop("no heat engine runs and no T0 was given: give run(T0=...) (one "
                        "temperature per sphere at t0, K) for a recording that conducts by the "
                        "law's conductances, or heat_engines(...) in O.engines and "
                        "start_heat(sids, T) before run()", 2)
         if not heat and T0 is not None:
             T0 = np.asarray(T0, float)
             if T0.shape != (len(self.sids),) or not (np.isfinite(T0) & (T0 > 0)).all():
-                self._exit(f"T0 must be {len(self.sids)} finite absolute temperatures > 0 K "
+                self._stop(f"T0 must be {len(self.sids)} finite absolute temperatures > 0 K "
                            f"(one per sphere), got shape {T0.shape} from {T0.min():g} to "
                            f"{T0.max():g} K" if T0.size else "T0 is empty", 2)
         T_t0 = temperatures(self.sids) if heat else T0
         if T_t0 is not None and self.wall is None and not self.uniform_t0 \
                 and not has_spread(T_t0):
-            self._exit(f"T(t0) is one temperature ({float(np.max(T_t0)):g} K) and no HeatedWall "
+            self._stop(f"T(t0) is one temperature ({float(np.max(T_t0)):g} K) and no HeatedWall "
                        "heats the bed: the DEM conducts nothing to extrapolate; give start_heat "
                        "a function of the positions (e.g. hot and cold halves), or a wall, or "
                        "Recorder(uniform_t0=True) to record it for `extrapolate run --initial`",
@@ -385,7 +384,7 @@ class Recorder:
         try:
             self.writer = self._open(T_t0, heat)
         except Unstable as e:
-            self._exit(e, 1)
+            self._stop(e, 1)
         print(f"{self.prefix} {self.size_text()}", flush=True)
 
         def periods(timing):
@@ -402,6 +401,9 @@ class Recorder:
                 x1 = self.check(positions(self.sids))
             self._reference(timing, x1, T1)
         return self._guarded(periods)
+
+    #: the name the scripts use: the same method
+    run = record
 
     @classmethod
     def twin(cls, state, path, reference_periods, at_t1, recording=None, attrs=None,
@@ -420,7 +422,7 @@ class Recorder:
         re-applies its particleT0 to every sphere: that step's conduction is
         done here instead (YADE's law on YADE's interactions of that step,
         the same explicit step), and the spheres' T, k and Cp set back.  A
-        stop ends the process as :meth:`run`'s does."""
+        stop raises Stopped as :meth:`record`'s does."""
         refuse_overwrite([state], [path, partial_name(path)])
         load_scene(state, "the state at t1")
         try:
@@ -456,7 +458,7 @@ class Recorder:
                    sample_every=rec.sample_every, law=O.tags["law"],
                    contacts=O.tags["contacts"], wall=wall or None, check=check, attrs=attrs,
                    prefix=prefix)
-        return ends(self._twin_record, recording, at_t1)
+        return self._twin_record(recording, at_t1)
 
     def _twin_record(self, recording, at_t1):
         """The twin's reference periods from the state at t1 loaded (see
@@ -480,13 +482,13 @@ class Recorder:
         why = (threads_refused(heat) or engines_refused() or running_refused()
                or (not heat and dead_heat_engine()))
         if why:
-            self._exit(why, 2)
+            self._stop(why, 2)
         if self.wall is not None and not self.wall.attached:
             self.wall.attach()
         try:
             self._spheres()
         except ValueError as e:
-            self._exit(e, 2)
+            self._stop(e, 2)
         return heat
 
     def _restart_heat(self):
@@ -540,7 +542,7 @@ class Recorder:
             self._stop_on_full_disk(t0, base)
         if not ok:
             print(f"{self.prefix} wrote {self.partial} (INCOMPLETE)", flush=True)
-            raise Stopped(self.stop_line, 1)
+            raise stopped(self.stop_line, 1)
         os.replace(self.partial, self.path)
         print(f"{self.prefix} wrote {self.path} (complete)", flush=True)
         return self.path
@@ -664,8 +666,8 @@ class Recorder:
 
     # ------------------------------------------------------------ stopping
 
-    def _exit(self, why, status):
-        raise Stopped(f"{self.prefix} error: {why}", status)
+    def _stop(self, why, status):
+        raise stopped(f"{self.prefix} error: {why}", status)
 
     def _report_stop(self, e):
         """The line of a run stopped by Ctrl-C, SIGTERM, an unstable DEM or an
@@ -696,7 +698,7 @@ class Recorder:
         folder = os.path.dirname(os.path.abspath(out))
         # the removed file's space comes back when this process ends
         free = shutil.disk_usage(folder).free + written
-        raise Stopped(f"{self.prefix} error: {out}: the disk is full (No space left on "
+        raise stopped(f"{self.prefix} error: {out}: the disk is full (No space left on "
                       f"device) at t = {O.time:.4f} s: the recording had reached "
                       f"{size_text(written)} and {needs} (positions and temperatures of the "
                       f"reference periods on top); {folder} has {size_text(free)} free; "
@@ -704,17 +706,22 @@ class Recorder:
                       "elsewhere", 2, hard=True)
 
 
-def ends(fn, *args):
-    """fn(*args), whose :class:`~extrapolate.errors.Stopped` ends the
-    process: its line on stderr, then its status (by os._exit where `hard`)."""
-    try:
-        return fn(*args)
-    except Stopped as e:
-        print(e, file=sys.stderr, flush=True)
-        sys.stdout.flush()
-        if e.hard:
-            os._exit(e.status)
-        sys.exit(e.status)
+def stopped(line, status, hard=False):
+    """The :class:`~extrapolate.errors.Stopped` of a run that stops on
+    `line`, which is printed on stderr now (where the run stops, caught or
+    not); where `hard`, the process is set to end by os._exit with
+    `status` when the interpreter exits (the HDF5 library still holds the
+    file whose writes failed, and crashes freeing it)."""
+    print(line, file=sys.stderr, flush=True)
+    if hard:
+        atexit.register(_end_hard, status)
+    return Stopped(line, status, hard)
+
+
+def _end_hard(status):
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
 
 
 def running_script():
