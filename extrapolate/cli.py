@@ -16,7 +16,7 @@ from .analysis import (compare, cross_validation, estimators, heating, plot, stu
                        verdicts)
 from .errors import RecordingError, SettingError
 from .files import compact, outputs, parts, vtk
-from .files.extrapolation_file import ATTRIBUTE_UNITS
+from .files.extrapolation_file import ATTRIBUTE_UNITS, PRINTED
 from .files.inputs import open_inputs
 from .method import chain as chains
 from .method.conductance import LAWS
@@ -257,9 +257,7 @@ def _run(args):
     attrs = run(args.recording, args.output, settings, progress=not args.quiet,
                 extra=interval if answered else None, rec=rec)
     shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
-             if k.startswith(("seconds", "table_rows", "recorded_period", "energy", "unhonoured",
-                              "pairing_", "spread_decay", "period_map", "chain",
-                              "tables_in_memory", "wall_"))}
+             if k in PRINTED}
     shown.update(chosen)
     shown["units"] = {k: ATTRIBUTE_UNITS[k] for k in shown if k in ATTRIBUTE_UNITS}
     if answered and attrs.get("wall_temperature") is None:

@@ -28,6 +28,9 @@ ATTRIBUTE_UNITS = {
     "period_map_second_eigenvalue": "1", "wall_temperature": "K", "wall_heat": "J",
     "conductance_scale": "1", "unhonoured": "rows or slots not taken as given",
 }
+#: the root attributes `run` prints: its measures (with their units above) and
+#: the chain it chose
+PRINTED = (*ATTRIBUTE_UNITS, "chain", "tables_in_memory")
 
 
 @dataclasses.dataclass
