@@ -38,7 +38,7 @@ KILN_TWINS  ?= 1 2
 KILN_REFS   ?= 140
 KILN_CHAINS ?= cycle none
 
-.PHONY: deps install test demo report study validate validate-dem kiln bench-record bench-extrapolate
+.PHONY: deps install test demo report paper-law study validate validate-dem kiln bench-record bench-extrapolate
 
 # Installs only the Debian packages that are missing: safe to run twice.
 deps:
@@ -105,6 +105,18 @@ report: install
 	  $(DEMO_TWINS:%=--twin $(OUT)/twin%.h5) --cells $(CELLS) --report $(OUT)/report.json
 	mkdir -p $(FIGURES)
 	$(PY) figures/demo.py $(OUT) --to $(FIGURES)
+
+# The paper's conduction law (LIGGGHTS', its Eq. 2) on the demo's recording
+# (`make demo` first): as the soft DEM's contacts conduct by it, and as those
+# of a material of Young's modulus PAPER_YOUNG Pa would (the stiffness
+# correction, docs/scenes.md); each run prints its heating times after t1.
+PAPER_YOUNG ?= 7e10
+paper-law: install
+	@test -e $(OUT)/recording.h5 || { echo "no $(OUT)/recording.h5: run make demo first"; exit 2; }
+	$(PY) -m extrapolate run $(OUT)/recording.h5 --periods $(PERIODS) --law paper \
+	  -o $(OUT)/paper.h5 --quiet
+	$(PY) -m extrapolate run $(OUT)/recording.h5 --periods $(PERIODS) --law paper \
+	  --young $(PAPER_YOUNG) -o $(OUT)/paper-stiff.h5 --quiet
 
 # What accuracy costs: every setting (pairing period of 1, 2 or 4 recorded
 # quarter rotations, chain or not, n, maximum duration, scheme) on the DEM of

@@ -155,7 +155,18 @@ def _case_options(r):
     case.add_argument("--specific-heat", type=float, metavar="CP",
                       help="J/(kg K): heat capacity = mass x CP (default: the recording's)")
     case.add_argument("--law", choices=tuple(LAWS),
-                      help="conductance law (default: the recording's)")
+                      help="conductance law (default: the recording's): yade, 2 (k1 + k2) r1 "
+                           "r2 / d; kern, the lens radius; paper, the seed paper's 4 k1 k2 / "
+                           "(k1 + k2) sqrt(A), A the lens's area (LIGGGHTS')")
+    case.add_argument("--young", type=float, metavar="PA",
+                      help="the real material's Young's modulus, Pa: an area law (kern, "
+                           "paper) conducts through the contact the real material would make "
+                           "under the same force, the recorded overlaps times (E*_dem / "
+                           "E*)^(2/3) (LIGGGHTS' area correction; 1 for a linear contact "
+                           "law); the DEM's modulus from the recording's scene")
+    case.add_argument("--poisson", type=float, metavar="NU",
+                      help="the real material's Poisson's ratio, with --young (default: the "
+                           "DEM's)")
     case.add_argument("--initial", metavar="SPEC",
                       help="T(t0): halves:AXIS (the half with the smaller coordinate along x, y "
                            "or z hot, at the scene's hot and cold temperatures), "
@@ -236,7 +247,7 @@ def _run(args):
                         cache_bytes=args.cache, chain=args.chain, chain_seed=args.chain_seed,
                         group=args.group, tables=args.tables,
                         case=ThermalCase(args.conductivity, args.specific_heat, args.law,
-                                         args.initial))
+                                         args.initial, args.young, args.poisson))
     scale, found, chosen, rec = args.conductance_scale, None, {}, None
     if scale == "auto":                # measured once the run's own checks have passed
         rec = preflight(args.recording, args.output, settings)
@@ -249,6 +260,8 @@ def _run(args):
         chosen = {"conductance_scale": scale, "conductance_scale_why": why}
     settings = dataclasses.replace(settings, conductance_scale=scale)
     answered = args.interval and not settings.case.given
+    # heating times of the recording's T(t0) labels: every case but another T(t0)
+    timed = args.interval and settings.case.initial is None
 
     def interval(attrs, tables):      # measured once, kept in the extrapolation for compare
         if attrs.get("wall_temperature") is not None:
@@ -260,7 +273,7 @@ def _run(args):
              if k in PRINTED}
     shown.update(chosen)
     shown["units"] = {k: ATTRIBUTE_UNITS[k] for k in shown if k in ATTRIBUTE_UNITS}
-    if answered and attrs.get("wall_temperature") is None:
+    if timed and attrs.get("wall_temperature") is None:
         shown.update(_answer(args.recording, args.output, args.scheme))
     print(json.dumps(shown, indent=1))
     return 0
@@ -390,6 +403,8 @@ def _sweep_parser(sub, D):
     sw.add_argument("--law", choices=tuple(LAWS), nargs="+", default=())
     sw.add_argument("--initial", nargs="+", default=(), metavar="SPEC",
                     help="as for run --initial, one case per value")
+    sw.add_argument("--young", type=float, nargs="+", default=(), metavar="PA",
+                    help="as for run --young (an area law), one case per value")
     sw.add_argument("--periods", type=_periods, default=D.periods, metavar="K",
                     help="periods after t1 (default %(default)s)")
     _scheme_option(sw, D.scheme)
@@ -405,7 +420,7 @@ def _sweep(args):
     rows = sweep.sweep(args.recording, args.outdir,
                        Settings(periods=args.periods, scheme=args.scheme),
                        sweep.cases(args.conductivity, args.specific_heat, args.law,
-                                   args.initial),
+                                   args.initial, args.young),
                        args.workers, progress=lambda m: print(m, file=sys.stderr),
                        scheduler=args.scheduler)
     print(f"wrote {len(rows)} extrapolations and sweep.csv in {args.outdir}")

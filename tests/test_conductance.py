@@ -77,3 +77,44 @@ def test_rolling_stiffness_follows_its_model():
     kn = 2 * E / (2 * (1 - nu ** 2)) * math.sqrt(r / 2 * 1e-3 * r)
     assert stability.rolling_stiffness(s) == pytest.approx(2.25 * kn * mu ** 2 * (r / 2) ** 2,
                                                        rel=1e-12)
+
+
+def test_the_paper_law_conducts_through_liggghts_contact_area():
+    """The paper's law (its Eq. 2) is 4 k1 k2 / (k1 + k2) sqrt(A), A the
+    area LIGGGHTS computes from the centres' distance d, -pi/4 (d - r1 -
+    r2)(d + r1 - r2)(d - r1 + r2)(d + r1 + r2) / d^2: the lens's pi rc^2;
+    for small overlaps about twice Hertz's pi R* overlap; no conductance
+    (and no NaN) where a conductivity is 0."""
+    rng = np.random.default_rng(2)
+    r1, r2 = rng.uniform(1e-3, 1e-2, 300), rng.uniform(1e-3, 1e-2, 300)
+    k1, k2 = rng.uniform(0.1, 100, 300), rng.uniform(0.1, 100, 300)
+    overlap = rng.uniform(1e-6, 0.3, 300) * np.minimum(r1, r2)
+    d = r1 + r2 - overlap
+    area = -np.pi / 4 * (d - r1 - r2) * (d + r1 - r2) * (d - r1 + r2) * (d + r1 + r2) / d ** 2
+    np.testing.assert_allclose(laws.paper(r1, r2, k1, k2, overlap),
+                               4 * k1 * k2 / (k1 + k2) * np.sqrt(area), rtol=1e-9)
+    small = 1e-6 * np.minimum(r1, r2)
+    hertz = np.pi * r1 * r2 / (r1 + r2) * small
+    np.testing.assert_allclose(np.pi * laws.lens_radius_squared(r1, r2, small), 2 * hertz,
+                               rtol=1e-5)
+    with np.errstate(all="raise"):
+        h = laws.conductance([0.005, 0.005], [0.005, 0.005], [0.0, 0.0], [2.0, 0.0],
+                             [1e-5, 1e-5], "paper")
+    assert h.tolist() == [0.0, 0.0]
+
+
+@pytest.mark.parametrize("exponent", [1.5, 1.0])
+def test_the_stiffness_factor_is_the_real_overlap_at_the_same_force(exponent):
+    """A contact of two like spheres at force F: Hertz's F = 4/3 E* sqrt(R*)
+    overlap^1.5 (E* = E / (2 (1 - nu^2))), or a spring F = k overlap with k
+    in proportion to E*: the factor turns the soft DEM's overlap into the
+    real material's."""
+    E_dem, nu_dem, E, nu, R, F = 1e7, 0.3, 7e10, 0.22, 2.5e-3, 0.0128
+    star = lambda young, poisson: young / (2 * (1 - poisson ** 2))  # noqa: E731
+    if exponent == 1.5:
+        depth = lambda young, poisson: (3 * F / (4 * star(young, poisson) * math.sqrt(R))) ** (2 / 3)  # noqa: E731,E501
+    else:
+        depth = lambda young, poisson: F / (star(young, poisson) * R)  # noqa: E731
+    factor = laws.stiffness_factor(E_dem, nu_dem, E, nu, exponent)
+    assert factor * depth(E_dem, nu_dem) == pytest.approx(depth(E, nu), rel=1e-12)
+    assert laws.stiffness_factor(E, nu, E, nu) == 1.0

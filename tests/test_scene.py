@@ -52,6 +52,8 @@ def test_optional_perturbation():
     (lambda s: s["particles"].update(radius=-1.0), "particles.radius = -1.0 m is out of range"),
     (lambda s: s["scene"].update(effects=["gravity", "magnetism"]), "unknown effect 'magnetism'"),
     (lambda s: s["thermal"].update(conductance_law="hertz"), "conductance_law"),
+    (lambda s: s["thermal"].update(conductance_law="paper"),
+     "YADE's heat engine conducts by yade or kern only"),
     (lambda s: s["time"].update(spin_up=0.5), "at least 1 rotation"),
     (lambda s: s["particles"].update(count=5000), "the fill does not fit the drum"),
     (lambda s: s["drum"].update(length=0.01), "do not fit a drum"),
@@ -63,6 +65,16 @@ def test_bad_scene(edit, match):
     edit(s)
     with pytest.raises(scene.SceneError, match=match):
         scene.validate(s)
+
+
+def test_the_paper_law_is_a_recording_of_overlaps_without_the_heat_engine():
+    """thermal.conductance_law = "paper" with conduction refused (YADE's
+    engine has no such law); without conduction the scene stands: its
+    recording holds the paper law's conductances of the overlaps."""
+    s = tiny()
+    s["thermal"]["conductance_law"] = "paper"
+    s["scene"]["effects"] = ["gravity", "rotation", "rolling_resistance"]
+    assert scene.validate(s)["thermal"]["conductance_law"] == "paper"
 
 
 def test_thermal_limit_ignored_without_conduction():

@@ -226,3 +226,87 @@ def test_sweep_that_would_fill_the_disk_refused_before_any_run(rec, tmp_path, mo
     rows = sweep.sweep(rec, tmp_path / "sw", Settings(periods=30),
                        sweep.cases(conductivity=(1.0, 2.0)), progress=None)
     assert len(rows) == 2
+
+
+def test_two_spheres_by_the_paper_law_follow_the_two_body_solution():
+    """Two spheres held at one overlap for S samples: the exact scheme
+    replays the paper law's conductance H as the two-body solution, the
+    difference falling as exp(-H t (1/C1 + 1/C2)), and the DEM's explicit
+    scheme as (1 - dt H (1/C1 + 1/C2))^S; heat conserved."""
+    r, k, overlap, S, dt = np.array([0.005, 0.004]), np.array([20.0, 50.0]), 2e-5, 400, 1e-4
+    H = float(conductance(r[0], r[1], k[0], k[1], overlap, "paper"))
+    assert H == pytest.approx(4 * 20 * 50 / 70 * np.sqrt(
+        np.pi * (r[0] ** 2 - ((r.sum() - overlap) ** 2 + r[0] ** 2 - r[1] ** 2) ** 2
+                 / (4 * (r.sum() - overlap) ** 2))), rel=1e-12)
+    C, T0 = np.array([1.1, 0.6]), np.array([330.0, 290.0])
+    rows = np.arange(S), np.zeros(S, np.int64), np.ones(S, np.int64), np.full(S, H)
+    rate = H * (1 / C[0] + 1 / C[1])
+    for scheme, fall in (("exact", np.exp(-rate * S * dt)), ("dem", (1 - dt * rate) ** S)):
+        T, _ = replay(T0, C, build_table(*rows, max_slots=None if scheme == "exact" else 1),
+                      dt, scheme)
+        assert (T[0] - T[1]) / (T0[0] - T0[1]) == pytest.approx(fall, rel=1e-9)
+        assert T @ C == pytest.approx(T0 @ C, rel=1e-14)
+
+
+def test_the_paper_law_and_the_stiffness_correction_from_the_overlaps(rec, tmp_path):
+    """run --law paper --young E: the recorded period replayed with the
+    DEM's scheme is the table built from the raw rows with the paper law's
+    conductances of the overlaps times (E*_dem / E*)^(2/3), replayed the
+    same way; the stiffer material conducts less, as its overlaps' lens
+    (the square root of its area) does."""
+    import json
+    from extrapolate.method.conductance import stiffness_factor
+    stiff = tmp_path / "scened.h5"
+    import shutil
+    shutil.copy(rec, stiff)
+    with h5py.File(stiff, "r+") as f:
+        f.attrs["scene"] = json.dumps({"particles": {"young": 1e7, "poisson": 0.3}})
+    r = read_recording(stiff)
+    with h5py.File(stiff) as f:
+        c = f["/record/contacts"]
+        s, i, j, ov = (c[k][()] for k in ("sample", "i", "j", "overlap"))
+    out = {}
+    for young in (None, 1e8, 1e10):
+        case = ThermalCase(law="paper", young=young)
+        run(stiff, tmp_path / f"{young}.h5", Settings(periods=2, scheme="dem", case=case),
+            progress=False)
+        factor = 1.0 if young is None else stiffness_factor(1e7, 0.3, young, 0.3)
+        h = conductance(r.radius[i], r.radius[j], r.conductivity[i], r.conductivity[j],
+                        ov * factor, "paper")
+        T1, _ = replay(r.T0, r.heat_capacity, build_table(s, i, j, h, max_slots=1),
+                       r.sample_every * r.dt, "dem")
+        _, recorded = _temps(tmp_path / f"{young}.h5")
+        np.testing.assert_allclose(recorded, T1, rtol=0, atol=1e-12)
+        out[young] = recorded.std()
+    assert out[None] < out[1e8] < out[1e10]           # less conducted: more spread left
+    assert stiffness_factor(1e7, 0.3, 1e10, 0.3) == pytest.approx(1e-2, rel=1e-12)
+
+
+def test_the_stiffness_correction_refuses_what_it_cannot_correct(rec, tmp_path, capsys):
+    """--young with the yade law (no area), without a scene naming the DEM's
+    modulus, a modulus that is no modulus, --poisson alone: one line each,
+    nothing written."""
+    out = str(tmp_path / "x.h5")
+    for args, said in ((["--law", "yade", "--young", "1e9"], "does not depend on it"),
+                       (["--law", "paper", "--young", "1e9"], "particles.young"),
+                       (["--law", "paper", "--young", "0"], "--young must be"),
+                       (["--law", "paper", "--young", "nan"], "--young must be"),
+                       (["--law", "paper", "--poisson", "0.2"], "with --young"),
+                       (["--law", "paper", "--young", "1e9", "--poisson", "0.7"],
+                        "--poisson must be")):
+        assert main(["run", str(rec), "-o", out, "--quiet", *args]) == 2, args
+        assert said in capsys.readouterr().err, args
+        assert not os.path.exists(out)
+
+
+def test_run_of_another_law_prints_its_heating_times_and_why_no_interval(rec, tmp_path, capsys):
+    """run --law paper: the heating times of the case, after t1, and in place of
+    the interval why there is none (it is the DEM's own thermal case's)."""
+    import json
+    assert main(["run", str(rec), "-o", str(tmp_path / "p.h5"), "--quiet", "--law", "paper",
+                 "--periods", "40"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert "own thermal case" in out["interval_relative"]
+    assert set(out["heating_times_after_t1"]) == {f"{n} {f}%" for n in ("gap", "std")
+                                                  for f in (50, 25, 10)}
+    assert all("+-" not in v for v in out["heating_times_after_t1"].values())

@@ -582,6 +582,34 @@ def tiny_r2(tmp_path_factory):
     return d / "r2.h5", [d / "twin1.h5", d / "twin2.h5"]
 
 
+def test_the_dems_scheme_conducts_by_any_law_as_the_dem_would(tiny, tmp_path):
+    """Heat does not act on the mechanics here, so the DEM's conduction by a
+    law is the explicit step of every step's contacts by that law: the dem
+    scheme at sample_every = 1.  With YADE's own law it gives the heat
+    engine's T(t1) to round-off (the next test); with the paper's law, which
+    YADE's engine does not have, it gives that step, computed here from the
+    raw rows and overlaps of every sample, to round-off: the DEM with the
+    paper's law, from the same recording."""
+    from extrapolate.method.thermal_case import ThermalCase
+    rec = read_recording(tiny)
+    assert rec.sample_every == 1
+    run(tiny, tmp_path / "p.h5", Settings(periods=1, scheme="dem",
+                                          case=ThermalCase(law="paper")), progress=False)
+    with h5py.File(tmp_path / "p.h5") as f:
+        replayed = f["/recorded_period/temperature"][()]
+    sample, i, j, _ = rec.contacts()
+    overlap = rec.overlaps()
+    H = conductance(rec.radius[i], rec.radius[j], rec.conductivity[i], rec.conductivity[j],
+                    overlap, "paper")
+    T, C, n = rec.T0.copy(), rec.heat_capacity, rec.n
+    edges = np.searchsorted(sample, np.arange(len(rec.sample_time) + 1))
+    for a, b in zip(edges[:-1], edges[1:]):        # one DEM step a sample
+        q = H[a:b] * (T[j[a:b]] - T[i[a:b]])
+        T = T + rec.dt * (np.bincount(i[a:b], q, n) - np.bincount(j[a:b], q, n)) / C
+    np.testing.assert_allclose(replayed, T, rtol=0, atol=1e-10)
+    assert np.abs(replayed - rec.T1).max() > 0.1      # another law: another T(t1)
+
+
 def test_recorded_periods_are_the_dems_consecutive_periods(tiny, tiny_r2, tmp_path):
     """time.recorded_periods = 2 records the same trajectory (bit for bit)
     over two periods: its inner boundary is the single recording's t1, its

@@ -28,20 +28,21 @@ from ..files.recording import read_recording
 from ..files.table_store import memory_budget
 from ..method.thermal_case import ThermalCase, apply
 from .. import observables
-from ..observables import fall_times, hot_labels
+from ..observables import JUDGED_FRACTIONS, fall_times, hot_labels
 from ..parallel import mapper
 from ..pipeline.run import check_room, run
 
 #: sweep.csv's columns: the case, the gap at t1 (K), the times (s after t1) for
 #: the gap and the spread (observables.spread) to fall to 50 and 25 %, the seconds
-FIELDS = ("file", "conductivity", "specific_heat", "law", "initial", "gap_t1_K",
+FIELDS = ("file", "conductivity", "specific_heat", "law", "initial", "young", "gap_t1_K",
           "gap_t50_s", "gap_t25_s", "spread_t50_s", "spread_t25_s", "seconds")
 
 
-def cases(conductivity=(), specific_heat=(), law=(), initial=()):
-    """Every combination of the values given (an empty list: the recording's)."""
+def cases(conductivity=(), specific_heat=(), law=(), initial=(), young=()):
+    """Every combination of the values given (an empty list: the recording's;
+    young: the real modulus, Pa, the DEM's Poisson's ratio)."""
     return [ThermalCase(*c) for c in itertools.product(*(v or (None,) for v in (
-        conductivity, specific_heat, law, initial)))]
+        conductivity, specific_heat, law, initial, young)))]
 
 
 def file_name(case, whole_paths=False):
@@ -85,9 +86,10 @@ def summary(recording, path, case):
     gap = (observables.gap(T, hot) if 0 < hot.sum() < len(hot)
            else np.full(len(t), np.nan))           # a uniform T(t0) has no hot/cold gap
     t = t - t[0]                                   # s after t1, as every answer
-    g = fall_times(t, gap, (0.5, 0.25))
-    s = fall_times(t, observables.spread(T, rec.heat_capacity), (0.5, 0.25))
-    return {"file": os.path.basename(path), **dataclasses.asdict(case), "gap_t1_K": gap[0],
+    g = fall_times(t, gap, JUDGED_FRACTIONS)
+    s = fall_times(t, observables.spread(T, rec.heat_capacity), JUDGED_FRACTIONS)
+    given = {k: getattr(case, k) for k in FIELDS if hasattr(case, k)}
+    return {"file": os.path.basename(path), **given, "gap_t1_K": gap[0],
             "gap_t50_s": g[0.5], "gap_t25_s": g[0.25], "spread_t50_s": s[0.5],
             "spread_t25_s": s[0.25], "seconds": seconds}
 

@@ -169,6 +169,9 @@ def no_interval(rec, attrs, tables):
     collision tables) of the Recording `rec` gets no interval, before one
     is measured; None where it may get one."""
     R = rec.recorded_periods
+    if str(attrs.get("thermal_case", "{}")) not in ("{}", ""):
+        return ("the interval is measured for the recording's own thermal case (its DEM's "
+                "temperatures), not for another (--law, --young, --conductivity, ...)")
     if R < 2 * JACKKNIFE_BLOCK:
         return (f"an interval needs {2 * JACKKNIFE_BLOCK} recorded periods or more "
                 f"(time.recorded_periods): {rec.path} has {R}")

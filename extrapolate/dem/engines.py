@@ -15,6 +15,7 @@ from yade import O, FlowEngine, PyRunner, ThermalEngine, ThermalState
 
 from ..errors import refusing
 from ..files.outputs import disk_full
+from ..method.conductance import ENGINE_LAWS
 from ..progress import Progress
 from .bodies import one_number, positions, set_temperatures
 
@@ -45,8 +46,10 @@ def heat_engines(T0, conductivity, specific_heat, law="yade"):
     why = threads_refused(True)
     if why:
         raise ValueError(why)
-    if law not in ("yade", "kern"):
-        raise ValueError(f"unknown conductance law {law!r}: 'yade' or 'kern'")
+    if law not in ENGINE_LAWS:
+        raise ValueError(f"conductance law {law!r}: YADE's heat engine has "
+                         f"{' and '.join(ENGINE_LAWS)} only (the others conduct at replay: "
+                         "extrapolate run --law)")
     for name, v, unit in (("T0", T0, "K"), ("conductivity", conductivity, "W/(m K)"),
                           ("specific_heat", specific_heat, "J/(kg K)")):
         one_number(name, v, unit)

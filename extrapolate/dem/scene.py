@@ -13,6 +13,7 @@ import math
 import tomllib
 
 from ..errors import SceneError
+from ..method.conductance import ENGINE_LAWS
 from ..files.series import scene_keys
 from . import bed_geometry, stability
 from .scene_schema import (BY_EFFECT, DEFAULTS, EFFECTS, MAX_CLASSES, OPTIONAL, SCHEMA, allowed,
@@ -133,6 +134,13 @@ def _check_effects(scene):
     for e in effects:
         if e not in EFFECTS:
             raise SceneError(f"unknown effect {e!r} in scene.effects; known: {', '.join(EFFECTS)}")
+    law = scene["thermal"]["conductance_law"]
+    if "conduction" in effects and law not in ENGINE_LAWS:
+        raise SceneError(f"thermal.conductance_law = {law!r} with the effect conduction: YADE's "
+                         f"heat engine conducts by {' or '.join(ENGINE_LAWS)} only; leave "
+                         "conduction out of scene.effects (the recording then holds the "
+                         f"{law} law's conductances, from the overlaps), or record with yade "
+                         f"and replay with `extrapolate run --law {law}`")
     if "wall_conduction" in effects:
         if "conduction" not in effects:
             raise SceneError("the effect wall_conduction needs conduction (the heat engine)")

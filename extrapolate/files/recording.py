@@ -157,6 +157,9 @@ class Recording:
     # None: the recorded wall conductances (a compact recording's too: they
     # sum the facets a sphere touches); a law's name: that law's (thermal_case)
     wall_conductance_law: str | None = None
+    # the recorded overlaps times this before the law (the stiffness
+    # correction of a thermal case: method.thermal_case)
+    overlap_scale: float = 1.0
     # a wall at a fixed temperature (None: adiabatic walls): its contacts
     # are rows (sample, i) of /record/wall, node N in the tables
     wall_temperature: float | None = None       # K
@@ -217,9 +220,11 @@ class Recording:
                     h = g["conductance"][start:stop]
                 else:                   # indices first: they index the radii
                     check_rows(i, j, np.zeros(len(i)), self.n, first=start)
+                    overlap = self._overlap(g, start, sample, i, j)
+                    if self.overlap_scale != 1.0:
+                        overlap = overlap * self.overlap_scale
                     h = conductance(self.radius[i], self.radius[j], self.conductivity[i],
-                                    self.conductivity[j], self._overlap(g, start, sample, i, j),
-                                    self.conductance_law)
+                                    self.conductivity[j], overlap, self.conductance_law)
                 check_rows(i, j, h, self.n, first=start)
             except ValueError as e:
                 raise RecordingError(f"{self.path}: /record/contacts/{e}") from None

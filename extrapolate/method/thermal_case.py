@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from ..errors import RecordingError, SettingError
-from .conductance import LAWS
+from .conductance import AREA_LAWS, LAWS, stiffness_factor
 
 AXES = {"x": 0, "y": 1, "z": 2}
 #: layers of `layers:AXIS` when no count is given
@@ -31,6 +31,8 @@ class ThermalCase:
     specific_heat: float | None = None   # J/(kg K): heat capacity = mass x this
     law: str | None = None               # a name of conductance.LAWS
     initial: str | None = None           # halves:AXIS, layers:AXIS[:COUNT], or FILE.npy
+    young: float | None = None           # Pa, the real material's (the stiffness correction)
+    poisson: float | None = None         # the real material's, with young (None: the DEM's)
 
     @property
     def given(self):
@@ -54,6 +56,13 @@ class ThermalCase:
                              f"{', '.join(LAWS)}")
         if self.initial is not None:
             _parse(self.initial)
+        if self.young is not None and not (math.isfinite(self.young) and self.young > 0):
+            raise ValueError(f"--young must be a finite modulus > 0 Pa, got {self.young}")
+        if self.poisson is not None:
+            if self.young is None:
+                raise ValueError("--poisson is the real material's, with --young")
+            if not -1 < self.poisson < 0.5:
+                raise ValueError(f"--poisson must be in (-1, 0.5), got {self.poisson}")
 
 
 def _parse(spec):
@@ -71,12 +80,40 @@ def _parse(spec):
     return kind, AXES[axis], int(count) if count else LAYERS
 
 
-def _scene_thermal(rec):
-    """The [thermal] section of the scene the recording names (drum.py's), or {}."""
+def _scene_section(rec, name):
+    """The section `name` of the scene the recording names (drum.py's), or {}."""
     try:
-        return dict(json.loads(rec.scene)["thermal"])
+        return dict(json.loads(rec.scene)[name])
     except (ValueError, KeyError, TypeError):
         return {}
+
+
+def _scene_thermal(rec):
+    """The [thermal] section of the scene the recording names, or {}."""
+    return _scene_section(rec, "thermal")
+
+
+#: the exponent of the contact force in the overlap, per scene contact law
+FORCE_EXPONENT = {"hertz_mindlin": 1.5, "linear": 1.0}
+
+
+def _stiffness(rec, law, case):
+    """The factor on the recorded overlaps of the stiffness correction to
+    case.young (:func:`~extrapolate.method.conductance.stiffness_factor`),
+    the DEM's modulus, Poisson's ratio and contact law from the recording's
+    scene; refused for a law that does not depend on the contact's area or
+    a recording that does not name its material."""
+    if law not in AREA_LAWS:
+        raise ValueError(f"--young corrects the contact's area, and the {law} law does not "
+                         f"depend on it: choose an area law (--law {' or '.join(AREA_LAWS)})")
+    p = _scene_section(rec, "particles")
+    if "young" not in p or "poisson" not in p:
+        raise RecordingError(f"{rec.path}: its scene does not name the DEM's particles.young "
+                             "and particles.poisson (drum.py's scenes do): the stiffness "
+                             "correction needs the modulus the DEM ran at")
+    exponent = FORCE_EXPONENT[p.get("contact_law", "hertz_mindlin")]
+    nu = float(p["poisson"]) if case.poisson is None else case.poisson
+    return stiffness_factor(float(p["young"]), float(p["poisson"]), case.young, nu, exponent)
 
 
 def hot_and_cold(rec):
@@ -148,6 +185,8 @@ def apply(rec, case):
                              f"{rec.wall_temperature} K: use the yade law")
     out = dataclasses.replace(rec)
     out.conductance_law = out.wall_conductance_law = law
+    if case.young is not None:
+        out.overlap_scale = _stiffness(rec, law, case)
     if case.conductivity is not None:
         out.conductivity = np.full(rec.n, float(case.conductivity))
     if case.specific_heat is not None:
