@@ -225,7 +225,9 @@ class Recorder:
         self.made = time.monotonic()             # seconds_until_t0 counts from here
         self.buf, self.wall_buf, self.times, self.count = [], [], [], 0
         self.position_times, self.position_buf = [], []      # written with the samples
-        self.failure, self.writer, self.shadow = None, None, None
+        self.failure, self.writer, self.shadow, self.stop_line = None, None, None, None
+        # the spheres' data, read at t0 (after start_heat: the engine's), by _spheres
+        self.r = self.mass = self.material = self.k = self.cp = self.find = None
         self.last_flush = time.monotonic()
 
     def _spheres(self):
@@ -454,11 +456,11 @@ class Recorder:
             wall = HeatedWall(sids, wall["facets"], wall["temperature"], wall["conductivity"],
                               wall["contacts"], wall.get("every", 1))
         # the recording's pace (which the wall's exchange keeps), not the library's default
-        self = cls(path, sids, round(tau / dt), 1, reference_periods,
+        twin = cls(path, sids, round(tau / dt), 1, reference_periods,
                    sample_every=rec.sample_every, law=O.tags["law"],
                    contacts=O.tags["contacts"], wall=wall or None, check=check, attrs=attrs,
                    prefix=prefix)
-        return self._twin_record(recording, at_t1)
+        return twin._twin_record(recording, at_t1)
 
     def _twin_record(self, recording, at_t1):
         """The twin's reference periods from the state at t1 loaded (see
