@@ -52,7 +52,8 @@ def measure(path, periods, folder):
         attrs = run(src, out, Settings(periods=periods), progress=False)
         T.append(read_extrapolation(out, temperatures=True).temperature)
         inputs = open_inputs(src, [out], reference=False)
-        answers.append(trust.answer(inputs.recording, inputs.extrapolation, Settings.scheme).times)
+        answer = trust.answer(inputs.recording, inputs.extrapolation, Settings.scheme)
+        answers.append(answer.times)
         print(f"  {name:8s} table built in {attrs['seconds_table']:.2f} s, recorded period "
               f"against the DEM's T(t1): {attrs.get('recorded_period_max_error', np.nan):.3g} K")
     print(f"  largest |T_full - T_compact| over {periods} periods: "
