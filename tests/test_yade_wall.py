@@ -121,6 +121,11 @@ def test_the_heating_report_follows_the_dem(heated, tmp_path):
     np.testing.assert_allclose(dem["mean"][:2], e["mean"][:2], rtol=1e-13)   # the DEM's, to t1
     assert np.all(np.diff(e["mean"]) > 0) and np.all(np.diff(dem["mean"]) > 0)
     assert e["max_mean_error_K"] == pytest.approx(abs(e["mean"][2] - dem["mean"][2]))
+    # the results object read back from its JSON writes that JSON again (the figure's way)
+    from extrapolate.analysis.heating import Heating
+    back = Heating.from_json(rep)
+    assert e["cost"] is not None and back.series["extrapolated (none)"]["cost"].periods == 100
+    assert json.loads(json.dumps(back.as_json())) == rep
     # the data contract makes the DEM's timings optional: without them, no cost table
     bare = tmp_path / "bare.h5"
     shutil.copy(heated, bare)

@@ -171,8 +171,7 @@ def compare(inputs, cells=None, seed=0, cell_counts=()):
     cells: None for :func:`default_cells`."""
     rec, ref, series = _thermal(inputs.recording), inputs.reference, inputs.series
     cells = default_cells(rec.n) if cells is None else cells
-    out = dataclasses.replace(compare_series(rec, ref, series, cells, seed), recording=rec.path,
-                              others={k: s.path for k, s in series.items()})
+    out = compare_series(rec, ref, series, cells, seed)
     if cell_counts:
         out.eps_rel_by_cells = {str(c): mean_eps_rel(compare_series(rec, ref, series, c, seed),
                                                      series)
