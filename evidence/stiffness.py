@@ -4,6 +4,7 @@ correction"; issue: the paper's law and the real material's stiffness).
 
     /usr/bin/python3 evidence/stiffness.py OUT [--scene scenes/tiny.toml] [--moduli 1e7 1e8 1e9]
         [--periods 16] [--recorded 4] [--twins 2] [--conductivity K] [--jobs 2]
+        [--effects gravity rotation rolling_resistance] [--set KEY=VALUE ...]
 
 For each Young's modulus E (particles and wall; the DEM step scaled as
 E^(-1/2) from the scene's, at the same fraction of the Rayleigh time): the
@@ -38,6 +39,7 @@ sys.path.insert(0, ROOT)
 
 from extrapolate.files.recording import read_recording, root_attributes  # noqa: E402
 from extrapolate.files.table_store import scratch  # noqa: E402
+from extrapolate.method.conductance import conductance  # noqa: E402
 from extrapolate.method.extrapolation import Settings  # noqa: E402
 from extrapolate.method.thermal_case import ThermalCase, apply  # noqa: E402
 from extrapolate.observables import (JUDGED_FRACTIONS, fall_times, gap, hot_labels,  # noqa: E402
@@ -46,14 +48,16 @@ from extrapolate.pipeline.tables import Tables  # noqa: E402
 
 PY = "/usr/bin/python3"
 DRUM = os.path.join(ROOT, "yade_scripts", "drum.py")
-#: the scene's effects here: the mechanics, no heat engine (the paper's law is the toolkit's)
-EFFECTS = '["gravity","rotation","rolling_resistance"]'
+#: the scene's effects by default: the mechanics, no heat engine (the paper's law is
+#: the toolkit's)
+EFFECTS = ("gravity", "rotation", "rolling_resistance")
 
 
-def overrides(scene, E, periods, twin):
+def overrides(scene, E, periods, twin, effects=EFFECTS, more=()):
     """drum.py's overrides of the run at modulus E (twin 0: the DEM)."""
     dt = scene["time"]["dt"] * (scene["particles"]["young"] / E) ** 0.5
-    out = [f"scene.effects={EFFECTS}", 'thermal.conductance_law="paper"',
+    listed = ",".join(f'"{e}"' for e in effects)
+    out = [*more, f"scene.effects=[{listed}]", 'thermal.conductance_law="paper"',
            f"particles.young={E!r}", f"wall.young={E!r}", f"time.dt={dt!r}",
            f"time.recorded_periods={periods}", "time.reference_periods=0",
            "time.sample_every=1"]
@@ -62,15 +66,16 @@ def overrides(scene, E, periods, twin):
     return out
 
 
-def dem(scene_path, scene, folder, E, periods, twin, name=None):
+def dem(scene_path, scene, folder, E, periods, twin, name=None, effects=EFFECTS, more=()):
     """Run (or keep) the DEM run `twin` at modulus E in `folder`, of
-    `periods` recorded periods, into FOLDER/NAME (default runTWIN.h5)."""
+    `periods` recorded periods, into FOLDER/NAME (default runTWIN.h5);
+    more: further drum.py overrides."""
     out = os.path.join(folder, name or f"run{twin}.h5")
     if os.path.exists(out):
         return out
     bed = os.path.join(folder, "bed.xml.bz2")
     cmd = ["yade", "-n", "-x", DRUM, scene_path, out, f"bed={bed}",
-           *overrides(scene, E, periods, twin)]
+           *overrides(scene, E, periods, twin, effects, more)]
     p = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     if p.returncode:
         sys.exit(f"{' '.join(cmd)}: {p.stderr[-2000:]}")
@@ -90,6 +95,21 @@ def history(path, case, scheme="dem"):
         for q in range(rec.recorded_periods):
             T.append(sch.replay(T[-1].copy(), stores[q]))
     return rec.tau * np.arange(rec.recorded_periods + 1), np.array(T), rec
+
+
+def contact_stats(path, conductivity, young=None):
+    """(contacts a step, the paper law's summed conductance a step W/K,
+    the median overlap m) over the recording's last recorded period, its
+    overlaps corrected to `young` (Pa) where given."""
+    rec = read_recording(path)
+    if young is not None:
+        rec = apply(rec, ThermalCase(law="paper", conductivity=conductivity, young=young))
+    a, b = rec.period_samples(rec.recorded_periods - 1)
+    lo, hi = int(rec.offsets[a]), int(rec.offsets[b])
+    _, i, j, _ = rec.contacts(lo, hi)
+    overlap = rec.overlaps(lo, hi) * rec.overlap_scale
+    H = conductance(rec.radius[i], rec.radius[j], conductivity, conductivity, overlap, "paper")
+    return len(i) / (b - a), float(H.sum() / (b - a)), float(np.median(overlap))
 
 
 def times(t, T, rec):
@@ -138,6 +158,9 @@ def main():
     ap.add_argument("--twins", type=int, default=2)
     ap.add_argument("--conductivity", type=float, default=2000.0)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--effects", nargs="+", default=EFFECTS)
+    ap.add_argument("--set", nargs="+", default=(), metavar="KEY=VALUE",
+                    help="more scene overrides, as drum.py takes them")
     a = ap.parse_args()
     with open(a.scene, "rb") as f:
         scene = tomllib.load(f)
@@ -148,15 +171,16 @@ def main():
             folder = os.path.join(a.out, f"{E:g}")
             os.makedirs(folder, exist_ok=True)
             # the bed first (made by the DEM run, shared by its twins)
-            runs[E] = [dem(a.scene, scene, folder, E, a.periods, 0)]
+            runs[E] = [dem(a.scene, scene, folder, E, a.periods, 0, None, a.effects, a.set)]
         for E in a.moduli:
             folder = os.path.join(a.out, f"{E:g}")
-            runs[E] += list(pool.map(lambda k: dem(a.scene, scene, folder, E, a.periods, k),
+            runs[E] += list(pool.map(lambda k: dem(a.scene, scene, folder, E, a.periods, k,
+                                                   None, a.effects, a.set),
                                      range(1, a.twins + 1)))
         # the soft DEM's first periods, the recording an extrapolation starts from: the
         # same bed and steps as its long run's (the DEM is deterministic)
         short = dem(a.scene, scene, os.path.join(a.out, f"{soft:g}"), soft, a.recorded, 0,
-                    f"recorded{a.recorded}.h5")
+                    f"recorded{a.recorded}.h5", a.effects, a.set)
     case = ThermalCase(law="paper", conductivity=a.conductivity)
     report = {"conductivity": a.conductivity, "recorded": a.recorded, "moduli": {}}
     for E in a.moduli:
@@ -171,7 +195,10 @@ def main():
                                                       young=None if E == soft else E),
                                           folder, f"{E:g}")
         row = {"dem_seconds_per_run": float(np.median(dem_s)),
-               "extrapolation_seconds": seconds, "times": {}}
+               "extrapolation_seconds": seconds, "times": {},
+               "contacts": contact_stats(runs[E][0], a.conductivity),
+               "soft_corrected_contacts": contact_stats(runs[soft][0], a.conductivity,
+                                                        None if E == soft else E)}
         for key in ens[0]:
             v = np.array([e[key] for e in ens])
             m, sd = float(np.mean(v)), float(np.std(v, ddof=1))
@@ -181,6 +208,10 @@ def main():
             print(f"E = {E:.3g} Pa, {key:>7}: DEM and twins {m:.4g} +- {sd:.2g} s; soft "
                   f"recording {'corrected to E' if E != soft else 'as recorded'} {x:.4g} s "
                   f"({(x - m) / m:+.1%}, {(x - m) / sd if sd > 0 else float('nan'):+.1f} sd)")
+        (n, h, o), (n0, h0, o0) = row["contacts"], row["soft_corrected_contacts"]
+        print(f"E = {E:.3g} Pa: its DEM {n:.1f} contacts a step, summed conductance {h:.4g} W/K, "
+              f"median overlap {o:.3g} m; the soft DEM's corrected to it {n0:.1f}, {h0:.4g} W/K, "
+              f"{o0:.3g} m")
         print(f"E = {E:.3g} Pa: DEM {row['dem_seconds_per_run']:.3g} s of recording a run "
               f"({a.periods} periods), the corrected extrapolation {seconds:.3g} s")
         report["moduli"][f"{E:g}"] = row
