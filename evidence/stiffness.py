@@ -125,7 +125,7 @@ def times(t, T, rec):
 def extrapolated(cut, periods, case, folder, name):
     """The heating times from t0 of the recording at `cut` extrapolated over
     `periods` periods under `case` (`extrapolate run`), and run's seconds."""
-    out = os.path.join(folder, f"ext-{name}.h5")
+    out = os.path.join(folder, f"ext-{name}-k{case.conductivity:g}.h5")
     args = [PY, "-m", "extrapolate", "run", cut, "-o", out, "--periods", str(periods),
             "--quiet", "--scheme", "dem", "--law", "paper",
             "--conductivity", repr(case.conductivity)]
