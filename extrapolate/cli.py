@@ -162,8 +162,8 @@ def _case_options(r):
                       help="the real material's Young's modulus, Pa: an area law (kern, "
                            "paper) conducts through the contact the real material would make "
                            "under the same force, the recorded overlaps times (E*_dem / "
-                           "E*)^(2/3) (LIGGGHTS' area correction; 1 for a linear contact "
-                           "law); the DEM's modulus from the recording's scene")
+                           "E*)^(2/3) (LIGGGHTS' area correction; the power 1 with the linear "
+                           "contact law); the DEM's modulus from the recording's scene")
     case.add_argument("--poisson", type=float, metavar="NU",
                       help="the real material's Poisson's ratio, with --young (default: the "
                            "DEM's)")
@@ -627,7 +627,8 @@ def _debiased_scale(rec, scheme, other):
     if d is None:
         return 1.0, None, other or (
             "the recording cannot measure the pairing's bias (it needs "
-            f"{cross_validation.MIN_RECORDED} recorded periods or more with the DEM's temperatures, no heated wall)")
+            f"{cross_validation.MIN_RECORDED} recorded periods or more with the DEM's "
+            "temperatures, no heated wall)")
     said = (f"the recording's cross-validation finds the replay's decay after a pairing "
             f"{d.before.bias:+.1%} +- {d.before.error:.1%} against the DEM's own")
     if not d.applied:

@@ -70,9 +70,11 @@ def test_inputs_are_labelled_and_checked(files):
     refused naming the file."""
     one = open_inputs(files / "rec.h5", [files / "e.h5"], [files / "twin.h5"])
     assert list(one.series) == ["extrapolated", "twin"]
-    assert one.extrapolation.tables == 8 and one.reference.temperature.shape == (301, one.recording.n)
-    np.testing.assert_array_equal(one.series["extrapolated"].temperature,
-                                  h5py.File(files / "e.h5")["periods/temperature"][()])
+    assert one.extrapolation.tables == 8
+    assert one.reference.temperature.shape == (301, one.recording.n)
+    with h5py.File(files / "e.h5") as f:
+        np.testing.assert_array_equal(one.series["extrapolated"].temperature,
+                                      f["periods/temperature"][()])
     two = open_inputs(files / "rec.h5", [files / "e.h5", files / "e.h5"],
                       [files / "twin.h5"], reference=False)
     assert list(two.extrapolations) == ["extrapolated1", "extrapolated2"]
