@@ -28,6 +28,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from extrapolate.analysis.cross_validation import PeriodTables  # noqa: E402
+from extrapolate.files.outputs import write_text  # noqa: E402
 from extrapolate.files.recording import read_recording  # noqa: E402
 from extrapolate.files.table_store import scratch  # noqa: E402
 from extrapolate.method.thermal_case import ThermalCase, apply  # noqa: E402
@@ -82,9 +83,8 @@ def main():
         print(f"from period {q0}: mean correlation of the residuals {c:+.3f} "
               f"(independent replicates: {-1 / (K - 1):+.3f})")
     if a.json:
-        with open(a.json, "w") as f:
-            json.dump({"decays": d.tolist(), "ratio": ratio.tolist(), "correlation": corr}, f,
-                      indent=1)
+        write_text(a.json, json.dumps({"decays": d.tolist(), "ratio": ratio.tolist(),
+                                       "correlation": corr}, indent=1))
 
 
 if __name__ == "__main__":

@@ -37,6 +37,8 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
+from extrapolate.files.extrapolation_file import read_extrapolation  # noqa: E402
+from extrapolate.files.outputs import write_text  # noqa: E402
 from extrapolate.files.recording import read_recording, root_attributes  # noqa: E402
 from extrapolate.files.table_store import scratch  # noqa: E402
 from extrapolate.method.conductance import conductance  # noqa: E402
@@ -135,11 +137,10 @@ def extrapolated(cut, periods, case, folder, name):
         p = subprocess.run(args, capture_output=True, text=True, cwd=ROOT)
         if p.returncode:
             sys.exit(f"{' '.join(args)}: {p.stderr}")
-    import h5py
-    with h5py.File(out) as f:
-        t, T = f["periods/time"][()], f["periods/temperature"][()]
-        seconds = float(f.attrs["seconds_pairing"] + f.attrs["seconds_table"]
-                        + periods * f.attrs["seconds_per_period"])
+    e = read_extrapolation(out, own_case=False, temperatures=True)
+    t, T = e.time, e.temperature
+    seconds = float(e.attrs["seconds_pairing"] + e.attrs["seconds_table"]
+                    + periods * e.attrs["seconds_per_period"])
     tp, Tp, rec = history(cut, ThermalCase(law="paper", conductivity=case.conductivity,
                                            young=case.young))
     # the replayed recorded periods from t0, then the extrapolated ones after t1
@@ -215,8 +216,7 @@ def main():
         print(f"E = {E:.3g} Pa: DEM {row['dem_seconds_per_run']:.3g} s of recording a run "
               f"({a.periods} periods), the corrected extrapolation {seconds:.3g} s")
         report["moduli"][f"{E:g}"] = row
-    with open(os.path.join(a.out, "stiffness.json"), "w") as f:
-        json.dump(report, f, indent=1)
+    write_text(os.path.join(a.out, "stiffness.json"), json.dumps(report, indent=1))
 
 
 if __name__ == "__main__":
