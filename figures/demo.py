@@ -113,7 +113,7 @@ def errors(report, recording, ref, series, to, tw="twin"):
             ax.plot(k[:len(y)], y, marker=marker, color=color)
             ax.annotate(names[label], (k[0], y[0]), xytext=(4, 10 if label == tw else -16),
                         textcoords="offset points", color=color)
-    rp = report.get("recorded_period")
+    rp = report.recorded_period
     if rp:
         ax.plot([0], [100 * rp["eps_rel"]], "D", color=EXT)
         ax.annotate("recorded period replayed\n(sampling + splitting)", (0, 100 * rp["eps_rel"]),
@@ -205,7 +205,7 @@ def main():
           f"(extrapolated, {tw}):")
     for c, v in sweep.items():
         print(f"  {c:>4} cells, {report.particles / c:6.1f} per cell: " + "  ".join(f"{x:5.1f}" for x in v))
-    if report.get("timing"):
+    if report.timing is not None:
         timing(report, a.to)
     print(f"figures written to {a.to}")
 

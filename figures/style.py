@@ -21,6 +21,8 @@ CHAINS = {"random": ("#d95f02", "--"), "cycle": ("#1b9e77", "-."), "none": ("#75
 
 def save_figure(fig, path, **options):
     """matplotlib's ``fig.savefig(path, **options)``, appearing under `path`
-    only when complete (written beside it, then renamed)."""
+    only when complete (written beside it, then renamed); its folder made
+    if it is not there."""
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     with replacing(path) as tmp:
         fig.savefig(tmp, format=os.path.splitext(path)[1][1:] or None, **options)
