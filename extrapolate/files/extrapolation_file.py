@@ -65,15 +65,10 @@ def extrapolation_in(f, path, made_from=None, own_case=True, temperatures=False)
     return out
 
 
-def read_spans(path):
-    """(L, 2) int: the recorded periods [s, e) of each table an
-    extrapolation chained (/chain/spans; one table where it has none)."""
-    with open_hdf5(path) as f:
-        return spans_in(f)
-
-
 def spans_in(f):
-    """:func:`read_spans` of an open extrapolation file f."""
+    """(L, 2) int: the recorded periods [s, e) of each table the
+    extrapolation (open h5py.File f) chained (/chain/spans; one table where
+    it has none)."""
     return f["chain/spans"][()] if "chain/spans" in f else np.array([[0, 1]])
 
 

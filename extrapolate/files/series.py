@@ -80,17 +80,6 @@ def check_twin(path, rec):
         return f["reference/time"][()] if "reference/time" in f else np.zeros(0)
 
 
-def refuse_repeated_twins(paths):
-    """Refuse twins of which two are one DEM run (the same recording_id:
-    one file given twice, or a copy of it): each twin counts as one DEM of
-    the ensemble."""
-    ids = []
-    for p in paths:
-        with open_hdf5(p) as f:
-            ids.append(run_id(f, p))
-    refuse_repeated(paths, ids)
-
-
 def run_id(f, path):
     """What tells one DEM run from another: the recording_id of the open
     file f (at `path`), else its real path."""
@@ -98,7 +87,9 @@ def run_id(f, path):
 
 
 def refuse_repeated(paths, ids):
-    """:func:`refuse_repeated_twins` of twins whose :func:`run_id` are `ids`."""
+    """Refuse twins (at `paths`, their :func:`run_id` `ids`) of which two are
+    one DEM run (the same recording_id: one file given twice, or a copy of
+    it): each twin counts as one DEM of the ensemble."""
     seen = {}
     for p, key in zip(paths, ids):
         if key in seen:
