@@ -24,6 +24,7 @@ from .method.extrapolation import Settings
 from .method.replay import SCHEMES
 from .method.thermal_case import ThermalCase
 from .pipeline.run import preflight, run
+from .pipeline import replicates
 from .progress import Progress
 
 #: fewer particles than this per Voronoi cell on average, and a cell mean is noise
@@ -179,7 +180,10 @@ def _run_parser(sub, D):
                        description="Pair the particles at t1 with those at t0, build the "
                                    "collision table, and replay it period after period. "
                                    "All quantities SI: m, s, K, W/K, J/K.")
-    r.add_argument("recording", help="recording HDF5 file (see docs/data-contract.md)")
+    r.add_argument("recording", nargs="+", metavar="RECORDING",
+                    help="recording HDF5 file (see docs/data-contract.md); more than one: replicates of one scene (`extrapolate "
+                         "replicates`), their recorded periods pooled, the first's own last "
+                         "(its t1, reference and twins)")
     r.add_argument("-o", "--output", required=True, help="extrapolation HDF5 file to write")
     r.add_argument("--periods", type=_periods, default=D.periods, metavar="K",
                    help="number of periods tau = t1 - t0 to extrapolate after t1 "
@@ -249,8 +253,10 @@ def _run(args):
                         case=ThermalCase(args.conductivity, args.specific_heat, args.law,
                                          args.initial, args.young, args.poisson))
     scale, found, chosen, rec = args.conductance_scale, None, {}, None
-    if scale == "auto":                # measured once the run's own checks have passed
+    if len(args.recording) > 1:        # pooled once, for the run and its interval
         rec = preflight(args.recording, args.output, settings)
+    if scale == "auto":                # measured once the run's own checks have passed
+        rec = rec or preflight(args.recording, args.output, settings)
         other = ("another thermal case (the pairing's bias is measured on the DEM's own)"
                  if settings.case.given else
                  "not the default chain (the scale is measured for the cycle of every "
@@ -266,7 +272,8 @@ def _run(args):
     def interval(attrs, tables):      # measured once, kept in the extrapolation for compare
         if attrs.get("wall_temperature") is not None:
             return {}
-        return trust.interval_attributes(args.recording, attrs, tables, args.scheme, found)
+        return trust.interval_attributes(rec or args.recording[0], attrs, tables, args.scheme,
+                                         found)
     attrs = run(args.recording, args.output, settings, progress=not args.quiet,
                 extra=interval if answered else None, rec=rec)
     shown = {k: (v.item() if hasattr(v, "item") else v) for k, v in attrs.items()
@@ -285,7 +292,10 @@ def _compare_parser(sub, D):
                                    "group means, Voronoi-cell errors (the paper's Eq. 9), "
                                    "exchanged-energy error (Eq. 10), energy drift; the "
                                    "recorded period's own error; the timing table.")
-    c.add_argument("recording", help="recording with reference periods (the full DEM)")
+    c.add_argument("recording", nargs="+", metavar="RECORDING",
+                    help="recording with reference periods (the full DEM); more than one: replicates of one scene (`extrapolate "
+                         "replicates`), their recorded periods pooled, the first's own last "
+                         "(its t1, reference and twins)")
     c.add_argument("extrapolation", help="extrapolation of that recording")
     _twin_option(c, "recording of a twin DEM (same scene, time.perturbation > 0; repeat for "
                     "several, perturbed at t1 with time.perturb_at=\"t1\" and time.twin = 1, "
@@ -304,7 +314,7 @@ def _compare_parser(sub, D):
 
 
 def _compare(args):
-    outputs.refuse_overwrite([args.recording, args.extrapolation, *args.twin], [args.report])
+    outputs.refuse_overwrite([*args.recording, args.extrapolation, *args.twin], [args.report])
     out = compare.report(open_inputs(args.recording, [args.extrapolation], args.twin),
                          args.cells, args.seed, args.cell_counts, args.timing_periods)
     if args.report:
@@ -408,12 +418,17 @@ def _sweep_parser(sub, D):
     sw.add_argument("--periods", type=_periods, default=D.periods, metavar="K",
                     help="periods after t1 (default %(default)s)")
     _scheme_option(sw, D.scheme)
-    sw.add_argument("--workers", type=positive_int, default=1,
-                    help="cases extrapolated at once (default 1)")
-    sw.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
-                    help="run the cases on this Dask cluster instead of --workers processes "
-                         "(needs python3-distributed; its workers need this package, the "
-                         "recording and OUTDIR at the same paths)")
+    _cluster_options(sw, "cases extrapolated", "the recording and OUTDIR")
+
+
+def _cluster_options(p, what, shared):
+    """--workers and --scheduler: where the work of a command runs."""
+    p.add_argument("--workers", type=positive_int, default=1,
+                   help=f"{what} at once on this machine (default 1)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
+                   help=f"run them on this Dask cluster instead of --workers processes "
+                        f"(needs python3-distributed; its workers need this package, "
+                        f"{shared} at the same paths)")
 
 
 def _sweep(args):
@@ -439,7 +454,10 @@ def _check_parser(sub, D):
                                     "few per cent). With 6 reference periods or more (plain "
                                     "DEM after t1) the same from the DEM's fields after t1, "
                                     "which also sees a flow that changes after t1.")
-    ck.add_argument("recording", help="recording HDF5 file (with the DEM's temperatures)")
+    ck.add_argument("recording", nargs="+", metavar="RECORDING",
+                    help="recording HDF5 file (with the DEM's temperatures); more than one: replicates of one scene (`extrapolate "
+                         "replicates`), their recorded periods pooled, the first's own last "
+                         "(its t1, reference and twins)")
     _scheme_option(ck, D.scheme)
     ck.add_argument("--horizon", type=positive_int, default=None, metavar="K",
                     help="periods the answer is wanted over: prints the recorded periods a "
@@ -550,6 +568,42 @@ def _plot(args):
     return 0
 
 
+def _replicates_parser(sub, D):
+    rp = sub.add_parser("replicates", help="record replicates of a scene side by side",
+                        description="Record K replicates of SCENE into OUTDIR: the spun-up "
+                                    "bed once (OUTDIR/bed.xml.bz2), then replicate0.h5 (the "
+                                    "scene as it is: its reference periods, its t1 where the "
+                                    "answer starts) and replicate1..K-1.h5 (the bed moved by "
+                                    "--perturbation m, --decorrelate periods run before its "
+                                    "t0, its own recorded periods, none after), each a YADE "
+                                    "run of yade_scripts/drum.py logged in OUTDIR/replicateK.log. "
+                                    "Then: extrapolate run OUTDIR/replicate*.h5 pools them "
+                                    "(docs/trust.md section 18). Run it again after a failure: "
+                                    "the complete recordings are kept.")
+    rp.add_argument("scene", help="scene TOML file (scenes/)")
+    rp.add_argument("-o", "--outdir", required=True, help="folder of the bed and recordings")
+    rp.add_argument("-k", "--count", type=positive_int, required=True, metavar="K",
+                    help="replicates, 2 or more")
+    rp.add_argument("--decorrelate", type=positive_int, default=replicates.DECORRELATE,
+                    metavar="D", help="periods of tau a replicate runs from its moved bed "
+                                      "before t0 (default %(default)s)")
+    rp.add_argument("--perturbation", type=float, default=replicates.PERTURBATION,
+                    metavar="M", help="m, how far each particle of a replicate's bed is moved "
+                                      "(default %(default)s)")
+    rp.add_argument("--set", nargs="+", default=(), metavar="SECTION.KEY=VALUE",
+                    help="scene settings for every replicate, as drum.py takes them "
+                         "(time.recorded_periods=8, say)")
+    _cluster_options(rp, "replicates recorded (one YADE process each)",
+                     "this checkout, YADE and OUTDIR")
+
+
+def _replicates(args):
+    paths = replicates.record(args.scene, args.outdir, args.count, args.workers, args.scheduler,
+                              args.decorrelate, args.perturbation, args.set)
+    print("then: extrapolate run " + " ".join(paths) + " -o EXTRAPOLATION.h5")
+    return 0
+
+
 #: each command: (the function that adds its parser, the one that runs it)
 COMMANDS = {
     "run": (_run_parser, _run),
@@ -562,6 +616,7 @@ COMMANDS = {
     "compact": (_compact_parser, _compact),
     "vtk": (_vtk_parser, _vtk),
     "plot": (_plot_parser, _plot),
+    "replicates": (_replicates_parser, _replicates),
 }
 
 

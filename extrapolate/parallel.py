@@ -1,4 +1,5 @@
-"""Work spread over processes of this machine, stopped whole on an error."""
+"""Work spread over processes of this machine, or over a Dask cluster,
+stopped whole on an error."""
 from __future__ import annotations
 
 import atexit
@@ -49,3 +50,29 @@ def mapper(workers, fresh=False):
         raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)    # its processes reaped
+
+
+@contextlib.contextmanager
+def dask_mapper(scheduler):
+    """A map over the Dask cluster at `scheduler` (an address, or a
+    distributed.Client / LocalCluster), results in order; leaving the
+    block cancels what is left on the cluster."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise RuntimeError("a Dask scheduler needs Dask's distributed package "
+                           "(Debian: apt-get install python3-distributed)") from None
+    try:
+        client = Client(scheduler)
+    except OSError as e:
+        raise OSError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
+    futures = []
+
+    def map_(fn, jobs):
+        futures.extend(client.map(fn, jobs, pure=False))
+        return (fut.result() for fut in futures)
+    try:
+        yield map_
+    finally:
+        client.cancel(futures)
+        client.close()

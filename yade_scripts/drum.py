@@ -6,6 +6,10 @@
 #   yade -n -x yade_scripts/drum.py SCENE.toml TWIN.h5 from_t1=T1.xml.bz2 \
 #        time.perturbation=1e-7 time.perturb_at='"t1"' time.twin=K
 #        (a twin from the state at t1 that save_t1 saved: its reference periods only)
+#   yade -n -x yade_scripts/drum.py SCENE.toml REPLICATE.h5 bed=BED.xml.bz2 \
+#        time.perturbation=1e-7 time.perturb_at='"bed"' time.twin=K time.decorrelate=3
+#        (a replicate: the shared bed moved, 3 periods run before its own t0;
+#        `extrapolate replicates` launches K of them side by side)
 #   yade -n -x yade_scripts/drum.py SCENE.toml bed=BED.xml.bz2  (the spun-up bed only)
 #   yade-batch TABLE yade_scripts/drum.py   (columns: scene, out, bed, save_t1,
 #                                            from_t1 and any 'section.key')
@@ -206,6 +210,15 @@ def spun_up(sc, bed=""):
     return sids, False, seconds
 
 
+def decorrelate(sc, sids):
+    """A replicate: the spun-up bed moved by time.perturbation (its vector
+    time.twin), then time.decorrelate periods of tau run before t0, so that
+    its recorded periods are not those of the other replicates of the bed."""
+    tm = sc["time"]
+    perturb(sids, tm["perturbation"], sc["scene"]["seed"], tm["twin"])
+    run_steps("decorrelate", tm["decorrelate"] * sc["derived"]["tau_steps"], LOG)
+
+
 def until_t0(sc, sids):
     """From the spun-up bed: set the hot and cold halves (and perturb a
     twin), heat the shell: the state at t0.  Returns (T(t0) K, the heated
@@ -262,7 +275,8 @@ def main():
     twin = lambda ids: perturb(ids, tm["perturbation"], sc["scene"]["seed"], tm["twin"])  # noqa: E731
     attrs = {"scene": scenes.to_json(sc), "scene_file": os.path.abspath(path),
              "tau_rotations": tm["tau"], "perturbation": tm["perturbation"],
-             "perturb_at": tm["perturb_at"], "twin": tm["twin"]}
+             "perturb_at": tm["perturb_at"], "twin": tm["twin"],
+             **({"decorrelate": tm["decorrelate"]} if "decorrelate" in tm else {})}
     if files["from_t1"]:
         # a twin that costs its reference periods only, perturbed at t1
         state = files["from_t1"]
@@ -280,6 +294,8 @@ def main():
         print(f"[drum] the spun-up bed is {bed} ({'loaded, made before' if loaded else 'made'}, "
               f"{seconds_bed:.1f} s to make)", flush=True)
         return
+    if tm["perturb_at"] == "bed":
+        decorrelate(sc, sids)
     T0, wall = until_t0(sc, sids)
     attrs.update({"seconds_until_t0": time.monotonic() - wall_start,
                   "bed": os.path.abspath(bed) if bed else "", "bed_loaded": loaded,

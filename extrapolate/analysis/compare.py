@@ -73,7 +73,7 @@ def exchanged(T_a, T_b, C):
 def hot_particles(rec):
     """(N,) bool: the initially hot particles of the recording `rec`, above
     the middle of T(t0)'s range (K); CompareError if T(t0) is uniform."""
-    hot = hot_labels(rec.T0)
+    hot = hot_labels(rec.own_T0)
     if hot.all() or not hot.any():
         raise CompareError(f"{rec.path}: T(t0) is uniform: no hot and cold particles"
                            + ("; a bed heated through its wall is compared by `extrapolate "
@@ -274,7 +274,7 @@ def compare_series(rec, ref, others, cells=200, seed=0):
     rows, counts = _boundary_rows(rec, ref, others, _matched_pairs(rec, ref, others), hot,
                                   cells, seed)
     counts = np.concatenate(counts)
-    gap0 = abs(np.subtract(*group_means(rec.T0, hot)))
+    gap0 = abs(np.subtract(*group_means(rec.own_T0, hot)))
     # fall times and decay over the boundaries every series has: all are
     # interpolated alike (an extrapolation with a longer pairing period has
     # fewer); the decay is then given per period tau of the recording

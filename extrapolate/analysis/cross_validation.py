@@ -19,12 +19,11 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import os
 import warnings
 
 import numpy as np
 
-from ..files.recording import read_recording
+from ..files.pooled import recording_of
 from ..files.table_store import scratch
 from ..method.extrapolation import Settings
 from ..method.pairing import groups_of, pair
@@ -101,7 +100,7 @@ def cross_check(rec, tables, window=None):
     own = np.empty(R)
     for a, b in enumerate(window):
         x, T = rec.boundary_position(b), rec.boundary_temperature(b)
-        own[a] = log_decay(T, rec.boundary_temperature(b + 1), C)
+        own[a] = log_decay(T, rec.end_temperature(b + 1), C)
         for c, q in enumerate(window):
             if q != b:
                 decays[a, c] = tables.through(x, T, q)
@@ -157,9 +156,9 @@ def debiased(rec, tables):
 
 
 def debias(recording, scheme_name="exact"):
-    """:func:`debiased` of `recording` (a path, or a Recording read with its
-    rows); None where it cannot be measured (:func:`bias_measurable`)."""
-    rec = read_recording(recording) if isinstance(recording, (str, os.PathLike)) else recording
+    """:func:`debiased` of `recording` (a path, paths to pool, or a Recording
+    read with its rows); None where it cannot be measured (:func:`bias_measurable`)."""
+    rec = recording_of(recording)
     if not bias_measurable(rec):
         return None
     with scratch() as file:
@@ -209,7 +208,7 @@ def bias_sigma(b):
 def measured_bias(recording, scheme_name="exact", scale=1.0):
     """:func:`pairing_bias` of the recording at `recording` (None where it
     cannot be measured)."""
-    rec = read_recording(recording)
+    rec = recording_of(recording)
     if not bias_measurable(rec):
         return None
     with scratch() as file:

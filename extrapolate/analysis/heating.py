@@ -89,7 +89,7 @@ def report(inputs, periods=100):
     if rec.wall_temperature is None:
         raise FileError(f"{rec.path}: no wall temperature (a scene without "
                         "wall_conduction): nothing heats the bed")
-    start = float(bed_mean(rec.T0, rec.heat_capacity))
+    start = float(bed_mean(rec.own_T0, rec.heat_capacity))
     t_pre, T_pre = _prefix(rec)
     out = Heating(rec.path, rec.wall_temperature, start, list(REACH_FRACTIONS), {}, rec.t0,
                   rec.t1)

@@ -18,7 +18,7 @@ import warnings
 
 import numpy as np
 
-from ..files.recording import read_recording
+from ..files.pooled import recording_of
 from ..files.table_store import scratch
 from ..method.pairing import pair
 from ..observables import (TIMED_FRACTIONS, bed_mean, fall_times, gap, has_spread, hot_labels,
@@ -38,7 +38,7 @@ def observable(T, rec, name):
     the cold ones' (observables.gap: counted alike); "wall", the bed's
     mean's distance to the wall temperature (K)."""
     if name == "gap":
-        return gap(T, hot_labels(rec.T0))
+        return gap(T, hot_labels(rec.own_T0))
     if name == "wall":
         return np.abs(rec.wall_temperature - bed_mean(T, rec.heat_capacity))
     return spread(T, rec.heat_capacity)
@@ -59,9 +59,9 @@ def cycle_of(rec, tables, kept, count=JACKKNIFE_PERIODS):
     kept, R = list(kept), rec.recorded_periods
     L = len(kept)
 
-    def moved(a, b):            # from boundary a to boundary b: f[j] = i
-        return np.arange(rec.n) if a == b else pair(rec.boundary_position(a),
-                                                     rec.boundary_position(b), tables.groups)
+    def moved(a, b):            # from the end at boundary a to the start at b: f[j] = i
+        return (np.arange(rec.n) if a == b and a not in rec.seams else
+                pair(rec.end_position(a), rec.boundary_position(b), tables.groups))
     steps = [moved(kept[q - 1] + 1, kept[q]) for q in range(L)]   # steps[0]: the wrap
     p = moved(R, kept[0])                  # p[j]: the particle playing role j
     T = np.array(rec.T1, float)
@@ -154,10 +154,10 @@ def interval(recording, scheme_name="exact", max_periods=MAX_PERIODS, scale=1.0)
 
 def interval_and_bias(recording, scheme_name="exact", max_periods=MAX_PERIODS, scale=1.0,
                       bias=True, found=None):
-    """(:func:`interval`, :func:`pairing_bias` or None) of the recording at
-    `recording`, from one set of tables (bias False: the interval alone);
+    """(:func:`interval`, :func:`pairing_bias` or None) of `recording` (a
+    path, paths to pool, or a Recording read with its rows), from one set of tables (bias False: the interval alone);
     found: its :class:`Debiased` if known."""
-    rec = read_recording(recording)
+    rec = recording_of(recording)
     if (not rec.complete or rec.T1 is None or rec.inner_T is None
             or rec.recorded_periods < 2 * JACKKNIFE_BLOCK
             or (rec.wall_temperature is None and not has_spread(rec.T1))):

@@ -61,7 +61,7 @@ def _temperatures(T, rec):
     if rec.wall_temperature is not None:
         return {"bed mean": bed_mean(T, rec.heat_capacity),
                 "wall": np.full(len(T), float(rec.wall_temperature))}
-    hot = hot_labels(rec.T0)
+    hot = hot_labels(rec.own_T0)
     if hot.all() or not hot.any():
         return {"bed mean": bed_mean(T, rec.heat_capacity)}
     h, c = group_means(T, hot)
@@ -70,7 +70,7 @@ def _temperatures(T, rec):
 
 def _curve(series, rec, label, kind):
     T = series.temperature
-    hot = hot_labels(rec.T0)
+    hot = hot_labels(rec.own_T0)
     observed = {}
     for name in jackknife.observables_of(rec):
         if name == "gap" and (hot.all() or not hot.any()):    # no groups to part

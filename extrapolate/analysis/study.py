@@ -129,7 +129,7 @@ def _extrapolate(rec, chain, stores, sch, tau):
     their start, then temperatures and positions by particle at t1 + k
     tau, k = 0..K (a Series), and the seconds of those K periods."""
     recorded = replay_recorded(rec, chain, sch, stores)
-    ends = [rec.boundary_position(e) for _, e in chain.spans]
+    ends = [rec.end_position(e) for _, e in chain.spans]
     T, x = [], []
     t = time.perf_counter()
     for _, b, p, Tk in periods(rec.T1, chain, stores, sch):

@@ -11,7 +11,6 @@ is run: the flow is the recording's (see :mod:`extrapolate.thermal_case`).
 """
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import itertools
 import os
@@ -29,7 +28,7 @@ from ..files.table_store import memory_budget
 from ..method.thermal_case import ThermalCase, apply
 from .. import observables
 from ..observables import JUDGED_FRACTIONS, fall_times, hot_labels
-from ..parallel import mapper
+from ..parallel import dask_mapper, mapper
 from ..pipeline.run import check_room, run
 
 #: sweep.csv's columns: the case, the gap at t1 (K), the times (s after t1) for
@@ -78,7 +77,7 @@ def summary(recording, path, case):
     rec = read_recording(recording, rows=False)
     if case.given:
         rec = apply(rec, case)
-    hot = hot_labels(rec.T0)
+    hot = hot_labels(rec.own_T0)
     e = read_extrapolation(path, own_case=False, temperatures=True)
     t, T = e.time, e.temperature
     seconds = sum(float(v) for k, v in e.attrs.items()
@@ -103,32 +102,6 @@ def _one(job):
     with quiet_disk_full():        # in a pool's process too: a full disk is reported once
         run(recording, out, settings, progress=False)
     return summary(recording, out, settings.case)
-
-
-@contextlib.contextmanager
-def _dask(scheduler):
-    """A map over the Dask cluster at `scheduler` (an address, or a
-    distributed.Client / LocalCluster), results in order; leaving the
-    block cancels what is left on the cluster."""
-    try:
-        from distributed import Client
-    except ImportError:
-        raise RuntimeError("a Dask scheduler needs Dask's distributed package "
-                           "(Debian: apt-get install python3-distributed)") from None
-    try:
-        client = Client(scheduler)
-    except OSError as e:
-        raise OSError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
-    futures = []
-
-    def map_(fn, jobs):
-        futures.extend(client.map(fn, jobs, pure=False))
-        return (fut.result() for fut in futures)
-    try:
-        yield map_
-    finally:
-        client.cancel(futures)
-        client.close()
 
 
 def sweep(recording, outdir, settings, case_list, workers=1, progress=print, scheduler=None):
@@ -170,7 +143,7 @@ def sweep(recording, outdir, settings, case_list, workers=1, progress=print, sch
                  dataclasses.replace(settings, case=c)) for n, c in zip(names, case_list)]
         rows, t = [], time.perf_counter()
         try:
-            with mapper(workers, fresh=True) if scheduler is None else _dask(scheduler) as map_:
+            with mapper(workers, fresh=True) if scheduler is None else dask_mapper(scheduler) as map_:
                 for row in map_(_one, jobs):
                     rows.append(row)
                     if progress:

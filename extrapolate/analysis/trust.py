@@ -233,7 +233,7 @@ def answer(rec, extrapolated, scheme_name="exact"):
                             for k, v in iv.items()}
     b = extrapolated.boundaries
     t = b.time - b.time[0]
-    hot = hot_labels(rec.T0)
+    hot = hot_labels(rec.own_T0)
     # a bed at one temperature at t1 has nothing to spread (the weighted std of
     # equal temperatures is round-off, not zero)
     observed = {"std": observable(b.temperature, rec, "std")} if has_spread(b.temperature[0]) \
@@ -293,17 +293,18 @@ class Check:
 
 
 def check(recording, scheme_name="exact", max_reference=None, horizon=None, tolerance=TOLERANCE):
-    """The :class:`Check` of `recording` (a path) for `horizon` periods at
+    """The :class:`Check` of `recording` (a path, or paths of replicates to
+    pool: files.pooled) for `horizon` periods at
     `tolerance`.  Needs the DEM's temperatures, and MIN_RECORDED recorded
     periods or MIN_FIELDS + 1 reference boundaries (max_reference: use at
     most that many)."""
     inputs = open_inputs(recording, reference="optional", rows=True)
     rec, ref = inputs.recording, inputs.reference
-    _checkable(rec, recording)
+    _checkable(rec, rec.path)
     n_ref = 0 if ref is None else min(len(ref.time), max_reference or len(ref.time))
     recorded_ok = rec.recorded_periods >= MIN_RECORDED and rec.inner_T is not None
     if n_ref < MIN_FIELDS + 1 and not recorded_ok:
-        raise ValueError(f"{recording}: {rec.recorded_periods} recorded and "
+        raise ValueError(f"{rec.path}: {rec.recorded_periods} recorded and "
                          f"{max(n_ref - 1, 0)} reference periods: the check needs at least "
                          f"{MIN_RECORDED} recorded periods (time.recorded_periods; 8 or more "
                          f"resolve a few per cent) or {MIN_FIELDS} reference periods")
@@ -316,7 +317,7 @@ def check(recording, scheme_name="exact", max_reference=None, horizon=None, tole
         if n_ref >= MIN_FIELDS + 1:
             ref_x, ref_T, C = ref.position[:n_ref], ref.temperature[:n_ref], rec.heat_capacity
             if not has_spread(ref_T[0]):
-                raise ValueError(f"{recording}: the bed is at one temperature at t1 in "
+                raise ValueError(f"{rec.path}: the bed is at one temperature at t1 in "
                                  f"/reference ({ref_T[0].max():g} K): its spread has nothing "
                                  "to decay, nothing to check")
             own = [log_decay(ref_T[k], ref_T[k + 1], C) for k in range(n_ref - 1)]

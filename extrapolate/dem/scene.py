@@ -80,6 +80,7 @@ def validate(scene):
     scene["derived"] = derived = _derive(scene)
     _check_steps(scene, derived)
     _check_period(scene, derived)
+    _check_replicate(scene["time"])
     bed_geometry.check_fill(scene, derived)
     stability.check_dem_step(scene, derived)
     if "conduction" in scene["scene"]["effects"]:
@@ -277,6 +278,19 @@ def _check_period(scene, derived):
                          f"recorded period time.tau ({steps} steps): not one contact sample")
 
 
+def _check_replicate(t):
+    """A replicate (perturbed at the bed) is moved and decorrelated; time.decorrelate
+    is a replicate's alone (SceneError)."""
+    d = t.get("decorrelate", 0)
+    if t["perturb_at"] == "bed" and not (t["perturbation"] > 0 and d > 0):
+        raise SceneError("time.perturb_at = \"bed\" makes a replicate: give time.perturbation "
+                         "> 0 m and time.decorrelate > 0 periods (3 make its recorded periods "
+                         "independent samples, docs/trust.md section 18)")
+    if d and t["perturb_at"] != "bed":
+        raise SceneError(f"time.decorrelate = {d} periods runs a replicate's perturbed bed "
+                         "before t0: give time.perturb_at = \"bed\" (and time.perturbation)")
+
+
 def to_json(scene):
     """The scene as JSON text (stored in every recording)."""
     return json.dumps(scene, sort_keys=True)
@@ -285,7 +299,7 @@ def to_json(scene):
 #: time keys that change nothing before t0: runs that differ only by these
 #: share a saved bed
 AFTER_T0 = ("tau", "recorded_periods", "reference_periods", "sample_every", "position_every",
-            "perturbation", "perturb_at", "twin")
+            "perturbation", "perturb_at", "twin", "decorrelate")
 
 
 #: what else acts from t0 only: the initial temperatures and the heated shell

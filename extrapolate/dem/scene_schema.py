@@ -79,8 +79,9 @@ SCHEMA = {
         "position_every": (int, "DEM steps", ">= 1"),
         "reference_periods": (int, "", ">= 0"),
         "perturbation": (float, "m", ">= 0"),
-        "perturb_at": (str, "", ("t0", "t1")),
+        "perturb_at": (str, "", ("t0", "t1", "bed")),
         "twin": (int, "", ">= 0"),
+        "decorrelate": (int, "periods", ">= 0"),
     },
 }
 
@@ -108,7 +109,9 @@ def allowed_text(spec, unit):
 #: length at t0, after the hot and cold halves are set (a twin run, the
 #: yardstick of chaos; 0: none)
 #: time.perturb_at: when ("t0", or "t1": after the recorded period, so that
-#: the twin's reference periods start where the extrapolation starts);
+#: the twin's reference periods start where the extrapolation starts; or
+#: "bed": the spun-up bed, time.decorrelate periods before t0, a replicate
+#: whose recorded periods are a sample of the flow's of their own);
 #: time.twin: which of independent perturbation vectors (0, 1, 2, ...);
 #: time.recorded_periods: R consecutive periods of length tau recorded in
 #: [t0, t1] (t1 = t0 + R tau), each with its boundary state, for an
@@ -119,12 +122,16 @@ DEFAULTS = {"time.perturbation": 0.0, "time.perturb_at": "t0", "time.twin": 0,
             "time.recorded_periods": 1, "thermal.initial": "halves"}
 
 
+#: time.decorrelate: periods of tau run from the spun-up bed perturbed
+#: (time.perturb_at = "bed") before t0: how far a replicate is from the others
+#: when its recording starts (docs/trust.md section 18: 3 make its periods
+#: independent samples)
 #: keys a scene may leave out and that then stay out (so that the scenes,
 #: recordings and saved beds made before the key existed keep their text),
 #: with the value they stand for: read them with :func:`key_value`
 OPTIONAL = {"particles.contact_law": "hertz_mindlin", "particles.classes": None,
             "particles.fraction_by": "volume", "drum.lifters": 0, "drum.lifter_height": None,
-            "drum.lifter_thermal": "wall"}
+            "drum.lifter_thermal": "wall", "time.decorrelate": 0}
 
 
 #: a size mixture: particles.classes, a list of {radius (m), fraction}

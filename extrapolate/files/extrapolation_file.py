@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import json
 
 import h5py
 import numpy as np
@@ -93,6 +94,13 @@ def check_extrapolation(f, path, made_from=None, own_case=True):
             raise FileError(f"{path}: made from another recording ({f.attrs.get('recording')}"
                             f", id {theirs}), not from {made_from.path} (id "
                             f"{made_from.identity})")
+        pooled = json.loads(str(f.attrs.get("pooled_ids", "[]")))
+        if pooled != list(made_from.pooled_ids):
+            given = ", ".join(p.path for p in made_from.parts[:-1]) or "none"
+            theirs = ", ".join(json.loads(str(f.attrs.get("pooled_recordings", "[]"))))
+            raise FileError(f"{path}: made from {made_from.path} pooled with "
+                            f"{theirs or 'none'} (pooled_recordings), not with {given}: give "
+                            "the recordings it was made from, in its order")
 
 
 class ExtrapolationWriter:

@@ -16,7 +16,8 @@ import numpy as np
 
 from ..errors import FileError
 from .extrapolation_file import extrapolation_in, spans_in
-from .recording import Recording, open_hdf5, recording_in
+from .pooled import paths_of, pool
+from .recording import Recording, open_hdf5, read_recording, recording_in
 from .series import Series, refuse_repeated, run_id, series_in
 
 
@@ -87,12 +88,17 @@ def open_inputs(recording, extrapolations=(), twins=(), reference=True, own_case
     paths labelled extrapolated, or extrapolated1, 2, ...; of its own
     thermal case unless own_case is False) and twins of it ({label: path},
     or paths labelled twin, or twin1, 2, ...; each a DEM run of its own).
+    The recording may be several: paths of replicates of one scene, pooled
+    (:func:`~extrapolate.files.pooled.pool`, each read with its rows), the
+    first the one whose reference, twins and extrapolations these are.
     Errors name the file (FileError, RecordingError)."""
+    recording, *replicates = paths_of(recording)
     with open_hdf5(recording) as f:
-        rec = recording_in(f, recording, rows=rows)
+        rec = recording_in(f, recording, rows=rows or bool(replicates))
         attrs = dict(f.attrs)
         ref = (series_in(f, recording) if reference is True or
                (reference == "optional" and "reference" in f) else None)
+    rec = pool([rec] + [read_recording(p) for p in replicates])
     extrapolated = {}
     for label, path in _labelled(extrapolations, "extrapolated").items():
         with open_hdf5(path) as f:

@@ -167,6 +167,14 @@ class Recording:
     wall_offsets: np.ndarray | None = None      # (S + 1,) int, as offsets
     n_wall_rows: int = 0
     reference_time: np.ndarray | None = None    # (P + 1,) s, the full DEM's boundaries after t1
+    # a pooled recording (:mod:`.pooled`): the recordings of one scene whose
+    # periods it chains, its own last (its t1, T(t1), reference and identity);
+    # their rows read from their files.  () for one file.
+    parts: tuple = ()
+    # {boundary r: (x (N, 3) m, T (N,) K or None)}: where period r is another
+    # replicate's first, the state at the end of period r - 1 (the previous
+    # replicate's at its t1); boundary r is the start of period r
+    seams: dict = dataclasses.field(default_factory=dict)
 
     @property
     def n(self) -> int:
@@ -195,9 +203,41 @@ class Recording:
         return self.T1 if r == self.recorded_periods else (
             None if self.inner_T is None else self.inner_T[r - 1])
 
+    def end_position(self, r):
+        """(N, 3) m, the positions at the end of recorded period r - 1 (r =
+        1..R): boundary r's, but at a seam the previous replicate's at its t1."""
+        return self.seams[r][0] if r in self.seams else self.boundary_position(r)
+
+    def end_temperature(self, r):
+        """(N,) K or None, the temperatures at the end of recorded period r - 1,
+        as :meth:`end_position`."""
+        return self.seams[r][1] if r in self.seams else self.boundary_temperature(r)
+
+    @property
+    def own_T0(self):
+        """(N,) K, T at the start of the recording's own DEM, whose particles'
+        labels (initially hot or cold) its observables follow: T0, or in a
+        pooled recording its own's, after the periods pooled before it."""
+        return self.boundary_temperature(max(self.seams)) if self.seams else self.T0
+
+    @property
+    def pooled_ids(self):
+        """The recording_ids of the recordings pooled before this one's own
+        periods (() for one file)."""
+        return tuple(p.identity for p in self.parts[:-1])
+
     def period_samples(self, r):
         """(a, b): the contact samples [a, b) of recorded period r = 0..R-1,
-        those taken in [t0 + r tau, t0 + (r + 1) tau)."""
+        those taken in [t0 + r tau, t0 + (r + 1) tau) (in a pooled recording,
+        its part's, numbered after the samples of the parts before it)."""
+        if self.parts:
+            first = sample = 0
+            for part in self.parts:
+                if r < first + part.recorded_periods:
+                    a, b = part.period_samples(r - first)
+                    return a + sample, b + sample
+                first, sample = first + part.recorded_periods, sample + len(part.sample_time)
+            raise IndexError(f"recorded period {r} of {self.recorded_periods}")
         spacing = self.sample_every * self.dt
         edge = [math.ceil(q * self.tau / spacing - TIME_TOLERANCE) for q in (r, r + 1)]
         last = len(self.sample_time)
@@ -210,6 +250,8 @@ class Recording:
         reaches a kernel unchecked.  With a conductance_law, the conductances
         are that law's of the recorded overlaps, radii and conductivities.
         Raises RecordingError naming the row."""
+        if self.parts:
+            return self._pooled("contacts", start, stop)
         stop = self.n_contact_rows if stop is None else min(stop, self.n_contact_rows)
         with _open(self.path) as f:
             g = f["/record/contacts"]
@@ -259,6 +301,8 @@ class Recording:
         (rounded to overlap_quantum in a compact recording)."""
         if not self.has_overlap:
             raise RecordingError(f"{self.path}: no /record/contacts/overlap (nor overlap_code)")
+        if self.parts:
+            return self._pooled("overlaps", start, stop)
         stop = self.n_contact_rows if stop is None else min(stop, self.n_contact_rows)
         with _open(self.path) as f:
             g = f["/record/contacts"]
@@ -270,6 +314,8 @@ class Recording:
         checked as :meth:`contacts` checks its rows (0 <= i < N, conductances
         finite and >= 0); with a wall_conductance_law, that law's against
         the wall (:func:`extrapolate.conductance.wall_conductance`)."""
+        if self.parts:
+            return self._pooled("wall_contacts", start, stop)
         stop = self.n_wall_rows if stop is None else min(stop, self.n_wall_rows)
         with _open(self.path) as f:
             g = f["/record/wall"]
@@ -296,6 +342,24 @@ class Recording:
                                      f"{i[k]} twice in sample {sample[k]} (its wall contacts "
                                      "are one row per sample, summed over the facets it touches)")
             return sample, i, j, h.astype(np.float64)
+
+    def _pooled(self, name, start, stop):
+        """A pooled recording's rows [start, stop) by the method `name`
+        (contacts, wall_contacts, overlaps), read from the parts that hold
+        them (checked, and named in errors, as theirs), their samples
+        numbered after those of the parts before."""
+        count = "n_wall_rows" if name == "wall_contacts" else "n_contact_rows"
+        stop = getattr(self, count) if stop is None else min(stop, getattr(self, count))
+        out, row, sample = [], 0, 0
+        for part in self.parts:
+            a, b = max(start - row, 0), min(stop - row, getattr(part, count))
+            if a < b or (not out and part is self.parts[-1]):     # none: its empty arrays
+                got = getattr(part, name)(*((a, b) if a < b else (0, 0)))
+                out.append(got if name == "overlaps" else (got[0] + sample,) + tuple(got[1:]))
+            row, sample = row + getattr(part, count), sample + len(part.sample_time)
+        if name == "overlaps":
+            return np.concatenate(out)
+        return tuple(np.concatenate(column) for column in zip(*out))
 
     @property
     def row_offsets(self):

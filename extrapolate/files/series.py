@@ -148,9 +148,9 @@ def _check_same_system(f, path, rec):
             differs(f"attribute {name}", theirs, ours)
 
 
-def scene_keys(text):
-    """{section.key: value} of a recording's scene (drum.py's JSON) but
-    TWIN_KEYS and the derived values; {} if it names none."""
+def scene_keys(text, ignored=TWIN_KEYS):
+    """{section.key: value} of a recording's scene (drum.py's JSON) but the
+    `ignored` keys of [time] and the derived values; {} if it names none."""
     try:
         scene = json.loads(text)
     except ValueError:
@@ -159,4 +159,4 @@ def scene_keys(text):
         return {}
     return {f"{section}.{k}": v for section, keys in scene.items() if section != "derived"
             and isinstance(keys, dict) for k, v in keys.items()
-            if not (section == "time" and k in TWIN_KEYS)}
+            if not (section == "time" and k in ignored)}

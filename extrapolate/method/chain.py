@@ -7,7 +7,8 @@ holds the contacts of its span [s_q, e_q) of recorded periods.  An
 extrapolation replays them in an order (``sequence``), moving from the end
 of the table a just replayed to the start of the next one b by an optimal
 pairing of the positions there.  Where b starts where a ends, the pairing
-is the identity: the chain goes on as the DEM went on.
+is the identity: the chain goes on as the DEM went on (but at the seam of
+a pooled recording, where one replicate ends and the next starts).
 
 Modes:
 
@@ -121,9 +122,9 @@ def build(rec, mode, count, seed=0, group=1, tables=None):
     if mode == "cycle":             # the whole cycle, whatever K: the map of one round
         moves |= {(a, a + 1) for a in range(len(sp) - 1)}
     for a, b in sorted(moves):
-        if sp[b, 0] == sp[a, 1]:
+        if sp[b, 0] == sp[a, 1] and sp[a, 1] not in rec.seams:
             chain.pairing[a, b] = np.arange(rec.n)
-        else:
-            chain.pairing[a, b] = pair(rec.boundary_position(sp[a, 1]),
+        else:                       # (at a seam, from one replicate's end to the next's start)
+            chain.pairing[a, b] = pair(rec.end_position(sp[a, 1]),
                                        rec.boundary_position(sp[b, 0]), groups)
     return chain

@@ -75,6 +75,15 @@ class Settings:
         if self.group > rec.recorded_periods:
             raise SettingError("group", f"{{setting}} {self.group} is longer than the "
                                f"{rec.recorded_periods} recorded periods of {rec.path}")
+        R = rec.recorded_periods
+        inside = [s for s in sorted(rec.seams) if (R - s) % self.group
+                  and s > R - R // self.group * self.group]
+        if inside:
+            raise SettingError("group", f"{{setting}} {self.group}: a table of {self.group} "
+                               f"recorded periods of the pooled {rec.path} would hold the seam "
+                               f"at its boundary {inside[0]}, where one replicate ends and the "
+                               "next starts: give a group that divides each replicate's "
+                               "recorded periods")
         if self.tables is not None and not 1 <= self.tables <= rec.recorded_periods // self.group:
             raise SettingError("tables", f"{{setting}} {self.tables}: {rec.path} holds "
                                f"{rec.recorded_periods // self.group} tables of {self.group} "
@@ -162,12 +171,15 @@ def periods(T1, chain, stores, scheme):
 def replay_recorded(rec, chain, sch, stores, lead_in=None):
     """The chain's tables replayed in order from the DEM's T at the start of
     the first (for another thermal case, which has no T there, from
-    lead_in(): T replayed from its T(t0) through the periods before):
-    T (N,) K at their end, to compare with the DEM's T(t1)."""
+    lead_in(): T replayed from its T(t0) through the periods before), and
+    again from the DEM's T at a pooled recording's seam (another replicate's
+    start): T (N,) K at their end, to compare with the DEM's T(t1)."""
     T = rec.boundary_temperature(chain.spans[0, 0])
     if T is None:
         T = lead_in()
-    for store in stores:
+    for (start, _), store in zip(chain.spans.tolist(), stores):
+        if start in rec.seams:
+            T = rec.boundary_temperature(start)
         T = sch.replay(T, store)
     return T
 

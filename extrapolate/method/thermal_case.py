@@ -163,6 +163,10 @@ def apply(rec, case):
     if not rec.thermal:
         raise RecordingError(f"{rec.path}: no contacts recorded (a scene without conduction): "
                              "no thermal case can be extrapolated from it")
+    if rec.parts:
+        raise RecordingError(f"{rec.path} pooled with {len(rec.parts) - 1} replicate(s): "
+                             "recordings pooled are extrapolated for their DEM's own thermal "
+                             "case only (not yet another's, nor a DEM's without a heat engine)")
     why = ("a thermal case other than the recording's" if case.given else
            "a recording whose DEM ran without a heat engine (no T(t1))")
     if not rec.has_overlap:

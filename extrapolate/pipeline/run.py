@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import json
 import os
 import shutil
 import time
@@ -21,7 +22,7 @@ import numpy as np
 from ..errors import SettingError
 from ..files.extrapolation_file import writing
 from ..files.outputs import refuse_overwrite, size_text
-from ..files.recording import read_recording
+from ..files.pooled import paths_of, recording_of
 from ..files.table_store import memory_budget
 from ..method import chain as chains, motion, thermal_case
 from ..method.collisions import COLUMNS
@@ -46,7 +47,9 @@ def _timed(seconds, name):
 
 def run(recording_path, out_path, settings: Settings = Settings(), progress=True, extra=None,
         rec=None):
-    """Extrapolate a recording; writes out_path and returns its root attributes.
+    """Extrapolate a recording (a path; or paths of replicates to pool, the
+    first's own periods last: files.pooled); writes out_path and returns its
+    root attributes.
     extra: a function of (the root attributes, the number of collision
     tables) returning more root attributes, added before the file is
     complete (the CLI's: the interval of the heating times).  rec: the
@@ -108,8 +111,8 @@ def preflight(recording_path, out_path, s, rec=None):
     output over an input, a recording they cannot extrapolate); returns the
     recording, read and checked (rec: already read, or None)."""
     s.check()
-    refuse_overwrite([recording_path], [out_path])
-    rec = read_recording(recording_path) if rec is None else rec
+    refuse_overwrite(paths_of(recording_path), [out_path])
+    rec = recording_of(recording_path) if rec is None else rec
     s.check_for(rec)
     return rec
 
@@ -117,7 +120,10 @@ def preflight(recording_path, out_path, s, rec=None):
 def _settings(recording_path, rec, s, mode):
     """The extrapolation's root attributes known before it runs: what it
     was made from and with (docs/data-contract.md)."""
-    return {"recording": str(recording_path), "recording_id": rec.identity,
+    pooled = {"pooled_recordings": json.dumps([p.path for p in rec.parts[:-1]]),
+              "pooled_ids": json.dumps(list(rec.pooled_ids))} if rec.parts else {}
+    return {"recording": str(paths_of(recording_path)[0]), "recording_id": rec.identity,
+            **pooled,
             "periods": s.periods, "sample_factor": s.sample_factor,
             "scheme": s.scheme, "pairing_period": s.group * rec.tau, "t1": rec.t1,
             "max_duration_steps": -1 if s.max_duration is None else s.max_duration,
@@ -151,7 +157,7 @@ def _write_periods(f, rec, chain, stores, sch, s, seconds, progress):
     saved = s.saved()
     pos, temp = f.periods(rec.radius, saved, rec.t1 + tau * np.array(saved, float),
                           rec.thermal)
-    ends = [rec.boundary_position(e) for _, e in chain.spans]
+    ends = [rec.end_position(e) for _, e in chain.spans]
     bar = Progress(s.periods, "periods", enabled=progress)
     row, spreads, T = 0, [], None
     try:
