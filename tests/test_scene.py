@@ -59,6 +59,10 @@ def test_optional_perturbation():
     (lambda s: s["drum"].update(length=0.01), "do not fit a drum"),
     (lambda s: s["time"].update(dt=2e-4), "above the DEM stability limit"),
     (lambda s: s["particles"].update(specific_heat=1e-3), "explicit heat-conduction limit"),
+    (lambda s: s["time"].update(perturb_at="bed", perturbation=1e-7),
+     'time.perturb_at = "bed" makes a replicate: give .* time.decorrelate > 0 periods'),
+    (lambda s: s["time"].update(decorrelate=3),
+     'time.decorrelate = 3 periods runs a replicate.*give time.perturb_at = "bed"'),
 ])
 def test_bad_scene(edit, match):
     s = tiny()

@@ -116,7 +116,7 @@ def report(inputs, periods=100):
         # the mean's largest distance from the DEM's over the common boundaries
         d["max_mean_error_K"] = float(np.max(np.abs(np.subtract(d["mean"][:n], ref["mean"][:n]))))
     later = (lambda v: np.inf if np.isnan(v) else v)    # not reached: after the series' end
-    the_interval = functools.cache(lambda: interval(rec.path))   # the recording's: one for all
+    the_interval = functools.cache(lambda: interval(rec))   # the recording's: one for all
     for label, x in zip(ext_labels, extrapolated):
         e = out.series[label]
         got = {f: [later(out.series[k]["reach"][f]) for k in dem_labels] for f in REACH_FRACTIONS}

@@ -220,7 +220,7 @@ def answer(rec, extrapolated, scheme_name="exact"):
         scale = float(attrs.get("conductance_scale", 1.0))
         kept = _stored_interval(attrs, scheme_name, periods, rec)
         # not kept by `run`: measured now, from one set of tables
-        iv, bias = interval_and_bias(rec.path, scheme_name, periods, scale) \
+        iv, bias = interval_and_bias(rec, scheme_name, periods, scale) \
             if kept is False else kept
         if iv is None:
             why = f"{rec.path}: the bed is at one temperature at t1: nothing to time"

@@ -122,8 +122,10 @@ def paths_of(recording):
 
 
 def recording_of(recording):
-    """A Recording: `recording` itself, or read from its path, or pooled
+    """A Recording with its rows: `recording` itself (read again from its
+    file where it was read without them), or read from its path, or pooled
     from several paths (:func:`read_pooled`)."""
     if hasattr(recording, "recorded_periods"):
-        return recording
+        return (read_recording(recording.path) if recording.thermal
+                and recording.offsets is None else recording)
     return read_pooled(paths_of(recording))

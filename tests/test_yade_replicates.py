@@ -1,0 +1,49 @@
+"""`extrapolate replicates` on the tiny drum: replicates of one bed, each
+started later by its decorrelation, recorded side by side and pooled; a
+second call keeps what is there; a failing DEM is one line naming its log."""
+import h5py
+import numpy as np
+import pytest
+
+from extrapolate.files.pooled import read_pooled
+from extrapolate.files.recording import read_recording
+from conftest import cli, digest
+from yade_run import TINY, needs_yade
+
+pytestmark = [needs_yade, pytest.mark.yade]
+
+
+def test_replicates_of_one_bed_are_recorded_side_by_side_and_pooled(tmp_path):
+    out = tmp_path / "reps"
+    args = ("replicates", TINY, "-o", out, "-k", "2", "--workers", "2", "--decorrelate", "2",
+            "--set", "time.recorded_periods=2", "time.reference_periods=1")
+    r = cli(*args, timeout=600)
+    assert r.returncode == 0, r.stderr
+    paths = [out / "replicate0.h5", out / "replicate1.h5"]
+    a, b = (read_recording(p) for p in paths)
+    with h5py.File(paths[1]) as f:
+        assert f.attrs["perturb_at"] == "bed" and f.attrs["decorrelate"] == 2
+        assert "/reference/time" not in f                 # no plain periods after its t1
+    with h5py.File(paths[0]) as f:
+        assert len(f["/reference/time"]) == 2             # the answer's DEM: its own
+    assert abs((b.t0 - a.t0) - 2 * a.tau) < 1e-9           # two periods before its t0
+    p = read_pooled(paths)
+    assert p.recorded_periods == 4 and sorted(p.seams) == [2]
+    assert np.array_equal(p.own_T0, a.T0) and p.identity == a.identity
+    kept = [digest(x) for x in paths]
+    r = cli(*args, timeout=600)                            # again: nothing to run
+    assert r.returncode == 0 and r.stdout.count("there, kept") == 2
+    assert [digest(x) for x in paths] == kept
+    r = cli("run", *paths, "--periods", "3", "-o", tmp_path / "e.h5", "--quiet")
+    assert r.returncode == 0, r.stderr
+    with h5py.File(tmp_path / "e.h5") as f:
+        assert f.attrs["recorded_periods"] == 4 and f.attrs["energy_relative_drift"] < 1e-12
+
+
+def test_a_replicate_that_fails_is_one_line_naming_its_log(tmp_path):
+    r = cli("replicates", TINY, "-o", tmp_path, "-k", "2", "--set", "time.dt=1.0")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
+    assert "the spun-up bed failed" in r.stderr and str(tmp_path / "bed.log") in r.stderr
+    assert "time.dt" in (tmp_path / "bed.log").read_text()
+    r = cli("replicates", TINY, "-o", tmp_path, "-k", "1")
+    assert r.returncode == 2 and "--count 1: replicates side by side are 2 or more" in r.stderr
