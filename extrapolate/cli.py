@@ -462,6 +462,10 @@ def _check_parser(sub, D):
     ck.add_argument("--horizon", type=positive_int, default=None, metavar="K",
                     help="periods the answer is wanted over: prints the recorded periods a "
                          "tolerance needs, their DEM seconds and the gain over the full DEM")
+    ck.add_argument("--workers", type=positive_int, default=1, metavar="K",
+                    help="with --horizon, also what those periods cost recorded by K "
+                         "replicates side by side (extrapolate replicates): wall clock and DEM "
+                         "seconds (default %(default)s)")
     ck.add_argument("--tolerance", type=_fraction, default=estimators.TOLERANCE, metavar="F",
                     help="relative error of the late heating times asked for (one standard "
                          "deviation; default %(default)s)")
@@ -470,7 +474,7 @@ def _check_parser(sub, D):
 
 def _check(args):
     out = trust.check(args.recording, args.scheme, horizon=args.horizon,
-                      tolerance=args.tolerance)
+                      tolerance=args.tolerance, workers=args.workers)
     print(json.dumps(out.as_json(), indent=1) if args.json else verdicts.check_text(out))
     return 0
 

@@ -438,7 +438,7 @@ def report(inputs, cells=None, seed=0, cell_counts=(), timing_periods=100):
     out.recorded_period = recorded_period(inputs.recording, e, cells=out.cells, seed=seed)
     try:
         out.timing = timing.table(inputs.attrs, e.attrs, timing_periods,
-                                  (inputs.recording.path, e.path))
+                                  (inputs.recording.path, e.path), inputs.replicates)
     except timing.NoTiming as err:
         warnings.warn(f"no timing table: {err}", stacklevel=2)
     out.interval = _interval(answer(inputs.recording, e), out.envelope)
@@ -603,4 +603,8 @@ def _timing_lines(t):
                  + (f"; {t.gain_with_reference_check:.1f}x counting also the "
                     f"{t.dem_periods_measured} reference periods of plain DEM the check "
                     "from reference periods uses" if t.dem_periods_measured else ""))
+    if t.replicates > 1:
+        lines.append(f"the extrapolation's until t1: the wall clock of its {t.replicates} "
+                     f"replicates recorded side by side; they took {t.dem_until_t1:.4g} s of "
+                     "DEM")
     return lines

@@ -123,8 +123,9 @@ class Debiased:
     periods, relative (the tables' own part); `pairing`, what a pairing
     adds (the cross replays against the own-table replays, relative to the
     DEM's own decay) and its standard error; `chain`, the default cycle's
-    bias a period, tables + pairing / R (it pairs once a round of R
-    periods); `scale`, 1 / (1 + chain) (a decay about proportional to the
+    bias a period, tables + pairing x pairings / R (it pairs once a round of
+    R periods, and again at each seam of a pooled recording: `pairings`
+    a round); `scale`, 1 / (1 + chain) (a decay about proportional to the
     conductances) where `applied` (the cross-validation's bias at least
     DEBIAS and significant), else 1."""
     scale: float
@@ -134,6 +135,7 @@ class Debiased:
     pairing_error: float
     chain: float
     applied: bool
+    pairings: int = 1
 
 
 def debiased(rec, tables):
@@ -148,11 +150,12 @@ def debiased(rec, tables):
     pairing = float(extra.mean() / own)
     error = float(extra.std(ddof=1) / np.sqrt(R) / abs(own))
     table_part = float(through_own.mean() / own - 1)
-    chain = table_part + pairing / R
+    pairings = 1 + len(rec.seams)             # the wrap, and each seam
+    chain = table_part + pairing * pairings / R
     b = cc.bias
     applied = abs(b.bias) >= DEBIAS and abs(b.bias) >= SIGNIFICANCE * b.error
     return Debiased(1 / (1 + chain) if applied else 1.0, b, table_part, pairing, error, chain,
-                    applied)
+                    applied, pairings)
 
 
 def debias(recording, scheme_name="exact"):
@@ -180,7 +183,7 @@ def pairing_bias(rec, tables, scale=1.0, d=None):
     (:func:`debiased`; d: it, if known), and what of it an extrapolation at
     conductance `scale` keeps: {"per_pairing", "per_pairing_error",
     "tables", "chain", "chain_error" (relative decays a period; the chain's
-    error is a pairing's over the R periods of a round), "scale",
+    error is a pairing's times the pairings over the R periods of a round), "scale",
     "remaining": (1 + chain) x scale - 1 (a decay about proportional to the
     conductances)}; None where it cannot be measured.  `tables`: rec's
     PeriodTables at scale 1."""
@@ -189,7 +192,8 @@ def pairing_bias(rec, tables, scale=1.0, d=None):
     d = debiased(rec, tables) if d is None else d
     R = rec.recorded_periods
     return {"per_pairing": d.pairing, "per_pairing_error": d.pairing_error, "tables": d.tables,
-            "chain": d.chain, "chain_error": d.pairing_error / R, "scale": float(scale),
+            "chain": d.chain, "chain_error": d.pairing_error * d.pairings / R,
+            "scale": float(scale),
             "remaining": (1 + d.chain) * float(scale) - 1}
 
 

@@ -123,7 +123,8 @@ def report(inputs, periods=100):
         e["inside"] = {f: bool(inside(later(e["reach"][f]), got[f])) for f in REACH_FRACTIONS}
         e["interval"] = _interval(the_interval, x, rec, e["reach"], got)
         try:
-            e["cost"] = timing.table(inputs.attrs, x.attrs, periods, (rec.path, x.path))
+            e["cost"] = timing.table(inputs.attrs, x.attrs, periods, (rec.path, x.path),
+                                     inputs.replicates)
         except timing.NoTiming as err:           # optional in the data contract
             e["cost"] = None
             warnings.warn(f"no cost table for {label}: {err}", stacklevel=2)

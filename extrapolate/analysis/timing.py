@@ -63,13 +63,30 @@ class Timing:
     gain_per_period: float
     gain_total: float
     gain_with_reference_check: float
+    # a pooled recording's: its replicates (recordings) side by side, the
+    # extrapolation's until_t1 the wall clock until the last reaches its t1,
+    # and the DEM seconds they took (one recording: until_t1)
+    replicates: int = 1
+    dem_until_t1: float = float("nan")
 
     def as_json(self):
         """The table as the reports write it."""
         return dataclasses.asdict(self)
 
 
-def table(recording, extrapolation, periods=100, paths=("the recording", "the extrapolation")):
+def side_by_side(replicates):
+    """(wall clock, DEM seconds), s, until the last of recordings made side
+    by side (their root attributes) reaches its t1: the spun-up bed made once
+    (seconds_bed), then each its own start and recorded periods."""
+    own = [float(a["seconds_until_t0"]) + float(a["seconds_record"])
+           - (0.0 if a.get("bed_loaded", False) else float(a.get("seconds_bed", 0.0)))
+           for a in replicates]
+    bed = max(float(a.get("seconds_bed", 0.0)) for a in replicates)
+    return bed + max(own), bed + sum(own)
+
+
+def table(recording, extrapolation, periods=100, paths=("the recording", "the extrapolation"),
+          replicates=()):
     """Seconds of each stage, both ways, and the totals for `periods` periods.
 
     A :class:`Timing`.  Full DEM: until t1 = until t0 (:func:`until_t0`) +
@@ -79,7 +96,9 @@ def table(recording, extrapolation, periods=100, paths=("the recording", "the ex
     recorded periods (with the recorder's overhead), then pairing, the
     collision tables and `periods` replayed periods.  recording,
     extrapolation: their root attributes ({name: value}); paths: their
-    names, for the errors.
+    names, for the errors; replicates: (path, root attributes) of the
+    recordings pooled with it (:func:`side_by_side`: the extrapolation's
+    until t1 the wall clock of them all beside it).
     """
     r = _attrs(recording, ["seconds_until_t0", "seconds_record", "seconds_reference_periods"],
                paths[0])
@@ -88,7 +107,11 @@ def table(recording, extrapolation, periods=100, paths=("the recording", "the ex
     until, record, dem_period, R = dem_seconds(recording)
     dem = {"until_t1": until + R * dem_period, "pairing": 0.0, "table": 0.0,
            "one_period": dem_period}
-    ext = {"until_t1": until + record, "pairing": float(e["seconds_pairing"]),
+    for path, a in replicates:
+        _attrs(a, ["seconds_until_t0", "seconds_record"], path)
+    wall, spent = (until + record,) * 2 if not replicates else side_by_side(
+        [recording, *(a for _, a in replicates)])
+    ext = {"until_t1": wall, "pairing": float(e["seconds_pairing"]),
            "table": float(e["seconds_table"]), "one_period": float(e["seconds_per_period"])}
     for d in (dem, ext):
         d["total"] = d["until_t1"] + d["pairing"] + d["table"] + periods * d["one_period"]
@@ -96,4 +119,5 @@ def table(recording, extrapolation, periods=100, paths=("the recording", "the ex
     # with the reference check, its plain periods are DEM the answer needed too
     checked = ext["total"] + float(np.sum(r["seconds_reference_periods"]))
     return Timing(periods, dem, ext, measured, R, dem["one_period"] / ext["one_period"],
-                  dem["total"] / ext["total"], dem["total"] / checked)
+                  dem["total"] / ext["total"], dem["total"] / checked, 1 + len(replicates),
+                  spent)

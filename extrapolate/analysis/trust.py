@@ -292,12 +292,14 @@ class Check:
         return out
 
 
-def check(recording, scheme_name="exact", max_reference=None, horizon=None, tolerance=TOLERANCE):
+def check(recording, scheme_name="exact", max_reference=None, horizon=None, tolerance=TOLERANCE,
+          workers=1):
     """The :class:`Check` of `recording` (a path, or paths of replicates to
     pool: files.pooled) for `horizon` periods at
     `tolerance`.  Needs the DEM's temperatures, and MIN_RECORDED recorded
     periods or MIN_FIELDS + 1 reference boundaries (max_reference: use at
-    most that many)."""
+    most that many); workers: the cost also on that many replicates side
+    by side (analysis.cost)."""
     inputs = open_inputs(recording, reference="optional", rows=True)
     rec, ref = inputs.recording, inputs.reference
     _checkable(rec, rec.path)
@@ -327,5 +329,6 @@ def check(recording, scheme_name="exact", max_reference=None, horizon=None, tole
             out.sampling = sampling_error(own, rec.recorded_periods)
     widest = out.recorded and out.recorded.widest
     if horizon is not None and widest and widest[1]:
-        out.cost = cost(inputs.attrs, rec.recorded_periods, widest[1], horizon, tolerance)
+        out.cost = cost(inputs.attrs, rec.recorded_periods, widest[1], horizon, tolerance,
+                        workers)
     return out

@@ -10,6 +10,7 @@ import numpy as np
 
 from .cross_validation import DEBIAS
 from .estimators import BATCH, JACKKNIFE_BLOCK, TOLERANCE, periods_for
+from ..pipeline.replicates import DECORRELATE
 
 
 def check_text(c):
@@ -36,9 +37,16 @@ def cost_verdict(c):
                 "recording has no timings (root attributes seconds_until_t0 and "
                 "seconds_record, docs/data-contract.md)")
     plain = "" if c.plain else " (no plain periods measured: the recorded pace stands for them)"
-    return (f"for {c.horizon} periods within {c.tolerance:.0%}: record {c.needed} "
+    line = (f"for {c.horizon} periods within {c.tolerance:.0%}: record {c.needed} "
             f"periods, {c.seconds_recorded:.4g} s of DEM with t0, against "
             f"{c.seconds_full:.4g} s for the full DEM{plain}: {c.gain:.3g}x")
+    if c.workers > 1:
+        line += (f"; on {c.workers} workers, {c.workers} replicates of {c.per_worker} periods "
+                 f"side by side (extrapolate replicates; each but the first {DECORRELATE} "
+                 f"periods apart first): {c.wall_recorded:.4g} s of wall clock, "
+                 f"{c.gain_wall:.3g}x faster than the full DEM, and {c.dem_recorded:.4g} s of "
+                 "DEM (a model from this recording's timings, docs/trust.md section 19)")
+    return line
 
 
 def interval_verdict(r, recorded_periods, target=TOLERANCE):
@@ -69,8 +77,11 @@ def pairing_verdict(d):
                "--conductance-scale auto keeps the recorded conductances")
     return (f"of that bias, a pairing adds {d.pairing:+.1%} +- {d.pairing_error:.1%} of a "
             f"period's decay and the tables alone {d.tables:+.2%} (each field through its own "
-            f"table): the default cycle, which pairs once a round of {R} periods, "
-            f"{d.chain:+.2%} +- {d.pairing_error / R:.2%} a period, which the interval of "
+            f"table): the default cycle, which pairs "
+            + ("once" if d.pairings == 1 else f"{d.pairings} times (at the wrap and at each "
+               "seam between replicates)") + f" a round of {R} periods, "
+            f"{d.chain:+.2%} +- {d.pairing_error * d.pairings / R:.2%} a period, which the "
+            "interval of "
             f"run's heating times holds ({removed}); chains that pair every period (none, "
             f"random, blocks) up to {d.tables + d.pairing:+.1%}; what else makes a cycle "
             "heat early or late (its mixing) this does not see (docs/trust.md section 17)")

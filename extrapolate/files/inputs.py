@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import FileError
 from .extrapolation_file import extrapolation_in, spans_in
 from .pooled import paths_of, pool
-from .recording import Recording, open_hdf5, read_recording, recording_in
+from .recording import Recording, open_hdf5, recording_in
 from .series import Series, refuse_repeated, run_id, series_in
 
 
@@ -46,12 +46,14 @@ class Inputs:
     contact rows on disk), its root attributes `attrs`, its reference
     boundaries `reference` (a Series; None where not asked for),
     {label: Extrapolated} `extrapolations` and {label: Series} `twins`,
-    each in the order given."""
+    each in the order given; `replicates`, ((path, root attributes), ...)
+    of the recordings pooled with it (files.pooled)."""
     recording: Recording
     attrs: dict
     reference: Series | None
     extrapolations: dict
     twins: dict
+    replicates: tuple = ()
 
     @property
     def series(self):
@@ -98,7 +100,11 @@ def open_inputs(recording, extrapolations=(), twins=(), reference=True, own_case
         attrs = dict(f.attrs)
         ref = (series_in(f, recording) if reference is True or
                (reference == "optional" and "reference" in f) else None)
-    rec = pool([rec] + [read_recording(p) for p in replicates])
+    pooled = []
+    for path in replicates:
+        with open_hdf5(path) as f:
+            pooled.append((recording_in(f, path), (str(path), dict(f.attrs))))
+    rec = pool([rec] + [r for r, _ in pooled])
     extrapolated = {}
     for label, path in _labelled(extrapolations, "extrapolated").items():
         with open_hdf5(path) as f:
@@ -113,7 +119,7 @@ def open_inputs(recording, extrapolations=(), twins=(), reference=True, own_case
             loaded[label] = series_in(f, path, twin_of=rec)
             ids.append(run_id(f, path))
     refuse_repeated([s.path for s in loaded.values()], ids)
-    return Inputs(rec, attrs, ref, extrapolated, loaded)
+    return Inputs(rec, attrs, ref, extrapolated, loaded, tuple(a for _, a in pooled))
 
 
 def _boundaries(f, path):
