@@ -41,7 +41,7 @@ from extrapolate.observables import TIMED_FRACTIONS, fall_times, gap, hot_labels
 from extrapolate.pipeline.replicates import yade_command  # noqa: E402
 
 #: drums varied from the scene: name -> drum.py overrides
-VARIANTS = {"tiny": (), "k300": ("particles.conductivity=300.0",),
+VARIANTS = {"tiny": (), "as_is": (), "k300": ("particles.conductivity=300.0",),
             "fast": ("drum.rotation_period=0.5",), "full": ("particles.count=300",)}
 MOVED = ("time.perturbation=1e-7", 'time.perturb_at="bed"', "time.twin=1",
          "time.decorrelate=3", "time.reference_periods=0")
@@ -66,10 +66,11 @@ def jobs(scene, folder, extra, R, P, twins):
 
 def run_dem(job):
     out, argv = job
+    log = os.path.splitext(out)[0].removesuffix(".xml") + ".log"
     if not os.path.exists(out):
-        with open(out[:-3] + ".log", "w") as log:
-            if subprocess.run(argv, stdout=log, stderr=subprocess.STDOUT).returncode:
-                raise RuntimeError(f"DEM failed: see {out[:-3]}.log")
+        with open(log, "w") as f:
+            if subprocess.run(argv, stdout=f, stderr=subprocess.STDOUT).returncode:
+                raise RuntimeError(f"DEM failed: see {log}")
     return out
 
 

@@ -496,3 +496,38 @@ def test_auto_scale_of_a_short_recording_or_another_chain_is_one(tmp_path, capsy
                  "random", "--quiet", "--conductance-scale", "auto"]) == 0
     assert json.loads(capsys.readouterr().out)["conductance_scale_why"].startswith(
         "not the default chain")
+
+
+def test_the_cost_on_k_replicates_is_its_model():
+    """K replicates side by side: the periods needed with K pairings a
+    round, shared out; the wall clock and DEM seconds of the model (the
+    bed once, each replicate but the first started and decorrelated)."""
+    from extrapolate.analysis import cost
+    from extrapolate.analysis.cross_validation import Debiased
+    from extrapolate.pipeline.replicates import DECORRELATE
+    d = Debiased(1.0, None, tables=0.001, pairing=0.15, pairing_error=0.03, chain=0.0,
+                 applied=False)
+    needed = []
+    for K in (1, 2, 8, 16, 64):
+        c = cost.model(10.0, 2.0, 1.5, 0.5, 0.05, 16, 1000, 0.03, K, d)
+        n = c.needed_workers
+        assert n == estimators.periods_for(0.05, 16, 0.03, cost.pairing_error(d, K))
+        bias = np.hypot(0.001 + 0.15 * K / n, 0.03 * K / n)
+        jack = 0.05 / estimators.widening(8) * np.sqrt(16 / n) * estimators.widening(n // 2)
+        assert np.hypot(jack, bias) <= 0.03
+        each = -(-n // K)
+        apart = (0.5 + DECORRELATE * 1.5) if K > 1 else 0.0
+        assert c.per_worker == each
+        assert c.wall_recorded == pytest.approx(10.0 + apart + each * 2.0)
+        assert c.dem_recorded == pytest.approx(10.0 + (K - 1) * apart + n * 2.0)
+        assert c.gain_wall == pytest.approx((10.0 + (each + 1000) * 1.5) / c.wall_recorded)
+        assert c.needed == estimators.periods_for(0.05, 16, 0.03, cost.pairing_error(d, 1))
+        needed.append(n)
+    assert needed == sorted(needed) and needed[-1] > 2 * needed[0]   # the seams' pairings
+    far = Debiased(1.0, None, tables=0.04, pairing=0.15, pairing_error=0.03, chain=0.0,
+                   applied=False)
+    c = cost.model(10.0, 2.0, 1.5, 0.5, 0.05, 16, 1000, 0.03, 4, far)
+    assert c.needed is None and c.needed_workers is None
+    assert "not within reach" in verdicts.cost_verdict(c)
+    none = cost.model(10.0, 2.0, 1.5, 0.5, 0.05, 16, 1000, 0.03, 1, None)
+    assert none.needed == estimators.periods_for(0.05, 16, 0.03)

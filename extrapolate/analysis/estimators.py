@@ -150,14 +150,27 @@ def block_jackknife(window, block, statistic):
     return whole, se / np.abs(whole)
 
 
-def periods_for(sigma, recorded_periods, target):
+#: the most recorded periods :func:`periods_for` looks for
+MAX_PERIODS_FOR = 10 ** 6
+
+
+def periods_for(sigma, recorded_periods, target, bias=None):
     """The recorded periods (at least `recorded_periods`) whose interval
     would be `target` (relative), from the interval `sigma` of
     `recorded_periods` (widened, :func:`widening`): the standard error
-    falls as 1 / sqrt(R), the widening with the blocks' number."""
+    falls as 1 / sqrt(R), the widening with the blocks' number.  bias: a
+    function of R, the relative error the pairing's bias adds there (in
+    quadrature, as the answer's interval holds it), or None; None where no
+    R up to MAX_PERIODS_FOR reaches the target."""
     raw = sigma / widening(recorded_periods // JACKKNIFE_BLOCK)
+
+    def interval(R):
+        jack = raw * math.sqrt(recorded_periods / R) * widening(R // JACKKNIFE_BLOCK)
+        return jack if bias is None else math.hypot(jack, bias(R))
     R = max(recorded_periods, math.ceil(recorded_periods * (raw / target) ** 2))
-    while raw * math.sqrt(recorded_periods / R) * widening(R // JACKKNIFE_BLOCK) > target:
+    while interval(R) > target:
+        if R > MAX_PERIODS_FOR:
+            return None
         R = math.ceil(R * 1.05) + 1
     return R
 

@@ -330,5 +330,5 @@ def check(recording, scheme_name="exact", max_reference=None, horizon=None, tole
     widest = out.recorded and out.recorded.widest
     if horizon is not None and widest and widest[1]:
         out.cost = cost(inputs.attrs, rec.recorded_periods, widest[1], horizon, tolerance,
-                        workers)
+                        workers, out.pairing)
     return out

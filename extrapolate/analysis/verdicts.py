@@ -31,22 +31,30 @@ def check_text(c):
 
 def cost_verdict(c):
     """One line of a :class:`~extrapolate.analysis.cost.Cost`."""
+    head = f"for {c.horizon} periods within {c.tolerance:.0%}: "
+    if c.needed is None:
+        return head + ("not within reach: the default cycle's pairing bias alone is more than "
+                       "that (docs/trust.md section 17)")
     if not (np.isfinite(c.seconds_recorded) and np.isfinite(c.seconds_full)):
-        return (f"for {c.horizon} periods within {c.tolerance:.0%}: record "
-                f"{c.needed} periods; what that costs in DEM seconds is not known: the "
-                "recording has no timings (root attributes seconds_until_t0 and "
+        return (head + f"record {c.needed} periods; what that costs in DEM seconds is not "
+                "known: the recording has no timings (root attributes seconds_until_t0 and "
                 "seconds_record, docs/data-contract.md)")
     plain = "" if c.plain else " (no plain periods measured: the recorded pace stands for them)"
-    line = (f"for {c.horizon} periods within {c.tolerance:.0%}: record {c.needed} "
-            f"periods, {c.seconds_recorded:.4g} s of DEM with t0, against "
-            f"{c.seconds_full:.4g} s for the full DEM{plain}: {c.gain:.3g}x")
-    if c.workers > 1:
-        line += (f"; on {c.workers} workers, {c.workers} replicates of {c.per_worker} periods "
-                 f"side by side (extrapolate replicates; each but the first {DECORRELATE} "
-                 f"periods apart first): {c.wall_recorded:.4g} s of wall clock, "
-                 f"{c.gain_wall:.3g}x faster than the full DEM, and {c.dem_recorded:.4g} s of "
-                 "DEM (a model from this recording's timings, docs/trust.md section 19)")
-    return line
+    line = (head + f"record {c.needed} periods, {c.seconds_recorded:.4g} s of DEM with t0, "
+            f"against {c.seconds_full:.4g} s for the full DEM{plain}: {c.gain:.3g}x")
+    if c.workers == 1:
+        return line
+    if c.needed_workers is None:
+        return line + (f"; on {c.workers} workers not within reach: {c.workers} replicates "
+                       "pair the cycle as many times a round, and that pairing bias alone is "
+                       "more than the tolerance (docs/trust.md section 19)")
+    return line + (f"; on {c.workers} workers, {c.needed_workers} periods ({c.workers} "
+                   "replicates pair the cycle as many times a round) as replicates of "
+                   f"{c.per_worker} periods side by side (extrapolate replicates; each but the "
+                   f"first {DECORRELATE} periods apart first): {c.wall_recorded:.4g} s of wall "
+                   f"clock, {c.gain_wall:.3g}x faster than the full DEM, and "
+                   f"{c.dem_recorded:.4g} s of DEM (a model from this recording's timings, "
+                   "docs/trust.md section 19)")
 
 
 def interval_verdict(r, recorded_periods, target=TOLERANCE):
