@@ -556,16 +556,16 @@ def _plot_parser(sub, D):
                                     "(the recording's reference periods) and each --twin "
                                     "where given. Any recording of the data contract.")
     pl.add_argument("extrapolation", help="extrapolation HDF5 file (written by extrapolate run)")
-    pl.add_argument("recording", nargs="?", default=None,
-                    help="the recording it was made from (default: the path the "
-                         "extrapolation names)")
+    pl.add_argument("recording", nargs="*", default=None,
+                    help="the recording it was made from, and those pooled with it (default: "
+                         "the paths the extrapolation names)")
     _twin_option(pl)
     pl.add_argument("-o", "--output", required=True, metavar="FIG",
                     help=f"figure to write: {', '.join('.' + f for f in plot.FORMATS)}")
 
 
 def _plot(args):
-    p = plot.plot(args.extrapolation, args.recording, args.twin, args.output)
+    p = plot.plot(args.extrapolation, args.recording or None, args.twin, args.output)
     print(f"wrote {args.output}: {len(p.curves)} run(s), "
           + ("the interval as a band" if any(len(b[0]) > 1 for b in p.band.values())
              else f"no interval ({p.why or 'no heating time reached'})"))

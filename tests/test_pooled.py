@@ -2,6 +2,8 @@
 and boundaries of the parts, exactly; the seams paired as any two tables;
 what a pooled recording's own periods replay, bit for bit as alone; what is
 refused."""
+import json
+
 import h5py
 import numpy as np
 import pytest
@@ -143,3 +145,17 @@ def test_what_a_pooled_recording_does_not_take_is_refused_in_one_line(files, tmp
     r = cli("run", files / "a.h5", files / "other.h5", "-o", tmp_path / "y.h5")
     assert r.returncode == 2 and "not a replicate" in r.stderr
     assert not (tmp_path / "y.h5").exists()
+
+
+def test_plot_finds_the_recordings_an_extrapolation_pooled(files, tmp_path):
+    """`plot EXT` reads the recording and the replicates its extrapolation
+    names (recording, pooled_recordings); given only the first, refused."""
+    paths = [files / "a.h5", files / "b.h5"]
+    run(paths, tmp_path / "e.h5", Settings(periods=3), progress=False)
+    with h5py.File(tmp_path / "e.h5") as f:
+        assert json.loads(f.attrs["pooled_recordings"]) == [str(files / "b.h5")]
+        assert json.loads(f.attrs["pooled_ids"]) == [read_recording(paths[1]).identity]
+    r = cli("plot", tmp_path / "e.h5", "-o", tmp_path / "p.png")
+    assert r.returncode == 0 and (tmp_path / "p.png").stat().st_size > 0, r.stderr
+    r = cli("plot", tmp_path / "e.h5", files / "a.h5", "-o", tmp_path / "q.png")
+    assert r.returncode == 2 and "pooled with" in r.stderr and not (tmp_path / "q.png").exists()

@@ -15,6 +15,7 @@ fractions the interval is measured at.  matplotlib is imported only here.
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 
 import numpy as np
@@ -22,6 +23,7 @@ import numpy as np
 from ..errors import FileError
 from ..files.outputs import refuse_overwrite, replacing
 from ..files.inputs import open_inputs
+from ..files.pooled import paths_of
 from ..files.recording import root_attributes
 from ..observables import (TIMED_FRACTIONS, bed_mean, fall_times, group_means, has_spread,
                            hot_labels)
@@ -197,19 +199,27 @@ def draw(p, path):
     return path
 
 
+def _named(extrapolation, named):
+    """The recording at the path `named` in the extrapolation's attributes:
+    as given to run, or from its folder (which may be the extrapolation's)."""
+    beside = os.path.join(os.path.dirname(str(extrapolation)), named)
+    found = next((p for p in (named, beside) if named and os.path.isfile(p)), named)
+    if not os.path.isfile(found):
+        raise FileError(f"{extrapolation}: made from {found!r}, which is not a file "
+                        "here: give the recording after the extrapolation")
+    return found
+
+
 def plot(extrapolation, recording=None, twins=(), output="heating.png"):
     """``extrapolate plot``: the figure of `extrapolation`, made from
-    `recording` (None: the path the extrapolation names, its ``recording``
-    attribute), written to `output`; returns the HeatingPlot."""
+    `recording` (a path, or the paths of recordings pooled; None: those the
+    extrapolation names, its ``recording`` and ``pooled_recordings``
+    attributes), written to `output`; returns the HeatingPlot."""
     if recording is None:
-        named = root_attributes(extrapolation).get("recording") or ""
-        # as given to run: from run's folder, which may be the extrapolation's
-        beside = os.path.join(os.path.dirname(str(extrapolation)), named)
-        recording = next((p for p in (named, beside) if named and os.path.isfile(p)), named)
-        if not os.path.isfile(recording):
-            raise FileError(f"{extrapolation}: made from {recording!r}, which is not a file "
-                            "here: give the recording after the extrapolation")
-    refuse_overwrite([extrapolation, recording, *twins], [output])
+        attrs = root_attributes(extrapolation)
+        recording = [_named(extrapolation, p) for p in [attrs.get("recording") or ""]
+                     + json.loads(str(attrs.get("pooled_recordings", "[]")))]
+    refuse_overwrite([extrapolation, *paths_of(recording), *twins], [output])
     figure_format(output)
     p = heating_plot(open_inputs(recording, [extrapolation], twins, reference="optional"))
     draw(p, output)
