@@ -1,6 +1,8 @@
 """`extrapolate replicates` on the tiny drum: replicates of one bed, each
 started later by its decorrelation, recorded side by side and pooled; a
 second call keeps what is there; a failing DEM is one line naming its log."""
+import shutil
+
 import h5py
 import numpy as np
 import pytest
@@ -47,3 +49,25 @@ def test_a_replicate_that_fails_is_one_line_naming_its_log(tmp_path):
     assert "time.dt" in (tmp_path / "bed.log").read_text()
     r = cli("replicates", TINY, "-o", tmp_path, "-k", "1")
     assert r.returncode == 2 and "--count 1: replicates side by side are 2 or more" in r.stderr
+
+
+def test_replicates_on_a_dask_cluster_are_those_on_processes(tmp_path):
+    """--scheduler: the same replicates recorded by a Dask cluster's workers
+    (a LocalCluster of two processes, by its tcp address), from the same
+    bed, to the bit (YADE on one thread is deterministic)."""
+    distributed = pytest.importorskip("distributed")
+    settings = ("--set", "time.recorded_periods=1", "time.reference_periods=0")
+    r = cli("replicates", TINY, "-o", tmp_path / "p", "-k", "2", "--workers", "2",
+            "--decorrelate", "1", *settings, timeout=600)
+    assert r.returncode == 0, r.stderr
+    (tmp_path / "d").mkdir()
+    shutil.copy(tmp_path / "p" / "bed.xml.bz2", tmp_path / "d")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        r = cli("replicates", TINY, "-o", tmp_path / "d", "-k", "2", "--decorrelate", "1",
+                "--scheduler", cluster.scheduler_address, *settings, timeout=600)
+    assert r.returncode == 0, r.stderr
+    for k in (0, 1):
+        a, b = (read_recording(tmp_path / f / f"replicate{k}.h5") for f in ("p", "d"))
+        assert np.array_equal(a.x1, b.x1) and np.array_equal(a.T1, b.T1)
+        assert a.n_contact_rows == b.n_contact_rows
