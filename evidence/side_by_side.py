@@ -42,7 +42,8 @@ from extrapolate.pipeline.replicates import yade_command  # noqa: E402
 
 #: drums varied from the scene: name -> drum.py overrides
 VARIANTS = {"tiny": (), "as_is": (), "k300": ("particles.conductivity=300.0",),
-            "fast": ("drum.rotation_period=0.5",), "full": ("particles.count=300",)}
+            "fast": ("drum.rotation_period=0.5",), "full": ("particles.count=300",),
+            "k40": ("particles.conductivity=40.0",)}
 MOVED = ("time.perturbation=1e-7", 'time.perturb_at="bed"', "time.twin=1",
          "time.decorrelate=3", "time.reference_periods=0")
 
@@ -120,7 +121,8 @@ def main():
     ap.add_argument("--recorded", type=int, default=8)
     ap.add_argument("--reference", type=int, default=40)
     ap.add_argument("--twins", type=int, default=3)
-    ap.add_argument("--variants", nargs="+", default=list(VARIANTS))
+    ap.add_argument("--variants", nargs="+", default=["tiny", "k300", "fast", "full"],
+                    choices=list(VARIANTS))
     a = ap.parse_args()
     report = {}
     for name in a.variants:
