@@ -34,14 +34,27 @@ TOLERANCES = (0.03, 0.01)
 HORIZONS = (100, 1000)
 
 
-def costs(d, tolerance, horizon):
-    """{K: Cost} of the drum `d` (the inputs' entry)."""
+def costs(d, tolerance, horizon, workers=WORKERS, periods=None, until=None):
+    """{K: Cost} of the drum `d` (the inputs' entry); periods: in all,
+    given; until: s to t0 instead of the drum's."""
     p = d["pairing"]
     pairing = None if p is None else Debiased(1.0, None, p["tables"], p["per_pairing"],
                                                p["per_pairing_error"], 0.0, False)
-    return {K: cost.model(d["until_s"], d["recorded_s"], d["plain_s"], d["start_s"],
-                          d["sampling"], d["recorded_periods"], horizon, tolerance, K, pairing)
-            for K in WORKERS}
+    return {K: cost.model(d["until_s"] if until is None else until, d["recorded_s"],
+                          d["plain_s"], d["start_s"], d["sampling"], d["recorded_periods"],
+                          horizon, tolerance, K, pairing, periods)
+            for K in workers}
+
+
+def measured(d, K):
+    """The note of a measured wall clock beside the model's at its periods
+    (the bed made before: until t0 without it)."""
+    m = d.get("measured", {}).get(str(K))
+    if m is None:
+        return ""
+    c = costs(d, TOLERANCES[0], HORIZONS[0], [K], m["periods"], d["until_s"] - m["bed_s"])[K]
+    return (f" (measured {m['wall_s']:.0f} s for {m['periods']} periods from a bed made "
+            f"before; the model {c.wall_recorded:.0f} s)")
 
 
 def table(inputs):
@@ -61,9 +74,7 @@ def table(inputs):
                                  "bias of K pairings a round) | | | | | |")
                     continue
                 full = [by_h[h][K].gain_wall * by_h[h][K].wall_recorded for h in HORIZONS]
-                m = d.get("measured", {}).get(str(K))
-                seen = (f" (measured {m['wall_s']:.0f} s at {m['periods']} periods)"
-                        if m and tol == TOLERANCES[0] else "")
+                seen = measured(d, K) if tol == TOLERANCES[0] else ""
                 lines.append(f"| {name} | {tol:.0%} | {K} | {c.needed_workers} p | "
                              f"{c.per_worker} p | {c.wall_recorded:,.0f} s p{seen} | "
                              f"{c.dem_recorded:,.0f} s p | {full[0]:,.0f} s p | "
@@ -87,9 +98,14 @@ def figure(inputs, path):
             ks = [K for K in WORKERS if c[K].needed_workers is not None]
             ax.plot(ks, [c[K].gain_wall * c[K].wall_recorded for K in ks], ls, color=style.DEM,
                     lw=1, label=f"full DEM, t1 + {h:,} periods")
-        for K, m in d.get("measured", {}).items():
+        seen = d.get("measured", {})
+        for n, (K, m) in enumerate(sorted(seen.items())):
+            at = costs(d, TOLERANCES[0], HORIZONS[0], [int(K)], m["periods"],
+                       d["until_s"] - m["bed_s"])[int(K)]
             ax.plot([int(K)], [m["wall_s"]], "s", color="k", mfc="none",
-                    label=f"measured wall clock ({m['periods']} periods)")
+                    label=None if n else f"measured wall clock, {m['periods']} periods")
+            ax.plot([int(K)], [at.wall_recorded], "x", color="k",
+                    label=None if n else "the model there")
         ax.set(xscale="log", yscale="log", xlabel="replicates side by side, K",
                ylabel="s to the answer's t1", title=name)
         ax.set_xticks(WORKERS, [str(K) for K in WORKERS])
@@ -108,6 +124,7 @@ def main():
         inputs = json.load(f)
     text = table(inputs)
     print(text)
+    os.makedirs(a.to, exist_ok=True)
     write_text(os.path.join(a.to, a.name + ".md"), text + "\n")
     figure(inputs, os.path.join(a.to, a.name + ".png"))
 

@@ -42,3 +42,30 @@ def test_the_demo_and_validation_figures_draw_from_the_compare_report(tmp_path):
     shutil.copy(out / "report.json", out / "report-cycle.json")
     _figure("validate.py", out, "cycle", "--to", tmp_path / "val")
     assert os.path.getsize(tmp_path / "val" / "validate_observables.png") > 10_000
+
+
+def test_the_side_by_side_table_is_the_cost_model_of_its_inputs(tmp_path):
+    """figures/side_by_side.py: every row of its table is analysis.cost's
+    model of the drum's inputs (the wall clock of K replicates), and the
+    figure is drawn."""
+    import json
+    import math
+    from extrapolate.analysis import cost
+    from extrapolate.analysis.cross_validation import Debiased
+    inputs = os.path.join(FIGURES, "side_by_side_inputs.json")
+    text = _figure("side_by_side.py", inputs, "--to", tmp_path, "--name", "s")
+    assert (tmp_path / "s.png").stat().st_size > 0
+    assert (tmp_path / "s.md").read_text() == text
+    drums = json.load(open(inputs))["drums"]
+    rows = [r.split(" | ") for r in text.splitlines()[2:]]
+    assert len(rows) == len(drums) * 2 * 5
+    for name, tol, K, periods, _, wall, *_ in rows:
+        d = drums[name.strip("| ")]
+        p = d["pairing"]
+        c = cost.model(d["until_s"], d["recorded_s"], d["plain_s"], d["start_s"], d["sampling"],
+                       d["recorded_periods"], 100, float(tol.strip("%")) / 100, int(K),
+                       Debiased(1.0, None, p["tables"], p["per_pairing"],
+                                p["per_pairing_error"], 0.0, False))
+        assert periods == f"{c.needed_workers} p"
+        assert math.isclose(float(wall.split(" s")[0].replace(",", "")), c.wall_recorded,
+                            abs_tol=0.5)

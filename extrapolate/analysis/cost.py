@@ -74,18 +74,20 @@ def pairing_error(pairing, workers):
 
 
 def model(until, per_recorded, plain, start, sampling, recorded_periods, horizon,
-          tolerance=TOLERANCE, workers=1, pairing=None):
+          tolerance=TOLERANCE, workers=1, pairing=None, periods=None):
     """A :class:`Cost` from numbers: until, s of DEM to t0 (the bed's making
     in it); per_recorded, s a recorded period; plain, s a plain period (NaN:
     per_recorded stands for it); start, s of a replicate's own start from
     the bed (its load and t0); sampling, the relative interval (one widened
     standard error) of the least known heating time from recorded_periods;
-    pairing: a cross_validation.Debiased, or None."""
+    pairing: a cross_validation.Debiased, or None; periods: recorded
+    periods in all, given (None: the fewest for the tolerance)."""
     measured = bool(np.isfinite(plain))
     plain = plain if measured else per_recorded
 
     def seconds(K):
-        needed = periods_for(sampling, recorded_periods, tolerance, pairing_error(pairing, K))
+        needed = (periods_for(sampling, recorded_periods, tolerance, pairing_error(pairing, K))
+                  if periods is None else periods)
         if needed is None:
             return None, 0, float("nan"), float("nan"), float("nan")
         each = -(-needed // K)
