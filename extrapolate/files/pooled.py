@@ -1,5 +1,5 @@
 """Recordings of one scene made side by side, pooled into one Recording
-whose recorded periods are all of theirs (docs/trust.md section 18).
+whose recorded periods are all of theirs (docs/trust.md sections 18, 19).
 
 Replicates of a scene (``extrapolate replicates``: the spun-up bed moved
 and run a few periods before each one's t0) record periods that are
@@ -50,8 +50,11 @@ def pool(recordings):
                                  "same recording_id): give each replicate once")
         seen[rec.identity] = rec.path
         if not rec.complete:
-            raise RecordingError(f"{rec.path}: incomplete (its DEM died before t1): only "
-                                 "complete recordings are pooled")
+            raise RecordingError(f"{rec.path}: incomplete (its DEM died before the end): "
+                                 "only complete recordings are pooled")
+        if rec.thermal and rec.offsets is None:
+            raise ValueError(f"{rec.path}: read without its rows (read_recording(rows=True) "
+                             "finds the samples' rows a pooled recording reads)")
     for rec in others:
         _refuse_other(main, rec)
     parts = others + [main]
@@ -110,7 +113,6 @@ def _refuse_other(main, rec):
     if ours and theirs and ours != theirs:
         key = next(k for k in sorted(set(ours) | set(theirs)) if ours.get(k) != theirs.get(k))
         differs(f"scene's {key}", repr(theirs.get(key)), repr(ours.get(key)))
-
 
 
 def paths_of(recording):
