@@ -38,14 +38,16 @@ from extrapolate.files.inputs import open_inputs  # noqa: E402
 from extrapolate.files.outputs import write_text  # noqa: E402
 from extrapolate.files.recording import root_attributes  # noqa: E402
 from extrapolate.observables import TIMED_FRACTIONS, fall_times, gap, hot_labels, spread  # noqa: E402
+from extrapolate.pipeline import replicates  # noqa: E402
 from extrapolate.pipeline.replicates import yade_command  # noqa: E402
 
 #: drums varied from the scene: name -> drum.py overrides
 VARIANTS = {"tiny": (), "as_is": (), "k300": ("particles.conductivity=300.0",),
             "fast": ("drum.rotation_period=0.5",), "full": ("particles.count=300",),
             "k40": ("particles.conductivity=40.0",)}
-MOVED = ("time.perturbation=1e-7", 'time.perturb_at="bed"', "time.twin=1",
-         "time.decorrelate=3", "time.reference_periods=0")
+def moved(scene, extra):
+    """replicate 1's overrides: what `extrapolate replicates` gives it."""
+    return replicates.commands(scene, "", 2, overrides=extra)[1][1][-5:]
 
 
 def jobs(scene, folder, extra, R, P, twins):
@@ -59,7 +61,7 @@ def jobs(scene, folder, extra, R, P, twins):
                   f"time.reference_periods={P}", "time.perturbation=1e-7",
                   'time.perturb_at="t1"', f"time.twin={k}")
     return ([at("replicate0", f"time.recorded_periods={R}", f"time.reference_periods={P}"),
-             at("replicate1", f"time.recorded_periods={R}", *MOVED),
+             at("replicate1", f"time.recorded_periods={R}", *moved(scene, extra)),
              at("single", f"time.recorded_periods={2 * R}", f"time.reference_periods={P}")]
             + [twin("single", 2 * R, k) for k in range(1, twins + 1)]
             + [twin("pooled", R, k) for k in range(1, twins + 1)])

@@ -588,9 +588,10 @@ def _replicates_parser(sub, D):
     rp.add_argument("-o", "--outdir", required=True, help="folder of the bed and recordings")
     rp.add_argument("-k", "--count", type=positive_int, required=True, metavar="K",
                     help="replicates, 2 or more")
-    rp.add_argument("--decorrelate", type=positive_int, default=replicates.DECORRELATE,
+    rp.add_argument("--decorrelate", type=positive_int, default=None,
                     metavar="D", help="periods of tau a replicate runs from its moved bed "
-                                      "before t0 (default %(default)s)")
+                                      f"before t0 (default: {replicates.DECORRELATE}, or the "
+                                      "fewest more that turn the drum by whole lifter spacings)")
     rp.add_argument("--perturbation", type=float, default=replicates.PERTURBATION,
                     metavar="M", help="m, how far each particle of a replicate's bed is moved "
                                       "(default %(default)s)")

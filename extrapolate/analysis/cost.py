@@ -12,7 +12,8 @@ tolerance; the cycle pairs once a round and again at each seam, so K
 replicates bring K pairings a round: a bias a period of tables + pairing x
 K / R (and its error likewise), which sets how far K can go.  Seconds: the
 bed is made once; each replicate but the first loads it and runs
-DECORRELATE plain periods before its t0; the needed periods are shared
+DECORRELATE plain periods before its t0 (more with lifters: whole lifter
+spacings, dem.bed_geometry.decorrelation); the needed periods are shared
 out, ceil(needed / K) each, at the recording's pace.  Wall clock: until
 t0, the decorrelation, ceil(needed / K) recorded periods.  DEM seconds:
 until t0, (K - 1) replicates' start and decorrelation, the needed periods.
@@ -23,10 +24,12 @@ through the answer's t1 and the horizon.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 import numpy as np
 
+from ..dem import bed_geometry
 from ..pipeline.replicates import DECORRELATE
 from . import timing
 from .estimators import TOLERANCE, periods_for
@@ -59,6 +62,7 @@ class Cost:
     wall_recorded: float = float("nan")
     dem_recorded: float = float("nan")
     gain_wall: float = float("nan")
+    decorrelate: int = DECORRELATE
 
 
 def pairing_error(pairing, workers):
@@ -74,14 +78,15 @@ def pairing_error(pairing, workers):
 
 
 def model(until, per_recorded, plain, start, sampling, recorded_periods, horizon,
-          tolerance=TOLERANCE, workers=1, pairing=None, periods=None):
+          tolerance=TOLERANCE, workers=1, pairing=None, periods=None, decorrelate=DECORRELATE):
     """A :class:`Cost` from numbers: until, s of DEM to t0 (the bed's making
     in it); per_recorded, s a recorded period; plain, s a plain period (NaN:
     per_recorded stands for it); start, s of a replicate's own start from
     the bed (its load and t0); sampling, the relative interval (one widened
     standard error) of the least known heating time from recorded_periods;
     pairing: a cross_validation.Debiased, or None; periods: recorded
-    periods in all, given (None: the fewest for the tolerance)."""
+    periods in all, given (None: the fewest for the tolerance); decorrelate:
+    the plain periods a replicate runs before its t0."""
     measured = bool(np.isfinite(plain))
     plain = plain if measured else per_recorded
 
@@ -91,13 +96,13 @@ def model(until, per_recorded, plain, start, sampling, recorded_periods, horizon
         if needed is None:
             return None, 0, float("nan"), float("nan"), float("nan")
         each = -(-needed // K)
-        apart = (start + DECORRELATE * plain) if K > 1 else 0.0
+        apart = (start + decorrelate * plain) if K > 1 else 0.0
         wall = until + apart + each * per_recorded
         full = until + (each + horizon) * plain
         return needed, each, wall, until + (K - 1) * apart + needed * per_recorded, full
     needed, _, spent, _, full = seconds(1)
     out = Cost(horizon, tolerance, needed, spent, full, full / spent, measured)
-    out.workers = workers
+    out.workers, out.decorrelate = workers, decorrelate
     out.needed_workers, out.per_worker, out.wall_recorded, out.dem_recorded, full_k = \
         seconds(workers)
     out.gain_wall = full_k / out.wall_recorded
@@ -115,5 +120,9 @@ def cost(attrs, recorded_periods, sampling, horizon, tolerance=TOLERANCE, worker
     recorder, the median of its reference periods)."""
     until, record, plain, R = timing.dem_seconds(attrs)
     start = float(attrs.get("seconds_until_t0", float("nan")))
+    try:                        # drum.py's scene: its lifters set the decorrelation
+        decorrelate = bed_geometry.decorrelation(json.loads(str(attrs["scene"])), DECORRELATE)
+    except (KeyError, TypeError, ValueError):
+        decorrelate = DECORRELATE
     return model(until, record / R, plain, start, sampling, recorded_periods, horizon,
-                 tolerance, workers, pairing)
+                 tolerance, workers, pairing, decorrelate=decorrelate or DECORRELATE)

@@ -10,7 +10,6 @@ import numpy as np
 
 from .cross_validation import DEBIAS
 from .estimators import BATCH, JACKKNIFE_BLOCK, TOLERANCE, periods_for
-from ..pipeline.replicates import DECORRELATE
 
 
 def check_text(c):
@@ -51,7 +50,7 @@ def cost_verdict(c):
     return line + (f"; on {c.workers} workers, {c.needed_workers} periods ({c.workers} "
                    "replicates pair the cycle as many times a round) as replicates of "
                    f"{c.per_worker} periods side by side (extrapolate replicates; each but the "
-                   f"first {DECORRELATE} periods apart first): {c.wall_recorded:.4g} s of wall "
+                   f"first {c.decorrelate} periods apart first): {c.wall_recorded:.4g} s of wall "
                    f"clock, {c.gain_wall:.3g}x faster than the full DEM, and "
                    f"{c.dem_recorded:.4g} s of DEM (a model from this recording's timings, "
                    "docs/trust.md section 19)")

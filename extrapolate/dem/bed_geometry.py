@@ -163,3 +163,21 @@ def outside_drum(x, scene):
     z = x[:, 2]
     return ~(np.isfinite(r) & np.isfinite(z)) | (r > scene["drum"]["radius"]) | (z < 0) | \
         (z > scene["drum"]["length"])
+
+
+def whole_spacings(sc, periods):
+    """Whether `periods` periods of time.tau turn the drum by a whole number
+    of its lifters' spacing (1/L of a turn; always without lifters: the
+    shell taken as round): the bed then comes back to the lifters' angle."""
+    L = int(sc["drum"].get("lifters", 0) or 0)
+    turns = periods * float(sc["time"]["tau"]) * L
+    return L == 0 or abs(turns - round(turns)) < 1e-9
+
+
+def decorrelation(sc, least):
+    """The periods a replicate runs from the bed before its t0: the fewest,
+    at least `least`, that turn the drum by whole lifter spacings
+    (:func:`whole_spacings`), so that each replicate's periods start with
+    the lifters where the others' do (a seam pairs two beds: at the same
+    angle); None where none up to 1000 periods does."""
+    return next((d for d in range(least, 1001) if whole_spacings(sc, d)), None)

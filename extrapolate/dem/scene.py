@@ -80,7 +80,7 @@ def validate(scene):
     scene["derived"] = derived = _derive(scene)
     _check_steps(scene, derived)
     _check_period(scene, derived)
-    _check_replicate(scene["time"])
+    _check_replicate(scene)
     bed_geometry.check_fill(scene, derived)
     stability.check_dem_step(scene, derived)
     if "conduction" in scene["scene"]["effects"]:
@@ -278,9 +278,10 @@ def _check_period(scene, derived):
                          f"recorded period time.tau ({steps} steps): not one contact sample")
 
 
-def _check_replicate(t):
-    """A replicate (perturbed at the bed) is moved and decorrelated; time.decorrelate
-    is a replicate's alone (SceneError)."""
+def _check_replicate(scene):
+    """A replicate (perturbed at the bed) is moved and decorrelated, by whole
+    lifter spacings; time.decorrelate is a replicate's alone (SceneError)."""
+    t = scene["time"]
     d = t.get("decorrelate", 0)
     if t["perturb_at"] == "bed" and not (t["perturbation"] > 0 and d > 0):
         raise SceneError("time.perturb_at = \"bed\" makes a replicate: give time.perturbation "
@@ -289,6 +290,14 @@ def _check_replicate(t):
     if d and t["perturb_at"] != "bed":
         raise SceneError(f"time.decorrelate = {d} periods runs a replicate's perturbed bed "
                          "before t0: give time.perturb_at = \"bed\" (and time.perturbation)")
+    if d and not bed_geometry.whole_spacings(scene, d):
+        fit = bed_geometry.decorrelation(scene, d)
+        raise SceneError(f"time.decorrelate = {d} periods of {t['tau']} rotations turns the drum "
+                         f"by {d * t['tau']:g} rotations, not a whole number of its "
+                         f"{scene['drum']['lifters']} lifters' spacing: the replicate's periods "
+                         "would start with the lifters where the others' do not (its seams "
+                         "would pair beds at two angles)"
+                         + (f": give time.decorrelate = {fit}" if fit else ""))
 
 
 def to_json(scene):

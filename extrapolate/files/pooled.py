@@ -15,6 +15,7 @@ from t0 = t1 - R tau; the rows stay in their files.
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 
@@ -57,6 +58,8 @@ def pool(recordings):
                              "finds the samples' rows a pooled recording reads)")
     for rec in others:
         _refuse_other(main, rec)
+    for rec in recordings:
+        _refuse_angle(rec)
     parts = others + [main]
     R = sum(p.recorded_periods for p in parts)
     t0 = main.t1 - R * main.tau
@@ -113,6 +116,26 @@ def _refuse_other(main, rec):
     if ours and theirs and ours != theirs:
         key = next(k for k in sorted(set(ours) | set(theirs)) if ours.get(k) != theirs.get(k))
         differs(f"scene's {key}", repr(theirs.get(key)), repr(ours.get(key)))
+
+
+def _refuse_angle(rec):
+    """RecordingError where a replicate of a drum with lifters starts or
+    ends with them at another angle than the others (its decorrelation or
+    its recorded periods not whole lifter spacings: its seams would pair
+    two beds at two angles)."""
+    try:
+        scene = json.loads(rec.scene)
+        lifters, tau = int(scene["drum"].get("lifters", 0) or 0), float(scene["time"]["tau"])
+    except (ValueError, KeyError, TypeError, AttributeError):
+        return                       # a scene that names no drum: nothing to check
+    for what, periods in (("decorrelation", scene["time"].get("decorrelate", 0)),
+                          ("recorded periods", rec.recorded_periods)):
+        turns = periods * tau * lifters
+        if abs(turns - round(turns)) > 1e-9:
+            raise RecordingError(f"{rec.path}: {periods} periods of {tau} rotations (its {what})"
+                                 f" turn the drum by {periods * tau:g} rotations, not a "
+                                 f"whole number of its {lifters} lifters' spacing: pooled, its "
+                                 "seams would pair beds with the lifters at two angles")
 
 
 def paths_of(recording):

@@ -5,7 +5,8 @@ reference periods and twins are the answer's.  Replicate k >= 1 loads the
 same spun-up bed, is moved by `perturbation` m (its own random vector k),
 runs `decorrelate` periods of tau, and records its own periods from there
 (none after them): measured on the tiny drum, three periods make them
-independent samples of the flow's.  Each is one YADE process
+independent samples of the flow's; with lifters, as many more as turn the
+drum by whole lifter spacings (the seams pair beds at one angle).  Each is one YADE process
 (``yade -n -x yade_scripts/drum.py``), `workers` at a time on this machine
 or on a Dask cluster; each recording of the data contract appears under its
 name when complete.  Pool them: ``extrapolate run DIR/replicate0.h5
@@ -17,6 +18,7 @@ import os
 import subprocess
 import time
 
+from ..dem import bed_geometry, scene as scenes
 from ..errors import SettingError
 from ..parallel import dask_mapper, mapper
 
@@ -34,13 +36,27 @@ def yade_command(scene, out, *args):
     return ["yade", "-n", "-x", DRUM, str(scene), *([str(out)] if out else []), *map(str, args)]
 
 
-def commands(scene, folder, count, decorrelate=DECORRELATE, perturbation=PERTURBATION,
+def commands(scene, folder, count, decorrelate=None, perturbation=PERTURBATION,
              overrides=()):
     """[(recording path, argv)] of replicates 0..count-1 of `scene` into
     `folder`, from its spun-up bed folder/bed.xml.bz2; overrides: scene
-    settings section.key=value given to every one."""
+    settings section.key=value given to every one; decorrelate: periods
+    (None: the fewest from DECORRELATE on that turn the drum by whole
+    lifter spacings, dem.bed_geometry.decorrelation).  The replicates'
+    scene is checked here (SceneError, one line), before any DEM."""
     if count < 2:
         raise SettingError("count", f"{{setting}} {count}: replicates side by side are 2 or more")
+    given = {}
+    for o in overrides:
+        key, sep, value = o.partition("=")
+        if not sep:
+            raise SettingError("set", f"{{setting}} {o!r}: expected section.key=value")
+        given[key] = scenes.parse_value(value)
+    if decorrelate is None:
+        decorrelate = bed_geometry.decorrelation(scenes.load(scene, given), DECORRELATE)
+        if decorrelate is None:
+            raise SettingError("decorrelate", "{setting}: no number of periods up to 1000 turns "
+                               "this drum by whole lifter spacings: give one")
     if decorrelate < 1:
         raise SettingError("decorrelate", f"{{setting}} {decorrelate} periods: a replicate "
                            "runs at least one period from its moved bed before t0 (3 make its "
@@ -48,6 +64,9 @@ def commands(scene, folder, count, decorrelate=DECORRELATE, perturbation=PERTURB
     if not perturbation > 0:
         raise SettingError("perturbation", f"{{setting}} {perturbation} m: a replicate's bed is "
                            "moved by a length > 0")
+    scenes.load(scene, {**given, "time.perturbation": perturbation, "time.perturb_at": "bed",
+                        "time.twin": 1, "time.decorrelate": decorrelate,
+                        "time.reference_periods": 0})
     bed = os.path.join(folder, "bed.xml.bz2")
     out = []
     for k in range(count):
@@ -68,7 +87,7 @@ def _run(job):
     return path, status, time.monotonic() - t
 
 
-def record(scene, folder, count, workers=1, scheduler=None, decorrelate=DECORRELATE,
+def record(scene, folder, count, workers=1, scheduler=None, decorrelate=None,
            perturbation=PERTURBATION, overrides=(), progress=print):
     """Record `count` replicates of `scene` into `folder` (made if missing):
     the spun-up bed once (folder/bed.xml.bz2, loaded if there), then the
