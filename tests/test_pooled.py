@@ -3,6 +3,7 @@ and boundaries of the parts, exactly; the seams paired as any two tables;
 what a pooled recording's own periods replay, bit for bit as alone; what is
 refused."""
 import json
+import shutil
 
 import h5py
 import numpy as np
@@ -21,7 +22,7 @@ from extrapolate.method.extrapolation import Settings
 from extrapolate.method.pairing import groups_of, pair
 from extrapolate.method.thermal_case import ThermalCase
 from extrapolate.pipeline.run import run
-from conftest import cli
+from conftest import ROOT, cli
 
 N = 150
 
@@ -159,3 +160,32 @@ def test_plot_finds_the_recordings_an_extrapolation_pooled(files, tmp_path):
     assert r.returncode == 0 and (tmp_path / "p.png").stat().st_size > 0, r.stderr
     r = cli("plot", tmp_path / "e.h5", files / "a.h5", "-o", tmp_path / "q.png")
     assert r.returncode == 2 and "pooled with" in r.stderr and not (tmp_path / "q.png").exists()
+
+
+def test_replicates_of_a_drum_with_lifters_start_with_them_at_one_angle(files, tmp_path):
+    """Six lifters and periods of a quarter turn: 3 periods apart turn the
+    drum 0.75 turns, not whole lifter spacings: the scene refuses it (and
+    names 4), the launcher chooses 4, and pooling refuses a replicate so
+    made (its seams would pair beds with the lifters at two angles)."""
+    from extrapolate.dem import bed_geometry, scene
+    from extrapolate.pipeline import replicates
+    lifters = scene.load(f"{ROOT}/scenes/lifters.toml")
+    assert bed_geometry.decorrelation(lifters, 3) == 4
+    assert bed_geometry.decorrelation(scene.load(f"{ROOT}/scenes/tiny.toml"), 3) == 3
+    with pytest.raises(scene.SceneError, match="give time.decorrelate = 4"):
+        scene.load(f"{ROOT}/scenes/lifters.toml", {"time.perturbation": 1e-7,
+                                                   "time.perturb_at": "bed",
+                                                   "time.decorrelate": 3})
+    argv = replicates.commands(f"{ROOT}/scenes/lifters.toml", tmp_path, 2)[1][1]
+    assert "time.decorrelate=4" in argv
+    drum = {"scene": {"name": "x"}, "drum": {"lifters": 6}, "time": {"tau": 0.25}}
+    for name, extra in (("a", {}), ("b", {"decorrelate": 3, "perturb_at": "bed"})):
+        shutil.copy(files / f"{name}.h5", tmp_path / f"{name}.h5")
+        with h5py.File(tmp_path / f"{name}.h5", "a") as f:
+            f.attrs["scene"] = json.dumps({**drum, "time": {"tau": 0.25, **extra}})
+    with pytest.raises(RecordingError, match=r"b\.h5: 3 periods of 0\.25 rotations \(its "
+                                             r"decorrelation\) turn the drum by 0\.75"):
+        read_pooled([tmp_path / "a.h5", tmp_path / "b.h5"])
+    with h5py.File(tmp_path / "b.h5", "a") as f:
+        f.attrs["scene"] = json.dumps({**drum, "time": {"tau": 0.25, "decorrelate": 4}})
+    assert read_pooled([tmp_path / "a.h5", tmp_path / "b.h5"]).recorded_periods == 4
