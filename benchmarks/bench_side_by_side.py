@@ -71,9 +71,9 @@ def main():
                   f"{dem_a:.1f} s DEM; B (1 x {2 * a.recorded}) {wall_b:.1f} s wall, "
                   f"{dem_b:.1f} s DEM; B / A wall {wall_b / wall_a:.2f}", flush=True)
         med = [statistics.median(c) for c in zip(*rows)]
+        wall, dem = (statistics.median(r[k + 2] / r[k] for r in rows) for k in (0, 1))
         print(f"median of {a.rounds}: A {med[0]:.1f} s wall, {med[1]:.1f} s DEM; B {med[2]:.1f} "
-              f"s wall, {med[3]:.1f} s DEM; B / A wall {statistics.median(r[2] / r[0] for r in rows):.2f}"
-              f", DEM {statistics.median(r[3] / r[1] for r in rows):.2f}")
+              f"s wall, {med[3]:.1f} s DEM; B / A wall {wall:.2f}, DEM {dem:.2f}")
     finally:
         shutil.rmtree(work, ignore_errors=True)
 

@@ -37,7 +37,8 @@ from extrapolate.analysis import trust  # noqa: E402
 from extrapolate.files.inputs import open_inputs  # noqa: E402
 from extrapolate.files.outputs import write_text  # noqa: E402
 from extrapolate.files.recording import root_attributes  # noqa: E402
-from extrapolate.observables import TIMED_FRACTIONS, fall_times, gap, hot_labels, spread  # noqa: E402
+from extrapolate.observables import (TIMED_FRACTIONS, fall_times, gap, hot_labels,  # noqa: E402
+                                     spread)
 from extrapolate.pipeline import replicates  # noqa: E402
 from extrapolate.pipeline.replicates import yade_command  # noqa: E402
 

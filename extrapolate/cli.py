@@ -175,15 +175,21 @@ def _case_options(r):
                            "file of N temperatures in K (default: the recording's)")
 
 
+def _recordings_argument(p, what):
+    """The recording argument of run, check and compare: one, or replicates
+    of one scene to pool."""
+    p.add_argument("recording", nargs="+", metavar="RECORDING",
+                   help=f"{what}; more than one: replicates of one scene (`extrapolate "
+                        "replicates`), their recorded periods pooled, the first's own last "
+                        "(its t1, reference and twins)")
+
+
 def _run_parser(sub, D):
     r = sub.add_parser("run", help="pair, build the collision table, replay K periods",
                        description="Pair the particles at t1 with those at t0, build the "
                                    "collision table, and replay it period after period. "
                                    "All quantities SI: m, s, K, W/K, J/K.")
-    r.add_argument("recording", nargs="+", metavar="RECORDING",
-                    help="recording HDF5 file (see docs/data-contract.md); more than one: replicates of one scene (`extrapolate "
-                         "replicates`), their recorded periods pooled, the first's own last "
-                         "(its t1, reference and twins)")
+    _recordings_argument(r, "recording HDF5 file (see docs/data-contract.md)")
     r.add_argument("-o", "--output", required=True, help="extrapolation HDF5 file to write")
     r.add_argument("--periods", type=_periods, default=D.periods, metavar="K",
                    help="number of periods tau = t1 - t0 to extrapolate after t1 "
@@ -292,10 +298,7 @@ def _compare_parser(sub, D):
                                    "group means, Voronoi-cell errors (the paper's Eq. 9), "
                                    "exchanged-energy error (Eq. 10), energy drift; the "
                                    "recorded period's own error; the timing table.")
-    c.add_argument("recording", nargs="+", metavar="RECORDING",
-                    help="recording with reference periods (the full DEM); more than one: replicates of one scene (`extrapolate "
-                         "replicates`), their recorded periods pooled, the first's own last "
-                         "(its t1, reference and twins)")
+    _recordings_argument(c, "recording with reference periods (the full DEM)")
     c.add_argument("extrapolation", help="extrapolation of that recording")
     _twin_option(c, "recording of a twin DEM (same scene, time.perturbation > 0; repeat for "
                     "several, perturbed at t1 with time.perturb_at=\"t1\" and time.twin = 1, "
@@ -454,10 +457,7 @@ def _check_parser(sub, D):
                                     "few per cent). With 6 reference periods or more (plain "
                                     "DEM after t1) the same from the DEM's fields after t1, "
                                     "which also sees a flow that changes after t1.")
-    ck.add_argument("recording", nargs="+", metavar="RECORDING",
-                    help="recording HDF5 file (with the DEM's temperatures); more than one: replicates of one scene (`extrapolate "
-                         "replicates`), their recorded periods pooled, the first's own last "
-                         "(its t1, reference and twins)")
+    _recordings_argument(ck, "recording HDF5 file (with the DEM's temperatures)")
     _scheme_option(ck, D.scheme)
     ck.add_argument("--horizon", type=positive_int, default=None, metavar="K",
                     help="periods the answer is wanted over: prints the recorded periods a "

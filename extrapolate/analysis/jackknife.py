@@ -155,7 +155,8 @@ def interval(recording, scheme_name="exact", max_periods=MAX_PERIODS, scale=1.0)
 def interval_and_bias(recording, scheme_name="exact", max_periods=MAX_PERIODS, scale=1.0,
                       bias=True, found=None):
     """(:func:`interval`, :func:`pairing_bias` or None) of `recording` (a
-    path, paths to pool, or a Recording read with its rows), from one set of tables (bias False: the interval alone);
+    path, paths to pool, or a Recording read with its rows), from one set of
+    tables (bias False: the interval alone);
     found: its :class:`Debiased` if known."""
     rec = recording_of(recording)
     if (not rec.complete or rec.T1 is None or rec.inner_T is None
