@@ -43,10 +43,17 @@ def test_replicates_of_one_bed_are_recorded_side_by_side_and_pooled(tmp_path):
 
 
 def test_a_replicate_that_fails_is_one_line_naming_its_log(tmp_path):
-    r = cli("replicates", TINY, "-o", tmp_path, "-k", "2", "--set", "time.dt=1.0")
+    """A bad scene setting is refused before any DEM; DEMs that fail (a
+    bed file that is none) are one line naming their logs."""
+    r = cli("replicates", TINY, "-o", tmp_path / "bad", "-k", "2", "--set", "time.dt=1.0")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "time.dt = 1.0 s" in r.stderr
+    assert not (tmp_path / "bad").exists()
+    (tmp_path / "bed.xml.bz2").write_bytes(b"not a bed")
+    r = cli("replicates", TINY, "-o", tmp_path, "-k", "2", "--workers", "2", timeout=600)
     assert r.returncode == 2 and r.stderr.count("\n") == 1
-    assert "the spun-up bed failed" in r.stderr and str(tmp_path / "bed.log") in r.stderr
-    assert "time.dt" in (tmp_path / "bed.log").read_text()
+    logs = [str(tmp_path / f"replicate{k}.log") for k in (0, 1)]
+    assert "2 replicate DEM(s) failed" in r.stderr and all(log in r.stderr for log in logs)
+    assert not list(tmp_path.glob("replicate*.h5"))
     r = cli("replicates", TINY, "-o", tmp_path, "-k", "1")
     assert r.returncode == 2 and "--count 1: replicates side by side are 2 or more" in r.stderr
 
