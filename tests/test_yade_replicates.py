@@ -15,12 +15,23 @@ from yade_run import TINY, needs_yade
 pytestmark = [needs_yade, pytest.mark.yade]
 
 
-def test_replicates_of_one_bed_are_recorded_side_by_side_and_pooled(tmp_path):
-    out = tmp_path / "reps"
-    args = ("replicates", TINY, "-o", out, "-k", "2", "--workers", "2", "--decorrelate", "2",
-            "--set", "time.recorded_periods=2", "time.reference_periods=1")
+def _args(out):
+    return ("replicates", TINY, "-o", out, "-k", "2", "--decorrelate", "2", "--set",
+            "time.recorded_periods=2", "time.reference_periods=1")
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """Two replicates of the tiny drum recorded on two processes."""
+    out = tmp_path_factory.mktemp("replicates") / "reps"
+    args = (*_args(out), "--workers", "2")
     r = cli(*args, timeout=600)
     assert r.returncode == 0, r.stderr
+    return out, args
+
+
+def test_replicates_of_one_bed_are_recorded_side_by_side_and_pooled(recorded, tmp_path):
+    out, args = recorded
     paths = [out / "replicate0.h5", out / "replicate1.h5"]
     a, b = (read_recording(p) for p in paths)
     with h5py.File(paths[1]) as f:
@@ -58,23 +69,19 @@ def test_a_replicate_that_fails_is_one_line_naming_its_log(tmp_path):
     assert r.returncode == 2 and "--count 1: replicates side by side are 2 or more" in r.stderr
 
 
-def test_replicates_on_a_dask_cluster_are_those_on_processes(tmp_path):
+def test_replicates_on_a_dask_cluster_are_those_on_processes(recorded, tmp_path):
     """--scheduler: the same replicates recorded by a Dask cluster's workers
     (a LocalCluster of two processes, by its tcp address), from the same
     bed, to the bit (YADE on one thread is deterministic)."""
     distributed = pytest.importorskip("distributed")
-    settings = ("--set", "time.recorded_periods=1", "time.reference_periods=0")
-    r = cli("replicates", TINY, "-o", tmp_path / "p", "-k", "2", "--workers", "2",
-            "--decorrelate", "1", *settings, timeout=600)
-    assert r.returncode == 0, r.stderr
+    out, args = recorded
     (tmp_path / "d").mkdir()
-    shutil.copy(tmp_path / "p" / "bed.xml.bz2", tmp_path / "d")
+    shutil.copy(out / "bed.xml.bz2", tmp_path / "d")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
-        r = cli("replicates", TINY, "-o", tmp_path / "d", "-k", "2", "--decorrelate", "1",
-                "--scheduler", cluster.scheduler_address, *settings, timeout=600)
+        r = cli(*_args(tmp_path / "d"), "--scheduler", cluster.scheduler_address, timeout=600)
     assert r.returncode == 0, r.stderr
     for k in (0, 1):
-        a, b = (read_recording(tmp_path / f / f"replicate{k}.h5") for f in ("p", "d"))
+        a, b = (read_recording(f / f"replicate{k}.h5") for f in (out, tmp_path / "d"))
         assert np.array_equal(a.x1, b.x1) and np.array_equal(a.T1, b.T1)
         assert a.n_contact_rows == b.n_contact_rows
