@@ -52,8 +52,9 @@ def commands(scene, folder, count, decorrelate=None, perturbation=PERTURBATION,
         if not sep:
             raise SettingError("set", f"{{setting}} {o!r}: expected section.key=value")
         given[key] = scenes.parse_value(value)
+    first = scenes.load(scene, given)          # replicate 0's scene, checked
     if decorrelate is None:
-        decorrelate = bed_geometry.decorrelation(scenes.load(scene, given), DECORRELATE)
+        decorrelate = bed_geometry.decorrelation(first, DECORRELATE)
         if decorrelate is None:
             raise SettingError("decorrelate", "{setting}: no number of periods up to 1000 turns "
                                "this drum by whole lifter spacings: give one")
