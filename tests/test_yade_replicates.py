@@ -47,6 +47,12 @@ def test_replicates_of_one_bed_are_recorded_side_by_side_and_pooled(recorded, tm
     r = cli(*args, timeout=600)                            # again: nothing to run
     assert r.returncode == 0 and r.stdout.count("there, kept") == 2
     assert [digest(x) for x in paths] == kept
+    other = [a if a != "time.recorded_periods=2" else "time.recorded_periods=3" for a in args]
+    r = cli(*other, timeout=600)                           # another run's folder: refused
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "replicate0.h5: there from another run: its scene's time.recorded_periods is 2, " \
+        "not 3" in r.stderr and "[replicates]" not in r.stdout
+    assert [digest(x) for x in paths] == kept
     r = cli("run", *paths, "--periods", "3", "-o", tmp_path / "e.h5", "--quiet")
     assert r.returncode == 0, r.stderr
     with h5py.File(tmp_path / "e.h5") as f:

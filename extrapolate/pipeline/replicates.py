@@ -14,12 +14,16 @@ DIR/replicate1.h5 ...``.
 """
 from __future__ import annotations
 
+import collections
 import os
 import subprocess
 import time
 
+import h5py
+
 from ..dem import bed_geometry, scene as scenes
-from ..errors import SettingError
+from ..errors import RecordingError, SettingError
+from ..files.series import scene_keys
 from ..parallel import dask_mapper, mapper
 
 #: the toolkit's scene script
@@ -30,6 +34,10 @@ DECORRELATE = 3
 #: m, how far every particle of a replicate's bed is moved
 PERTURBATION = 1e-7
 
+#: one replicate to record: its recording's path, the YADE argv that
+#: records it, and its scene (JSON text, as the recording stores it)
+Replicate = collections.namedtuple("Replicate", "path argv scene")
+
 
 def yade_command(scene, out, *args):
     """The argv of one run of the scene script."""
@@ -38,7 +46,7 @@ def yade_command(scene, out, *args):
 
 def commands(scene, folder, count, decorrelate=None, perturbation=PERTURBATION,
              overrides=()):
-    """[(recording path, argv)] of replicates 0..count-1 of `scene` into
+    """[Replicate(path, argv, scene)] of replicates 0..count-1 of `scene` into
     `folder`, from its spun-up bed folder/bed.xml.bz2; overrides: scene
     settings section.key=value given to every one; decorrelate: periods
     (None: the fewest from DECORRELATE on that turn the drum by whole
@@ -65,18 +73,34 @@ def commands(scene, folder, count, decorrelate=None, perturbation=PERTURBATION,
     if not perturbation > 0:
         raise SettingError("perturbation", f"{{setting}} {perturbation} m: a replicate's bed is "
                            "moved by a length > 0")
-    scenes.load(scene, {**given, "time.perturbation": perturbation, "time.perturb_at": "bed",
-                        "time.twin": 1, "time.decorrelate": decorrelate,
-                        "time.reference_periods": 0})
     bed = os.path.join(folder, "bed.xml.bz2")
     out = []
     for k in range(count):
         path = os.path.join(folder, f"replicate{k}.h5")
-        moved = [] if k == 0 else [f"time.perturbation={perturbation}", 'time.perturb_at="bed"',
-                                   f"time.twin={k}", f"time.decorrelate={decorrelate}",
-                                   "time.reference_periods=0"]
-        out.append((path, yade_command(scene, path, f"bed={bed}", *overrides, *moved)))
+        moved = {} if k == 0 else {"time.perturbation": perturbation, "time.perturb_at": "bed",
+                                   "time.twin": k, "time.decorrelate": decorrelate,
+                                   "time.reference_periods": 0}
+        sc = first if k == 0 else scenes.load(scene, {**given, **moved})   # checked
+        argv = yade_command(scene, path, f"bed={bed}", *overrides,
+                            *(f'{key}="{v}"' if isinstance(v, str) else f"{key}={v}"
+                              for key, v in moved.items()))
+        out.append(Replicate(path, argv, scenes.to_json(sc)))
     return out
+
+
+def _refuse_kept(replicate):
+    """RecordingError where the recording kept at replicate.path is not the
+    one this command records there (another scene, settings or replicate
+    number: a folder of another run)."""
+    with h5py.File(replicate.path, "r") as f:
+        stored = f.attrs.get("scene", "")
+    ours, theirs = scene_keys(replicate.scene, ()), scene_keys(stored, ())
+    keys = sorted(k for k in set(ours) | set(theirs) if ours.get(k) != theirs.get(k))
+    if keys:
+        raise RecordingError(f"{replicate.path}: there from another run: its scene's {keys[0]} "
+                             f"is {theirs.get(keys[0])!r}, not {ours.get(keys[0])!r}"
+                             f"{f' (and {len(keys) - 1} more)' if len(keys) > 1 else ''}: "
+                             "remove it or record into another folder")
 
 
 def _run(job):
@@ -96,9 +120,13 @@ def record(scene, folder, count, workers=1, scheduler=None, decorrelate=None,
     whose workers see this folder and this checkout at the same paths),
     each logged in folder/replicateK.log; a recording already complete is
     kept (run the command again after a failure: only what is missing
-    runs).  Returns their paths, replicate 0 first; ChildProcessError naming
+    runs), one of another scene or settings refused (RecordingError, before
+    any DEM).  Returns their paths, replicate 0 first; ChildProcessError naming
     the log of a DEM that failed."""
     jobs = commands(scene, folder, count, decorrelate, perturbation, overrides)
+    kept = [r for r in jobs if os.path.exists(r.path)]
+    for r in kept:
+        _refuse_kept(r)
     os.makedirs(folder, exist_ok=True)
     bed = os.path.join(folder, "bed.xml.bz2")
     if not os.path.exists(bed):
@@ -107,11 +135,10 @@ def record(scene, folder, count, workers=1, scheduler=None, decorrelate=None,
                                    os.path.join(folder, "bed.log")))
         if status:
             raise ChildProcessError(f"the spun-up bed failed (status {status}): see "
-                               f"{os.path.join(folder, 'bed.log')}")
-    todo = [(p, argv, p[:-3] + ".log") for p, argv in jobs if not os.path.exists(p)]
-    for p, _ in jobs:
-        if os.path.exists(p):
-            progress(f"[replicates] {p}: there, kept")
+                                    f"{os.path.join(folder, 'bed.log')}")
+    todo = [(r.path, r.argv, r.path[:-3] + ".log") for r in jobs if r not in kept]
+    for r in kept:
+        progress(f"[replicates] {r.path}: there, kept")
     start, failed = time.monotonic(), []
     with mapper(workers, fresh=True) if scheduler is None else dask_mapper(scheduler) as map_:
         for done, (path, status, seconds) in enumerate(map_(_run, todo), 1):
@@ -122,5 +149,5 @@ def record(scene, folder, count, workers=1, scheduler=None, decorrelate=None,
                 failed.append(path[:-3] + ".log")
     if failed:
         raise ChildProcessError(f"{len(failed)} replicate DEM(s) failed: see {', '.join(failed)} "
-                           "(run the command again: the complete ones are kept)")
-    return [p for p, _ in jobs]
+                                "(run the command again: the complete ones are kept)")
+    return [r.path for r in jobs]
