@@ -14,7 +14,7 @@ import tomllib
 
 from ..errors import SceneError
 from ..method.conductance import ENGINE_LAWS
-from ..files.series import scene_keys
+from ..files.series import differing_keys, scene_keys
 from . import bed_geometry, stability
 from .scene_schema import (BY_EFFECT, DEFAULTS, EFFECTS, MAX_CLASSES, OPTIONAL, SCHEMA, allowed,
                            allowed_text, key_value, size_classes, sphere_mass)
@@ -320,7 +320,7 @@ def twin_refused(sc, recorded):
     """Why a twin from the state at t1 with the scene `sc` is refused (its
     recording's scene `recorded`, JSON text; "" for none stored), or None."""
     ours, theirs = scene_keys(to_json(sc)), scene_keys(recorded)
-    keys = sorted(k for k in set(ours) | set(theirs) if ours.get(k) != theirs.get(k))
+    keys = differing_keys(ours, theirs)
     if theirs and keys:
         return (f"its scene differs in {', '.join(keys)}: a twin runs the saved state's scene "
                 "and takes only time.reference_periods, perturbation, perturb_at and twin")

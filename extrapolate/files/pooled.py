@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import RecordingError
 from .recording import TIME_TOLERANCE, read_recording
-from .series import scene_keys
+from .series import differing_keys, scene_keys
 
 #: time keys in which replicates of one scene may differ: how long each
 #: records, whether it runs reference periods, and how it was moved apart
@@ -114,7 +114,7 @@ def _refuse_other(main, rec):
                 "absent" if main.T1 is None else "recorded")
     ours, theirs = (scene_keys(r.scene, POOLED_KEYS) for r in (main, rec))
     if ours and theirs and ours != theirs:
-        key = next(k for k in sorted(set(ours) | set(theirs)) if ours.get(k) != theirs.get(k))
+        key = differing_keys(ours, theirs)[0]
         differs(f"scene's {key}", repr(theirs.get(key)), repr(ours.get(key)))
 
 

@@ -117,7 +117,7 @@ def _check_twin(f, path, rec):
     _check_same_system(f, path, rec)
     ours, theirs = (scene_keys(text) for text in (rec.scene, str(f.attrs.get("scene", ""))))
     if ours and theirs and ours != theirs:
-        key = next(k for k in sorted(set(ours) | set(theirs)) if ours.get(k) != theirs.get(k))
+        key = differing_keys(ours, theirs)[0]
         raise FileError(f"{path}: the recording of another scene than {rec.path} ({key} = "
                         f"{theirs.get(key)!r}, not {ours.get(key)!r}): a twin is the same "
                         "scene, perturbed")
@@ -146,6 +146,12 @@ def _check_same_system(f, path, rec):
         theirs = None if theirs is None else float(theirs)
         if theirs != ours:
             differs(f"attribute {name}", theirs, ours)
+
+
+def differing_keys(ours, theirs):
+    """The keys, sorted, whose values differ between two scene_keys dicts
+    (a key one lacks differs)."""
+    return sorted(k for k in set(ours) | set(theirs) if ours.get(k) != theirs.get(k))
 
 
 def scene_keys(text, ignored=TWIN_KEYS):

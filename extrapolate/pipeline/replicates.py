@@ -23,7 +23,7 @@ import h5py
 
 from ..dem import bed_geometry, scene as scenes
 from ..errors import RecordingError, SettingError
-from ..files.series import scene_keys
+from ..files.series import differing_keys, scene_keys
 from ..parallel import dask_mapper, mapper
 
 #: the toolkit's scene script
@@ -95,7 +95,7 @@ def _refuse_kept(replicate):
     with h5py.File(replicate.path, "r") as f:
         stored = f.attrs.get("scene", "")
     ours, theirs = scene_keys(replicate.scene, ()), scene_keys(stored, ())
-    keys = sorted(k for k in set(ours) | set(theirs) if ours.get(k) != theirs.get(k))
+    keys = differing_keys(ours, theirs)
     if keys:
         raise RecordingError(f"{replicate.path}: there from another run: its scene's {keys[0]} "
                              f"is {theirs.get(keys[0])!r}, not {ours.get(keys[0])!r}"
