@@ -19,10 +19,9 @@ import os
 import subprocess
 import time
 
-import h5py
-
 from ..dem import bed_geometry, scene as scenes
 from ..errors import RecordingError, SettingError
+from ..files.recording import root_attributes
 from ..files.series import differing_keys, scene_keys
 from ..parallel import dask_mapper, mapper
 
@@ -91,9 +90,8 @@ def commands(scene, folder, count, decorrelate=None, perturbation=PERTURBATION,
 def _refuse_kept(replicate):
     """RecordingError where the recording kept at replicate.path is not the
     one this command records there (another scene, settings or replicate
-    number: a folder of another run)."""
-    with h5py.File(replicate.path, "r") as f:
-        stored = f.attrs.get("scene", "")
+    number: a folder of another run; a file that is no HDF5 named so)."""
+    stored = str(root_attributes(replicate.path).get("scene", ""))
     ours, theirs = scene_keys(replicate.scene, ()), scene_keys(stored, ())
     keys = differing_keys(ours, theirs)
     if keys:
