@@ -1,4 +1,5 @@
 """Scene files: every mistake is refused before any DEM step, naming the key."""
+import copy
 import glob
 import os
 import tomllib
@@ -41,6 +42,21 @@ def test_optional_perturbation():
     assert scene.load(path, {"time.perturbation": 1e-7})["time"]["perturbation"] == 1e-7
     with pytest.raises(scene.SceneError, match="time.perturbation = -1.0 m is out of range"):
         scene.load(path, {"time.perturbation": -1.0})
+
+
+def test_a_perturbation_is_a_nudge_below_a_hundredth_of_the_smallest_radius():
+    """A twin or a replicate moved by 1 % of the smallest radius or more is
+    refused before any DEM (a bed moved 1e3 m left the drum in the DEM)."""
+    s = tiny()
+    s["particles"]["classes"] = [{"radius": 0.004, "fraction": 0.5}, {"radius": 0.006, "fraction": 0.5}]
+    s["particles"].pop("radius")
+    for at in ("t0", "t1"):
+        s["time"].update(perturb_at=at, perturbation=3.96e-5)       # 0.99 % of 0.004 m
+        assert scene.validate(copy.deepcopy(s))["time"]["perturbation"] == 3.96e-5
+        s["time"]["perturbation"] = 4e-5
+        with pytest.raises(scene.SceneError, match=r"time.perturbation = 4e-05 m: .* below 1% "
+                           r"of the smallest radius \(0.004 m"):
+            scene.validate(copy.deepcopy(s))
 
 
 @pytest.mark.parametrize("edit,match", [

@@ -278,10 +278,23 @@ def _check_period(scene, derived):
                          f"recorded period time.tau ({steps} steps): not one contact sample")
 
 
+#: a twin's or a replicate's perturbation is below this fraction of the
+#: smallest radius: a nudge that chaos amplifies (1e-7 m in every measure
+#: here), not a displacement that makes overlaps the DEM cannot take
+PERTURBATION_LIMIT = 0.01
+
+
 def _check_replicate(scene):
-    """A replicate (perturbed at the bed) is moved and decorrelated, by whole
+    """A twin's or a replicate's perturbation is a nudge (below
+    PERTURBATION_LIMIT of the smallest radius); a replicate (perturbed at the bed) is moved and decorrelated, by whole
     lifter spacings; time.decorrelate is a replicate's alone (SceneError)."""
     t = scene["time"]
+    smallest = min(r for r, n in size_classes(scene) if n)
+    if t["perturbation"] >= PERTURBATION_LIMIT * smallest:
+        raise SceneError(f"time.perturbation = {t['perturbation']:g} m: a twin or a replicate "
+                         f"is nudged, below {PERTURBATION_LIMIT:.0%} of the smallest radius "
+                         f"({smallest:g} m; 1e-7 m is what docs/trust.md measures with), not "
+                         "moved into overlaps the DEM cannot take")
     d = t.get("decorrelate", 0)
     if t["perturb_at"] == "bed" and not (t["perturbation"] > 0 and d > 0):
         raise SceneError("time.perturb_at = \"bed\" makes a replicate: give time.perturbation "
