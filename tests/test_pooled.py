@@ -189,3 +189,18 @@ def test_replicates_of_a_drum_with_lifters_start_with_them_at_one_angle(files, t
     with h5py.File(tmp_path / "b.h5", "a") as f:
         f.attrs["scene"] = json.dumps({**drum, "time": {"tau": 0.25, "decorrelate": 4}})
     assert read_pooled([tmp_path / "a.h5", tmp_path / "b.h5"]).recorded_periods == 4
+
+
+def test_replicates_go_into_a_folder_not_over_a_file(tmp_path):
+    """`replicates -o` naming a file (the scene, a recording) is refused in
+    one line before anything runs; the file untouched."""
+    from extrapolate.pipeline import replicates
+    scene = tmp_path / "tiny.toml"
+    shutil.copy(f"{ROOT}/scenes/tiny.toml", scene)
+    before = scene.read_bytes()
+    with pytest.raises(SettingError, match="a file, not a folder"):
+        replicates.commands(scene, scene, 2)
+    r = cli("replicates", scene, "-o", scene, "-k", "2")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
+    assert f"--outdir {scene}: a file, not a folder" in r.stderr
+    assert scene.read_bytes() == before

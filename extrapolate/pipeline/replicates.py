@@ -53,6 +53,9 @@ def commands(scene, folder, count, decorrelate=None, perturbation=PERTURBATION,
     scene is checked here (SceneError, one line), before any DEM."""
     if count < 2:
         raise SettingError("count", f"{{setting}} {count}: replicates side by side are 2 or more")
+    if os.path.exists(folder) and not os.path.isdir(folder):
+        raise SettingError("outdir", f"{{setting}} {folder}: a file, not a folder (the bed and "
+                           "the replicates go into a folder of their own)")
     given = {}
     for o in overrides:
         key, sep, value = o.partition("=")
