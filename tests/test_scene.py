@@ -48,7 +48,8 @@ def test_a_perturbation_is_a_nudge_below_a_hundredth_of_the_smallest_radius():
     """A twin or a replicate moved by 1 % of the smallest radius or more is
     refused before any DEM (a bed moved 1e3 m left the drum in the DEM)."""
     s = tiny()
-    s["particles"]["classes"] = [{"radius": 0.004, "fraction": 0.5}, {"radius": 0.006, "fraction": 0.5}]
+    s["particles"]["classes"] = [{"radius": 0.004, "fraction": 0.5},
+                                 {"radius": 0.006, "fraction": 0.5}]
     s["particles"].pop("radius")
     for at in ("t0", "t1"):
         s["time"].update(perturb_at=at, perturbation=3.96e-5)       # 0.99 % of 0.004 m

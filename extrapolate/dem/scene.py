@@ -286,8 +286,9 @@ PERTURBATION_LIMIT = 0.01
 
 def _check_replicate(scene):
     """A twin's or a replicate's perturbation is a nudge (below
-    PERTURBATION_LIMIT of the smallest radius); a replicate (perturbed at the bed) is moved and decorrelated, by whole
-    lifter spacings; time.decorrelate is a replicate's alone (SceneError)."""
+    PERTURBATION_LIMIT of the smallest radius); a replicate (perturbed at
+    the bed) is moved and decorrelated, by whole lifter spacings;
+    time.decorrelate is a replicate's alone (SceneError)."""
     t = scene["time"]
     smallest = min(r for r, n in size_classes(scene) if n)
     if t["perturbation"] >= PERTURBATION_LIMIT * smallest:

@@ -56,13 +56,7 @@ def commands(scene, folder, count, decorrelate=None, perturbation=PERTURBATION,
     if os.path.exists(folder) and not os.path.isdir(folder):
         raise SettingError("outdir", f"{{setting}} {folder}: a file, not a folder (the bed and "
                            "the replicates go into a folder of their own)")
-    given = {}
-    for o in overrides:
-        key, sep, value = o.partition("=")
-        if not sep:
-            raise SettingError("set", f"{{setting}} {o!r}: expected section.key=value")
-        given[key] = scenes.parse_value(value)
-    first = scenes.load(scene, given)          # replicate 0's scene, checked
+    first = scenes.load(scene, _parsed(overrides))     # replicate 0's scene, checked
     if decorrelate is None:
         decorrelate = bed_geometry.decorrelation(first, DECORRELATE)
         if decorrelate is None:
@@ -79,15 +73,25 @@ def commands(scene, folder, count, decorrelate=None, perturbation=PERTURBATION,
     out = []
     for k in range(count):
         path = os.path.join(folder, f"replicate{k}.h5")
-        moved = {} if k == 0 else {"time.perturbation": perturbation, "time.perturb_at": "bed",
-                                   "time.twin": k, "time.decorrelate": decorrelate,
-                                   "time.reference_periods": 0}
-        sc = first if k == 0 else scenes.load(scene, {**given, **moved})   # checked
-        argv = yade_command(scene, path, f"bed={bed}", *overrides,
-                            *(f'{key}="{v}"' if isinstance(v, str) else f"{key}={v}"
-                              for key, v in moved.items()))
-        out.append(Replicate(path, argv, scenes.to_json(sc)))
+        moved = [] if k == 0 else [f"time.perturbation={perturbation}", 'time.perturb_at="bed"',
+                                   f"time.twin={k}", f"time.decorrelate={decorrelate}",
+                                   "time.reference_periods=0"]
+        sc = first if k == 0 else scenes.load(scene, _parsed([*overrides, *moved]))  # checked
+        out.append(Replicate(path, yade_command(scene, path, f"bed={bed}", *overrides, *moved),
+                             scenes.to_json(sc)))
     return out
+
+
+def _parsed(settings):
+    """{section.key: value} of command-line scene settings section.key=value,
+    parsed as drum.py parses them (scene.parse_value)."""
+    given = {}
+    for o in settings:
+        key, sep, value = o.partition("=")
+        if not sep:
+            raise SettingError("set", f"{{setting}} {o!r}: expected section.key=value")
+        given[key] = scenes.parse_value(value)
+    return given
 
 
 def _refuse_kept(replicate):
